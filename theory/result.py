@@ -1,0 +1,134 @@
+"""Value types shared by the methods' results: estimates, cost, provenance.
+
+Every method's result is a frozen dataclass holding :class:`Estimate` values, a
+:class:`Cost` and a :class:`Provenance`, and turns itself into one flat JSON record with
+:func:`record`, so that `dsmc`, `md`, `sweep` and the validation report all speak the
+same keys: ``gamma_T``, ``gamma_T_err``, ``gamma_R``, ``gamma_R_err``, ``collisions``,
+``wall_seconds``, ``collisions_per_second``, ``scene``, ``seed``, ``version``, ...
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from importlib import metadata
+from typing import Any, NamedTuple
+
+import numpy as np
+
+__all__ = ["Estimate", "Cost", "Provenance", "VERSION", "record", "jsonable"]
+
+
+def _version() -> str:
+    try:
+        return metadata.version("needlebath")
+    except metadata.PackageNotFoundError:  # running from a source tree that is not installed
+        return "0+unknown"
+
+
+#: Version string recorded in every result.
+VERSION = _version()
+
+
+class Estimate(NamedTuple):
+    """A measured or computed quantity with its one-standard-error bar."""
+
+    value: float
+    """Best estimate."""
+    error: float = 0.0
+    """One standard error (0 for an exact theory value)."""
+
+    def deviation(self, other: "Estimate") -> float:
+        """Difference to ``other`` in units of the combined error bar (inf if both are 0)."""
+        err = math.hypot(self.error, other.error)
+        diff = self.value - other.value
+        if err == 0.0:
+            return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
+        return diff / err
+
+
+@dataclasses.dataclass(frozen=True)
+class Cost:
+    """What a result cost to compute."""
+
+    collisions: int = 0
+    """Accepted needle-point collisions (all replicas, burn-in excluded)."""
+    candidates: int = 0
+    """Proposed events (thinning candidates in the DSMC, events of any kind in the MD)."""
+    wall_seconds: float = 0.0
+    """Wall-clock seconds of the simulation itself, compilation excluded."""
+    compile_seconds: float = 0.0
+    """Seconds spent compiling (or loading cached) kernels for this call."""
+    cpu_seconds: float = 0.0
+    """CPU seconds summed over workers (equals wall_seconds on one worker)."""
+
+    @property
+    def collisions_per_second(self) -> float:
+        """Collisions per wall second, compilation excluded."""
+        return self.collisions / self.wall_seconds if self.wall_seconds > 0 else 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Provenance:
+    """Where a result came from: method, its parameters, seed and version."""
+
+    method: str
+    """``theory``, ``dsmc`` or ``md``."""
+    seed: int | None = None
+    """Root seed of ``numpy.random.SeedSequence`` (None for the deterministic theory)."""
+    parameters: tuple = ()
+    """Method parameters as sorted (name, value) pairs (frozen, hashable)."""
+    version: str = VERSION
+    """needlebath version."""
+
+    @classmethod
+    def of(cls, method: str, seed: int | None = None, **parameters) -> "Provenance":
+        return cls(method, seed, tuple(sorted(parameters.items())))
+
+
+def jsonable(x: Any) -> Any:
+    """Convert numpy scalars/arrays, NamedTuples, dataclasses and non-finite floats for JSON."""
+    if isinstance(x, Estimate):
+        return {"value": jsonable(x.value), "error": jsonable(x.error)}
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return {f.name: jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [jsonable(v) for v in x.tolist()]
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
+        return x if math.isfinite(x) else None  # JSON has no NaN/inf
+    return x
+
+
+def record(scene, provenance: Provenance, gamma_T: Estimate, gamma_R: Estimate,
+           cost: Cost | None = None, **extra) -> dict:
+    """The flat JSON record shared by every method (the keys of ``--json``).
+
+    ``extra`` adds method-specific entries (autocorrelation times, diagnostics, ...).
+    """
+    cost = cost or Cost()
+    out = {
+        "method": provenance.method,
+        "scene": scene.to_dict(),
+        "gamma_T": gamma_T.value,
+        "gamma_T_err": gamma_T.error,
+        "gamma_R": gamma_R.value,
+        "gamma_R_err": gamma_R.error,
+        "collisions": cost.collisions,
+        "candidates": cost.candidates,
+        "wall_seconds": cost.wall_seconds,
+        "cpu_seconds": cost.cpu_seconds,
+        "compile_seconds": cost.compile_seconds,
+        "collisions_per_second": cost.collisions_per_second,
+        "seed": provenance.seed,
+        "version": provenance.version,
+        "parameters": dict(provenance.parameters),
+    }
+    out.update(extra)
+    return jsonable(out)
