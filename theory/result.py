@@ -16,7 +16,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["Estimate", "Cost", "Provenance", "VERSION", "record", "jsonable"]
+__all__ = ["Estimate", "Cost", "Provenance", "Histogram", "Relaxation", "VERSION", "record", "jsonable"]
 
 
 def _version() -> str:
@@ -45,6 +45,37 @@ class Estimate(NamedTuple):
         if err == 0.0:
             return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
         return diff / err
+
+
+class Histogram(NamedTuple):
+    """A normalised, time-weighted distribution of one needle velocity component."""
+
+    edges: np.ndarray
+    """Bin edges, shape (nbins + 1,), in reduced units (velocity sqrt(T/M), omega sqrt(T/I))."""
+    density: np.ndarray
+    """Probability density per bin, shape (nbins,), integrating to 1 over the edges' range."""
+    error: np.ndarray
+    """Standard error of ``density`` per bin, shape (nbins,) (from independent replicas)."""
+    variance: Estimate
+    """Measured variance of the variable: the Gaussian to compare with is N(0, variance)."""
+    excess_kurtosis: Estimate
+    """<x^4>/<x^2>^2 - 3 (0 for a Gaussian)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Relaxation:
+    """gamma_T(t), gamma_R(t) on a time grid (time in units of L sqrt(M/T))."""
+
+    times: np.ndarray
+    """Times, shape (n,)."""
+    gamma_T: np.ndarray
+    """Translational temperature ratio at ``times``, shape (n,)."""
+    gamma_R: np.ndarray
+    """Rotational temperature ratio at ``times``, shape (n,)."""
+    gamma_T_err: np.ndarray | None = None
+    """Standard error of gamma_T (None for the deterministic theory)."""
+    gamma_R_err: np.ndarray | None = None
+    """Standard error of gamma_R (None for the deterministic theory)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,6 +121,8 @@ def jsonable(x: Any) -> Any:
     """Convert numpy scalars/arrays, NamedTuples, dataclasses and non-finite floats for JSON."""
     if isinstance(x, Estimate):
         return {"value": jsonable(x.value), "error": jsonable(x.error)}
+    if isinstance(x, Histogram):
+        return {f: jsonable(getattr(x, f)) for f in x._fields}
     if dataclasses.is_dataclass(x) and not isinstance(x, type):
         return {f.name: jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
     if isinstance(x, dict):
