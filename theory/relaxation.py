@@ -1,0 +1,160 @@
+"""Relaxation of gamma_T(t), gamma_R(t) towards the stationary state in the Gaussian ansatz.
+
+Energy balance of the homogeneous Boltzmann equation for the needle (the moment equations
+whose stationary point is eqs 14-15 of Viot & Talbot, PRE 69, 2004). With the Gaussian
+ansatz v_n ~ N(0, gamma_T T/M), omega ~ N(0, gamma_R T/I), the point's normal velocity
+Y ~ N(0, T/m), the contact's relative normal velocity at lambda = x L/2 is
+g = v_n - Y + lambda omega ~ N(0, s^2), s^2 = s0^2 (1 + a k x^2),
+s0^2 = T (M + m gamma_T)/(m M), and collisions occur at rate n |g| d lambda. With
+J = -(1 + alpha) g / D, D = D0 (1 + k x^2), D0 = 1/m + 1/M, the energy changes are
+Delta E_T = J v_n + J^2/(2M) and Delta E_R = lambda J omega + lambda^2 J^2/(2I). For
+jointly Gaussian (X, g), E[|g| g X] = Cov(X, g) E|g|^3 / s^2 with E|g|^3 =
+2 sqrt(2/pi) s^3, Cov(v_n, g) = gamma_T T/M, Cov(omega, g) = lambda gamma_R T/I, so
+
+    d(gamma_T T)/dt   = n L 2 sqrt(2/pi) (1+alpha)/(M D0) s0
+                        [ (1+alpha) s0^2/(2 D0) I2 - gamma_T T I1 ]
+    d(gamma_R T/2)/dt = n L (L^2/4) 2 sqrt(2/pi) (1+alpha)/(I D0) s0
+                        [ (1+alpha) s0^2/(2 D0) I4 - gamma_R T I3 ]
+
+(<E_T> = gamma_T T for two translational degrees of freedom, <E_R> = gamma_R T/2;
+lambda^2 = L^2 x^2/4; both faces give the even integrand, int_{-L/2}^{L/2} d lambda =
+L int_0^1 dx.) Since s0^2/D0 = T (M + m gamma_T)/(M + m), the brackets vanish exactly
+when (1+alpha)/2 I2 = b I1 (eq 14) and (1+alpha)/2 I4 = a I3 (eq 15).
+
+Times are in units of L sqrt(M/T), the bath density n = scene.density.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from theory.integrals import integrals
+from theory.result import Relaxation
+from theory.scene import L, M, InputError, Scene, check_number
+
+__all__ = ["relax", "rates", "relaxation_times"]
+
+#: Tolerances of the ODE integration (gamma is O(1), so atol is a relative 1e-13 too).
+RTOL = 1e-11
+ATOL = 1e-13
+
+
+def _balance(scene: Scene, gamma_T, gamma_R):
+    """Gain and loss terms of the two energy balances, in reduced time units.
+
+    Returns (gain_T, loss_T, gain_R, loss_R) with d gamma_T/dt = gain_T - loss_T gamma_T
+    and d gamma_R/dt = gain_R - loss_R gamma_R.
+    """
+    gamma_T = np.asarray(gamma_T, dtype=float)
+    gamma_R = np.asarray(gamma_R, dtype=float)
+    alpha, m, inertia = scene.restitution, scene.mass_ratio, scene.inertia
+    n, T = scene.density, scene.temperature
+    D0 = 1.0 / m + 1.0 / M
+    k = L * L * m * M / (4.0 * inertia * (m + M))
+    mt = M + m * gamma_T
+    a = gamma_R * (M + m) / mt  # eq (16)
+    s0 = np.sqrt(T * mt / (m * M))
+    ints = integrals(a, k)
+    tau = L * math.sqrt(M / T)  # physical time per reduced time unit
+    pref = tau * n * L * 2.0 * math.sqrt(2.0 / math.pi) * (1.0 + alpha) / D0 * s0
+    gain = 0.5 * (1.0 + alpha) * mt / (M + m)  # (1+alpha) s0^2/(2 D0) / T
+    # d(gamma_T T)/dt = pref/M [gain T I2 - gamma_T T I1]: divide by T
+    c_T = pref / M
+    # d(gamma_R T/2)/dt = pref (L^2/4)/I [gain T I4 - gamma_R T I3]: multiply by 2/T
+    c_R = 2.0 * pref * (L * L / 4.0) / inertia
+    return c_T * gain * ints.I2, c_T * ints.I1, c_R * gain * ints.I4, c_R * ints.I3
+
+
+def rates(scene: Scene, gamma_T, gamma_R):
+    """d gamma_T/dt and d gamma_R/dt of the Gaussian energy balance (module docstring).
+
+    Parameters
+    ----------
+    scene : Scene
+        Restitution, mass ratio, inertia, density n and temperature T.
+    gamma_T, gamma_R : array_like
+        Current temperature ratios (gamma_T > 0, gamma_R >= 0).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Time derivatives, time in units of L sqrt(M/T).
+    """
+    gain_T, loss_T, gain_R, loss_R = _balance(scene, gamma_T, gamma_R)
+    return gain_T - loss_T * gamma_T, gain_R - loss_R * gamma_R
+
+
+def relaxation_times(scene: Scene, gamma_T=1.0, gamma_R=1.0):
+    """Time scales (tau_T, tau_R) on which each temperature forgets its initial value.
+
+    With d gamma/dt = gain - loss * gamma, tau = 1/loss at the given state (units
+    L sqrt(M/T)). These are the exact decay times only when the modes decouple; they
+    are meant for choosing time grids and burn-in lengths.
+    """
+    _, loss_T, _, loss_R = _balance(scene, gamma_T, gamma_R)
+    return 1.0 / float(loss_T), 1.0 / float(loss_R)
+
+
+def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
+    """Integrate the Gaussian energy balance from (gamma_T0, gamma_R0) at t = 0.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene; the density n sets the time scale (rates are proportional to n).
+    gamma_T0 : float
+        Initial translational temperature ratio, > 0.
+    gamma_R0 : float
+        Initial rotational temperature ratio, >= 0.
+    times : array_like
+        Output times, 1-D, finite, >= 0, non-decreasing, in units of L sqrt(M/T).
+
+    Returns
+    -------
+    Relaxation
+        gamma_T(t), gamma_R(t) at ``times`` (error arrays None: deterministic).
+
+    Notes
+    -----
+    Integrated with ``scipy.integrate.solve_ivp`` (LSODA: it switches to BDF when the
+    system is stiff, i.e. when the two modes relax on very different time scales, as
+    for small mass ratios or inertias), rtol = RTOL, atol = ATOL. At long times the solution tends to :func:`theory.solve`.
+    """
+    if not isinstance(scene, Scene):
+        raise InputError(f"relax needs a Scene, got {type(scene).__name__}")
+    g_T0 = check_number("gamma_T0", gamma_T0, low=0.0)
+    g_R0 = check_number("gamma_R0", gamma_R0, low=0.0, low_open=False)
+    try:
+        t = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("times must be a 1-D array of numbers") from None
+    if t.ndim != 1 or t.size == 0:
+        raise InputError(f"times must be a non-empty 1-D array, got shape {t.shape}")
+    if t.size > 10**7:
+        raise InputError(f"too many output times ({t.size}, max 1e7)")
+    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
+        raise InputError("times must be finite, >= 0 and non-decreasing")
+
+    def rhs(_t, y):
+        # trial stages may overshoot below 0 by rounding; the physical domain is >= 0
+        dT, dR = rates(scene, max(y[0], 0.0), max(y[1], 0.0))
+        return [float(dT), float(dR)]
+
+    out_T = np.empty(t.size)
+    out_R = np.empty(t.size)
+    at0 = t == 0.0
+    out_T[at0], out_R[at0] = g_T0, g_R0
+    later = ~at0
+    if later.any():
+        # solve_ivp wants strictly increasing t_eval; repeated times are filled after
+        tu, inverse = np.unique(t[later], return_inverse=True)
+        sol = solve_ivp(rhs, (0.0, float(tu[-1])), [g_T0, g_R0], method="LSODA",
+                        t_eval=tu, rtol=RTOL, atol=ATOL)
+        if not sol.success:  # pragma: no cover - Radau on this smooth system
+            raise RuntimeError(f"relaxation ODE failed: {sol.message}")
+        out_T[later] = sol.y[0][inverse]
+        out_R[later] = sol.y[1][inverse]
+    return Relaxation(times=t.copy(), gamma_T=out_T, gamma_R=out_R)
