@@ -1,0 +1,155 @@
+"""Physics of the DSMC: exact limits, density (in)dependence, the frozen-rate bias, and the
+measured deviations from the Gaussian-ansatz theory.
+
+Every comparison is |x - reference| <= k * error with k written next to it. Fixed seeds.
+"""
+
+import math
+
+import pytest
+
+import dsmc
+import theory
+from theory.scene import Scene
+
+
+def _close(est, ref, k, ref_err=0.0):
+    return abs(est.value - ref) <= k * math.hypot(est.error, ref_err)
+
+
+def test_elastic_needle_is_at_bath_temperature():
+    # alpha = 1: equipartition with the bath, gamma_T = gamma_R = 1 for any m/M, I
+    r = dsmc.run(Scene(1.0, mass_ratio=2.0, inertia=1 / 16), 4_000_000, replicas=8, seed=2, workers=2)
+    assert _close(r.gamma_T, 1.0, 4)  # k = 4
+    assert _close(r.gamma_R, 1.0, 4)  # k = 4
+    assert r.gamma_T.error < 2e-3  # the test has teeth
+
+
+def test_light_bath_gives_half_one_plus_alpha():
+    # m/M -> 0: gamma_T = gamma_R = (1 + alpha)/2 (paper eq 18); at m/M = 1e-3 the theory
+    # differs from the limit by < 1e-3
+    alpha = 0.4
+    r = dsmc.run(Scene(alpha, mass_ratio=1e-3), 10_000_000, replicas=8, seed=3, workers=2)
+    assert _close(r.gamma_T, (1 + alpha) / 2, 4)  # k = 4
+    assert _close(r.gamma_R, (1 + alpha) / 2, 4)  # k = 4
+    # correlation time ~ M/m collisions: the error bar must show it
+    assert r.autocorrelation_time["gamma_T"].collisions > 50
+
+
+def test_non_rotating_needle_is_a_disk_tracer():
+    # I -> inf (k -> 0): the normal velocity is that of a 1D tracer, Gaussian at
+    # gamma = (1 + alpha) M / (2M + (1 - alpha) m) (Martin & Piasecki 1999). With I = 1e6
+    # the needle hardly turns (the axial velocity keeps its initial value for ~1000 time
+    # units), so the normal component is measured from the grid-time histogram.
+    alpha, m = 0.3, 2.0
+    expect = (1 + alpha) / (2 + (1 - alpha) * m)
+    r = dsmc.run(Scene(alpha, mass_ratio=m, inertia=1e6), 2_000_000, replicas=8, seed=4, workers=2,
+                 histograms=True, burn_in=30.0)
+    var = r.histograms["v_normal"].variance
+    assert _close(var, expect, 4)  # k = 4   (M = T = 1: variance = gamma)
+    assert var.error < 0.01 * expect
+    # and it is Gaussian there: excess kurtosis 0
+    assert _close(r.histograms["v_normal"].excess_kurtosis, 0.0, 4)  # k = 4
+
+
+def test_exact_method_does_not_depend_on_density():
+    # in the exact Boltzmann equation the density mostly sets the time scale; n = 0.1 and
+    # n = 10 agree within error bars at the 0.2 % level (see also the slow test below)
+    a = dsmc.run(Scene(0.5, density=0.1), 4_000_000, replicas=8, seed=5, workers=2)
+    b = dsmc.run(Scene(0.5, density=10.0), 4_000_000, replicas=8, seed=6, workers=2)
+    for q in ("gamma_T", "gamma_R"):
+        x, y = getattr(a, q), getattr(b, q)
+        assert abs(x.deviation(y)) <= 4  # k = 4
+    # at large density the axial velocity relaxes only by rotation: in collisions, its
+    # correlation time grows with n and the error bar with it
+    assert b.autocorrelation_time["gamma_T"].collisions > 3 * a.autocorrelation_time["gamma_T"].collisions
+    # (blocking error: less noisy than the spread of 8 replica means)
+    assert b.autocorrelation_time["gamma_T"].error_blocking > 1.5 * a.autocorrelation_time["gamma_T"].error_blocking
+
+
+def test_frozen_rate_is_biased_in_a_density_dependent_way():
+    # the paper's scheme (waiting time from the rate at the start of the flight). Measured
+    # by benchmarks/dsmc_frozen_density.py (4e6 collisions x 8 replicas, seed 1), gamma_T:
+    # n = 0.01: 0.5878(9), 0.1: 0.5847(6), 1: 0.5601(5), 10: 0.4935(8), 100: 0.487(6) against
+    # the exact 0.5184(5), 0.5190(5), 0.5183(6), 0.5198(13), 0.522(11); gamma_R barely moves
+    exact = dsmc.run(Scene(0.5, density=1.0), 2_000_000, replicas=8, seed=7, workers=2)
+    low = dsmc.run(Scene(0.5, density=0.1), 2_000_000, replicas=8, seed=8, workers=2, rate="frozen")
+    high = dsmc.run(Scene(0.5, density=10.0), 2_000_000, replicas=8, seed=9, workers=2, rate="frozen")
+    assert low.gamma_T.deviation(exact.gamma_T) > 10  # k = 10: biased upwards at low density
+    assert high.gamma_T.deviation(exact.gamma_T) < -10  # k = 10: downwards at high density
+    assert low.gamma_T.deviation(high.gamma_T) > 10  # k = 10: it changes with density
+    assert low.provenance.parameters == tuple(sorted(low.provenance.parameters))
+    assert dict(low.provenance.parameters)["rate"] == "frozen"
+
+
+# Measured deviations DSMC - theory (Gaussian ansatz): 2e8 collisions, 16 replicas, seed 11,
+# rate exact, density 1, workers 2, needlebath 0.1.0, i.e.
+#   dsmc.run(Scene(alpha, m, I), 200_000_000, replicas=16, seed=11) - theory.solve(...)
+# (value, one standard error). Relative: -0.19 % / -0.02 % at M = m; -1.14 % / -0.59 % for the
+# light needle m/M = 5 (PHYSICS.md: "a few 0.1 % at M = m, about 1 % for m/M = 5").
+MEASURED_DEVIATION = {
+    # (alpha, m/M, I): (gamma_T dev, err, gamma_R dev, err)
+    (0.5, 1.0, 1 / 12): (-0.000989, 0.000086, -0.000088, 0.000086),
+    (0.5, 5.0, 1 / 12): (-0.002738, 0.000029, -0.001261, 0.000031),
+}
+
+
+@pytest.mark.parametrize("key", sorted(MEASURED_DEVIATION))
+def test_deviation_from_theory_is_the_documented_one(key):
+    alpha, m, inertia = key
+    scene = Scene(alpha, mass_ratio=m, inertia=inertia)
+    th = theory.solve(scene)
+    r = dsmc.run(scene, 8_000_000, replicas=8, seed=12, workers=2)
+    dev_t, err_t, dev_r, err_r = MEASURED_DEVIATION[key]
+    assert abs((r.gamma_T.value - th.gamma_T) - dev_t) <= 4 * math.hypot(r.gamma_T.error, err_t)  # k = 4
+    assert abs((r.gamma_R.value - th.gamma_R) - dev_r) <= 4 * math.hypot(r.gamma_R.error, err_r)  # k = 4
+    # the paper's claim: within 1 % of the theory at M = m; about 1 % for light needles
+    assert abs(r.gamma_T.value / th.gamma_T - 1) < 0.015
+
+
+def test_collision_frequency_matches_the_gaussian_formula():
+    # nu = n L sqrt(2/pi) s0 J1 at the measured gammas; the Gaussian ansatz is off by a
+    # few 0.1 % at most here (measured: +0.04 % at M = m, -0.1 % at m/M = 5)
+    for scene, seed in ((Scene(0.5, density=2.0), 13), (Scene(0.5, mass_ratio=5.0), 14)):
+        r = dsmc.run(scene, 2_000_000, replicas=8, seed=seed, workers=2)
+        nu = theory.collision_frequency(scene, r.gamma_T.value, r.gamma_R.value)
+        assert abs(r.collision_frequency.value - nu) <= 4 * r.collision_frequency.error + 0.003 * nu  # k = 4
+
+
+@pytest.mark.slow
+def test_density_dependence_of_the_exact_method_long():
+    # 1e8 collisions per density; documents whatever residual n dependence there is
+    out = {}
+    for n, seed in ((0.01, 21), (1.0, 22), (100.0, 23)):
+        out[n] = dsmc.run(Scene(0.5, density=n), 100_000_000, replicas=16, seed=seed, workers=None)
+    for q in ("gamma_T", "gamma_R"):
+        assert abs(getattr(out[0.01], q).deviation(getattr(out[1.0], q))) <= 4  # k = 4
+        assert abs(getattr(out[100.0], q).deviation(getattr(out[1.0], q))) <= 4  # k = 4
+
+
+@pytest.mark.slow
+def test_gamma_T_of_slowly_turning_needle_is_the_disk_value_long():
+    # I = 1e3: k = 1.25e-4, the theory is the disk value to 1e-4; the axial velocity relaxes
+    # only through rotation (correlation time ~ 1e3 collisions), so this needs a long run
+    alpha, m = 0.5, 1.0
+    expect = (1 + alpha) / (2 + (1 - alpha) * m)
+    r = dsmc.run(Scene(alpha, mass_ratio=m, inertia=1e3), 100_000_000, replicas=16, seed=24, workers=None)
+    assert _close(r.gamma_T, expect, 4, ref_err=1e-4)  # k = 4
+
+
+@pytest.mark.slow
+def test_paper_scenes_within_one_percent_of_theory_long():
+    # the paper: "the discrepancy between simulation and theory is never greater than 1 %"
+    # (Figs 2-3, M = m); measured by benchmarks/dsmc_vs_theory.py (2e7 x 8, seed 1): at most
+    # 0.35 % at M = m, 0.75 % at m/M = 100 (alpha = 0.9)
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from dsmc_vs_theory import paper_scenes
+
+    for _, scene in paper_scenes():
+        r = dsmc.run(scene, 20_000_000, replicas=8, seed=1, workers=None)
+        th = theory.solve(scene)
+        assert abs(r.gamma_T.value / th.gamma_T - 1) < 0.01
+        assert abs(r.gamma_R.value / th.gamma_R - 1) < 0.01
