@@ -51,7 +51,10 @@ class Histogram(NamedTuple):
     """A normalised, time-weighted distribution of one needle velocity component."""
 
     edges: np.ndarray
-    """Bin edges, shape (nbins + 1,), in reduced units (velocity sqrt(T/M), omega sqrt(T/I))."""
+    """Bin edges, shape (nbins + 1,), of the variable itself in reduced units M = L = 1:
+    velocities in L per time unit, omega in radians per time unit (time unit L sqrt(M/T)).
+    The variance of omega is therefore gamma_R T / I, that of a velocity component
+    gamma T / M."""
     density: np.ndarray
     """Probability density per bin, shape (nbins,), integrating to 1 over the edges' range."""
     error: np.ndarray

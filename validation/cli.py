@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import sys
 
 from theory.scene import InputError
@@ -35,9 +34,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"needlebath {VERSION}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     for name in SUBCOMMANDS:
-        # DEVELOPMENT: skip subcommands not written yet (made strict before release)
-        if importlib.util.find_spec(f"validation.cli_{name}") is None:
-            continue
         module = importlib.import_module(f"validation.cli_{name}")
         module.add_parser(sub)
     return parser

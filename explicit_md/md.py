@@ -1,0 +1,642 @@
+"""Event-driven MD of one hard needle among non-interacting bath points (public API).
+
+The needle (mass M = 1, length L = 1, inertia I) moves among point particles of mass m
+at density n inside a square window of side ``box`` (units of L) whose walls are
+thermal (flux-weighted re-emission at the bath temperature T, PHYSICS.md) or specular
+(for conservation tests). Points do not interact with each other; needle-point
+collisions follow the rule of PHYSICS.md with restitution alpha. The window is
+re-centred on the needle whenever the needle centre has moved a quarter of a box
+side from the window's centre, so the needle never comes near a wall however far it
+drifts.
+
+gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
+free flights (PHYSICS.md: averages at collisions are biased); error bars are the
+standard error over independent replicas.
+
+Inelastic collapse (PHYSICS.md) is regularised with a named parameter
+``collapse_speed`` v_c (for alpha < 1): a collision leaves the pair separating with
+normal speed max(alpha |g|, v_c) instead of alpha |g|. The geometric bouncing sequence
+on the leading face of a turning needle then ends, after ~log(v_c/|g|)/log(alpha)
+bounces, in elastic *hops* of normal speed v_c, whose trajectory converges to
+frictionless sliding contact (a bead on a rotating rod, energy and angular momentum
+conserved) as v_c -> 0; a hop lasts at least ~2 v_c/D2, so no run can stall. Hops are
+counted apart from collisions (``hops_per_collision``). Another point hitting the
+needle during a sustained contact is an ordinary collision of the needle alone; the
+sliding point is then met again at once by the needle's new motion (a hop), which
+is the hard-body limit of a simultaneous contact. The bias of the regularisation
+(energy given to contacts slower than v_c, and the hop approximation of sliding)
+vanishes as v_c -> 0; it is measured in ``tests/test_md_slow.py`` (no effect within
+0.3 % for v_c from 0.04 to 0.0025 at alpha = 0.5, M = m, n L^2 = 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
+from theory.scene import InputError, Scene, check_number
+
+from . import _kernel as K
+
+__all__ = ["MDResult", "BathProfile", "run", "relax", "Replica", "DEFAULT_BOX", "DEFAULT_COLLAPSE_SPEED",
+           "MIN_BOX"]
+
+#: Default side of the bath window in units of L (tests show gammas unchanged at 2x).
+DEFAULT_BOX = 10.0
+#: Smallest window side accepted (the needle must stay B/4 - L/2 >= 0.75 L from the walls).
+MIN_BOX = 5.0
+#: Default regularisation speed v_c of inelastic collapse (units of sqrt(T/M)).
+DEFAULT_COLLAPSE_SPEED = 1e-2
+#: Largest number of bath points per replica.
+MAX_POINTS = 5_000_000
+#: Radius of the active zone around the needle centre, and the wake-up radius (units of L).
+R_ACTIVE = 2.0
+R_WAKE = 1.25
+#: Needle speed cap assumed by the wake-up times, in units of the needle's measured
+#: rms speed per component. The needle may exceed it: its excess displacement is
+#: integrated exactly and all points are re-planned before it uses up the slack
+#: R_WAKE - L/2 - 0.05 (so no point is ever inside the needle's disk unexamined).
+#: A low cap means few wake-ups but frequent O(N) re-plans: low for small windows.
+NEEDLE_SPEED_CAP = 1.5
+NEEDLE_SPEED_CAP_LARGE = 2.5  # windows with more than 1000 points
+#: Histogram ranges (in sqrt(T/M) for velocities, sqrt(T/I) for omega) and bins.
+HIST_RANGE = 6.0
+HIST_BINS = 60
+#: Radial bins of the bath profile, out to B/4 (annuli entirely inside the window).
+BATH_BINS = 20
+BOX_BINS = 20
+#: Re-emitted velocities kept per replica for the statistical test of the walls.
+REEMIT_KEEP = 4000
+
+
+@dataclasses.dataclass(frozen=True)
+class BathProfile:
+    """Bath density and temperature against distance from the needle centre (time averages)."""
+
+    radii: np.ndarray
+    """Bin centres, shape (nbins,), units of L."""
+    density: np.ndarray
+    """Number density n(r) / n (1 far from the needle), shape (nbins,)."""
+    density_err: np.ndarray
+    """Standard error over replicas, shape (nbins,)."""
+    temperature: np.ndarray
+    """Kinetic temperature m <v^2>/2 of the points in each bin over T, shape (nbins,)."""
+    temperature_err: np.ndarray
+    """Standard error over replicas, shape (nbins,)."""
+    box_x: np.ndarray
+    """Centres of slabs across the window (x in units of L), shape (nslabs,)."""
+    box_density: np.ndarray
+    """Density of each slab over n (uniform: 1), shape (nslabs,)."""
+    box_density_err: np.ndarray
+    """Standard error over replicas."""
+    box_temperature: np.ndarray
+    """Kinetic temperature of each slab over T."""
+    box_temperature_err: np.ndarray
+    """Standard error over replicas."""
+
+
+@dataclasses.dataclass(frozen=True)
+class MDResult:
+    """Result of :func:`run` (time averages over all replicas after burn-in)."""
+
+    scene: Scene
+    gamma_T: Estimate
+    """Translational temperature ratio M <v^2>/(2T) (2 degrees of freedom)."""
+    gamma_R: Estimate
+    """Rotational temperature ratio I <omega^2>/T."""
+    cost: Cost
+    provenance: Provenance
+    box: float
+    """Window side in units of L."""
+    walls: str
+    """``thermal`` or ``specular``."""
+    collapse_speed: float
+    """Regularisation speed v_c of inelastic collapse (units of sqrt(T/M))."""
+    burn_in: int
+    """Needle collisions discarded per replica before averaging."""
+    recollision_fraction: Estimate
+    """Fraction of collisions (hops excluded) with points that already hit the needle since
+    their last wall contact: the bounces of a collapse sequence and two-body recollisions."""
+    contact_time_fraction: Estimate
+    """Fraction of time in sustained contact (a point hopping with normal speed <= v_c)."""
+    hops_per_collision: Estimate
+    """Regularised contacts (outgoing normal speed raised to v_c) per collision."""
+    gamma_normal: Estimate
+    """M <v_n^2>_t / T for the velocity component normal to the needle."""
+    gamma_axial: Estimate
+    """M <v_a^2>_t / T for the component along the needle."""
+    bath: BathProfile | None
+    histograms: dict | None
+    """``v_normal``, ``v_axial``, ``omega`` -> :class:`theory.result.Histogram`, or None."""
+    reemitted: np.ndarray | None
+    """Re-emitted (normal, tangential) velocities from the thermal walls, shape (k, 2)."""
+    diagnostics: dict
+    """Event counts per collision, re-plans, re-centrings, anomalies (all should be 0)."""
+    replica_gamma_T: np.ndarray
+    replica_gamma_R: np.ndarray
+
+    def to_dict(self) -> dict:
+        bath = None
+        if self.bath is not None:
+            bath = {"radii": self.bath.radii, "density": self.bath.density,
+                    "density_err": self.bath.density_err, "temperature": self.bath.temperature,
+                    "temperature_err": self.bath.temperature_err}
+        return record(
+            self.scene, self.provenance, self.gamma_T, self.gamma_R, self.cost,
+            box=self.box, walls=self.walls, burn_in=self.burn_in,
+            collapse_speed=self.collapse_speed,
+            recollision_fraction=self.recollision_fraction.value,
+            recollision_fraction_err=self.recollision_fraction.error,
+            contact_time_fraction=self.contact_time_fraction.value,
+            contact_time_fraction_err=self.contact_time_fraction.error,
+            hops_per_collision=self.hops_per_collision.value,
+            gamma_normal=self.gamma_normal.value, gamma_normal_err=self.gamma_normal.error,
+            gamma_axial=self.gamma_axial.value, gamma_axial_err=self.gamma_axial.error,
+            bath=bath, diagnostics=self.diagnostics,
+            histograms=self.histograms,
+        )
+
+
+class Replica:
+    """The state of one MD replica (arrays shared with the numba kernel).
+
+    Parameters
+    ----------
+    scene : Scene
+    box : float
+        Window side in units of L.
+    walls : {"thermal", "specular"}
+    seed : numpy.random.SeedSequence
+        The replica's own stream.
+    collapse_speed : float
+        Regularisation speed v_c (units of sqrt(T/M)).
+    histograms, bath : bool
+        Whether to sample the needle velocity histograms / the bath profiles.
+    """
+
+    def __init__(self, scene: Scene, box: float, walls: str, seed, collapse_speed: float,
+                 histograms: bool = False, bath: bool = True, sample_dt: float = 0.05,
+                 bath_dt: float | None = None, n_points: int | None = None,
+                 r_active: float = None, r_wake: float = None, cap: float = None):
+        r_active = R_ACTIVE if r_active is None else r_active
+        r_wake = R_WAKE if r_wake is None else r_wake
+        if cap is None:
+            npts0 = n_points if n_points is not None else scene.density * box * box
+            cap = NEEDLE_SPEED_CAP if npts0 <= 1000 else NEEDLE_SPEED_CAP_LARGE
+        T = scene.temperature
+        n = scene.density
+        self.scene = scene
+        self.box = box
+        npts = n_points if n_points is not None else max(1, int(round(n * box * box)))
+        self.n_points = npts
+        fp = np.zeros(K.NFP)
+        fp[K.P_HALFBOX] = 0.5 * box
+        fp[K.P_HALF] = 0.5
+        fp[K.P_M] = scene.mass_ratio
+        fp[K.P_I] = scene.inertia
+        fp[K.P_ALPHA] = scene.restitution
+        fp[K.P_VC] = collapse_speed * math.sqrt(T)
+        fp[K.P_T] = T
+        fp[K.P_RACT] = r_active
+        fp[K.P_RWAKE] = r_wake
+        fp[K.P_WCONF] = 0.25 * box
+        fp[K.P_DTS] = sample_dt * math.sqrt(1.0 / T)
+        # a bath-profile sample costs O(N): one every N/20 time units costs ~ 20 point
+        # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N
+        if bath_dt is None:
+            bath_dt = max(0.5, npts / 20.0) / math.sqrt(T)
+        fp[K.P_DTB] = bath_dt
+        fp[K.P_EPS] = 1e-12
+        fp[K.P_HVMAX] = HIST_RANGE * math.sqrt(T)
+        fp[K.P_HWMAX] = HIST_RANGE * math.sqrt(T / scene.inertia)
+        fp[K.P_RMAX] = 0.25 * box
+        fp[K.P_REBASE] = 256.0
+        fp[K.P_CAP0] = cap
+        fp[K.P_SLACK] = r_wake - 0.5 - 0.05
+        ip = np.zeros(K.NIP, dtype=np.int64)
+        ip[K.I_WALLS] = 0 if walls == "thermal" else 1
+        ip[K.I_HIST] = 1 if histograms else 0
+        ip[K.I_NBIN] = HIST_BINS
+        ip[K.I_NRB] = BATH_BINS
+        ip[K.I_REEMK] = REEMIT_KEEP
+        ip[K.I_BATH] = 1 if bath else 0
+        ip[K.I_NX] = BOX_BINS
+        self.fp, self.ip = fp, ip
+        self.fs = np.zeros(K.NFS)
+        self.acc = np.zeros(K.NACC)
+        self.fpt = np.zeros((npts, K.NPF))
+        self.ipt = np.zeros((npts, K.NPI), dtype=np.int64)
+        self.hkey = np.full(npts, np.inf)
+        self.hid = np.arange(npts, dtype=np.int64)
+        self.hpos = np.arange(npts, dtype=np.int64)
+        self.alist = np.zeros(npts, dtype=np.int64)
+        self.apos = np.full(npts, -1, dtype=np.int64)
+        self.nact = np.zeros(1, dtype=np.int64)
+        self.rng = seed.generate_state(4, dtype=np.uint64)
+        if not self.rng.any():  # xoshiro's one forbidden state
+            self.rng[0] = 1
+        self.hist = np.zeros((3, HIST_BINS))
+        self.hmom = np.zeros((3, 2))
+        self.bathr = np.zeros((BATH_BINS, 2))
+        self.bathx = np.zeros((BOX_BINS, 2))
+        self.reem = np.zeros((REEMIT_KEEP, 2))
+        K.init_state(self.fs, fp, ip, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
+                     self.alist, self.apos, self.nact, self.rng)
+
+    @property
+    def time(self) -> float:
+        """Absolute time of the run (units of L sqrt(M/T))."""
+        return self.fs[K.S_T] + self.fs[K.S_ORIGIN]
+
+    def advance(self, collisions: int, *, t_stop: float = np.inf, max_events: int | None = None) -> int:
+        """Run until ``collisions`` more needle collisions (or absolute time ``t_stop``).
+
+        Raises RuntimeError if the event budget (default 10^4 events per collision plus
+        10^7) is exhausted: a stalled run is an error, never an endless loop.
+        """
+        if max_events is None:
+            max_events = int(min(10_000 * collisions + 10_000_000 + 1000 * self.n_points, 2**62))
+        status = K.run_events(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt, self.hkey,
+                              self.hid, self.hpos, self.alist, self.apos, self.nact, self.rng,
+                              self.hist, self.hmom, self.bathr, self.bathx, self.reem,
+                              float(collisions), float(t_stop), int(max_events))
+        if status < 0:
+            raise RuntimeError(
+                f"MD event budget exceeded: {max_events} events without reaching {collisions} "
+                f"needle collisions (a stall, e.g. an unresolved inelastic collapse; "
+                f"try a larger collapse_speed)")
+        return status
+
+    def set_needle(self, vx: float, vy: float, omega: float) -> None:
+        """Give the needle a new velocity and angular velocity now (re-plans every point)."""
+        fs = self.fs
+        t = fs[K.S_T]
+        K._advance_needle(t, fs, self.acc)
+        fs[K.S_VX], fs[K.S_VY], fs[K.S_OM] = vx, vy, omega
+        K._conf_time(t, fs, self.fp)
+        fs[K.S_EXC] = 0.0
+        K.replan_all(t, fs, self.fp, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
+        K._exc_time(fs, self.fp)
+
+    def reset_statistics(self) -> None:
+        """Forget all averages (end of burn-in); the dynamical state is kept."""
+        self.acc[:] = 0.0
+        self.hist[:] = 0.0
+        self.hmom[:] = 0.0
+        self.bathr[:] = 0.0
+        self.bathx[:] = 0.0
+
+    # --- snapshots (tests) ---------------------------------------------------------------
+    def needle_state(self, t: float | None = None) -> dict:
+        """Needle centre, velocity, angle and angular velocity at absolute time t (default now)."""
+        fs = self.fs
+        tr = (self.time if t is None else t) - fs[K.S_ORIGIN]
+        dt = tr - fs[K.S_TN]
+        return {"x": fs[K.S_X] + fs[K.S_VX] * dt, "y": fs[K.S_Y] + fs[K.S_VY] * dt,
+                "vx": fs[K.S_VX], "vy": fs[K.S_VY], "theta": fs[K.S_TH] + fs[K.S_OM] * dt,
+                "omega": fs[K.S_OM]}
+
+    def points(self, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (N, 2) and velocities (N, 2) of the points at absolute time t (default now)."""
+        tr = (self.time if t is None else t) - self.fs[K.S_ORIGIN]
+        dt = tr - self.fpt[:, K.PT]
+        pos = self.fpt[:, [K.PX, K.PY]] + self.fpt[:, [K.PVX, K.PVY]] * dt[:, None]
+        return pos, self.fpt[:, [K.PVX, K.PVY]].copy()
+
+    def total_energy(self) -> float:
+        fs = self.fs
+        m = self.scene.mass_ratio
+        return (0.5 * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) + 0.5 * self.scene.inertia * fs[K.S_OM] ** 2
+                + 0.5 * m * float(np.sum(self.fpt[:, K.PVX] ** 2 + self.fpt[:, K.PVY] ** 2)))
+
+    def total_momentum(self) -> np.ndarray:
+        fs = self.fs
+        m = self.scene.mass_ratio
+        return np.array([fs[K.S_VX] + m * self.fpt[:, K.PVX].sum(), fs[K.S_VY] + m * self.fpt[:, K.PVY].sum()])
+
+
+# ------------------------------------------------------------------------------------------
+def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_speed):
+    if not isinstance(scene, Scene):
+        raise InputError(f"scene must be a theory.scene.Scene, got {type(scene).__name__}")
+    for name, value, low, high in (("collisions", collisions, 1, 10**12),
+                                   ("replicas", replicas, 2, 100_000),
+                                   ("workers", workers, 1, 1024)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            if isinstance(value, float) and math.isfinite(value) and value == int(value):
+                value = int(value)
+            else:
+                raise InputError(f"{name} must be a whole number, got {value!r}")
+        if not low <= value <= high:
+            raise InputError(f"{name} must be in [{low}, {high:g}], got {value}")
+    if walls not in ("thermal", "specular"):
+        raise InputError(f"walls must be 'thermal' or 'specular', got {walls!r}")
+    box = DEFAULT_BOX if box is None else check_number("box (units of L)", box, low=MIN_BOX,
+                                                        low_open=False, high=1e4)
+    npts = scene.density * box * box
+    if npts > MAX_POINTS:
+        raise InputError(f"density x box^2 = {npts:.3g} bath points per replica is more than "
+                         f"{MAX_POINTS:g}; use a smaller box or density")
+    if npts < 0.5:
+        raise InputError(f"density x box^2 = {npts:.3g}: the window holds no bath point; "
+                         f"use a larger box or density")
+    vc = check_number("collapse_speed", collapse_speed, low=0.0, high=1.0, low_open=False)
+    if vc == 0.0 and scene.restitution < 1.0:
+        raise InputError("collapse_speed must be > 0 when restitution < 1: without it an "
+                         "inelastic collapse on the needle's leading face would stall the run")
+    return int(collisions), int(replicas), int(workers), box, vc
+
+
+def default_burn_in(scene: Scene, box: float) -> int:
+    """Needle collisions discarded per replica.
+
+    Long enough for (a) the needle's energy to relax, ~ (M+m)^2/(2 m M) collisions per
+    e-fold (ten e-folds), and (b) the bath in the window to be renewed by the walls
+    (three crossings of the box at the thermal speed, converted to collisions with the
+    Boltzmann rate n L sqrt(2T/pi) sqrt(1/m + 1/M)).
+    """
+    m = scene.mass_ratio
+    relax = 10.0 * (1.0 + m) ** 2 / (2.0 * m)
+    rate = scene.density * math.sqrt(2.0 * scene.temperature / math.pi) * math.sqrt(1.0 / m + 1.0)
+    crossing = 3.0 * box / math.sqrt(scene.temperature / m) * rate
+    return int(max(500.0, relax, crossing))
+
+
+def _stats(values: np.ndarray) -> Estimate:
+    v = np.asarray(values, dtype=float)
+    return Estimate(float(v.mean()), float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0)
+
+
+def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int = 1,
+        box: float | None = None, walls: str = "thermal", histograms: bool = False,
+        progress=None, collapse_speed: float = DEFAULT_COLLAPSE_SPEED, burn_in: int | None = None,
+        bath: bool = True) -> MDResult:
+    """Event-driven MD of the needle in an explicit bath; temperatures with error bars.
+
+    Parameters
+    ----------
+    scene : Scene
+        Restitution, mass ratio m/M, inertia I/(M L^2), density n L^2, temperature T.
+    collisions : int
+        Needle-point collisions to average over, total over replicas, after burn-in
+        (every collision counts, including the hops of a sustained contact).
+    replicas : int
+        Independent replicas (>= 2; the error bars are their standard error). Replica i
+        uses ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``.
+    seed : int
+        Root seed.
+    workers : int
+        Threads running replicas concurrently (the kernels release the GIL); the result
+        does not depend on it.
+    box : float, optional
+        Side of the square bath window in units of L (default :data:`DEFAULT_BOX`,
+        at least :data:`MIN_BOX`). The window follows the needle.
+    walls : {"thermal", "specular"}
+        Thermal walls re-emit points with the flux-weighted Maxwellian at T; specular
+        walls reflect them (for conservation tests; the bath then keeps its initial
+        temperature only on average).
+    histograms : bool
+        Sample the needle's normal/axial velocity and omega on a uniform time grid.
+    progress : callable, optional
+        Called with the fraction done (0..1).
+    collapse_speed : float
+        Regularisation speed v_c of inelastic collapse, units of sqrt(T/M) (module doc).
+    burn_in : int, optional
+        Collisions discarded per replica (default :func:`default_burn_in`).
+    bath : bool
+        Sample the bath density/temperature profiles (O(N) per sample, spaced in time).
+
+    Returns
+    -------
+    MDResult
+    """
+    collisions, replicas, workers, box, vc = _check_inputs(scene, collisions, replicas, workers,
+                                                           box, walls, collapse_speed)
+    if collisions < replicas:
+        raise InputError(f"collisions ({collisions}) must be at least the number of replicas ({replicas})")
+    if burn_in is None:
+        burn_in = default_burn_in(scene, box)
+    elif isinstance(burn_in, bool) or not isinstance(burn_in, (int, np.integer)) or burn_in < 0:
+        raise InputError(f"burn_in must be a non-negative whole number, got {burn_in!r}")
+    per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
+    seeds = np.random.SeedSequence(seed).spawn(replicas)
+
+    t_compile = time.perf_counter()
+    _warm_up()
+    compile_seconds = time.perf_counter() - t_compile
+
+    lock = threading.Lock()
+    done = [0] * replicas
+    total = sum(per) + burn_in * replicas
+
+    def report(i, k):
+        if progress is None:
+            return
+        with lock:
+            done[i] = k
+            progress(sum(done) / total)
+
+    def one(i):
+        t0 = time.perf_counter()
+        c0 = time.thread_time()
+        rep = Replica(scene, box, walls, seeds[i], vc, histograms=histograms, bath=bath)
+        chunk = max(1000, min(200_000, (per[i] + burn_in) // 50 + 1))
+        k = 0
+        left = burn_in
+        while left > 0:
+            step = min(chunk, left)
+            rep.advance(step)
+            left -= step
+            k += step
+            report(i, k)
+        rep.reset_statistics()
+        left = per[i]
+        while left > 0:
+            step = min(chunk, left)
+            rep.advance(step)
+            left -= step
+            k += step
+            report(i, k)
+        return rep, time.perf_counter() - t0, time.thread_time() - c0
+
+    t0 = time.perf_counter()
+    if workers == 1 or replicas == 1:
+        outs = [one(i) for i in range(replicas)]
+    else:
+        with ThreadPoolExecutor(max_workers=min(workers, replicas)) as pool:
+            outs = list(pool.map(one, range(replicas)))
+    wall = time.perf_counter() - t0
+    reps = [o[0] for o in outs]
+    return _collect(scene, reps, seed=seed, box=box, walls=walls, vc=vc, burn_in=burn_in,
+                    histograms=histograms, bath=bath, replicas=replicas, collisions=collisions,
+                    cost_wall=wall, cost_cpu=sum(o[2] for o in outs), compile_seconds=compile_seconds)
+
+
+_WARM = False
+
+
+def _warm_up():
+    """Compile (or load from cache) the kernels once, on a tiny system, so that the cost
+    of compilation is reported apart from the simulation."""
+    global _WARM
+    if _WARM:
+        return
+    rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", np.random.SeedSequence(0), 0.01,
+                  histograms=True, bath=True)
+    rep.advance(5)
+    _WARM = True
+
+
+def _collect(scene, reps, *, seed, box, walls, vc, burn_in, histograms, bath, replicas, collisions,
+             cost_wall, cost_cpu, compile_seconds) -> MDResult:
+    T = scene.temperature
+    I = scene.inertia
+    A = np.array([r.acc for r in reps])
+    ttot = A[:, K.A_TIME]
+    gT = 0.5 * A[:, K.A_V2] / ttot / T
+    gR = I * A[:, K.A_W2] / ttot / T
+    gN = A[:, K.A_VN2] / ttot / T
+    gA = A[:, K.A_VA2] / ttot / T
+    coll = A[:, K.A_COLL]
+    recoll = A[:, K.A_RECOLL] / coll
+    contact = A[:, K.A_CONTACT] / ttot
+    reg = A[:, K.A_REG] / coll
+    ncoll = int(coll.sum())
+    events = float(A[:, K.A_EVENTS].sum())
+    diagnostics = {
+        "events_per_collision": events / max(ncoll, 1),
+        "wall_events_per_collision": float(A[:, K.A_WALLS].sum()) / max(ncoll, 1),
+        "wakeups_per_collision": float(A[:, K.A_WAKES].sum()) / max(ncoll, 1),
+        "disk_entries_per_collision": float(A[:, K.A_ENTER].sum()) / max(ncoll, 1),
+        "cap_replans": int(A[:, K.A_REPLAN].sum()),
+        "recentrings": int(A[:, K.A_RECENTRE].sum()),
+        "suspended_searches": int(A[:, K.A_RESCAN].sum()),
+        "not_approaching_contacts": int(A[:, K.A_NOTAPP].sum()),
+        "anomalies": int(A[:, K.A_ANOM].sum()),
+        "simulated_time": float(ttot.sum()),
+        "points_per_replica": reps[0].n_points,
+        "collisions_per_unit_time": float(coll.sum() / ttot.sum()),
+    }
+    hists = None
+    if histograms:
+        hists = {}
+        edges_v = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T)
+        edges_w = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T / I)
+        for k, name in enumerate(("v_normal", "v_axial", "omega")):
+            edges = edges_v if k < 2 else edges_w
+            width = np.diff(edges)
+            dens = np.array([r.hist[k] / max(r.acc[K.A_HISTN], 1) / width for r in reps])
+            m2 = np.array([r.hmom[k, 0] / max(r.acc[K.A_HISTN], 1) for r in reps])
+            m4 = np.array([r.hmom[k, 1] / max(r.acc[K.A_HISTN], 1) for r in reps])
+            kurt = m4 / m2 ** 2 - 3.0
+            hists[name] = Histogram(edges, dens.mean(axis=0),
+                                    dens.std(axis=0, ddof=1) / math.sqrt(len(reps)),
+                                    _stats(m2), _stats(kurt))
+    profile = None
+    if bath:
+        n = scene.density
+        rmax = 0.25 * box
+        redges = np.linspace(0, rmax, BATH_BINS + 1)
+        area = np.pi * np.diff(redges ** 2)
+        dens = np.array([r.bathr[:, 0] / max(r.acc[K.A_BATHN], 1) / area / n for r in reps])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            temp = np.array([r.bathr[:, 1] / r.bathr[:, 0] / T for r in reps])
+        xedges = np.linspace(-0.5 * box, 0.5 * box, BOX_BINS + 1)
+        sl = box * np.diff(xedges)
+        bd = np.array([r.bathx[:, 0] / max(r.acc[K.A_BATHN], 1) / sl / n for r in reps])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            bt = np.array([r.bathx[:, 1] / r.bathx[:, 0] / T for r in reps])
+        sq = math.sqrt(len(reps))
+        profile = BathProfile(0.5 * (redges[1:] + redges[:-1]), dens.mean(0), dens.std(0, ddof=1) / sq,
+                              np.nanmean(temp, 0), np.nanstd(temp, 0, ddof=1) / sq,
+                              0.5 * (xedges[1:] + xedges[:-1]), bd.mean(0), bd.std(0, ddof=1) / sq,
+                              np.nanmean(bt, 0), np.nanstd(bt, 0, ddof=1) / sq)
+    reem = None
+    if walls == "thermal":
+        reem = np.concatenate([r.reem[: int(r.acc[K.A_REEMN])] for r in reps])
+    cost = Cost(collisions=ncoll, candidates=int(events), wall_seconds=cost_wall,
+                compile_seconds=compile_seconds, cpu_seconds=cost_cpu)
+    prov = Provenance.of("md", seed, box=box, walls=walls, replicas=replicas, collisions=collisions,
+                         collapse_speed=vc, burn_in=burn_in)
+    return MDResult(scene=scene, gamma_T=_stats(gT), gamma_R=_stats(gR), cost=cost, provenance=prov,
+                    box=box, walls=walls, collapse_speed=vc, burn_in=burn_in,
+                    recollision_fraction=_stats(recoll), contact_time_fraction=_stats(contact),
+                    hops_per_collision=_stats(reg), gamma_normal=_stats(gN), gamma_axial=_stats(gA),
+                    bath=profile, histograms=hists, reemitted=reem, diagnostics=diagnostics,
+                    replica_gamma_T=gT, replica_gamma_R=gR)
+
+
+def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
+          workers: int = 1, box: float | None = None, walls: str = "thermal",
+          collapse_speed: float = DEFAULT_COLLAPSE_SPEED, progress=None) -> Relaxation:
+    """Ensemble relaxation gamma_T(t), gamma_R(t) of a needle started from Maxwellians at
+    (gamma_T0, gamma_R0) in an equilibrium bath (no burn-in).
+
+    Parameters
+    ----------
+    scene : Scene
+    gamma_T0, gamma_R0 : float
+        Initial temperature ratios of the needle (> 0).
+    times : array_like
+        Non-decreasing times >= 0, units of L sqrt(M/T).
+    replicas : int
+        Ensemble size (>= 2); replica i uses ``SeedSequence(seed).spawn(replicas)[i]``.
+    seed, workers, box, walls, collapse_speed, progress
+        As in :func:`run`.
+
+    Returns
+    -------
+    theory.result.Relaxation
+        Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors.
+    """
+    _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed)
+    g0 = [check_number(name, g, low=0.0, high=1e6) for name, g in (("gamma_T0", gamma_T0),
+                                                                   ("gamma_R0", gamma_R0))]
+    try:
+        t = np.asarray(times, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError("times must be an array of numbers") from None
+    if t.size == 0 or t.size > 1_000_000:
+        raise InputError(f"times must hold 1 to 1e6 values, got {t.size}")
+    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
+        raise InputError("times must be finite, >= 0 and non-decreasing")
+    _warm_up()
+    T = scene.temperature
+    tu = math.sqrt(1.0 / T)  # L sqrt(M/T)
+    seeds = np.random.SeedSequence(seed).spawn(replicas)
+    eT = np.zeros((replicas, t.size))
+    eR = np.zeros((replicas, t.size))
+    lock = threading.Lock()
+    done = [0]
+
+    def one(i):
+        bath_seed, needle_seed = seeds[i].spawn(2)
+        rep = Replica(scene, box, walls, bath_seed, vc, bath=False)
+        rng = np.random.default_rng(needle_seed)
+        vx, vy = rng.normal(0.0, math.sqrt(g0[0] * T), 2)
+        om = rng.normal(0.0, math.sqrt(g0[1] * T / scene.inertia))
+        rep.set_needle(vx, vy, om)
+        for k, tk in enumerate(t):
+            rep.advance(10**12, t_stop=tk * tu)
+            fs = rep.fs
+            eT[i, k] = 0.5 * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) / T
+            eR[i, k] = scene.inertia * fs[K.S_OM] ** 2 / T
+        if progress is not None:
+            with lock:
+                done[0] += 1
+                progress(done[0] / replicas)
+
+    if workers == 1:
+        for i in range(replicas):
+            one(i)
+    else:
+        with ThreadPoolExecutor(max_workers=min(workers, replicas)) as pool:
+            list(pool.map(one, range(replicas)))
+    sq = math.sqrt(replicas)
+    return Relaxation(t, eT.mean(0), eR.mean(0), eT.std(0, ddof=1) / sq, eR.std(0, ddof=1) / sq)

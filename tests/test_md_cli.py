@@ -1,0 +1,49 @@
+"""``needlebath md``: text and JSON output, bad input exits 2 with one line."""
+
+import json
+
+import pytest
+
+from validation.cli import main
+
+
+def test_md_json(capsys):
+    rc = main(["md", "--alpha", "0.8", "--density", "0.5", "--collisions", "3000", "--replicas", "2",
+               "--seed", "5", "--json"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
+                "collisions_per_second", "recollision_fraction", "contact_time_fraction", "bath",
+                "scene", "seed", "version", "box", "walls", "burn_in"):
+        assert key in d, key
+    assert d["seed"] == 5 and d["scene"]["restitution"] == 0.8 and d["scene"]["density"] == 0.5
+    assert d["walls"] == "thermal" and d["box"] == 10.0
+    assert 0.5 < d["gamma_T"] < 1.0
+
+
+def test_md_text(capsys):
+    rc = main(["md", "--alpha", "1", "--density", "0.5", "--collisions", "2000", "--replicas", "2",
+               "--walls", "specular", "--box", "6"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "gamma_T" in out and "gamma_R" in out and "walls=specular" in out and "box=6 L" in out
+
+
+@pytest.mark.parametrize("argv", [
+    ["md", "--density", "-1", "--collisions", "100"],
+    ["md", "--density", "0", "--collisions", "100"],
+    ["md", "--box", "2", "--collisions", "100"],
+    ["md", "--collisions", "-3"],
+    ["md", "--collisions", "100", "--replicas", "1"],
+    ["md", "--alpha", "nan", "--collisions", "100"],
+    ["md", "--alpha", "1.5", "--collisions", "100"],
+    ["md", "--walls", "sticky", "--collisions", "100"],
+    ["md", "--collapse-speed", "-1", "--collisions", "100"],
+])
+def test_md_bad_input(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        rc = main(argv)
+        raise SystemExit(rc)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "error" in err

@@ -1,0 +1,185 @@
+"""First-contact prediction of a point and a turning needle: numba kernel against a
+brute-force scan (plain numpy), and pymunk geometry at every predicted contact."""
+
+import math
+
+import numpy as np
+import pymunk
+import pytest
+
+from explicit_md import _kernel as K
+from explicit_md.reference import collide, disk_window, first_contact_scan, signed_distance
+
+HALF = 0.5
+EPS = 1e-12
+
+
+def kernel(p, dv, theta, omega, side, t0, t1):
+    return K.first_contact(p[0], p[1], dv[0], dv[1], theta, omega, float(side), t0, t1, HALF, EPS)
+
+
+def pymunk_distance(p, dv, theta, omega, t):
+    """Distance of the point to the needle segment at time t, by pymunk (geometry only)."""
+    body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    body.position = (0.0, 0.0)
+    body.angle = theta + omega * t
+    seg = pymunk.Segment(body, (-HALF, 0.0), (HALF, 0.0), 0.0)
+    seg.cache_bb()
+    x = p[0] + dv[0] * t
+    y = p[1] + dv[1] * t
+    return seg.point_query((x, y)).distance
+
+
+def side_at_entry(p, dv, theta, omega, t_in):
+    d, _ = signed_distance(p, dv, theta, omega, t_in)
+    return 1.0 if d > 0 else -1.0
+
+
+def check_case(p, dv, theta, omega, side, t0, t1, stats):
+    tk, status = kernel(p, dv, theta, omega, side, t0, t1)
+    assert status != 2, "search suspended: too many steps"
+    grid = 40_001 if t1 - t0 < 50 else 400_001
+    tr = first_contact_scan(p, dv, theta, omega, side, t0, t1, grid=grid)
+    if status == 1:
+        # a real contact: on the segment (pymunk) and no root before it (the scan)
+        assert pymunk_distance(p, dv, theta, omega, tk) < 1e-9
+        if tr is None:
+            # a dip shorter than the grid spacing: accept only a genuine root
+            d, lam = signed_distance(p, dv, theta, omega, tk)
+            assert abs(d) < 1e-10 and abs(lam) <= HALF + 1e-9
+            stats["kernel_only"] += 1
+        else:
+            assert tk <= tr + 1e-7, (tk, tr)
+            assert abs(tk - tr) < 1e-6, (tk, tr)
+            stats["agree"] += 1
+    else:
+        assert tr is None, f"kernel missed a contact at {tr} (window {t0}, {t1})"
+        stats["none"] += 1
+    return tk if status == 1 else None
+
+
+def random_case(rng, omega_scale):
+    r = rng.uniform(0.55, 2.0)
+    phi = rng.uniform(0, 2 * np.pi)
+    p = np.array([r * np.cos(phi), r * np.sin(phi)])
+    dv = rng.normal(size=2) * rng.choice([0.05, 1.0, 5.0])
+    theta = rng.uniform(0, 2 * np.pi)
+    omega = rng.normal() * omega_scale
+    return p, dv, theta, omega
+
+
+def test_random_cases_match_brute_force():
+    rng = np.random.default_rng(12345)
+    stats = {"agree": 0, "none": 0, "kernel_only": 0}
+    tested = 0
+    while tested < 2500:
+        p, dv, theta, omega = random_case(rng, rng.choice([0.0, 1.0, 4.0, 30.0]))
+        w = disk_window(p, dv, HALF)
+        if w is None or w[1] <= 0:
+            continue
+        t_in, t_out = max(w[0], 0.0), w[1]
+        side = side_at_entry(p, dv, theta, omega, t_in)
+        check_case(p, dv, theta, omega, side, t_in, t_out, stats)
+        tested += 1
+    assert stats["agree"] > 500 and stats["none"] > 200  # both outcomes well exercised
+    assert stats["kernel_only"] <= 0.01 * tested
+
+
+def constructed(rng, lam_star, g_scale, omega_scale):
+    """A point that reaches the axis at lam_star at time tau with approach speed ~ g_scale."""
+    tau = rng.uniform(0.05, 1.0)
+    theta_c = rng.uniform(0, 2 * np.pi)
+    omega = rng.normal() * omega_scale
+    u = np.array([np.cos(theta_c), np.sin(theta_c)])
+    n = np.array([-np.sin(theta_c), np.cos(theta_c)])
+    side = rng.choice([-1.0, 1.0])
+    # relative normal velocity at the contact: d' = dv.n - omega lam = -side * g
+    g = g_scale * rng.uniform(0.2, 1.0)
+    tangential = rng.normal() * 1.5
+    dv = (omega * lam_star - side * g) * n + tangential * u
+    p0 = lam_star * u - dv * tau
+    return p0, dv, theta_c - omega * tau, omega, side, tau
+
+
+@pytest.mark.parametrize("kind", ["tip", "grazing", "fast_spin"])
+def test_constructed_contacts(kind):
+    rng = np.random.default_rng({"tip": 1, "grazing": 2, "fast_spin": 3}[kind])
+    stats = {"agree": 0, "none": 0, "kernel_only": 0}
+    hits = 0
+    for _ in range(600):
+        if kind == "tip":
+            lam = rng.choice([-1, 1]) * HALF * (1 - 10 ** rng.uniform(-9, -3))
+            p, dv, theta, omega, side, tau = constructed(rng, lam, 1.0, 3.0)
+        elif kind == "grazing":
+            lam = rng.uniform(-0.45, 0.45)
+            p, dv, theta, omega, side, tau = constructed(rng, lam, 1e-2, 1.0)
+        else:
+            lam = rng.uniform(-HALF, HALF)
+            p, dv, theta, omega, side, tau = constructed(rng, lam, 1.0, 40.0)
+        w = disk_window(p, dv, HALF)
+        if w is None:
+            continue
+        t_in, t_out = max(w[0], 0.0), w[1]
+        s = side_at_entry(p, dv, theta, omega, t_in)
+        tk = check_case(p, dv, theta, omega, s, t_in, t_out, stats)
+        if tk is not None:
+            hits += 1
+            # the constructed contact is a contact: nothing is found after it
+            assert tk <= tau + 1e-7
+    assert hits > 300
+
+
+def test_point_at_rest_is_swept():
+    """A point at rest relative to the needle centre inside its disk is hit by the turning needle."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        r = rng.uniform(0.01, HALF)
+        phi = rng.uniform(0, 2 * np.pi)
+        p = np.array([r * np.cos(phi), r * np.sin(phi)])
+        theta = rng.uniform(0, 2 * np.pi)
+        omega = rng.choice([-1, 1]) * rng.uniform(0.1, 10)
+        d, _ = signed_distance(p, np.zeros(2), theta, omega, 0.0)
+        side = 1.0 if d > 0 else -1.0
+        tk, status = kernel(p, np.zeros(2), theta, omega, side, 0.0, 4 * np.pi / abs(omega))
+        assert status == 1
+        # the needle line reaches angle phi (mod pi) first: exact answer
+        target = (phi - theta) % np.pi if omega > 0 else (theta - phi) % np.pi
+        assert tk == pytest.approx(target / abs(omega), abs=1e-9)
+        assert pymunk_distance(p, np.zeros(2), theta, omega, tk) < 1e-9
+
+
+def test_contact_just_processed_is_skipped():
+    """Right after a collision (|d| ~ 1e-16, either sign) the search steps off that root and
+    finds the next real contact, as the brute-force scan started just after it does."""
+    rng = np.random.default_rng(11)
+    stats = {"agree": 0, "none": 0, "kernel_only": 0}
+    recollide = 0
+    for _ in range(600):
+        lam = rng.uniform(-0.49, 0.49)
+        p, dv, theta, omega, side, tau = constructed(rng, lam, 1.0, 3.0)
+        w = disk_window(p, dv, HALF)
+        t_in = max(w[0], 0.0)
+        s0 = side_at_entry(p, dv, theta, omega, t_in)
+        tk, status = kernel(p, dv, theta, omega, s0, t_in, w[1])
+        if status != 1:
+            continue
+        th = theta + omega * tk
+        x = p + dv * tk
+        u = np.array([np.cos(th), np.sin(th)])
+        lam_c = float(np.clip(x @ u, -HALF, HALF))
+        # needle at rest in the lab, point velocity -dv ... use the reference collision rule
+        alpha = rng.uniform(0.3, 1.0)
+        v1, om1, v2 = collide(np.zeros(2), omega, dv, th, lam_c, alpha, 1.0, 1.0, 1 / 12)
+        dv1 = v2 - v1
+        w1 = disk_window(x, dv1, HALF + 1e-12)
+        t1 = w1[1] if w1 is not None else 0.0
+        tk2, status2 = kernel(x, dv1, th, om1, s0, 0.0, t1)
+        assert not (status2 == 1 and tk2 < 1e-9), "the contact just processed was found again"
+        tr = first_contact_scan(x, dv1, th, om1, s0, 1e-9, t1, grid=40_001)
+        if status2 == 1:
+            recollide += 1
+            if tr is not None:
+                assert abs(tk2 - tr) < 1e-6
+        else:
+            assert tr is None
+    assert recollide > 10  # turning needles catch points again: the case is exercised

@@ -1,0 +1,249 @@
+"""Invariants of the event-driven MD: conservation, equipartition, walls, no crossing."""
+
+import math
+
+import numpy as np
+import pymunk
+import pytest
+from scipy import stats
+
+import explicit_md
+from explicit_md import _kernel as K
+from explicit_md.md import Replica
+from theory.scene import Scene
+
+
+def replica(alpha=1.0, density=1.0, box=8.0, walls="thermal", seed=0, vc=0.01, **kw):
+    return Replica(Scene(alpha, density=density), box, walls, np.random.SeedSequence(seed), vc, **kw)
+
+
+def test_specular_elastic_conserves_energy_and_momentum_balance():
+    """alpha = 1, specular walls: the total energy is conserved to roundoff; the total
+    momentum changes only by the impulses the walls give (each wall hit reverses one
+    component), so P(t) - P(0) - sum of wall impulses = 0 to roundoff."""
+    rep = replica(alpha=1.0, walls="specular", box=8.0, vc=0.0, bath=False)
+    e0 = rep.total_energy()
+    p0 = rep.total_momentum()
+    for _ in range(5):
+        rep.advance(10_000)
+    e1 = rep.total_energy()
+    p1 = rep.total_momentum()
+    impulse = np.array([rep.acc[K.A_PXW], rep.acc[K.A_PYW]])
+    assert rep.acc[K.A_COLL] >= 50_000
+    assert rep.acc[K.A_RECENTRE] > 10  # the window followed the needle, velocities kept
+    assert abs(e1 - e0) / e0 < 1e-12
+    scale = math.sqrt(2 * e0)  # momentum scale
+    assert np.all(np.abs(p1 - p0 - impulse) < 1e-11 * scale * math.sqrt(rep.acc[K.A_WALLS]))
+    assert rep.acc[K.A_ANOM] == 0
+
+
+def test_collision_rule_matches_reference_and_conserves():
+    """A single kernel collision against the plain reference rule (explicit_md.reference)."""
+    from explicit_md.reference import collide
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        alpha = rng.uniform(0.2, 1.0)
+        m = 10 ** rng.uniform(-2, 1)
+        inertia = rng.uniform(0.05, 0.2)
+        rep = Replica(Scene(alpha, mass_ratio=m, inertia=inertia, density=0.2), 5.0, "thermal",
+                      np.random.SeedSequence(int(rng.integers(1 << 30))), 1e-9, bath=False)
+        theta = rng.uniform(0, 2 * np.pi)
+        lam = rng.uniform(-0.5, 0.5)
+        v1 = rng.normal(size=2)
+        om = rng.normal() * 3
+        v2 = rng.normal(size=2) / math.sqrt(m)
+        n = np.array([-np.sin(theta), np.cos(theta)])
+        u = np.array([np.cos(theta), np.sin(theta)])
+        g = (v1 - v2) @ n + lam * om
+        side = 1 if g > 0 else -1  # approaching from that side
+        fs = rep.fs
+        fs[K.S_X:K.S_Y + 1] = 0.0
+        fs[K.S_VX], fs[K.S_VY], fs[K.S_TH], fs[K.S_OM], fs[K.S_TN] = v1[0], v1[1], theta, om, 0.0
+        rep.fpt[0, K.PX:K.PY + 1] = lam * u
+        rep.fpt[0, K.PVX:K.PVY + 1] = v2
+        rep.fpt[0, K.PT] = 0.0
+        rep.ipt[0, K.SIDE] = side
+        K._collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
+        r1, rom, r2 = collide(v1, om, v2, theta, lam, alpha, m, 1.0, inertia)
+        np.testing.assert_allclose([fs[K.S_VX], fs[K.S_VY], fs[K.S_OM]], [*r1, rom], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(rep.fpt[0, K.PVX:K.PVY + 1], r2, rtol=1e-12, atol=1e-12)
+
+
+def test_elastic_thermal_walls_equipartition():
+    """alpha = 1 with thermal walls: gamma_T = gamma_R = 1 (equilibrium)."""
+    r = explicit_md.run(Scene(1.0, density=1.0), 160_000, replicas=8, seed=3)
+    for est in (r.gamma_T, r.gamma_R, r.gamma_normal, r.gamma_axial):
+        assert abs(est.value - 1.0) <= 4 * est.error  # k = 4
+        assert est.error < 0.03
+    # the bath is in equilibrium everywhere, even next to the needle
+    b = r.bath
+    ok = np.isfinite(b.density_err) & (b.density_err > 0)
+    assert np.all(np.abs(b.density[ok] - 1.0) <= 5 * b.density_err[ok] + 0.01)  # k = 5 (+1 % bins)
+    assert np.all(np.abs(b.temperature[ok] - 1.0) <= 5 * b.temperature_err[ok] + 0.01)  # k = 5
+    assert r.diagnostics["anomalies"] == 0
+
+
+def test_reemitted_velocities_are_flux_weighted():
+    """Thermal walls: normal component Rayleigh (density ~ v exp(-m v^2 / 2T)), tangential
+    Gaussian N(0, T/m). KS tests at significance 1e-3 with a fixed seed; a plain
+    Maxwellian normal component (the classic mistake) is rejected."""
+    m = 2.0
+    r = explicit_md.run(Scene(0.7, mass_ratio=m, density=1.0, temperature=1.5), 6000, replicas=2,
+                        seed=8, bath=False)
+    v = r.reemitted
+    assert len(v) >= 5000
+    sig = math.sqrt(1.5 / m)
+    assert stats.kstest(v[:, 0] / sig, stats.rayleigh.cdf).pvalue > 1e-3
+    assert stats.kstest(v[:, 1] / sig, stats.norm.cdf).pvalue > 1e-3
+    assert stats.kstest(v[:, 0] / sig, stats.halfnorm.cdf).pvalue < 1e-6
+
+
+def test_bath_far_from_inelastic_needle_is_thermal_and_uniform():
+    """alpha = 0.5: the needle cools and compresses its neighbourhood, but far from it
+    (r > 2 L in a 16 L window) the bath is at T and n within 3 %, and its density across
+    the window is uniform outside the needle's region."""
+    r = explicit_md.run(Scene(0.5, density=1.0), 60_000, replicas=4, seed=4, box=16.0)
+    b = r.bath
+    far = b.radii > 2.0
+    assert np.all(np.abs(b.density[far] - 1.0) <= 4 * b.density_err[far] + 0.03)  # k = 4, 3 %
+    assert np.all(np.abs(b.temperature[far] - 1.0) <= 4 * b.temperature_err[far] + 0.03)  # k = 4
+    # the cooled, slow points gather near the needle (PHYSICS.md: depletion and cooling)
+    assert b.temperature[0] < 0.9
+    edge = np.abs(b.box_x) > 5.0
+    assert np.all(np.abs(b.box_density[edge] - 1.0) <= 4 * b.box_density_err[edge] + 0.03)  # k = 4
+
+
+def test_no_point_crosses_the_needle_pymunk():
+    """Along sampled trajectories no point crosses the segment: in the needle's frame
+    (pymunk Body.world_to_local) a point over the segment never changes side between two
+    samples dt = 2e-3 apart. Run at alpha = 0.3 so that sustained contacts occur."""
+    rep = replica(alpha=0.3, density=2.0, box=6.0, seed=9, vc=0.01, bath=False)
+    rep.advance(200)
+    body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    seg = pymunk.Segment(body, (-0.5, 0.0), (0.5, 0.0), 0.0)
+    t = rep.time
+    prev = None
+    checked = 0
+    on_segment = 0
+    c0 = rep.acc[K.A_COLL] + rep.acc[K.A_REG]
+    for _ in range(4000):
+        t += 2e-3
+        rep.advance(10**9, t_stop=t)
+        nd = rep.needle_state(t)
+        pos, _ = rep.points(t)
+        body.position = (nd["x"], nd["y"])
+        body.angle = nd["theta"]
+        seg.cache_bb()
+        near = np.nonzero(np.hypot(pos[:, 0] - nd["x"], pos[:, 1] - nd["y"]) < 0.6)[0]
+        local = {}
+        for i in near:
+            q = body.world_to_local(tuple(pos[i]))
+            if abs(q.x) < 0.45:
+                local[i] = q.y
+                if seg.point_query(tuple(pos[i])).distance < 1e-3:
+                    on_segment += 1
+        if prev is not None:
+            for i, y in local.items():
+                if i in prev and abs(y) > 1e-9 and abs(prev[i]) > 1e-9:
+                    checked += 1
+                    assert np.sign(y) == np.sign(prev[i]), f"point {i} crossed the needle at t={t}"
+        prev = local
+    assert rep.acc[K.A_COLL] + rep.acc[K.A_REG] - c0 > 50
+    assert checked > 1000 and on_segment > 0
+
+
+def test_same_result_whatever_the_workers():
+    s = Scene(0.8, density=0.5)
+    a = explicit_md.run(s, 6000, replicas=3, seed=21, workers=1)
+    b = explicit_md.run(s, 6000, replicas=3, seed=21, workers=2)
+    assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
+    np.testing.assert_array_equal(a.replica_gamma_T, b.replica_gamma_T)
+    c = explicit_md.run(s, 6000, replicas=3, seed=22, workers=1)
+    assert c.gamma_T != a.gamma_T
+
+
+def test_event_budget_raises_instead_of_stalling():
+    rep = replica(alpha=0.5)
+    with pytest.raises(RuntimeError, match="event budget"):
+        rep.advance(10_000, max_events=100)
+
+
+def test_needle_drifts_far_and_never_meets_a_wall():
+    """Dilute bath: the needle flies ~7 L between collisions; the window follows it."""
+    r = explicit_md.run(Scene(0.9, density=0.1), 4000, replicas=2, seed=5, box=6.0)
+    assert r.diagnostics["recentrings"] > 1000
+    assert r.diagnostics["anomalies"] == 0
+
+
+def test_result_record():
+    r = explicit_md.run(Scene(0.5, density=0.5), 3000, replicas=2, seed=1, histograms=True)
+    d = r.to_dict()
+    for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
+                "collisions_per_second", "recollision_fraction", "contact_time_fraction", "box",
+                "walls", "burn_in", "bath", "seed", "version", "scene"):
+        assert key in d
+    assert d["parameters"]["collapse_speed"] == 0.01 and d["method"] == "md"
+    assert d["collisions"] >= 3000
+    h = r.histograms["omega"]
+    assert abs(np.sum(h.density * np.diff(h.edges)) - 1.0) < 1e-3
+    # the histogram's variance (time-grid samples) is the time-averaged omega^2
+    assert abs(h.variance.value * Scene(0.5).inertia - r.gamma_R.value) < 0.05
+
+
+def test_heavy_needle_agrees_with_boltzmann():
+    """m/M = 0.01 in a dilute bath: recollisions are rare and the MD agrees with the
+    Boltzmann equation (DSMC if available, else the Gaussian theory, whose deviation
+    from the exact Boltzmann equation is < 1 % here)."""
+    s = Scene(0.5, mass_ratio=0.01, density=0.1)
+    r = explicit_md.run(s, 80_000, replicas=8, seed=2)
+    try:
+        import dsmc
+        ref = dsmc.run(s, 400_000, replicas=8, seed=2)
+        refT, refR = ref.gamma_T, ref.gamma_R
+    except ImportError:  # pragma: no cover - dsmc not installed
+        import theory
+        t = theory.solve(s)
+        refT, refR = explicit_md.md.Estimate(t.gamma_T, 0.0), explicit_md.md.Estimate(t.gamma_R, 0.0)
+    assert abs(r.gamma_T.deviation(refT)) <= 4  # k = 4
+    assert abs(r.gamma_R.deviation(refR)) <= 4  # k = 4
+    assert r.gamma_T.error < 0.03 and r.gamma_R.error < 0.04
+    assert r.recollision_fraction.value < 0.1
+    assert r.diagnostics["anomalies"] == 0
+
+
+def test_relaxation_from_a_hot_needle():
+    """alpha = 1: a needle started at gamma = 3 relaxes to 1; t = 0 holds the initial draws."""
+    times = [0.0, 30.0, 40.0]
+    r = explicit_md.relax(Scene(1.0, density=1.0), 3.0, 3.0, times, replicas=48, seed=6)
+    assert abs(r.gamma_T[0] - 3.0) <= 4 * r.gamma_T_err[0]  # k = 4
+    assert abs(r.gamma_R[0] - 3.0) <= 4 * r.gamma_R_err[0]  # k = 4
+    for k in (1, 2):
+        assert abs(r.gamma_T[k] - 1.0) <= 4 * r.gamma_T_err[k]  # k = 4
+        assert abs(r.gamma_R[k] - 1.0) <= 4 * r.gamma_R_err[k]  # k = 4
+    a = explicit_md.relax(Scene(0.7, density=0.5), 1.0, 1.0, [0.0, 2.0], replicas=4, seed=1, workers=1)
+    b = explicit_md.relax(Scene(0.7, density=0.5), 1.0, 1.0, [0.0, 2.0], replicas=4, seed=1, workers=2)
+    np.testing.assert_array_equal(a.gamma_T, b.gamma_T)
+    from theory.scene import InputError
+    with pytest.raises(InputError, match="times"):
+        explicit_md.relax(Scene(0.7), 1.0, 1.0, [1.0, 0.5])
+    with pytest.raises(InputError, match="gamma_T0"):
+        explicit_md.relax(Scene(0.7), -1.0, 1.0, [1.0])
+
+
+def test_progress_is_reported_up_to_one():
+    seen = []
+    explicit_md.run(Scene(0.9, density=0.5), 4000, replicas=2, seed=1, progress=seen.append)
+    assert seen and seen[-1] == pytest.approx(1.0)
+    assert all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+def test_temperature_only_sets_the_velocity_scale():
+    """gamma_T, gamma_R do not depend on the bath temperature (every MD length and speed
+    parameter, v_c included, scales with sqrt(T))."""
+    a = explicit_md.run(Scene(0.7, density=0.5, temperature=1.0), 60_000, replicas=6, seed=12)
+    b = explicit_md.run(Scene(0.7, density=0.5, temperature=4.0), 60_000, replicas=6, seed=13)
+    assert abs(a.gamma_T.deviation(b.gamma_T)) <= 4  # k = 4
+    assert abs(a.gamma_R.deviation(b.gamma_R)) <= 4  # k = 4
+    assert abs(a.diagnostics["collisions_per_unit_time"] * 2 - b.diagnostics["collisions_per_unit_time"]) \
+        < 0.05 * b.diagnostics["collisions_per_unit_time"]  # rate ~ sqrt(T): 5 %

@@ -1,0 +1,56 @@
+"""Bad input to explicit_md.run is an InputError with a clear one-line message."""
+
+import math
+
+import pytest
+
+import explicit_md
+from theory.scene import InputError, Scene
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"box": 3.0}, "box"),
+    ({"box": float("nan")}, "box"),
+    ({"box": -10}, "box"),
+    ({"walls": "sticky"}, "walls"),
+    ({"replicas": 1}, "replicas"),
+    ({"replicas": -4}, "replicas"),
+    ({"workers": 0}, "workers"),
+    ({"collapse_speed": -0.1}, "collapse_speed"),
+    ({"collapse_speed": float("nan")}, "collapse_speed"),
+    ({"collapse_speed": 0.0}, "collapse_speed"),
+    ({"burn_in": -1}, "burn_in"),
+    ({"box": 5000.0}, "bath points"),
+])
+def test_bad_keywords(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        explicit_md.run(Scene(0.5), 1000, **kwargs)
+
+
+@pytest.mark.parametrize("collisions", [0, -5, 1.5, float("nan"), "many", 10**13])
+def test_bad_collision_counts(collisions):
+    with pytest.raises(InputError, match="collisions"):
+        explicit_md.run(Scene(0.5), collisions)
+
+
+def test_bad_scene():
+    with pytest.raises(InputError, match="density"):
+        Scene(0.5, density=0.0)
+    with pytest.raises(InputError, match="density"):
+        Scene(0.5, density=math.nan)
+    with pytest.raises(InputError, match="scene"):
+        explicit_md.run({"restitution": 0.5}, 1000)
+    with pytest.raises(InputError, match="no bath point"):
+        explicit_md.run(Scene(0.5, density=1e-4), 1000)
+
+
+def test_messages_are_one_line():
+    try:
+        explicit_md.run(Scene(0.5), 1000, box=2)
+    except InputError as exc:
+        assert "\n" not in str(exc)
+
+
+def test_elastic_needle_accepts_no_regularisation():
+    r = explicit_md.run(Scene(1.0, density=0.5), 1000, replicas=2, collapse_speed=0.0, burn_in=0)
+    assert r.cost.collisions == 1000 and r.burn_in == 0

@@ -1,0 +1,154 @@
+"""Report writer smoke test: the whole validate pipeline on stand-in methods.
+
+The real methods are replaced (for this test only) by tiny closed-form stand-ins with
+replica noise, so the test checks the machinery - studies, verdicts, charts, the
+self-contained HTML, the Markdown twin, results.json - not the physics.
+"""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
+from validation import runner, scenes
+from validation.suite import K_AGREE, run_validation, verdict
+
+
+def _gauss(scene):
+    g = (1 + scene.restitution) / 2
+    return g, g * (1 - 0.02 * (1 - scene.restitution))
+
+
+def fake_theory(scene, seed, **_):
+    gT, gR = _gauss(scene)
+    return record(scene, Provenance.of("theory"), Estimate(gT), Estimate(gR), Cost(wall_seconds=1e-4, cpu_seconds=1e-4))
+
+
+def _noisy(scene, seed, collisions, replicas, bias=0.0):
+    gT, gR = _gauss(scene)
+    rng = np.random.default_rng(seed)
+    err = 0.5 / math.sqrt(collisions)
+    return Estimate(gT + bias + err * rng.normal(), err), Estimate(gR + err * rng.normal(), err)
+
+
+def fake_dsmc(scene, seed, collisions=1000, replicas=4, rate="exact", histograms=False, **_):
+    T, R = _noisy(scene, seed, collisions, replicas, bias=0.0 if rate == "exact" else 0.01 / scene.density ** 0.5)
+    extra = {}
+    if histograms:
+        edges = np.linspace(-4, 4, 41)
+        c = 0.5 * (edges[1:] + edges[:-1])
+        h = lambda v: Histogram(edges, np.exp(-c ** 2 / (2 * v)) / math.sqrt(2 * math.pi * v), np.full(40, 1e-3),
+                                Estimate(v, 1e-3), Estimate(0.0, 1e-2))
+        extra["histograms"] = {"v_normal": h(T.value), "omega": h(R.value), "v_axial": h(T.value)}
+    return record(scene, Provenance.of("dsmc", seed, rate=rate), T, R,
+                  Cost(collisions=collisions, wall_seconds=collisions * 3e-7, cpu_seconds=collisions * 3e-7), **extra)
+
+
+def fake_md(scene, seed, collisions=1000, replicas=4, **_):
+    if scene.restitution == 0.0:
+        raise RuntimeError("stall: 10^6 events without advancing time")
+    T, R = _noisy(scene, seed, collisions, replicas, bias=0.02 * scene.density)
+    return record(scene, Provenance.of("md", seed), T, R,
+                  Cost(collisions=collisions, wall_seconds=collisions * 2e-5, cpu_seconds=collisions * 2e-5),
+                  recollision_fraction=0.01 * (1 + scene.density), contact_time_fraction=0.001 * scene.density)
+
+
+def _relax(scene, gT0, gR0, times, err):
+    gT, gR = _gauss(scene)
+    t = np.asarray(times)
+    return Relaxation(t, gT + (gT0 - gT) * np.exp(-t), gR + (gR0 - gR) * np.exp(-t),
+                      None if err is None else np.full_like(t, err), None if err is None else np.full_like(t, err))
+
+
+def fake_theory_relax(scene, seed, gamma_T0, gamma_R0, times, **_):
+    return runner._relaxation_record("theory", scene, None, _relax(scene, gamma_T0, gamma_R0, times, None), 0.0, 0.0)
+
+
+def fake_dsmc_relax(scene, seed, gamma_T0, gamma_R0, times, replicas=10, **_):
+    return runner._relaxation_record("dsmc", scene, seed, _relax(scene, gamma_T0, gamma_R0, times, 0.01), 0.1, 0.1)
+
+
+TINY = dataclasses.replace(
+    scenes.QUICK, name="tiny", alphas=(0.5, 0.9, 1.0), mass_ratios=(0.1, 1.0, 10.0), densities=(0.1, 1.0),
+    dsmc_collisions=10_000, md_collisions=1000, relax_times=5, relax_replicas=10,
+    wp_dsmc=(1000, 10_000), wp_md=(1000,), wp_reference=100_000, map_alphas=(0.0, 0.9),
+    map_mass_ratios=(0.1, 1.0), map_densities=(0.1, 1.0))
+
+
+@pytest.fixture
+def fakes():
+    saved, saved_reg = dict(runner._ADAPTERS), set(runner._REGISTERED)
+    for name, fn, task in (("theory", fake_theory, "steady"), ("dsmc", fake_dsmc, "steady"), ("md", fake_md, "steady"),
+                           ("theory", fake_theory_relax, "relax"), ("dsmc", fake_dsmc_relax, "relax")):
+        runner.register_method(name, fn, task)
+    yield
+    runner._ADAPTERS.clear()
+    runner._ADAPTERS.update(saved)
+    runner._REGISTERED.clear()
+    runner._REGISTERED.update(saved_reg)
+
+
+def test_verdict_states_k_and_the_difference():
+    t = {"gamma_T": 0.75, "gamma_T_err": 0.0, "gamma_R": 0.70, "gamma_R_err": 0.0, "status": "ok"}
+    d = {"gamma_T": 0.751, "gamma_T_err": 0.001, "gamma_R": 0.70, "gamma_R_err": 0.001, "status": "ok"}
+    text, worst = verdict({"theory": t, "dsmc": d})
+    assert text.startswith(f"agree (k={K_AGREE:g}") and worst == pytest.approx(1.0)
+    d2 = dict(d, gamma_R=0.71)                      # 10 error bars off
+    text, worst = verdict({"theory": t, "dsmc": d2, "md": None})
+    assert text.startswith("differ") and "+1.43%" in text and "+10.0σ" in text and "md missing" in text
+
+
+def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
+    import validation.suite
+    real = validation.suite.available
+    monkeypatch.setattr(validation.suite, "available", lambda m, task="steady": (False, "`explicit_md.relax` "
+                        "does not exist yet") if (m, task) == ("md", "relax") else real(m, task))
+    summary = run_validation(TINY, tmp_path, seed=3, workers=1, methods=("theory", "dsmc", "md"))
+    html = (tmp_path / "report.html").read_text()
+    md = (tmp_path / "report.md").read_text()
+    # self-contained: embedded PNGs, no external resources
+    assert "data:image/png;base64," in html
+    assert not re.search(r'(src|href)="(http|//)', html) and "<script" not in html
+    pngs = re.findall(r'data:image/png;base64,([A-Za-z0-9+/=]+)', html)
+    assert all(base64.b64decode(p)[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+    for name in ("fig2.png", "fig3.png", "fig4.png", "fig5.png", "fig6.png", "density_breakdown.png",
+                 "relaxation.png", "frozen_rate.png", "work_precision.png", "map_md_density.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG", name
+        assert f"({name})" in md
+    assert len(pngs) == md.count("![")                 # the same figures in both
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["k"] == K_AGREE and res["verdict"] and res["work_precision"]
+    # the stand-in MD drifts by 0.02 n; at n = 1 with 1000 collisions (err ~0.016) ... and stalls at alpha=0
+    cats = res["studies"]["map_md_density"]["categories"]
+    assert cats[0] == ["stall", "stall"]
+    # the md relaxation is made unavailable: the report says so instead of inventing it
+    assert any(m["method"] == "md" and m["task"] == "relax" for m in res["missing"])
+    assert "Missing: md (relax)" in md
+    for v in res["verdict"]:
+        assert v["verdict"].split(" ")[0] in ("agree", "differ:", "no")
+    pt = res["studies"]["fig2"]["points"][0]
+    for key in ("gamma_T", "gamma_T_err", "scene", "method", "seed", "version", "wall_seconds", "cpu_seconds"):
+        assert key in pt
+    # rerun resumes: nothing recomputed, same verdicts
+    again = run_validation(TINY, tmp_path, seed=3, workers=1)
+    assert again["verdict"] == res["verdict"]
+
+
+def test_validate_cli_bad_input_is_one_line(tmp_path, capsys):
+    from validation.cli import main
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["validate", "--quick", "--out", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a directory" in err[0]
+    with pytest.raises(SystemExit) as exc:
+        main(["validate", "--quick", "--full", "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1

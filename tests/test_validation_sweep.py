@@ -1,0 +1,259 @@
+"""Sweep machinery: per-point seeds, executors (inline, process pool, dask) and resumption.
+
+Driven by a tiny stochastic stand-in method registered here, so these tests do not wait
+for the real methods; the CLI tests at the end use the theory when it is importable.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from theory.result import Cost, Estimate, Provenance, record
+from theory.scene import InputError, Scene
+from validation import runner
+from validation.runner import Point, point_key, point_seed, run_point
+from validation.sweep import grid_points, load_results, run_points
+
+CALLS = []
+
+
+def fake(scene, seed, collisions=1000, replicas=4, **_):
+    """Stand-in stochastic method: (1+alpha)/2 plus replica noise of size 1/sqrt(collisions)."""
+    CALLS.append(seed)
+    streams = np.random.SeedSequence(seed).spawn(replicas)
+    draws = np.array([np.random.default_rng(s).normal(0.0, 1.0, 2) for s in streams])
+    scale = math.sqrt(replicas / collisions)
+    t = (1 + scene.restitution) / 2 + scale * draws[:, 0]
+    r = (1 + scene.restitution) / 2 + scale * draws[:, 1]
+    est = lambda x: Estimate(float(x.mean()), float(x.std(ddof=1) / math.sqrt(len(x))))
+    return record(scene, Provenance.of("fake", seed, collisions=collisions, replicas=replicas),
+                  est(t), est(r), Cost(collisions=collisions, wall_seconds=1e-3, cpu_seconds=1e-3))
+
+
+def broken(scene, seed, **_):
+    raise RuntimeError("inelastic collapse detected: 100000 contacts in 1e-3 time units")
+
+
+runner.register_method("fake", fake)
+runner.register_method("broken", broken)
+
+
+def _points(**kw):
+    return grid_points("fake", alpha=[0.2, 0.6, 0.9], mass_ratio=[0.5, 2.0], collisions=400, replicas=4, **kw)
+
+
+def _values(records):
+    return [(r["point"], r["seed"], r["gamma_T"], r["gamma_T_err"], r["gamma_R"]) for r in records]
+
+
+def test_point_seed_depends_on_point_and_root_only():
+    pts = _points()
+    seeds = [point_seed(7, p) for p in pts]
+    assert len(set(seeds)) == len(pts)                         # distinct points, distinct streams
+    assert [point_seed(7, p) for p in reversed(pts)] == seeds[::-1]  # not the order
+    assert point_seed(8, pts[0]) != seeds[0]                   # the root seed matters
+    same = Point.make("fake", Scene(0.2, 0.5), collisions=400, replicas=4)
+    assert point_key(same) == point_key(pts[0]) and point_seed(7, same) == seeds[0]
+
+
+def test_grid_is_outer_product_and_validates():
+    pts = _points(inertia=[1 / 12, 1 / 16])
+    assert len(pts) == 12
+    assert {(p.scene.restitution, p.scene.mass_ratio, p.scene.inertia) for p in pts} == {
+        (a, m, i) for a in (0.2, 0.6, 0.9) for m in (0.5, 2.0) for i in (1 / 12, 1 / 16)}
+    with pytest.raises(InputError):
+        grid_points("fake", alpha=[0.5, 1.5])
+    with pytest.raises(InputError):
+        run_points(_points(), seed=-1)
+
+
+def test_same_numbers_inline_pool_and_reversed_order():
+    pts = _points()
+    inline = run_points(pts, 11)
+    pooled = run_points(pts, 11, workers=2)
+    backwards = run_points(pts[::-1], 11)[::-1]
+    assert _values(inline) == _values(pooled) == _values(backwards)
+
+
+def test_dask_local_cluster_gives_the_same_numbers():
+    distributed = pytest.importorskip("distributed")
+    pts = _points()
+    local = run_points(pts, 3)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=":0", host="127.0.0.1", protocol="tcp",
+                                  scheduler_port=0) as cluster:
+        on_dask = run_points(pts, 3, scheduler=cluster.scheduler_address)
+    assert _values(on_dask) == _values(local)
+
+
+def test_unreachable_scheduler_is_one_line_input_error():
+    with pytest.raises(InputError, match="cannot reach the dask scheduler"):
+        from validation.sweep import executor
+        with executor(scheduler="tcp://127.0.0.1:9", timeout=1):
+            pass
+
+
+def test_resume_after_interruption_runs_only_missing_points(tmp_path):
+    pts = _points()
+    full_file = tmp_path / "full.jsonl"
+    uninterrupted = run_points(pts, 5, results=full_file)
+    lines = full_file.read_text().splitlines(keepends=True)
+    assert len(lines) == len(pts)
+    k = 2
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text("".join(lines[:k]) + lines[k][: len(lines[k]) // 2])  # k points + a partial line
+    new = []
+    resumed = run_points(pts, 5, results=cut, on_record=new.append)
+    assert len(new) == len(pts) - k                           # only the missing points ran
+    assert {r["point"] for r in new}.isdisjoint({json.loads(l)["point"] for l in lines[:k]})
+    assert _values(resumed) == _values(uninterrupted)
+    again = []
+    run_points(pts, 5, results=cut, on_record=again.append)
+    assert again == []                                        # nothing left to do
+    assert len(load_results(cut)) == len(pts)
+    assert all(json.loads(l) for l in cut.read_text().splitlines())  # no partial line left
+
+
+def test_resume_with_another_root_seed_recomputes(tmp_path):
+    pts = _points()
+    f = tmp_path / "r.jsonl"
+    run_points(pts, 1, results=f)
+    new = []
+    run_points(pts, 2, results=f, on_record=new.append)
+    assert len(new) == len(pts)
+
+
+def test_damaged_middle_line_is_an_input_error(tmp_path):
+    f = tmp_path / "bad.jsonl"
+    run_points(_points(), 1, results=f)
+    lines = f.read_text().splitlines(keepends=True)
+    f.write_text(lines[0] + "{not json\n" + "".join(lines[1:]))
+    with pytest.raises(InputError, match="line 2"):
+        load_results(f)
+
+
+def test_failing_method_is_a_recorded_failure_not_a_crash():
+    rec = run_point(Point.make("broken", Scene(0.5)), 0)
+    assert rec["status"] == "failed" and rec["failure"] == "collapse"
+    assert rec["gamma_T"] is None and "collapse" in rec["message"]
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "validation", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=str(__import__("pathlib").Path(__file__).parent.parent))
+
+
+@pytest.mark.parametrize("args", [
+    ["sweep", "--method", "theory", "--alpha", "0.5,1.5"],
+    ["sweep", "--method", "theory", "--alpha", "nan"],
+    ["sweep", "--method", "dsmc", "--alpha", "0.5", "--collisions", "0"],
+    ["sweep", "--method", "dsmc", "--alpha", "0.5", "--mass-ratio", "-1"],
+])
+def test_cli_bad_input_is_one_line(args):
+    out = _cli(*args)
+    assert out.returncode == 2
+    assert len(out.stderr.strip().splitlines()) == 1 and "Traceback" not in out.stderr
+
+
+def test_cli_sweep_json_and_resume(tmp_path, capsys):
+    from test_validation_report import fake_dsmc
+    from validation.cli import main
+    saved = dict(runner._ADAPTERS), set(runner._REGISTERED)
+    runner.register_method("dsmc", fake_dsmc)
+    try:
+        f = tmp_path / "s.jsonl"
+        argv = ["sweep", "--method", "dsmc", "--alpha", "0.2:0.8:3", "--mass-ratio", "1,2", "--collisions", "1e4",
+                "--replicas", "4", "--seed", "9", "--resume", str(f), "--json"]
+        assert main(argv) == 0
+        first = json.loads(capsys.readouterr().out)
+        assert len(first["points"]) == 6
+        for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
+                    "collisions_per_second", "scene", "seed", "version", "parameters", "method"):
+            assert all(key in p for p in first["points"]), key
+        assert len(f.read_text().splitlines()) == 6
+        assert main(argv) == 0                       # resumed: read back, same numbers
+        assert json.loads(capsys.readouterr().out) == first
+        assert len(f.read_text().splitlines()) == 6
+        assert main(argv[:-1]) == 0                  # the table
+        assert "gamma_T" in capsys.readouterr().out
+        assert main(["sweep", "--method", "dsmc", "--alpha", "0.5", "--collisions", "3", "--replicas", "4"]) == 2
+    finally:
+        runner._ADAPTERS.clear(); runner._ADAPTERS.update(saved[0])
+        runner._REGISTERED.clear(); runner._REGISTERED.update(saved[1])
+
+
+def sleepy(scene, seed, **_):
+    import time
+    time.sleep(30)
+
+
+def test_time_limit_kills_a_point_and_calls_it_slow():
+    import time
+    runner.register_method("sleepy", sleepy)
+    t0 = time.perf_counter()
+    rec = run_point(Point.make("sleepy", Scene(0.5), time_limit=0.5), 0)
+    assert time.perf_counter() - t0 < 10
+    assert rec["status"] == "failed" and rec["failure"] == "slow" and "time limit" in rec["message"]
+    ok = run_point(Point.make("fake", Scene(0.5), collisions=400, replicas=4, time_limit=20), 0)
+    plain = run_point(Point.make("fake", Scene(0.5), collisions=400, replicas=4), 0)
+    assert ok["status"] == "ok"
+    # the limit is part of the point's identity (a resumed sweep with another limit recomputes)
+    assert ok["point"] != plain["point"]
+    stall = run_point(Point.make("broken", Scene(0.5), time_limit=20), 0)
+    assert stall["failure"] == "collapse" and "collapse" in stall["message"]
+
+
+def picky(scene, seed, collisions=1, **_):
+    raise InputError(f"collisions must be at least 100, got {collisions}")
+
+
+def test_input_error_of_a_point_stops_the_sweep_in_one_line():
+    runner.register_method("picky", picky)
+    with pytest.raises(InputError, match="at least 100"):
+        run_points([Point.make("picky", Scene(0.5), collisions=5)], 0)
+    with pytest.raises(InputError, match="at least 100"):
+        run_point(Point.make("picky", Scene(0.5), collisions=5, time_limit=20), 0)
+
+
+def slow_fake(scene, seed, **kw):
+    import time
+    time.sleep(0.15)
+    return fake(scene, seed, **kw)
+
+
+def test_interrupted_pool_sweep_keeps_finished_points_and_does_not_wait(tmp_path):
+    """An exception while collecting (here from on_record, as Ctrl-C would) cancels the rest."""
+    import time
+    runner.register_method("slow_fake", slow_fake)
+    pts = grid_points("slow_fake", alpha=np.linspace(0.1, 0.9, 12), collisions=400, replicas=4)
+    f = tmp_path / "i.jsonl"
+    seen = []
+
+    def stop_after_two(rec):
+        seen.append(rec)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        run_points(pts, 1, workers=2, results=f, on_record=stop_after_two)
+    assert time.perf_counter() - t0 < 12 * 0.15 / 2 + 1.0    # did not wait for the whole grid
+    assert len(load_results(f)) == 2                          # the finished points were kept
+    resumed = run_points(pts, 1, results=f)
+    assert _values(resumed) == _values(run_points(pts, 1))
+
+
+def test_resume_accept_filter_recomputes_rejected_records(tmp_path):
+    pts = _points()
+    f = tmp_path / "v.jsonl"
+    run_points(pts, 1, results=f)
+    new = []
+    again = run_points(pts, 1, results=f, on_record=new.append, accept=lambda r: r["scene"]["restitution"] != 0.2)
+    assert len(new) == 2 and all(r["scene"]["restitution"] == 0.2 for r in new)
+    assert _values(again) == _values(run_points(pts, 1))

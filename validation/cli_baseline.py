@@ -1,0 +1,35 @@
+"""``needlebath baseline``: record the regression scenes' results for ``needlebath regress``."""
+
+from __future__ import annotations
+
+import sys
+
+from validation.cli_common import MAX_WORKERS, count
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "baseline", help="run the regression scenes and write their results (for `needlebath regress`)",
+        description="Run the quick regression scenes (theory, short DSMC and MD runs; about a minute) and "
+                    "write their results, seeds and error bars to FILE.")
+    p.add_argument("--quick", action="store_true", default=True,
+                   help="the quick regression set (the only set; accepted for clarity)")
+    p.add_argument("--out", required=True, metavar="FILE", help="baseline file to write (JSON)")
+    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
+    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
+                   help="local worker processes (default 1)")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from validation.progress import Progress
+    from validation.regress import write_baseline
+    from validation.scenes import regress_points
+
+    with Progress("baseline") as bar:
+        base = write_baseline(regress_points(), args.out, seed=args.seed, workers=args.workers, progress=bar)
+    print(f"wrote {args.out}: {len(base['points'])} points, {base['wall_seconds']:.1f} s")
+    for s in sorted({s["reason"] for s in base["skipped"]}):
+        print(f"needlebath baseline: skipped points: {s}", file=sys.stderr)
+    return 0

@@ -1,0 +1,74 @@
+"""``needlebath md``: event-driven MD of the needle in an explicit bath (parsing only)."""
+
+from __future__ import annotations
+
+from validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_scene_arguments, count, number,
+                                   print_json, scene_from_args)
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "md", help="event-driven MD: hard needle among explicit bath points with thermal walls",
+        description="Event-driven molecular dynamics of one hard needle among non-interacting "
+                    "bath points in a window with thermal walls that follows the needle. "
+                    "Prints gamma_T, gamma_R with error bars from independent replicas, and the "
+                    "diagnostics that explain departures from the Boltzmann equation.")
+    add_scene_arguments(p)
+    p.add_argument("--box", type=number, default=None,
+                   help="side of the bath window in units of L (default 10, at least 5)")
+    p.add_argument("--collisions", type=count("collisions"), default=10**6,
+                   help="needle collisions after burn-in, total over replicas (default 1e6)")
+    p.add_argument("--replicas", type=count("replicas", 2, MAX_REPLICAS), default=4,
+                   help="independent replicas for the error bars (default 4)")
+    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
+    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
+                   help="threads running replicas (default 1; the result does not depend on it)")
+    p.add_argument("--walls", choices=("thermal", "specular"), default="thermal",
+                   help="thermal (flux-weighted re-emission) or specular walls (default thermal)")
+    p.add_argument("--collapse-speed", type=number, default=None,
+                   help="regularisation speed v_c of inelastic collapse in sqrt(T/M) (default 0.01)")
+    p.add_argument("--json", action="store_true", help="print one JSON record")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    import explicit_md
+    from validation.progress import Progress
+
+    scene = scene_from_args(args)
+    kwargs = {}
+    if args.collapse_speed is not None:
+        kwargs["collapse_speed"] = args.collapse_speed
+    with Progress("md") as bar:
+        result = explicit_md.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
+                                 workers=args.workers, box=args.box, walls=args.walls,
+                                 progress=bar, **kwargs)
+    if args.json:
+        d = result.to_dict()
+        d.pop("histograms", None)
+        print_json(d)
+        return 0
+    r = result
+    b = r.bath
+    lines = [
+        f"MD  alpha={scene.restitution:g}  m/M={scene.mass_ratio:g}  I={scene.inertia:.6g}  "
+        f"n L^2={scene.density:g}  box={r.box:g} L  walls={r.walls}",
+        f"  gamma_T = {r.gamma_T.value:.5f} +- {r.gamma_T.error:.5f}",
+        f"  gamma_R = {r.gamma_R.value:.5f} +- {r.gamma_R.error:.5f}",
+        f"  normal / axial: {r.gamma_normal.value:.5f} +- {r.gamma_normal.error:.5f} / "
+        f"{r.gamma_axial.value:.5f} +- {r.gamma_axial.error:.5f}",
+        f"  recollisions {100 * r.recollision_fraction.value:.2f}% +- {100 * r.recollision_fraction.error:.2f}%   "
+        f"sustained contact {100 * r.contact_time_fraction.value:.3f}% of the time  "
+        f"(v_c = {r.collapse_speed:g}, {r.hops_per_collision.value:.3g} hops per collision)",
+    ]
+    if b is not None:
+        lines.append(f"  bath near the needle (r < {b.radii[1] + 0.5 * (b.radii[1] - b.radii[0]):.2g} L): "
+                     f"n/n0 = {b.density[:2].mean():.3f}, T/T0 = {b.temperature[:2].mean():.3f}; "
+                     f"at r = {b.radii[-1]:.2g} L: n/n0 = {b.density[-1]:.3f}, T/T0 = {b.temperature[-1]:.3f}")
+    lines.append(f"  {r.cost.collisions} collisions in {r.cost.wall_seconds:.1f} s "
+                 f"({r.cost.collisions_per_second:.3g}/s, compile {r.cost.compile_seconds:.1f} s), "
+                 f"burn-in {r.burn_in} per replica, {r.provenance.parameters and dict(r.provenance.parameters)['replicas']} replicas, "
+                 f"seed {r.provenance.seed}, needlebath {r.provenance.version}")
+    print("\n".join(lines))
+    return 0

@@ -1,0 +1,85 @@
+"""``needlebath sweep``: one method over the outer product of scene grids."""
+
+from __future__ import annotations
+
+import sys
+
+from validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputError, add_scene_arguments, count,
+                                   print_json)
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "sweep", help="run one method over a grid of scenes (process pool or dask cluster, resumable)",
+        description="Run one method over the outer product of the --alpha, --mass-ratio, --inertia and "
+                    "--density grids. A grid is x, x1,x2,... or start:stop:count[:log]. Each point's seed "
+                    "is derived from --seed and the point itself, so the numbers do not depend on the "
+                    "executor or the number of workers.")
+    p.add_argument("--method", choices=("theory", "dsmc", "md"), required=True, help="method to run")
+    add_scene_arguments(p, density=True, grids=True)
+    p.add_argument("--collisions", type=count("collisions"), default=10**5,
+                   help="collisions per point, total over replicas (dsmc, md; default 1e5)")
+    p.add_argument("--replicas", type=count("replicas", 1, MAX_REPLICAS), default=4,
+                   help="independent replicas per point (error bars; default 4)")
+    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
+    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
+                   help="local worker processes (default 1: run in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="address of a dask distributed scheduler (e.g. tcp://host:8786) to run the points on")
+    p.add_argument("--resume", metavar="FILE", default=None,
+                   help="JSON Lines results file: finished points are appended as they complete and "
+                        "skipped when the sweep is run again")
+    p.add_argument("--rate", default="exact", choices=("exact", "frozen"),
+                   help="dsmc collision rate: exact (thinning, default) or the paper's frozen-rate approximation")
+    p.add_argument("--walls", default="thermal", choices=("thermal", "specular"), help="md walls (default thermal)")
+    p.add_argument("--json", action="store_true", help='print {"points": [...]} as JSON')
+    p.set_defaults(run=run)
+    return p
+
+
+def _fmt(value, err=None):
+    if value is None:
+        return "-"
+    if err:
+        return f"{value:.5f} ± {err:.5f}"
+    return f"{value:.5f}"
+
+
+def run(args) -> int:
+    from validation.progress import Progress
+    from validation.runner import available
+    from validation.sweep import grid_points, run_points
+
+    options = {}
+    if args.method != "theory":
+        if args.collisions < args.replicas:
+            raise InputError(f"--collisions ({args.collisions}) must be at least --replicas ({args.replicas})")
+        options = dict(collisions=args.collisions, replicas=args.replicas)
+        if args.method == "dsmc":
+            options["rate"] = args.rate
+        if args.method == "md":
+            options["walls"] = args.walls
+    points = grid_points(args.method, alpha=args.alpha, mass_ratio=args.mass_ratio, inertia=args.inertia,
+                         density=args.density, **options)
+    ok, why = available(args.method)
+    if not ok:
+        raise InputError(f"method {args.method} is not available: {why}")
+    with Progress(f"sweep {args.method} ({len(points)} points)") as bar:
+        records = run_points(points, args.seed, workers=args.workers, scheduler=args.scheduler,
+                             results=args.resume, progress=bar)
+    failed = [r for r in records if r.get("status") != "ok"]
+    if args.json:
+        print_json({"points": records})
+    else:
+        print(f"{'alpha':>7} {'m/M':>8} {'I':>8} {'nL^2':>8}  {'gamma_T':>20}  {'gamma_R':>20}  status")
+        for r in records:
+            s = r["scene"]
+            print(f"{s['restitution']:7.4g} {s['mass_ratio']:8.4g} {s['inertia']:8.4g} {s['density']:8.4g}  "
+                  f"{_fmt(r.get('gamma_T'), r.get('gamma_T_err')):>20}  "
+                  f"{_fmt(r.get('gamma_R'), r.get('gamma_R_err')):>20}  {r.get('status')}")
+    for r in failed:
+        s = r["scene"]
+        print(f"needlebath sweep: point alpha={s['restitution']:g} m/M={s['mass_ratio']:g} "
+              f"I={s['inertia']:g} n={s['density']:g} failed ({r.get('failure')}): {r.get('message')}",
+              file=sys.stderr)
+    return 1 if failed else 0

@@ -1,0 +1,188 @@
+"""CI regression: write a baseline of the regression scenes, re-run them and compare.
+
+A baseline is JSON: ``{"format": "needlebath-baseline/1", "seed", "version", "points": [...]}``
+where each point is a sweep record (its ``point`` key, ``options``, scene and method let it
+be re-run exactly, with the same derived seed). :func:`regress` re-runs every point and
+flags a quantity that moved by more than ``sigma`` combined error bars; a deterministic
+quantity (zero error bars, the theory) is flagged when it moves beyond round-off.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
+
+from theory.result import VERSION, jsonable
+from theory.scene import InputError, Scene
+from validation.runner import Point, available, point_key
+from validation.sweep import run_points
+
+__all__ = ["write_baseline", "load_baseline", "regress", "format_table", "junit_xml", "FORMAT"]
+
+FORMAT = "needlebath-baseline/1"
+#: Relative tolerance for quantities without an error bar (the deterministic theory).
+EXACT_RTOL = 1e-9
+
+
+def write_baseline(points: list[Point], path, *, seed: int = 0, workers: int = 1, progress=None,
+                   skip_unavailable: bool = True) -> dict:
+    """Run ``points`` and write them as a baseline file; returns the baseline dict.
+
+    Points of a method whose package is not available are left out and listed under
+    ``"skipped"``.
+    """
+    path = Path(path)
+    if not path.resolve().parent.is_dir():
+        raise InputError(f"directory {path.parent} does not exist")
+    if path.is_dir():
+        raise InputError(f"{path} is a directory")
+    skipped = []
+    run = []
+    for p in points:
+        ok, why = available(p.method, p.task)
+        if ok:
+            run.append(p)
+        elif skip_unavailable:
+            skipped.append({"point": point_key(p), "reason": why})
+        else:
+            raise InputError(f"cannot baseline {p.describe()}: {why}")
+    if not run:
+        raise InputError("no regression point can run: " + "; ".join(sorted({s["reason"] for s in skipped})))
+    t0 = time.perf_counter()
+    records = run_points(run, seed, workers=workers, progress=progress)
+    failed = [r for r in records if r.get("status") != "ok"]
+    if failed:
+        raise InputError(f"baseline point failed ({failed[0].get('failure')}): {failed[0].get('message')}")
+    out = {"format": FORMAT, "version": VERSION, "seed": seed, "wall_seconds": time.perf_counter() - t0,
+           "skipped": skipped, "points": records}
+    try:
+        path.write_text(json.dumps(jsonable(out), indent=1, allow_nan=False) + "\n")
+    except OSError as exc:
+        raise InputError(f"cannot write the baseline {path}: {exc.strerror or exc}") from None
+    return out
+
+
+def load_baseline(path) -> tuple[int, list[Point], list[dict]]:
+    """(seed, points, records) of a baseline file; InputError naming what is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"baseline {path} does not exist")
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"cannot read the baseline {path}: {exc.strerror or exc}") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise InputError(f"baseline {path} is not JSON ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise InputError(f"baseline {path} is not a needlebath baseline (expected format {FORMAT!r})")
+    seed = data.get("seed")
+    recs = data.get("points")
+    if not isinstance(seed, int) or seed < 0 or not isinstance(recs, list) or not recs:
+        raise InputError(f"baseline {path} has no seed or no points")
+    points = []
+    for i, r in enumerate(recs):
+        try:
+            scene = Scene.from_dict(r["scene"])
+            opts = r.get("options") or {}
+            p = Point.make(r["method"], scene, task=r.get("task", "steady"),
+                           **{k: (tuple(v) if isinstance(v, list) else v) for k, v in opts.items()})
+            if point_key(p) != r["point"]:
+                raise ValueError("its point key does not match its scene and options")
+            for q in ("gamma_T", "gamma_R"):
+                float(r[q])
+                float(r.get(f"{q}_err") or 0.0)
+        except InputError as exc:
+            raise InputError(f"baseline {path}, point {i + 1}: {exc}") from None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"baseline {path}, point {i + 1} is malformed: {exc}") from None
+        points.append(p)
+    return seed, points, recs
+
+
+def _rows(old: list[dict], new: list[dict], sigma: float) -> list[dict]:
+    rows = []
+    for o, n in zip(old, new):
+        label = Point.make(o["method"], Scene.from_dict(o["scene"]), task=o.get("task", "steady"),
+                           **{k: (tuple(v) if isinstance(v, list) else v)
+                              for k, v in (o.get("options") or {}).items()}).describe()
+        for q in ("gamma_T", "gamma_R"):
+            ov, oe = float(o[q]), float(o.get(f"{q}_err") or 0.0)
+            if n.get("status") != "ok" or n.get(q) is None:
+                rows.append(dict(point=label, quantity=q, baseline=ov, baseline_err=oe, value=None, err=None,
+                                 deviation=math.inf, passed=False,
+                                 message=f"failed now ({n.get('failure')}): {n.get('message')}"))
+                continue
+            nv, ne = float(n[q]), float(n.get(f"{q}_err") or 0.0)
+            err = math.hypot(oe, ne)
+            diff = nv - ov
+            if err > 0:
+                dev = diff / err
+                passed = abs(dev) <= sigma
+            else:
+                tol = EXACT_RTOL * max(1.0, abs(ov))
+                dev = 0.0 if diff == 0 else diff / tol
+                passed = abs(diff) <= tol
+            rows.append(dict(point=label, quantity=q, baseline=ov, baseline_err=oe, value=nv, err=ne,
+                             deviation=dev, passed=passed,
+                             message="" if passed else f"moved {diff:+.3g} ({dev:+.1f} combined error bars)"))
+    return rows
+
+
+def regress(path, *, sigma: float = 4.0, workers: int = 1, progress=None) -> tuple[bool, list[dict], dict]:
+    """Re-run a baseline's points with its seed; (all passed, rows, info)."""
+    if not (isinstance(sigma, (int, float)) and math.isfinite(sigma) and sigma > 0):
+        raise InputError(f"--sigma must be a positive number, got {sigma!r}")
+    seed, points, old = load_baseline(path)
+    for p in points:
+        ok, why = available(p.method, p.task)
+        if not ok:
+            raise InputError(f"cannot re-run {p.describe()}: {why}")
+    t0 = time.perf_counter()
+    new = run_points(points, seed, workers=workers, progress=progress)
+    rows = _rows(old, new, sigma)
+    info = {"seed": seed, "sigma": sigma, "points": len(points), "wall_seconds": time.perf_counter() - t0}
+    return all(r["passed"] for r in rows), rows, info
+
+
+def _v(value, err):
+    if value is None:
+        return "-"
+    return f"{value:.5f}" if not err else f"{value:.5f} ± {err:.5f}"
+
+
+def format_table(rows: list[dict], sigma: float, *, failures_only: bool = False) -> str:
+    """Readable table of the comparison, failures marked (only them with ``failures_only``)."""
+    head = f"{'':4} {'point':<52} {'qty':<8} {'baseline':>20} {'now':>20} {'dev (σ)':>8}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        if failures_only and r["passed"]:
+            continue
+        dev = r["deviation"]
+        d = "inf" if not math.isfinite(dev) else f"{dev:+.1f}"
+        lines.append(f"{'ok' if r['passed'] else 'FAIL':4} {r['point'][:52]:<52} {r['quantity']:<8} "
+                     f"{_v(r['baseline'], r['baseline_err']):>20} {_v(r['value'], r['err']):>20} {d:>8}")
+    bad = sum(not r["passed"] for r in rows)
+    lines.append(f"{bad} of {len(rows)} quantities moved beyond {sigma:g} combined error bars"
+                 + (" (exact quantities: beyond round-off)" if bad else ""))
+    return "\n".join(lines)
+
+
+def junit_xml(rows: list[dict], info: dict) -> str:
+    """JUnit XML: one testcase per (point, quantity), a <failure> for each that moved."""
+    fails = sum(not r["passed"] for r in rows)
+    out = ['<?xml version="1.0" encoding="UTF-8"?>',
+           f'<testsuites><testsuite name="needlebath-regress" tests="{len(rows)}" failures="{fails}" errors="0" '
+           f'time="{info.get("wall_seconds", 0.0):.3f}">']
+    for r in rows:
+        name = quoteattr(f"{r['point']} {r['quantity']}")
+        out.append(f'<testcase classname="needlebath.regress" name={name}>')
+        if not r["passed"]:
+            msg = (f"{r['quantity']}: baseline {_v(r['baseline'], r['baseline_err'])}, now {_v(r['value'], r['err'])}; "
+                   f"{r['message']}; threshold {info['sigma']:g} sigma")
+            out.append(f"<failure message={quoteattr(msg)}>{escape(msg)}</failure>")
+        out.append("</testcase>")
+    out.append("</testsuite></testsuites>")
+    return "\n".join(out) + "\n"

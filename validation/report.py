@@ -1,0 +1,126 @@
+"""The report writer: one self-contained HTML page and a Markdown twin, plus PNG files.
+
+A report is a list of :class:`Section`; each holds text, tables and figures. The HTML
+embeds every figure as a base64 PNG and carries its own CSS, so it reads offline; the
+Markdown links the PNG files written beside it. Both say the same things.
+"""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import html
+from pathlib import Path
+
+__all__ = ["Figure", "Table", "Section", "write_report"]
+
+
+@dataclasses.dataclass
+class Figure:
+    filename: str          # PNG file name, e.g. "fig2.png"
+    png: bytes
+    caption: str           # one line: what to look at
+
+
+@dataclasses.dataclass
+class Table:
+    header: list
+    rows: list
+    caption: str = ""
+
+
+@dataclasses.dataclass
+class Section:
+    title: str
+    text: list = dataclasses.field(default_factory=list)      # paragraphs
+    tables: list = dataclasses.field(default_factory=list)
+    figures: list = dataclasses.field(default_factory=list)
+    anchor: str = ""
+
+
+_CSS = """
+body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.45}
+h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
+table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.85em}
+th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#f3f3f3}
+td:first-child,th:first-child{text-align:left}
+figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
+figcaption{font-size:.9em;color:#444}.caption{font-size:.9em;color:#444;margin:.2em 0}
+.ok{color:#1a7f37}.bad{color:#b3261e}code{background:#f6f6f6;padding:0 3px}
+nav a{margin-right:1em}
+"""
+
+
+def _md_cell(x) -> str:
+    return str(x).replace("|", "\\|").replace("\n", " ")
+
+
+def _markdown(title, intro, sections) -> str:
+    out = [f"# {title}", ""]
+    out += [p + "\n" for p in intro]
+    for s in sections:
+        out += [f"## {s.title}", ""]
+        out += [p + "\n" for p in s.text]
+        for t in s.tables:
+            if t.caption:
+                out += [f"*{t.caption}*", ""]
+            out.append("| " + " | ".join(_md_cell(h) for h in t.header) + " |")
+            out.append("|" + "|".join("---" for _ in t.header) + "|")
+            out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
+            out.append("")
+        for f in s.figures:
+            out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
+    return "\n".join(out) + "\n"
+
+
+def _cell_html(c) -> str:
+    text = html.escape(str(c))
+    if str(c).startswith("agree"):
+        return f'<td class="ok">{text}</td>'
+    if str(c).startswith("differ") or str(c).startswith("FAIL"):
+        return f'<td class="bad">{text}</td>'
+    return f"<td>{text}</td>"
+
+
+def _html(title, intro, sections) -> str:
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+           f"<h1>{html.escape(title)}</h1>"]
+    out += [f"<p>{html.escape(p)}</p>" for p in intro]
+    out.append("<nav>" + "".join(f'<a href="#{s.anchor or i}">{html.escape(s.title)}</a>'
+                                 for i, s in enumerate(sections)) + "</nav>")
+    for i, s in enumerate(sections):
+        out.append(f'<h2 id="{s.anchor or i}">{html.escape(s.title)}</h2>')
+        out += [f"<p>{html.escape(p)}</p>" for p in s.text]
+        for t in s.tables:
+            if t.caption:
+                out.append(f'<p class="caption"><em>{html.escape(t.caption)}</em></p>')
+            out.append("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in t.header) + "</tr>")
+            out += ["<tr>" + "".join(_cell_html(c) for c in row) + "</tr>" for row in t.rows]
+            out.append("</table>")
+        for f in s.figures:
+            data = base64.b64encode(f.png).decode("ascii")
+            out.append(f'<figure><img alt="{html.escape(f.caption)}" src="data:image/png;base64,{data}">'
+                       f"<figcaption>{html.escape(f.caption)}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def write_report(out_dir, title: str, intro: list, sections: list) -> dict:
+    """Write ``report.html``, ``report.md`` and every figure's PNG into ``out_dir``.
+
+    Returns the paths written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = {}
+    for s in sections:
+        for f in s.figures:
+            (out / f.filename).write_bytes(f.png)
+            written[f.filename] = str(out / f.filename)
+    (out / "report.md").write_text(_markdown(title, intro, sections), encoding="utf-8")
+    (out / "report.html").write_text(_html(title, intro, sections), encoding="utf-8")
+    written["report.md"] = str(out / "report.md")
+    written["report.html"] = str(out / "report.html")
+    return written

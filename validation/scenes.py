@@ -1,0 +1,223 @@
+"""The validation scenes: the paper's figures 2-6 and the studies beyond them.
+
+A :class:`Budget` fixes how much work each kind of point gets (``QUICK`` fits in a few
+minutes on a laptop, ``FULL`` is the paper's 10^7 collisions per DSMC point, for a
+workstation or a cluster); :func:`studies` turns it into a list of :class:`Study`, each a
+list of :class:`validation.runner.Point` plus what the charts need to know. Points shared
+by several studies (the same key) are computed once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from theory.scene import Scene
+from validation.runner import Point
+
+__all__ = ["Budget", "QUICK", "FULL", "REGRESS", "Study", "studies", "regress_points", "budget"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """How much work each kind of point gets.
+
+    Collision counts are totals over replicas, after burn-in. Densities are n L^2.
+    """
+
+    name: str
+    dsmc_collisions: int        # paper-figure and breakdown DSMC points
+    dsmc_replicas: int
+    md_collisions: int          # MD points of the paper figures and the density breakdown
+    md_replicas: int
+    md_density: float           # the MD's bath density for the paper figures (near the dilute limit)
+    alphas: tuple               # Figs 2, 3
+    mass_ratios: tuple          # Fig 4 (alpha = 0.9)
+    densities: tuple            # density breakdown, frozen-rate study
+    breakdown_alphas: tuple
+    relax_replicas: int
+    relax_times: int            # number of times on the relaxation grid
+    wp_dsmc: tuple              # work-precision: collisions per DSMC run
+    wp_md: tuple                # work-precision: collisions per MD run
+    wp_reference: int           # collisions of the high-precision DSMC reference
+    map_collisions: int         # stability-map DSMC points
+    map_md_collisions: int      # stability-map MD points
+    map_alphas: tuple
+    map_mass_ratios: tuple
+    map_densities: tuple
+    map_time_limit: float | None = None  # wall seconds per MD map cell (None: no limit)
+    wp_repeats: int = 3         # independent runs per work-precision level (RMS error)
+
+
+QUICK = Budget(
+    name="quick", dsmc_collisions=2_000_000, dsmc_replicas=8, md_collisions=100_000, md_replicas=8,
+    md_density=0.1, alphas=(0.1, 0.3, 0.5, 0.7, 0.9, 1.0), mass_ratios=(0.01, 0.1, 1.0, 10.0, 100.0),
+    densities=(0.01, 0.1, 0.3, 1.0, 3.0, 10.0), breakdown_alphas=(0.5, 0.9), relax_replicas=4_000,
+    relax_times=25, wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(1_000, 10_000, 100_000),
+    wp_reference=30_000_000, map_collisions=1_000_000, map_md_collisions=20_000,
+    map_alphas=(0.0, 0.3, 0.6, 0.9), map_mass_ratios=(0.01, 0.1, 1.0, 10.0),
+    map_densities=(0.01, 0.1, 1.0, 10.0), map_time_limit=5.0,
+)
+
+FULL = Budget(
+    name="full", dsmc_collisions=10_000_000, dsmc_replicas=8, md_collisions=1_000_000, md_replicas=8,
+    md_density=0.1, alphas=tuple(np.round(np.linspace(0.0, 1.0, 11), 3)),
+    mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
+    densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 7)), breakdown_alphas=(0.5, 0.9),
+    relax_replicas=200_000, relax_times=41,
+    wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(10_000, 100_000, 1_000_000),
+    wp_reference=1_000_000_000, map_collisions=1_000_000, map_md_collisions=100_000,
+    map_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)),
+    map_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 8)),
+    map_densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 8)),
+)
+
+#: The reduced set behind ``baseline``/``regress`` (about a minute with compilation).
+REGRESS = dataclasses.replace(QUICK, name="regress")
+
+
+def budget(name: str) -> Budget:
+    return {"quick": QUICK, "full": FULL}[name]
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """A group of points charted together.
+
+    ``kind`` says which chart draws it: ``alpha`` (Figs 2, 3), ``mass`` (Fig 4),
+    ``histograms`` (Figs 5, 6), ``density`` (dilute-limit breakdown), ``relax``,
+    ``frozen`` (frozen against exact rate), ``work_precision``, ``map``.
+    """
+
+    name: str
+    title: str
+    kind: str
+    points: tuple
+    meta: dict = dataclasses.field(default_factory=dict)
+
+
+def _dsmc(scene, b: Budget, collisions=None, **kw):
+    return Point.make("dsmc", scene, collisions=collisions or b.dsmc_collisions,
+                      replicas=b.dsmc_replicas, rate=kw.pop("rate", "exact"), **kw)
+
+
+def _md(scene, b: Budget, collisions=None, **kw):
+    return Point.make("md", scene, collisions=collisions or b.md_collisions, replicas=b.md_replicas,
+                      walls="thermal", **kw)
+
+
+def _theory(scene):
+    # the theory does not depend on the density: one point per (alpha, m/M, I)
+    return Point.make("theory", dataclasses.replace(scene, density=1.0))
+
+
+def studies(b: Budget) -> list[Study]:
+    """All studies of a validation run at budget ``b``."""
+    out = []
+    hist_alphas = (0.5, 0.9)
+    for name, inertia, fig in (("fig2", 1 / 12, 2), ("fig3", 1 / 16, 3)):
+        pts = []
+        for a in b.alphas:
+            s = Scene(restitution=a, mass_ratio=1.0, inertia=inertia, density=1.0)
+            hist = inertia == 1 / 12 and a in hist_alphas
+            pts += [_theory(s), _dsmc(s, b, histograms=hist or None),
+                    _md(dataclasses.replace(s, density=b.md_density), b)]
+        out.append(Study(name, f"Fig. {fig}: gamma_T, gamma_R against alpha (M = m, I = 1/{12 if fig == 2 else 16})",
+                         "alpha", tuple(pts), {"inertia": inertia, "mass_ratio": 1.0}))
+    pts = []
+    for m in b.mass_ratios:
+        s = Scene(restitution=0.9, mass_ratio=m, inertia=1 / 12, density=1.0)
+        pts += [_theory(s), _dsmc(s, b), _md(dataclasses.replace(s, density=b.md_density), b)]
+    out.append(Study("fig4", "Fig. 4: gamma_T, gamma_R against m/M (alpha = 0.9, I = 1/12)", "mass",
+                     tuple(pts), {"restitution": 0.9, "inertia": 1 / 12}))
+    pts = [_dsmc(Scene(restitution=a, inertia=1 / 12), b, histograms=True) for a in hist_alphas]
+    pts += [_theory(Scene(restitution=a, inertia=1 / 12)) for a in hist_alphas]
+    out.append(Study("fig56", "Figs. 5, 6: distributions of the normal velocity and of omega (DSMC)",
+                     "histograms", tuple(pts), {"alphas": hist_alphas}))
+    pts = []
+    for a in b.breakdown_alphas:
+        s = Scene(restitution=a, mass_ratio=1.0, inertia=1 / 12, density=1.0)
+        pts += [_theory(s), _dsmc(s, b, histograms=(a in hist_alphas) or None)]
+        pts += [_md(dataclasses.replace(s, density=n), b) for n in b.densities]
+    out.append(Study("density", "Breakdown of the dilute limit: MD against DSMC and theory as n L^2 grows",
+                     "density", tuple(pts), {"alphas": b.breakdown_alphas}))
+    s = Scene(restitution=0.5, mass_ratio=1.0, inertia=1 / 12, density=1.0)
+    # the Boltzmann equation's clock runs at n: times are given as n t, each method's
+    # scene converts them with its own density (the MD runs near the dilute limit)
+    scaled = np.linspace(0.0, 6.0, b.relax_times)
+    start = dict(gamma_T0=3.0, gamma_R0=0.2)
+    md_scene = dataclasses.replace(s, density=b.md_density)
+    # The theory's ODEs assume the needle's velocity distribution is isotropic (theta averaged
+    # out, as in eq 9), which holds when the needle turns many times between collisions, i.e.
+    # at low density. At n L^2 = 1 the axial velocity only relaxes through rotation and lags
+    # (found by the DSMC): the DSMC runs at both densities so the report shows it.
+    pts = [Point.make("theory", s, task="relax", times=tuple(scaled), **start),
+           Point.make("dsmc", md_scene, task="relax", replicas=b.relax_replicas,
+                      times=tuple(scaled / b.md_density), **start),
+           Point.make("dsmc", s, task="relax", replicas=b.relax_replicas, times=tuple(scaled), **start),
+           Point.make("md", md_scene, task="relax", replicas=b.relax_replicas,
+                      times=tuple(scaled / b.md_density), **start)]
+    out.append(Study("relax", "Thermalisation in time from gamma_T = 3, gamma_R = 0.2 (alpha = 0.5, M = m)",
+                     "relax", tuple(pts), start))
+    pts = [_theory(Scene(restitution=0.5))]
+    for n in b.densities:
+        for rate in ("exact", "frozen"):
+            pts.append(_dsmc(Scene(restitution=0.5, density=n), b, rate=rate))
+    out.append(Study("frozen", "Frozen-rate DSMC (the paper's algorithm) against the exact one, by bath density",
+                     "frozen", tuple(pts), {"restitution": 0.5}))
+    s = Scene(restitution=0.5, mass_ratio=1.0, inertia=1 / 12, density=1.0)
+    pts = [_theory(s), Point.make("dsmc", s, collisions=b.wp_reference, replicas=max(8, b.dsmc_replicas),
+                                  rate="exact")]
+    # repeats differ only by their ``repeat`` option, hence by their seeds
+    pts += [_dsmc(s, b, collisions=c, rate=rate, repeat=k) for c in b.wp_dsmc for rate in ("exact", "frozen")
+            for k in range(b.wp_repeats)]
+    pts += [_md(dataclasses.replace(s, density=b.md_density), b, collisions=c, repeat=k) for c in b.wp_md
+            for k in range(b.wp_repeats)]
+    out.append(Study("work_precision", "Speed against accuracy at alpha = 0.5, M = m, I = 1/12",
+                     "work_precision", tuple(pts), {"reference_collisions": b.wp_reference}))
+    for method in ("theory", "dsmc", "md"):
+        for axis, values in (("mass_ratio", b.map_mass_ratios), ("density", b.map_densities)):
+            pts = []
+            for a in b.map_alphas:
+                for v in values:
+                    kw = {axis: v}
+                    s = Scene(restitution=a, inertia=1 / 12, **kw)
+                    if method == "theory":
+                        pts.append(_theory(s))
+                        pts.append(_dsmc(s, b, collisions=b.map_collisions))  # its reference
+                    elif method == "dsmc":
+                        pts.append(_dsmc(s, b, collisions=b.map_collisions))
+                        pts.append(_theory(s))
+                    else:
+                        if axis == "mass_ratio":
+                            s = dataclasses.replace(s, density=b.md_density)
+                        pts.append(_md(s, b, collisions=b.map_md_collisions, time_limit=b.map_time_limit))
+                        pts.append(_dsmc(dataclasses.replace(s, density=1.0), b, collisions=b.map_collisions))
+            out.append(Study(f"map_{method}_{axis}", f"Stability map of {method} over (alpha, "
+                             f"{'m/M' if axis == 'mass_ratio' else 'n L^2'})", "map", tuple(pts),
+                             {"method": method, "axis": axis, "alphas": b.map_alphas, "values": values,
+                              "time_limit": b.map_time_limit if method == "md" else None}))
+    return out
+
+
+def regress_points() -> list[Point]:
+    """The CI regression set (about a minute on one core, compilation included).
+
+    Theory on Fig. 2's alphas and three mass ratios; exact DSMC on a (alpha, m/M) grid
+    and the frozen-rate variant on two scenes, 6e6 and 1e6 collisions (error bars ~0.05-0.1 %);
+    MD on four short runs (alpha = 1 checks equipartition with the walls).
+    """
+    pts = [_theory(Scene(restitution=a)) for a in (0.1, 0.5, 0.9, 1.0)]
+    pts += [_theory(Scene(restitution=0.9, mass_ratio=m, inertia=i)) for m in (0.1, 10.0) for i in (1 / 12, 1 / 16)]
+    for a in (0.1, 0.5, 0.9, 1.0):
+        for m in (0.1, 1.0, 10.0):
+            pts.append(Point.make("dsmc", Scene(restitution=a, mass_ratio=m), collisions=6_000_000,
+                                  replicas=8, rate="exact"))
+    for n in (0.1, 10.0):
+        pts.append(Point.make("dsmc", Scene(restitution=0.5, density=n), collisions=1_000_000, replicas=8,
+                              rate="frozen"))
+    for a, n in ((0.5, 0.1), (0.9, 0.1), (1.0, 0.1), (0.9, 3.0)):
+        pts.append(Point.make("md", Scene(restitution=a, density=n), collisions=200_000, replicas=4,
+                              walls="thermal"))
+    return pts
