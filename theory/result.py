@@ -60,7 +60,8 @@ class Histogram(NamedTuple):
     error: np.ndarray
     """Standard error of ``density`` per bin, shape (nbins,) (from independent replicas)."""
     variance: Estimate
-    """Measured variance of the variable: the Gaussian to compare with is N(0, variance)."""
+    """Measured variance of the variable in the units of ``edges`` (gamma_T T/M for a
+    velocity component, gamma_R T/I for omega): the Gaussian to compare is N(0, variance)."""
     excess_kurtosis: Estimate
     """<x^4>/<x^2>^2 - 3 (0 for a Gaussian)."""
 

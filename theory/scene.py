@@ -3,8 +3,10 @@
 Reduced units throughout: needle mass M = 1, needle length L = 1, Boltzmann constant
 k_B = 1. A scene fixes the restitution, the bath-to-needle mass ratio, the needle's
 moment of inertia, the bath density and the bath temperature. Each method takes only
-what it needs: the theory ignores the density (it only sets the time scale of the
-Boltzmann equation), the DSMC uses it for the collision rate, the MD for the bath.
+what it needs: the theory ignores the density (its orientation-averaged Boltzmann
+equation, eq 9, has the density only as a time scale), the DSMC uses it for the collision
+rate (where n L^2 also fixes the number of collisions per turn of the needle), the MD for
+the bath.
 """
 
 from __future__ import annotations
@@ -61,8 +63,10 @@ class Scene:
         1/16 for one with a heavy centre.
     density : float
         Bath number density n L^2 (points per needle length squared), in (0, inf).
-        In the Boltzmann equation it only sets the time scale; in the MD it sets how
-        far the bath is from the dilute limit.
+        In the orientation-averaged Boltzmann equation (eq 9) it only sets the time
+        scale; in the DSMC, which follows the orientation, it also sets the number of
+        collisions per turn (measured shifts of the stationary gammas stay below
+        ~0.2 %); in the MD it sets how far the bath is from the dilute limit.
     temperature : float
         Bath temperature T (k_B = 1), in (0, inf). The temperature ratios gamma_T and
         gamma_R do not depend on it; it sets the velocity scale.

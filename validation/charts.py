@@ -215,8 +215,9 @@ def relaxation(curves, *, ax=None):
     for label, c in curves.items():
         method = label.split()[0]
         st = dict(STYLE.get(method, {"color": None}))
-        if seen.setdefault(method, 0):  # a second curve of one method: another marker
+        if seen.setdefault(method, 0):  # a further curve of one method: another marker and colour
             st["marker"] = "sdv^"[seen[method] % 4]
+            st["color"] = ("tab:cyan", "tab:purple", "tab:olive")[(seen[method] - 1) % 3]
         seen[method] += 1
         t = _arr(c["times"])
         for q, ls, mfc in (("gamma_T", "-", None), ("gamma_R", "--", "white")):

@@ -446,7 +446,10 @@ def _relax_study(st, by_key):
                              f"{float(np.nanmax(np.abs(np.asarray(c[q], float) - np.asarray(th[q], float)))):.4f}"])
     fig = Figure("relaxation.png", charts.png_bytes(ax),
                  "Relaxation of gamma_T (solid/filled) and gamma_R (dashed/open) from a hot, non-rotating start; "
-                 "look at whether the ensemble points follow the theory's curve at all times, not only at the end.")
+                 "look at whether the ensemble points follow the theory's curve at all times, not only at the end. "
+                 "The theory's ODEs assume an isotropic needle velocity (orientation averaged out, eq 9), "
+                 "true when the needle turns many times between collisions (low n L^2); at n L^2 = 1 the "
+                 "axial velocity relaxes only through rotation, so the exact Boltzmann solution (DSMC) lags.")
     table = Table(["method", "quantity", "worst |dev| from theory (error bars)", f"times within k={K_AGREE:g}",
                    "worst |difference|"], rows, "Relaxation curves against theory.relax on the same time grid")
     return [fig], notes, [table]
