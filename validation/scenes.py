@@ -51,7 +51,7 @@ class Budget:
 
 
 QUICK = Budget(
-    name="quick", dsmc_collisions=2_000_000, dsmc_replicas=8, md_collisions=100_000, md_replicas=8,
+    name="quick", dsmc_collisions=2_000_000, dsmc_replicas=8, md_collisions=100_000, md_replicas=16,
     md_density=0.1, alphas=(0.1, 0.3, 0.5, 0.7, 0.9, 1.0), mass_ratios=(0.01, 0.1, 1.0, 10.0, 100.0),
     densities=(0.01, 0.1, 0.3, 1.0, 3.0, 10.0), breakdown_alphas=(0.5, 0.9), relax_replicas=4_000,
     relax_times=25, wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(1_000, 10_000, 100_000),

@@ -611,8 +611,12 @@ def _map_study(st, by_key):
     caption = (f"Stability map of {method}; cells show the worst deviation from {ref_name} in error bars "
                f"(k = {K_AGREE:g}); slow = relative error bar above {SLOW_TARGET[method]:.0%} at this budget"
                + (f" or not finished within {st.meta['time_limit']:g} s. " if st.meta.get("time_limit") else ". ")
-               + ("For the DSMC a yellow cell is the theory's departure, the DSMC being exact for the Boltzmann equation."
-                  if method == "dsmc" else "Look for the region where it stops being green."))
+               + {"dsmc": "For the DSMC a yellow cell is the theory's departure, the DSMC being exact for the "
+                          "Boltzmann equation.",
+                  "md": "For the MD a yellow cell is where the Boltzmann equation itself fails for this needle "
+                        "(recollisions, sustained contacts, depletion around the needle), measured beyond the "
+                        "error bars; it is the MD's result, not its error.",
+                  }.get(method, "Look for the region where it stops being green."))
     return Figure(f"{st.name}.png", charts.png_bytes(ax), caption), cats
 
 
