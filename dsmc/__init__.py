@@ -13,15 +13,21 @@ Example::
     >>> r = dsmc.run(Scene(0.5), 10**7, replicas=4, seed=1, workers=None)
     >>> r.gamma_T, r.gamma_R                      # Estimate(value, error), time averages
     >>> r.autocorrelation_time["gamma_T"]         # tau in L sqrt(M/T) and in collisions
-    >>> dsmc.relax(Scene(0.5, density=0.05), 2.0, 0.3, [0, 10, 20], replicas=2000)
+    >>> dsmc.relax(Scene(0.5, density=0.05), 2.0, 0.3, [0, 10, 20], replicas=2000)  # + cost, seed
 
-Notes on the physics measured with it (see the tests): the exact stationary gammas agree
-between n = 0.01, 1 and 100 within their error bars (1e-4 at n <= 1, 2e-3 at n = 100), but at large density the axial
-velocity relaxes only as the needle turns, so correlation times in collisions grow ~ n and
-relaxation from an isotropic start lags the isotropic-Gaussian theory; the frozen-rate
-scheme is biased by +13 % (n = 0.01) to -6 % (n = 100) in gamma_T at alpha = 0.5, M = m.
+Notes on the physics measured with it (see the tests): n L^2 sets the number of collisions
+per rotation of the needle (nu sqrt(I/T) ~ 0.3 n L^2 at I = 1/12, M = m), so in the DSMC
+the density is not only a time scale, as it is in the Gaussian theory: the theta-averaged
+rate of eq 9 assumes an isotropic orientation at each collision, and at large n L^2 the
+axial velocity relaxes only as the needle turns (correlation times in collisions grow
+~ n, relaxation from an isotropic start lags the isotropic-Gaussian theory). The measured
+shifts of the exact stationary gammas between n = 0.01, 1 and 100 are below ~0.1-0.2 %
+(within error bars of 1e-4 at n <= 1 and 2e-3 at n = 100). The frozen-rate scheme is
+biased by +13 % (n = 0.01) to -6 % (n = 100) in gamma_T at alpha = 0.5, M = m.
 """
 
-from dsmc.solver import RATES, AutocorrelationTime, DSMCResult, relax, run, time_scales
+from dsmc.solver import (RATES, AutocorrelationTime, DSMCRelaxation, DSMCResult, burn_in_plan, relax,
+                         run, time_scales)
 
-__all__ = ["run", "relax", "DSMCResult", "AutocorrelationTime", "RATES", "time_scales"]
+__all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES", "time_scales",
+           "burn_in_plan"]

@@ -91,29 +91,33 @@ def _levels(sizes, counts, sums, sumsqs) -> dict:
             "var_of_mean_err": vom * np.sqrt(2.0 / (counts - 1))}
 
 
-def blocking_plateau(levels: dict, min_blocks: int = 32) -> tuple[float, int, bool]:
+def blocking_plateau(levels: dict, min_blocks: int = 32, plateau_blocks: int = 200) -> tuple[float, int, bool]:
     """Variance of the mean read off the blocking plateau.
 
     The blocked estimate grows with the block size until blocks are longer than the
-    correlation time, then stays flat within its error. The plateau is taken at the first
-    level whose successor is not larger by more than two error bars (and then the larger
-    of the two, since the approach to the plateau is from below); only levels with at least
-    ``min_blocks`` blocks are used.
+    correlation time, then stays flat within its error. The plateau starts at the first
+    level j + 1 such that the next two steps (j -> j+1 and j+1 -> j+2) both rise by at most
+    two error bars (one flat step is often a fluctuation on the way up); the value is the
+    larger of levels j and j + 1, since the approach is from below. Only levels with at
+    least ``min_blocks`` blocks are used.
 
     Returns
     -------
     (var_of_mean, level, converged)
-        ``converged`` is False when no plateau was found: the run is too short for its
-        correlation time and the largest usable level is returned (an underestimate).
+        ``converged`` is False when no plateau was found or when it holds fewer than
+        ``plateau_blocks`` blocks (its own error, sqrt(2/n_blocks), would be > 10 % and a
+        slow mode can hide behind it): the run is too short for its correlation time and
+        the value is an underestimate (the largest usable level without a plateau).
     """
     vom = levels["var_of_mean"]
     err = levels["var_of_mean_err"]
-    usable = np.nonzero(levels["n_blocks"] >= min_blocks)[0]
+    nb = levels["n_blocks"]
+    usable = np.nonzero(nb >= min_blocks)[0]
     if usable.size == 0:
         return math.nan, -1, False
-    for j in usable[:-1]:
-        if vom[j + 1] - vom[j] <= 2.0 * err[j + 1]:
-            return float(max(vom[j], vom[j + 1])), int(j + 1), True
+    for j in usable[:-2]:
+        if vom[j + 1] - vom[j] <= 2.0 * err[j + 1] and vom[j + 2] - vom[j + 1] <= 2.0 * err[j + 2]:
+            return float(max(vom[j], vom[j + 1])), int(j + 1), bool(nb[j + 1] >= plateau_blocks)
     j = int(usable[-1])
     return float(vom[j]), j, False
 

@@ -31,7 +31,8 @@ R0 = n int dlambda E|w0(lambda) - Y|, the needle is turned to that time and the 
 the same envelope).
 
 Time averages are exact: E_T = M v^2/2 and E_R = I omega^2/2 are constant during a flight,
-so sum E dt over flights is accumulated at each collision. The same flights are spread over
+so sum E dt over flights is accumulated at each collision (in units of the bath
+temperature T, and so are the bins and histogram-free blocking series). The same flights are spread over
 a uniform time grid of width h (bins), whose bin means feed an online Flyvbjerg-Petersen
 blocking accumulator (memory O(log N)); with ``histograms`` the state is sampled exactly at
 the grid times (theta turned to each grid time).
@@ -61,12 +62,22 @@ STATE_SIZE = 9
 # params: float64 array
 P_N, P_M, P_I, P_ALPHA, P_T, P_H, P_FROZEN, P_HIST, P_VMAX, P_WMAX = range(10)  # P_FROZEN: record only
 PARAM_SIZE = 10
-# acc: float64 array of time integrals
+# acc: float64 array of time integrals of E_T/T, E_R/T, 1, (E_T/T)^2, (E_R/T)^2
 A_ET, A_ER, A_TIME, A_ET2, A_ER2 = range(5)
 ACC_SIZE = 5
 # counts: int64 array
-C_COLL, C_CAND, C_BINS, C_SAMPLES = range(4)
-COUNT_SIZE = 4
+C_COLL, C_CAND, C_BINS, C_SAMPLES, C_ERROR = range(5)
+COUNT_SIZE = 5
+#: Error codes left in counts[C_ERROR] (0: none). The kernel stops at the flight concerned.
+ERR_NONFINITE = 1  # the state or the envelope rate is not finite (NaN, inf, rate 0)
+ERR_CANDIDATES = 2  # more than MAX_CANDIDATES thinning candidates for one flight
+#: Thinning candidates allowed for one flight: the mean acceptance is O(1) whenever the
+#: state is finite, so this many only happen with a broken state (a NaN g never accepts).
+MAX_CANDIDATES = 10**8
+#: theta is reduced modulo 2 pi (fmod, exact) once |theta| exceeds this, so _sincos
+#: (accurate for |x| < 1e5) always gets a small argument, even when one candidate step
+#: turns the needle by more than 1e4 (tiny densities).
+THETA_WRAP = 1e4
 # blocks: float64 array (series, level, field); series 0 = E_T, 1 = E_R
 NSERIES = 2
 NLEVELS = 64
@@ -76,6 +87,7 @@ BLOCK_FIELDS = 5
 H_X2, H_X4 = range(2)
 
 _TWO_PI = 2.0 * math.pi
+_INF = math.inf
 _SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 # pi/2 split for the Cody-Waite reduction (fdlibm pio2_1, pio2_1t); fdlibm kernel coefficients
@@ -166,7 +178,9 @@ def _propose(vx, vy, omega, theta, n, sd, mean_abs_y, frozen, rng):
     """One free flight, to the next collision: exact thinning (``frozen`` None, resolved
     at compile time) or the frozen-rate approximation.
 
-    Returns (flight time, theta at the collision, lam, y, upx, upy, g, candidates).
+    Returns (flight time, theta at the collision, lam, y, upx, upy, g, candidates); the
+    flight time is NaN when the flight cannot be drawn (non-finite state or envelope, or
+    more than MAX_CANDIDATES candidates), with candidates < 0 for the latter.
     """
     if frozen is None:
         return _propose_exact(vx, vy, omega, theta, n, sd, mean_abs_y, rng)
@@ -180,6 +194,8 @@ def _propose_exact(vx, vy, omega, theta, n, sd, mean_abs_y, rng):
     speed = math.sqrt(vx * vx + vy * vy)
     aw = abs(omega)
     inv_rate = 1.0 / (n * (L * speed + 0.25 * L * L * aw + L * mean_abs_y))
+    if not (inv_rate < _INF and theta - theta == 0.0):  # NaN/inf state (NaN fails every compare)
+        return math.nan, theta, 0.0, 0.0, 0.0, 0.0, 0.0, 0
     flight = 0.0
     cand = 0
     while True:
@@ -187,6 +203,12 @@ def _propose_exact(vx, vy, omega, theta, n, sd, mean_abs_y, rng):
         dt = exponential(rng) * inv_rate
         flight += dt
         theta = theta + omega * dt
+        if not abs(theta) <= THETA_WRAP:  # rarely taken (tiny n, or a NaN/inf theta)
+            theta = np.fmod(theta, _TWO_PI)
+            if not theta - theta == 0.0:
+                return math.nan, theta, 0.0, 0.0, 0.0, 0.0, 0.0, 0
+        if cand > MAX_CANDIDATES:
+            return math.nan, theta, 0.0, 0.0, 0.0, 0.0, 0.0, -cand
         lam, y, bound = _sample_contact(speed, aw, sd, mean_abs_y, rng)
         sn, cs = _sincos(theta)
         g = -vx * sn + vy * cs + lam * omega - y
@@ -203,11 +225,17 @@ def _propose_frozen(vx, vy, omega, theta, n, sd, mean_abs_y, rng):
     w0 = -vx * sn + vy * cs
     rate = n * _mean_abs_gap_integral(w0, omega, sd)
     dt = exponential(rng) / rate
+    if not (dt < _INF and speed + aw < _INF):  # NaN/inf state or rate
+        return math.nan, theta, 0.0, 0.0, 0.0, 0.0, 0.0, 0
     theta = theta + omega * dt
+    if abs(theta) > THETA_WRAP:
+        theta = np.fmod(theta, _TWO_PI)
     sn, cs = _sincos(theta)
     cand = 0
     while True:
         cand += 1
+        if cand > MAX_CANDIDATES:
+            return math.nan, theta, 0.0, 0.0, 0.0, 0.0, 0.0, -cand
         lam, y, bound = _sample_contact(speed, aw, sd, mean_abs_y, rng)
         g = -vx * sn + vy * cs + lam * omega - y
         if uniform(rng) * bound < abs(g):
@@ -296,17 +324,28 @@ def _add_flight(e_t, e_r, duration, theta0, vx, vy, omega, state, params, counts
 
 @_jit()
 def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collisions, max_time, frozen):
-    """Run collisions until ``max_collisions`` more are accepted or the accumulated time
-    reaches ``max_time``; stops right after a collision (no flight left pending).
+    """Run collisions until ``max_collisions`` more are accepted or the time reaches
+    ``max_time``; no flight is left pending.
+
+    A flight that would end after ``max_time`` is cut exactly at ``max_time``: its part up
+    to ``max_time`` is accumulated, theta is turned to ``max_time`` and the collision is
+    dropped. For the exact method this changes nothing in law (the candidate envelope is
+    a Poisson process of constant rate during the flight and rejected candidates leave
+    the state unchanged, so restarting the thinning at ``max_time`` is equivalent); so the
+    burn-in ends, and the averaging window starts, exactly at ``max_time`` (no
+    length-biased straddling flight). For the frozen-rate approximation the restarted
+    flight redraws its frozen rate, one more flight of the same approximation.
 
     All arrays are updated in place, so a run may be split into chunks without changing
-    a single number.
+    a single number. On a non-finite state or a runaway flight, counts[C_ERROR] is set
+    (ERR_NONFINITE, ERR_CANDIDATES) and the kernel returns at once, state unchanged.
     """
     n = params[P_N]
     m = params[P_M]
     inertia = params[P_I]
     alpha = params[P_ALPHA]
     sd = math.sqrt(params[P_T] / m)
+    inv_temp = 1.0 / params[P_T]  # energies in units of T: no overflow of E^2 for any T
     mean_abs_y = sd * _SQRT_2_OVER_PI
     vx = state[S_VX]
     vy = state[S_VY]
@@ -324,11 +363,22 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
     done = 0
     cand = 0
     while done < max_collisions and time < max_time:
+        theta_start = theta
         flight, theta, lam, y, upx, upy, g, nc = _propose(vx, vy, omega, theta, n, sd,
                                                           mean_abs_y, frozen, rng)
+        if not flight < _INF:  # NaN: the flight could not be drawn (one compare per flight)
+            counts[C_ERROR] = ERR_CANDIDATES if nc < 0 else ERR_NONFINITE
+            theta = theta_start
+            break
         cand += nc
-        e_t = 0.5 * M * (vx * vx + vy * vy)
-        e_r = 0.5 * inertia * omega * omega
+        cut = time + flight > max_time
+        if cut:  # the flight straddles max_time: keep only its part before it
+            flight = max_time - time
+            theta = theta_start + omega * flight
+            if abs(theta) > THETA_WRAP:
+                theta = np.fmod(theta, _TWO_PI)
+        e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
+        e_r = 0.5 * inertia * omega * omega * inv_temp
         s_et += e_t * flight
         s_er += e_r * flight
         s_et2 += e_t * e_t * flight
@@ -342,10 +392,12 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
         else:
             _add_flight(e_t, e_r, flight, state[S_THETA0], vx, vy, omega, state, params,
                         counts, blocks, hist, hmom)
+        if cut:
+            time = max_time
+            state[S_THETA0] = theta
+            break
         vx, vy, omega = _collide(vx, vy, omega, lam, upx, upy, g, alpha, m, inertia)
         time += flight
-        if abs(theta) > 1e4:  # keep sin/cos arguments small (any multiple of 2 pi)
-            theta = theta - _TWO_PI * math.floor(theta / _TWO_PI)
         state[S_THETA0] = theta
         done += 1
     acc[A_ET] = s_et
@@ -364,17 +416,21 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
 
 
 @_jit()
-def relax_replica(state, rng, params, times, out_t, out_r, frozen):
-    """Record E_T and E_R of one replica at the sorted ``times`` (absolute time units).
+def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, frozen):
+    """Add E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 of one replica at the sorted ``times``
+    (absolute time units) to the ensemble sums (in units of T, so that nothing overflows
+    for any T).
 
-    The state at time t is the one after all collisions before t. Returns the number of
-    (collisions, candidates).
+    The state at time t is the one after all collisions before t. Returns (collisions,
+    candidates); collisions = -1 when a flight could not be drawn (non-finite state or
+    runaway thinning), the sums then incomplete.
     """
     n = params[P_N]
     m = params[P_M]
     inertia = params[P_I]
     alpha = params[P_ALPHA]
     sd = math.sqrt(params[P_T] / m)
+    inv_temp = 1.0 / params[P_T]
     mean_abs_y = sd * _SQRT_2_OVER_PI
     vx = state[S_VX]
     vy = state[S_VY]
@@ -388,16 +444,20 @@ def relax_replica(state, rng, params, times, out_t, out_r, frozen):
     while j < nt:
         flight, theta, lam, y, upx, upy, g, nc = _propose(vx, vy, omega, theta, n, sd,
                                                           mean_abs_y, frozen, rng)
+        if not flight < _INF:
+            return -1, cand
         cand += nc
         t += flight
+        x_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
+        x_r = 0.5 * inertia * omega * omega * inv_temp
         while j < nt and times[j] < t:  # state unchanged during the flight
-            out_t[j] = 0.5 * M * (vx * vx + vy * vy)
-            out_r[j] = 0.5 * inertia * omega * omega
+            sum_t[j] += x_t
+            sum_t2[j] += x_t * x_t
+            sum_r[j] += x_r
+            sum_r2[j] += x_r * x_r
             j += 1
         vx, vy, omega = _collide(vx, vy, omega, lam, upx, upy, g, alpha, m, inertia)
         ncoll += 1
-        if abs(theta) > 1e4:
-            theta = theta - _TWO_PI * math.floor(theta / _TWO_PI)
     state[S_VX] = vx
     state[S_VY] = vy
     state[S_OMEGA] = omega
@@ -406,7 +466,8 @@ def relax_replica(state, rng, params, times, out_t, out_r, frozen):
 
 
 def new_arrays(nbins: int):
-    """Fresh accumulators (acc, counts, blocks, hist, hmom) for one replica."""
+    """Fresh accumulators (acc, counts, blocks, hist, hmom) for one replica (``nbins`` = 1
+    when no histograms are sampled: the kernel then never touches ``hist``)."""
     return (np.zeros(ACC_SIZE), np.zeros(COUNT_SIZE, dtype=np.int64),
             np.zeros((NSERIES, NLEVELS, BLOCK_FIELDS)), np.zeros((3, nbins), dtype=np.int64),
             np.zeros((3, 2)))

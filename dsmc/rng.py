@@ -1,5 +1,5 @@
-"""Random numbers for the DSMC: xoshiro256** (Blackman & Vigna 2018), a Marsaglia polar
-normal with the second value kept, and the same generator in plain Python.
+"""Random numbers for the DSMC: xoshiro256** (Blackman & Vigna 2018), ziggurat normal and
+exponential variates, and the same generator in plain Python.
 
 Why our own generator: the numba kernels run without the GIL inside threads, and each
 replica must draw its own reproducible stream. Replica i is seeded from the 256-bit state

@@ -21,24 +21,41 @@ import numpy as np
 from dsmc import kernel as K
 from dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
 from dsmc.rng import PyXoshiro, seed_states
-from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
+from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, jsonable, record
 from theory.scene import InputError, Scene, check_number
 
-__all__ = ["run", "relax", "DSMCResult", "AutocorrelationTime", "RATES", "MAX_COLLISIONS"]
+__all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
+           "MAX_COLLISIONS", "time_scales", "burn_in_plan"]
 
 #: Rate methods: the exact thinning, and the paper's frozen-rate approximation.
 RATES = ("exact", "frozen")
 #: Largest total collision count accepted (beyond it a run would take days).
 MAX_COLLISIONS = 10**12
+#: Replicas of :func:`relax` (a few doubles each) and of :func:`run` (each keeps its own
+#: blocking accumulator, ~6 kB, until the analysis: 1e4 replicas ~ 60 MB).
 MAX_REPLICAS = 100_000
+MAX_RUN_REPLICAS = 10_000
 MAX_WORKERS = 1024
+#: Largest burn-in accepted, in collisions per replica (~1 min of one core).
+MAX_BURN_IN_COLLISIONS = 10**9
+#: Fewest collisions of a default burn-in (per replica).
+MIN_BURN_IN_COLLISIONS = 1000
+#: Largest mean turn of the needle between two collisions, in radians: beyond it the
+#: orientation at a collision is lost to rounding (theta = omega t, relative error 1e-16).
+MAX_TURN_PER_FLIGHT = 1e10
+#: Below this many replicas the replica spread is a poor error estimate (for R = 4 the
+#: replica standard error has 3 degrees of freedom: 2.7 % of runs fell outside 4 sigma in
+#: 150 seeds); the error bar is then the larger of it and the pooled blocking error.
+FEW_REPLICAS = 10
+#: Replica and blocking errors differing by more than this factor raise a warning.
+ERROR_DISAGREEMENT = 2.0
 #: Collisions per kernel call: bounds the time between progress reports.
 CHUNK = 1 << 20
 #: Histogram bins and half-widths (in units of sqrt(T/M) for velocities, sqrt(T/I) for omega).
 HIST_BINS = 120
 HIST_SPAN = 6.0
 #: Burn-in in units of the slowest relaxation time.
-BURN_IN_RELAXATION_TIMES = 10.0
+BURN_IN_RELAXATION_TIMES = 10.0  # (the start is the stationary Gaussian state: ample)
 #: Base time bin of the blocking grid, in mean free times (finer when histograms are
 #: sampled at the grid times; coarser bins cost less: a bin boundary is a branch and a push).
 BIN_FREE_TIMES = 8.0
@@ -62,6 +79,8 @@ class AutocorrelationTime:
     """Standard error of the time average from blocking (all replicas pooled)."""
     converged: bool
     """False when a replica was too short for its blocking plateau (tau underestimated)."""
+    degrees_of_freedom: int = 0
+    """Of the pooled blocking error: sum over replicas of (blocks at the plateau - 1)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,7 +89,9 @@ class DSMCResult:
 
     gamma_T = <M v^2>/(2T) and gamma_R = <I omega^2>/T are time averages (sum E dt / sum dt
     over free flights), pooled over independent replicas; their error bars are the standard
-    errors of the replica means (weighted by each replica's simulated time).
+    errors of the replica means (weighted by each replica's simulated time), or, with fewer
+    than 10 replicas, the larger of that and the pooled blocking error (``error_bars``
+    says which, with its degrees of freedom).
     """
 
     scene: Scene
@@ -82,7 +103,9 @@ class DSMCResult:
     """``{"gamma_T": AutocorrelationTime, "gamma_R": AutocorrelationTime}``."""
     burn_in: dict
     """Burn-in per replica: ``time`` (L sqrt(M/T)), ``collisions`` (mean per replica),
-    ``relaxation_time`` and how it was chosen."""
+    ``total_collisions`` (all replicas; not in ``cost.collisions``), ``expected_collisions``
+    (the up-front estimate), ``relaxation_time`` and how it was chosen (``rule``,
+    ``relaxation_time_source``), ``start`` gammas and ``start_rule``."""
     histograms: dict | None
     """``{"v_normal", "v_axial", "omega"}`` -> Histogram, or None."""
     replicas: int
@@ -93,6 +116,16 @@ class DSMCResult:
     replica_gamma_R: np.ndarray
     collision_frequency: Estimate
     """Collisions per unit time (L sqrt(M/T)) per needle: compare ``theory.collision_frequency``."""
+    error_bars: dict = dataclasses.field(default_factory=dict)
+    """Per quantity: ``method`` ("replicas" or "blocking": which error is reported),
+    ``degrees_of_freedom`` of it, ``replica_error``, ``blocking_error`` and their ``ratio``."""
+    warnings: tuple = ()
+    """Readable warnings about the error bars (disagreeing estimates, unconverged blocking)."""
+
+    @property
+    def cost_burn_in_collisions(self) -> int:
+        """Collisions spent in burn-in, all replicas (not in ``cost.collisions``)."""
+        return int(self.burn_in.get("total_collisions", 0))
 
     @property
     def slowest_autocorrelation_time(self) -> AutocorrelationTime:
@@ -106,6 +139,9 @@ class DSMCResult:
             "rate": self.rate,
             "workers": self.workers,
             "collision_frequency": self.collision_frequency,
+            "error_bars": self.error_bars,
+            "warnings": list(self.warnings),
+            "burn_in_collisions": self.cost_burn_in_collisions,
         }
         if self.histograms is not None:
             extra["histograms"] = self.histograms
@@ -133,7 +169,10 @@ def _check_common(scene, replicas, seed, workers, rate, progress):
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     if workers is None:
-        workers = os.cpu_count() or 1
+        try:
+            workers = len(os.sched_getaffinity(0))  # the cores this process may use
+        except (AttributeError, OSError):
+            workers = os.cpu_count() or 1
     workers = _count("workers", workers, 1, MAX_WORKERS)
     if rate not in RATES:
         raise InputError(f"rate must be one of {', '.join(RATES)}, got {rate!r}")
@@ -177,6 +216,80 @@ def time_scales(scene: Scene, gamma_T: float = 1.0, gamma_R: float = 1.0) -> dic
         "nu_R": 2.0 * n * K.L * (K.L ** 2 / 4.0) * c * i3 / inertia,
         "rotation_time": math.sqrt(inertia / (gamma_R * temp)),
     }
+
+
+def burn_in_plan(scene: Scene) -> dict:
+    """Default start and burn-in of a replica, from the Gaussian theory.
+
+    The start is the Maxwellian at the theory's stationary (gamma_T, gamma_R), so only the
+    small non-Gaussian deviation has to relax. The relaxation time is the larger of the
+    slowest decay time of the linearised energy balance (1/|slowest eigenvalue| of the
+    Jacobian of ``theory.relaxation.rates`` at the stationary point; the loss rates alone
+    are not decay times: for alpha = 0.9, m/M = 100 the slowest mode is 15 x slower than
+    the loss rate of gamma_T) and the rotation time sqrt(I/(gamma_R T)) (the axial velocity
+    only relaxes as the needle turns). The burn-in is BURN_IN_RELAXATION_TIMES of it, and
+    at least MIN_BURN_IN_COLLISIONS collisions. Where the theory is outside its validated
+    range (k > theory.gaussian.K_MAX) the start is the bath temperature and the energy time
+    is 10 x the slowest decay time at the bath temperature (cruder; ``source`` says so).
+
+    Returns a dict: ``start`` (gamma_T0, gamma_R0), ``relaxation_time``, ``energy_time``,
+    ``rotation_time`` and ``time`` (burn-in), all in absolute time units (M = L = 1), the
+    collision frequency ``nu`` there, the estimated burn-in ``collisions`` per replica and
+    ``source``.
+    """
+    from theory.gaussian import solve
+    from theory.relaxation import relaxation_times
+
+    time_unit = math.sqrt(K.M / scene.temperature) * K.L
+    try:
+        st = solve(scene)
+        start = (st.gamma_T, st.gamma_R)
+        energy = relaxation_times(scene)[0] * time_unit
+        source = "theory: slowest eigenvalue of the linearised energy balance"
+    except InputError:
+        # k > K_MAX: no validated stationary state. The slowest decay time at the bath
+        # temperature underestimates the one near the stationary state (by ~8 x at
+        # I/(ML^2) = 1e-7..1e-10, M = m, where both can be computed): take 10 x it
+        start = (1.0, 1.0)
+        sc = time_scales(scene)
+        energy = max(1.0 / min(sc["nu_T"], sc["nu_R"]),
+                     10.0 * relaxation_times(scene, 1.0, 1.0)[0] * time_unit)
+        source = ("10 x the slowest decay time of the linearised energy balance at the bath "
+                  "temperature (the theory is outside its validated k range)")
+    scales = time_scales(scene, *start)
+    rotation = scales["rotation_time"]
+    tau = max(energy, rotation)
+    nu = scales["collision_frequency"]
+    burn = max(BURN_IN_RELAXATION_TIMES * tau, MIN_BURN_IN_COLLISIONS / nu)
+    return {"start": start, "relaxation_time": tau, "energy_time": energy, "rotation_time": rotation,
+            "time": burn, "nu": nu, "collisions": burn * nu, "source": source}
+
+
+def _check_feasible(scene, plan, burn_time):
+    """InputError when a replica's burn-in would be absurdly long, or the needle turns so
+    far between collisions that its orientation is lost to rounding."""
+    nu = plan["nu"]
+    turn = 1.0 / (plan["rotation_time"] * nu)  # radians per mean free flight
+    if not turn <= MAX_TURN_PER_FLIGHT:
+        raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} rad "
+                         f"between collisions (more than {MAX_TURN_PER_FLIGHT:.0e}), so its orientation at "
+                         "a collision is lost to rounding")
+    coll = burn_time * nu
+    if not coll <= MAX_BURN_IN_COLLISIONS:
+        if plan["energy_time"] >= plan["rotation_time"]:
+            if scene.mass_ratio < 1e-2:
+                why = (f"a bath point changes the needle's energy by a fraction ~ m/M = "
+                       f"{scene.mass_ratio:.3g} per collision")
+            elif scene.inertia > 1e2:
+                why = f"the needle barely turns (I/(ML^2) = {scene.inertia:.3g})"
+            else:
+                why = "the slowest energy mode relaxes over that many collisions"
+        else:
+            why = (f"the axial velocity relaxes only by rotation, one turn per ~{plan['rotation_time'] * nu:.2g} "
+                   f"collisions (n L^2 = {scene.density:.3g}, I/(ML^2) = {scene.inertia:.3g})")
+        raise InputError(f"burn-in would need {coll:.2g} collisions per replica (limit "
+                         f"{MAX_BURN_IN_COLLISIONS:.0e}): {why}")
+    return coll
 
 
 # --- replicas ------------------------------------------------------------------------
@@ -227,8 +340,8 @@ def _warm(rate, relax=False) -> float:
         st = _initial_state(rng, scene, 1.0, 1.0)
         p = _params(scene, rate, 1.0, True)
         if relax:
-            out = np.zeros(1)
-            K.relax_replica(st, rng, p, np.zeros(1), out, out.copy(), _frozen_arg(rate))
+            out = np.zeros((4, 1))
+            K.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], _frozen_arg(rate))
         else:
             K.run_chunk(st, rng, p, *K.new_arrays(4), 1, math.inf, _frozen_arg(rate))
         _compiled.add(key)
@@ -239,31 +352,59 @@ class _Stopped(Exception):
     """Raised inside a worker when the run was interrupted (Ctrl-C, an error elsewhere)."""
 
 
-def _run_replica(rng_state, scene, params, frozen, collisions, burn_time, start, done, index, stop):
-    """Burn-in by time, then ``collisions`` collisions in chunks. Returns the accumulators.
+class KernelError(InputError):
+    """The kernel could not draw a flight (non-finite state, runaway thinning)."""
 
-    Chunks bound the time between progress reports and between checks of ``stop``."""
+
+def _kernel_check(counts, scene, index, phase):
+    code = int(counts[K.C_ERROR])
+    if code == 0:
+        return
+    what = ("the needle's state became non-finite (NaN or inf)" if code == K.ERR_NONFINITE else
+            f"a free flight needed more than {K.MAX_CANDIDATES:.0e} thinning candidates")
+    raise KernelError(f"DSMC stopped in replica {index} ({phase}): {what}; the scene (n L^2 = "
+                      f"{scene.density:.3g}, m/M = {scene.mass_ratio:.3g}, I/(ML^2) = {scene.inertia:.3g}, "
+                      f"T = {scene.temperature:.3g}) is outside what the kernel can represent")
+
+
+def _run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_expected, start,
+                 done, index, stop, tick):
+    """Burn-in to exactly ``burn_time``, then ``collisions`` collisions, in chunks.
+
+    Returns (accumulators, burn-in collisions, CPU seconds). Chunks bound the time between
+    progress reports (``done[index]`` counts burn-in collisions, up to ``burn_expected``,
+    plus measured ones; ``tick()`` is called after each chunk when not None) and between
+    checks of ``stop``."""
     t_cpu = _time.thread_time()
     st = _initial_state(rng_state, scene, *start)
-    arrays = K.new_arrays(HIST_BINS)
-    # burn-in: run until the simulated time passes burn_time (stops at a collision)
+    nbins = HIST_BINS if params[K.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
+    arrays = K.new_arrays(nbins)
+    # burn-in: the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
     while st[K.S_TIME] < burn_time:
         if stop.is_set():
             raise _Stopped
         K.run_chunk(st, rng_state, params, *arrays, CHUNK, burn_time, frozen)
+        _kernel_check(arrays[1], scene, index, "burn-in")
+        done[index] = min(int(arrays[1][K.C_COLL]), burn_expected)
+        if tick is not None:
+            tick()
     burn_collisions = int(arrays[1][K.C_COLL])
+    burn_expected = done[index]
     st[K.S_TIME] = 0.0
     st[K.S_BINFILL] = st[K.S_BINT] = st[K.S_BINR] = 0.0
     st[K.S_THETA0] = st[K.S_THETA]
-    arrays = K.new_arrays(HIST_BINS)
+    arrays = K.new_arrays(nbins)
     left = collisions
     while left > 0:
         if stop.is_set():
             raise _Stopped
         chunk = min(CHUNK, left)
         K.run_chunk(st, rng_state, params, *arrays, chunk, math.inf, frozen)
+        _kernel_check(arrays[1], scene, index, "measurement")
         left -= chunk
-        done[index] = collisions - left
+        done[index] = burn_expected + collisions - left
+        if tick is not None:
+            tick()
     return arrays, burn_collisions, _time.thread_time() - t_cpu
 
 
@@ -300,7 +441,7 @@ def _map_threads(func, items, workers, progress, total, done, stop):
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         rate: str = "exact", histograms: bool = False, progress=None,
-        start: tuple[float, float] = (1.0, 1.0), burn_in: float | None = None) -> DSMCResult:
+        start: tuple[float, float] | None = None, burn_in: float | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
     Parameters
@@ -310,11 +451,13 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     collisions : int
         Total accepted collisions over all replicas after burn-in (split evenly).
     replicas : int
-        Independent replicas; replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``.
+        Independent replicas (<= 10000); replica i draws from
+        ``SeedSequence(seed).spawn(replicas)[i]``.
     seed : int
         Root seed (non-negative).
     workers : int or None
-        Threads running replicas in parallel (None: all cores). Results do not depend on it.
+        Threads running replicas in parallel (None: all cores this process may use).
+        Results do not depend on it.
     rate : {"exact", "frozen"}
         "exact": Lewis-Shedler thinning of the time-dependent collision rate (default).
         "frozen": the paper's approximation (waiting time from the rate at the start of
@@ -322,35 +465,53 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     histograms : bool
         Also sample v.u_perp, v.u and omega at uniform grid times (costs ~10 %).
     progress : callable or None
-        Called with the fraction done (0..1) from the calling thread.
-    start : (gamma_T0, gamma_R0)
-        Temperatures of the initial Maxwellian (default: the bath temperature).
+        Called with the fraction done (0..1, burn-in included) from the calling thread.
+    start : (gamma_T0, gamma_R0) or None
+        Temperatures of the initial Maxwellian (default: the Gaussian theory's stationary
+        ones, :func:`burn_in_plan`).
     burn_in : float or None
-        Simulated time discarded at the start of each replica, in units of L sqrt(M/T).
-        None (default): 10 times the slowest relaxation time, max(1/nu_T, 1/nu_R,
-        sqrt(I/T)), of the Gaussian energy balance (:func:`time_scales`); the axial
-        velocity only relaxes by rotation, hence sqrt(I/T).
+        Simulated time discarded at the start of each replica, in units of L sqrt(M/T);
+        averaging starts exactly there. None (default): :func:`burn_in_plan` (10 slowest
+        relaxation times of the linearised Gaussian energy balance or rotation times,
+        at least 1000 collisions). Burn-ins estimated above 1e9 collisions per replica
+        are refused with an InputError naming the reason.
 
     Returns
     -------
     DSMCResult
+        Error bars: replica standard errors with >= 10 replicas; with fewer, the larger
+        of those and the pooled blocking errors (``error_bars``; ``warnings`` when the two
+        differ by more than 2x).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress)
+    if replicas > MAX_RUN_REPLICAS:
+        raise InputError(f"replicas must be <= {MAX_RUN_REPLICAS} for run (each keeps its blocking "
+                         f"accumulator), got {replicas}; use more collisions per replica instead")
     collisions = _count("collisions", collisions, replicas, MAX_COLLISIONS)
-    g0 = tuple(check_gamma(f"start gamma_{w}", x) for w, x in zip("TR", start))
     if not isinstance(histograms, (bool, np.bool_)):
         raise InputError(f"histograms must be True or False, got {histograms!r}")
 
     time_unit = math.sqrt(K.M / scene.temperature) * K.L  # L sqrt(M/T) in absolute units
-    scales = time_scales(scene)
-    tau_relax = max(1.0 / scales["nu_T"], 1.0 / scales["nu_R"], scales["rotation_time"])
+    plan = burn_in_plan(scene)
+    if start is None:
+        g0 = tuple(float(x) for x in plan["start"])
+        start_rule = "stationary Gaussian theory" if plan["start"] != (1.0, 1.0) else "bath temperature"
+    else:
+        if isinstance(start, (str, bytes)) or not hasattr(start, "__len__") or len(start) != 2:
+            raise InputError(f"start must be a pair (gamma_T0, gamma_R0), got {start!r}")
+        g0 = tuple(check_gamma(f"start gamma_{w}", x) for w, x in zip("TR", start))
+        start_rule = "given"
+    tau_relax = plan["relaxation_time"]
     if burn_in is None:
-        burn_time = BURN_IN_RELAXATION_TIMES * tau_relax
-        rule = (f"{BURN_IN_RELAXATION_TIMES:g} x max(1/nu_T, 1/nu_R, sqrt(I/T)) of the Gaussian "
-                "energy balance at the bath temperature, per replica")
+        burn_time = plan["time"]
+        rule = (f"{BURN_IN_RELAXATION_TIMES:g} x max(slowest decay time of the linearised Gaussian "
+                f"energy balance, sqrt(I/(gamma_R T))), at least {MIN_BURN_IN_COLLISIONS} collisions, "
+                "per replica")
     else:
         burn_time = time_unit * check_number("burn_in", burn_in, low=0.0, low_open=False, unit="L sqrt(M/T)")
         rule = "given"
+    burn_expected = _check_feasible(scene, plan, burn_time)
+    scales = time_scales(scene, *plan["start"])
     compile_seconds = _warm(rate)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
     params = _params(scene, rate, h, histograms)
@@ -362,33 +523,37 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
                          f"({collisions} collisions over {replicas} replicas)")
     done = [0] * replicas
     stop = threading.Event()
+    burn_each = int(math.ceil(burn_expected))
+    total = collisions + replicas * burn_each
+    sequential = workers == 1 or replicas == 1
+    tick = (lambda: progress(sum(done) / total)) if (progress is not None and sequential) else None
 
     def task(i):
-        return _run_replica(states[i], scene, params, frozen, per[i], burn_time, g0, done, i, stop)
+        return _run_replica(states[i], scene, params, frozen, per[i], burn_time, burn_each, g0,
+                            done, i, stop, tick)
 
     t0 = _time.perf_counter()
-    outs = _map_threads(task, list(range(replicas)), workers, progress, collisions, done, stop)
+    outs = _map_threads(task, list(range(replicas)), workers, progress, total, done, stop)
     wall = _time.perf_counter() - t0
     if progress is not None:
         progress(1.0)
 
-    acc = np.array([o[0][0] for o in outs])          # (R, ACC_SIZE)
+    acc = np.array([o[0][0] for o in outs])          # (R, ACC_SIZE), energies in units of T
     counts = np.array([o[0][1] for o in outs])       # (R, COUNT_SIZE)
-    temp = scene.temperature
     t_run = acc[:, K.A_TIME]
-    g_t = acc[:, K.A_ET] / t_run / temp
-    g_r = 2.0 * acc[:, K.A_ER] / t_run / temp
-    gamma_T = replica_estimate(g_t, t_run)
-    gamma_R = replica_estimate(g_r, t_run)
+    g_t = acc[:, K.A_ET] / t_run
+    g_r = 2.0 * acc[:, K.A_ER] / t_run
+    by_replicas = {"gamma_T": replica_estimate(g_t, t_run), "gamma_R": replica_estimate(g_r, t_run)}
 
     total_time = float(t_run.sum())
     rate_coll = collisions / total_time
     auto = {}
-    for q, (name, col, col2, scale) in enumerate((("gamma_T", K.A_ET, K.A_ET2, 1.0 / temp),
-                                                 ("gamma_R", K.A_ER, K.A_ER2, 2.0 / temp))):
-        taus, vars_, weights, conv = [], [], [], True
+    for q, (name, col, col2, scale) in enumerate((("gamma_T", K.A_ET, K.A_ET2, 1.0),
+                                                 ("gamma_R", K.A_ER, K.A_ER2, 2.0))):
+        taus, vars_, weights, conv, dof = [], [], [], True, 0
         for r, o in enumerate(outs):
-            vom, _, ok = blocking_plateau(blocking_from_levels(o[0][2][q]))
+            levels = blocking_from_levels(o[0][2][q])
+            vom, level, ok = blocking_plateau(levels)
             conv &= ok
             mean = acc[r, col] / t_run[r]
             point_var = acc[r, col2] / t_run[r] - mean ** 2  # time-weighted <E^2> - <E>^2
@@ -397,6 +562,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
                 taus.append(t_run[r] * vom / (2.0 * point_var))
                 vars_.append(vom * scale * scale)
                 weights.append(t_run[r])
+                dof += int(levels["n_blocks"][level]) - 1
         if taus:
             w = np.array(weights) / np.sum(weights)
             tau = float(np.sum(w * np.array(taus)))
@@ -406,26 +572,58 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
             tau = err_b = math.nan
         auto[name] = AutocorrelationTime(time=tau / time_unit, collisions=tau * rate_coll,
                                          independent_samples=total_time / (2.0 * tau) if tau > 0 else math.nan,
-                                         error_blocking=err_b, converged=bool(conv))
-    if replicas == 1:  # no replica spread: the blocking error is the only one available
-        gamma_T = Estimate(gamma_T.value, auto["gamma_T"].error_blocking)
-        gamma_R = Estimate(gamma_R.value, auto["gamma_R"].error_blocking)
+                                         error_blocking=err_b, converged=bool(conv), degrees_of_freedom=dof)
+    estimates, error_bars, warnings = {}, {}, []
+    for name in ("gamma_T", "gamma_R"):
+        est, info, warn = _error_bar(name, by_replicas[name], auto[name], replicas)
+        estimates[name] = est
+        error_bars[name] = info
+        warnings.extend(warn)
 
     nu = replica_estimate(counts[:, K.C_COLL] / t_run * time_unit, t_run)
     burn_collisions = [o[1] for o in outs]
-    burn_in = {"time": burn_time / time_unit, "collisions": float(np.mean(burn_collisions)),
-               "relaxation_time": tau_relax / time_unit,
-               "rule": rule}
+    burn_info = {"time": burn_time / time_unit, "collisions": float(np.mean(burn_collisions)),
+                 "total_collisions": int(np.sum(burn_collisions)),
+                 "expected_collisions": float(burn_expected),
+                 "relaxation_time": tau_relax / time_unit,
+                 "rule": rule, "relaxation_time_source": plan["source"],
+                 "start": list(g0), "start_rule": start_rule}
     hist = _histograms(scene, outs, counts) if histograms else None
     candidates = int(counts[:, K.C_CAND].sum())
     cost = Cost(collisions=int(counts[:, K.C_COLL].sum()), candidates=candidates, wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=float(sum(o[2] for o in outs)))
     prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
-                         burn_in=burn_in["time"], start=list(g0))
-    return DSMCResult(scene=scene, gamma_T=gamma_T, gamma_R=gamma_R, cost=cost, provenance=prov,
-                      autocorrelation_time=auto, burn_in=burn_in, histograms=hist,
+                         burn_in=burn_info["time"], start=list(g0))
+    return DSMCResult(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
+                      provenance=prov, autocorrelation_time=auto, burn_in=burn_info, histograms=hist,
                       replicas=replicas, rate=rate, workers=workers,
-                      replica_gamma_T=g_t, replica_gamma_R=g_r, collision_frequency=nu)
+                      replica_gamma_T=g_t, replica_gamma_R=g_r, collision_frequency=nu,
+                      error_bars=error_bars, warnings=tuple(warnings))
+
+
+def _error_bar(name, rep, auto, replicas):
+    """The reported error bar of one quantity, which estimate it is, and warnings.
+
+    R >= FEW_REPLICAS: the replica standard error (R - 1 degrees of freedom). R = 1: the
+    pooled blocking error. 1 < R < FEW_REPLICAS: the larger of the two (the replica error
+    with R - 1 <= 8 degrees of freedom is itself uncertain by ~1/sqrt(2 (R - 1)), 35 % at
+    R = 4, and under-covers; the blocking error pools many blocks)."""
+    err_r, err_b = rep.error, auto.error_blocking
+    finite_b = math.isfinite(err_b) and err_b > 0
+    if replicas == 1 or (replicas < FEW_REPLICAS and finite_b and err_b > err_r):
+        method, err, dof = "blocking", err_b, auto.degrees_of_freedom
+    else:
+        method, err, dof = "replicas", err_r, replicas - 1
+    ratio = err_r / err_b if (finite_b and math.isfinite(err_r)) else math.nan
+    warnings = []
+    if math.isfinite(ratio) and not 1.0 / ERROR_DISAGREEMENT <= ratio <= ERROR_DISAGREEMENT:
+        warnings.append(f"{name}: replica and blocking errors differ by a factor {max(ratio, 1 / ratio):.2g} "
+                        f"({err_r:.3g} vs {err_b:.3g}): the run may be too short for its correlation time")
+    if method == "blocking" and not auto.converged:
+        warnings.append(f"{name}: the blocking analysis found no plateau: the error bar is a lower bound")
+    info = {"method": method, "degrees_of_freedom": int(dof), "replica_error": err_r,
+            "blocking_error": err_b, "ratio": ratio}
+    return Estimate(rep.value, float(err)), info, warnings
 
 
 def check_gamma(name, x):
@@ -474,8 +672,36 @@ def _histograms(scene, outs, counts):
 
 # --- relaxation ----------------------------------------------------------------------
 
+@dataclasses.dataclass(frozen=True)
+class DSMCRelaxation(Relaxation):
+    """A :class:`theory.result.Relaxation` (``times``, ``gamma_T``, ``gamma_R`` and their
+    errors) with what it cost and where it came from."""
+
+    scene: Scene | None = None
+    replicas: int = 0
+    rate: str = "exact"
+    cost: Cost = Cost()
+    provenance: Provenance = Provenance.of("dsmc")
+
+    def to_dict(self) -> dict:
+        """JSON record: the arrays, scene, seed, version, cost and parameters."""
+        c = self.cost
+        return jsonable({"method": "dsmc", "task": "relax", "scene": self.scene.to_dict(),
+                         "times": self.times, "gamma_T": self.gamma_T, "gamma_R": self.gamma_R,
+                         "gamma_T_err": self.gamma_T_err, "gamma_R_err": self.gamma_R_err,
+                         "collisions": c.collisions, "candidates": c.candidates,
+                         "wall_seconds": c.wall_seconds, "cpu_seconds": c.cpu_seconds,
+                         "compile_seconds": c.compile_seconds, "seed": self.provenance.seed,
+                         "version": self.provenance.version,
+                         "parameters": dict(self.provenance.parameters)})
+
+
+#: Replicas per relax task (the unit of work of a thread, and of the ensemble sums).
+RELAX_BATCH = 64
+
+
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 1000,
-          seed: int = 0, workers: int | None = 1, rate: str = "exact") -> Relaxation:
+          seed: int = 0, workers: int | None = 1, rate: str = "exact") -> DSMCRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) from Maxwellians at (gamma_T0, gamma_R0).
 
     Parameters
@@ -492,9 +718,12 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
 
     Returns
     -------
-    theory.result.Relaxation
-        Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors
-        (std over replicas / sqrt(replicas)).
+    DSMCRelaxation
+        A theory.result.Relaxation: ensemble means of M v^2/(2T) and I omega^2/T at
+        ``times`` with standard errors (std over replicas / sqrt(replicas); NaN for one
+        replica), plus ``cost`` and ``provenance`` (seed, version, parameters). Memory is
+        O(workers x len(times)): the ensemble is summed batch by batch, in batch order
+        (so the numbers do not depend on ``workers``).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, None)
     g0 = (check_gamma("gamma_T0", gamma_T0), check_gamma("gamma_R0", gamma_R0))
@@ -508,36 +737,82 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         raise InputError("times must be finite, >= 0 and non-decreasing")
     time_unit = math.sqrt(K.M / scene.temperature) * K.L
     t_abs = t * time_unit
-    expected = replicas * t_abs[-1] * time_scales(scene, max(g0[0], 1.0), max(g0[1], 1.0))["collision_frequency"]
+    nu = time_scales(scene, max(g0[0], 1.0), max(g0[1], 1.0))["collision_frequency"]
+    expected = replicas * t_abs[-1] * nu
     if expected > MAX_COLLISIONS:
         raise InputError(f"relax would need about {expected:.2g} collisions (replicas x collision "
                          f"frequency x last time), more than {MAX_COLLISIONS:.0e}")
-    _warm(rate, relax=True)
+    if t_abs[-1] > 0:
+        sc = time_scales(scene, *g0)
+        turn = 1.0 / (sc["rotation_time"] * nu) if g0[1] > 0 else 0.0
+        if not turn <= MAX_TURN_PER_FLIGHT:
+            raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
+                             "rad between collisions, so its orientation at a collision is lost to rounding")
+    compile_seconds = _warm(rate, relax=True)
     params = _params(scene, rate, 1.0, False)
     frozen = _frozen_arg(rate)
     states = seed_states(seed, replicas)
-    e_t = np.zeros((replicas, t.size))
-    e_r = np.zeros((replicas, t.size))
-    batches = [range(a, min(a + 64, replicas)) for a in range(0, replicas, 64)]
-    done = [0] * len(batches)
-
+    batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
     stop = threading.Event()
 
     def task(b):
+        sums = np.zeros((4, t.size))
+        coll = cand = 0
         for i in batches[b]:
             if stop.is_set():
                 raise _Stopped
             st = _initial_state(states[i], scene, *g0)
-            K.relax_replica(st, states[i], params, t_abs, e_t[i], e_r[i], frozen)
-        done[b] = len(batches[b])
+            c, nc = K.relax_replica(st, states[i], params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
+            if c < 0:
+                raise KernelError(f"DSMC relax stopped in replica {i}: a free flight could not be drawn "
+                                  f"(non-finite state or runaway thinning) for n L^2 = {scene.density:.3g}, "
+                                  f"m/M = {scene.mass_ratio:.3g}, I/(ML^2) = {scene.inertia:.3g}")
+            coll += c
+            cand += nc
+        return sums, coll, cand
 
-    _map_threads(task, list(range(len(batches))), workers, None, replicas, done, stop)
-    temp = scene.temperature
-    gt = e_t / temp
-    gr = 2.0 * e_r / temp
-    sq = math.sqrt(replicas)
+    total = np.zeros((4, t.size))
+    coll = cand = 0
+    t0, c0 = _time.perf_counter(), _time.process_time()
+    # a bounded window of batches in flight; results merged in batch order (determinism)
+    window = 2 * workers
+    if workers == 1:
+        for b in range(len(batches)):
+            sums, c, nc = task(b)
+            total += sums
+            coll += c
+            cand += nc
+    else:
+        pool = ThreadPoolExecutor(max_workers=workers)
+        try:
+            futures = {}
+            nxt = 0
+            for b in range(len(batches)):
+                while nxt < len(batches) and nxt < b + window:
+                    futures[nxt] = pool.submit(task, nxt)
+                    nxt += 1
+                sums, c, nc = futures.pop(b).result()
+                total += sums
+                coll += c
+                cand += nc
+        except BaseException:
+            stop.set()
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    wall = _time.perf_counter() - t0
+    mean_t = total[0] / replicas
+    mean_r = total[2] / replicas
     if replicas > 1:
-        et, er = gt.std(0, ddof=1) / sq, gr.std(0, ddof=1) / sq
+        # Var = (sum x^2 - R mean^2)/(R - 1); x = E/T is O(1), so no cancellation problem
+        var_t = np.maximum(total[1] - replicas * mean_t ** 2, 0.0) / (replicas - 1)
+        var_r = np.maximum(total[3] - replicas * mean_r ** 2, 0.0) / (replicas - 1)
+        et, er = np.sqrt(var_t / replicas), 2.0 * np.sqrt(var_r / replicas)
     else:
         et = er = np.full(t.size, np.nan)
-    return Relaxation(times=t, gamma_T=gt.mean(0), gamma_R=gr.mean(0), gamma_T_err=et, gamma_R_err=er)
+    cost = Cost(collisions=int(coll), candidates=int(cand), wall_seconds=wall,
+                compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
+    prov = Provenance.of("dsmc", seed, task="relax", rate=rate, replicas=replicas,
+                         gamma_T0=g0[0], gamma_R0=g0[1])
+    return DSMCRelaxation(times=t, gamma_T=mean_t, gamma_R=2.0 * mean_r, gamma_T_err=et, gamma_R_err=er,
+                          scene=scene, replicas=replicas, rate=rate, cost=cost, provenance=prov)

@@ -55,3 +55,22 @@ def test_replica_estimate_weighted_mean_and_error():
     # R/(R-1) sum w^2 (x - mean)^2 = 2 (9/16 * 0.25 + 1/16 * 2.25)
     assert w.error == pytest.approx(math.sqrt(2 * (9 / 16 * 0.25 + 1 / 16 * 2.25)))
     assert math.isnan(replica_estimate([1.0]).error)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_short_correlated_series_is_reported_unconverged(seed):
+    # 5000 samples of an AR(1) with tau_int = 99.5: blocks long enough to be independent
+    # leave a few dozen of them, so no trustworthy plateau exists. (The single-step rule
+    # used before called all five seeds converged, at under 0.6 x the true variance.)
+    phi = 0.99
+    x = _ar1(phi, 5000, seed=seed)
+    vom, level, ok = blocking_plateau(blocking(x))
+    assert not ok
+    # and the value it returns is the underestimate the flag warns about
+    assert vom < 2 * ar1_tau(phi) * x.var() / x.size
+
+
+def test_long_series_converges_with_enough_plateau_blocks():
+    x = _ar1(0.5, 200_000, seed=11)
+    vom, level, ok = blocking_plateau(blocking(x))
+    assert ok and x.size / 2 ** level >= 200

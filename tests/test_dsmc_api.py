@@ -215,6 +215,8 @@ def test_cli_text_and_json(capsys):
     ["--collisions", "-5"], ["--collisions", "1e13"], ["--collisions", "nan"], ["--rate", "magic"],
     ["--replicas", "0"], ["--alpha", "1.5"], ["--alpha", "nan"], ["--inertia", "-1"],
     ["--collisions", "3", "--replicas", "4"],
+    ["--burn-in", "-1"], ["--burn-in", "nan"], ["--burn-in", "1e13"], ["--density", "1e300"],
+    ["--density", "1e-16"], ["--inertia", "1e8"], ["--replicas", "20000"],
 ])
 def test_cli_bad_input_one_line_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as exc:
@@ -223,6 +225,19 @@ def test_cli_bad_input_one_line_exit_2(argv, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip()
     assert err and "\n" not in err and "Traceback" not in err
+
+
+def test_cli_one_replica_burn_in_and_error_bar_source(capsys):
+    assert main(["dsmc", "--collisions", "1e5", "--replicas", "1", "--burn-in", "20", "--seed", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "nan" not in text and "n/a (one replica)" in text
+    assert "blocking error" in text and "burn-in per replica: 20 L sqrt(M/T)" in text
+    assert "+- 0.0000 " not in text and "+- 0.00000 " not in text
+    assert main(["dsmc", "--collisions", "1e5", "--replicas", "1", "--burn-in", "20", "--seed", "2",
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["burn_in"]["time"] == 20.0 and d["burn_in_collisions"] > 0
+    assert d["error_bars"]["gamma_T"]["method"] == "blocking"
 
 
 def test_memory_does_not_grow_with_run_length():

@@ -60,7 +60,8 @@ def test_kernel_sincos_accuracy():
 
     x = np.concatenate([np.linspace(-20, 20, 100_001), np.random.default_rng(1).uniform(-1e4, 1e4, 100_000)])
     sc = both(x)
-    assert np.max(np.abs(sc[:, 0] - np.sin(x))) < 4e-16 * 1e4 ** 0 * 8
+    # |x| <= 1e4: a few ulp of the argument-reduced value, well inside 4e-15
+    assert np.max(np.abs(sc[:, 0] - np.sin(x))) < 4e-15
     assert np.max(np.abs(sc[:, 1] - np.cos(x))) < 4e-15
 
 
@@ -125,8 +126,11 @@ def test_relax_kernel_matches_reference_trajectory(rate):
     t_coll = np.array(ref["collision_times"])
     times = np.sort(np.concatenate([[0.0], np.random.default_rng(1).uniform(0, t_coll[30], 25)]))
     e0 = (0.5 * (st[K.S_VX] ** 2 + st[K.S_VY] ** 2), 0.5 * scene.inertia * st[K.S_OMEGA] ** 2)
-    out_t, out_r = np.zeros(times.size), np.zeros(times.size)
-    K.relax_replica(st, rng, p, times, out_t, out_r, frozen)
+    sums = np.zeros((4, times.size))  # ensemble sums of E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 (T = 1)
+    K.relax_replica(st, rng, p, times, *sums, frozen)
+    out_t, out_r = sums[0], sums[2]
+    np.testing.assert_allclose(sums[1], out_t ** 2, rtol=1e-14)
+    np.testing.assert_allclose(sums[3], out_r ** 2, rtol=1e-14)
     for j, t in enumerate(times):
         k = np.searchsorted(t_coll, t, side="right")  # collisions strictly before t
         if k == 0:

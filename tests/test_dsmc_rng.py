@@ -37,10 +37,14 @@ def test_xoshiro256starstar_reference_values():
     # first outputs of xoshiro256** from state (1, 2, 3, 4), computed by hand from the
     # published C code (Blackman & Vigna): result = rotl(s1 * 5, 7) * 9
     s = np.array([1, 2, 3, 4], dtype=np.uint64)
-    out = _raw(s, 3)
+    out = _raw(s, 6)
     assert int(out[0]) == 11520  # rotl(10, 7) * 9 = 1280 * 9
+    # outputs 2-6: the published test vector of xoshiro256** from the seed words (1, 2, 3, 4)
+    # (as used by the rand_xoshiro crate's reference test)
+    assert [int(x) for x in out[1:]] == [0, 1509978240, 1215971899390074240, 1216172134540287360,
+                                         607988272756665600]
     py = PyXoshiro([1, 2, 3, 4])
-    assert [py.next_u64() for _ in range(3)] == [int(x) for x in out]
+    assert [py.next_u64() for _ in range(6)] == [int(x) for x in out]
 
 
 def test_numba_and_python_streams_identical():

@@ -89,6 +89,10 @@ def test_relax_table_and_json(capsys):
     ["--density", "inf"], ["--relax", "--gamma-T0", "0"], ["--relax", "--gamma-R0", "-1"],
     ["--relax", "--t-max", "0"], ["--relax", "--points", "1"], ["--relax", "--alpha", "0:1:3"],
     ["--gamma-T0", "1"], ["--alpha", "0:1:1000", "--mass-ratio", "1:2:1000"], ["--alpha", "0:1:0"],
+    # extreme inputs: k far outside the validated range, absurd times and temperatures
+    ["--inertia", "1e-100"], ["--inertia", "1e-280"], ["--inertia", "1e-100", "--relax"],
+    ["--alpha", "0.5,0.6", "--inertia", "1e-100"],
+    ["--relax", "--t-max", "1e300"], ["--relax", "--gamma-T0", "1e300"], ["--relax", "--gamma-R0", "1e300"],
 ])
 def test_bad_arguments_one_line_exit_2(capsys, argv):
     status, out, err = run_cli(capsys, "theory", *argv)
@@ -111,3 +115,23 @@ def test_installed_script_subprocess():
     bad = subprocess.run([_script(), "theory", "--alpha", "1.5"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.strip().count("\n") == 0 and "restitution" in bad.stderr
+
+
+def test_extreme_input_errors_name_the_reason(capsys):
+    status, _, err = run_cli(capsys, "theory", "--inertia", "1e-100")
+    assert status == 2 and "k = L^2/(4 I (1/m + 1/M))" in err and "1e+07" in err
+
+
+def test_default_relax_reaches_the_stationary_state(capsys):
+    # light needle: the slowest mode is 15 x slower than the loss rate of gamma_T
+    status, out, err = run_cli(capsys, "theory", "--relax", "--alpha", "0.9", "--mass-ratio", "100",
+                               "--points", "3", "--json")
+    assert status == 0, err
+    rec = json.loads(out)
+    st = rec["stationary"]
+    assert rec["gamma_T"][-1] == pytest.approx(st["gamma_T"], rel=1e-2)
+    assert rec["gamma_R"][-1] == pytest.approx(st["gamma_R"], rel=1e-2)
+    # and far from it at t_max / 20 (the run is not needlessly long either)
+    early = json.loads(run_cli(capsys, "theory", "--relax", "--alpha", "0.9", "--mass-ratio", "100",
+                               "--points", "2", "--json", "--t-max", str(rec["t_max"] / 20))[1])
+    assert abs(early["gamma_T"][-1] / st["gamma_T"] - 1) > 1e-2

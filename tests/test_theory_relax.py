@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 from theory import InputError, Scene, collision_frequency, relax, solve
-from theory.relaxation import rates, relaxation_times
+from theory.relaxation import jacobian, rates, relaxation_times
 
 SCENES = [Scene(0.5, 1.0, 1 / 12), Scene(0.2, 1e-4, 1 / 12), Scene(0.9, 1e3, 1e-4),
           Scene(0.0, 1e-6, 1e-4), Scene(0.5, 1e6, 1e3, density=3.0), Scene(0.7, 0.3, 2.0, temperature=2.5)]
@@ -157,3 +157,49 @@ def test_collision_frequency_monte_carlo_and_record():
     assert r.to_dict()["collision_frequency"] == r.collision_frequency
     with pytest.raises(InputError):
         collision_frequency(scene, -1.0, 0.5)
+
+
+@pytest.mark.parametrize("scene", [Scene(0.9, 100.0, 1 / 12), Scene(0.5, 1.0, 1 / 12), Scene(0.5, 0.01, 10.0)])
+def test_relaxation_times_are_the_decay_of_the_integrated_odes(scene):
+    """The slowest decay time is read off the integrated (nonlinear) relaxation at late
+    times: log|gamma(t) - gamma_inf| falls with slope -1/tau_slow (independent of the
+    finite-difference Jacobian behind relaxation_times)."""
+    st = solve(scene)
+    slow, fast = relaxation_times(scene)
+    assert slow >= fast > 0
+    t = np.array([8.0, 10.0]) * slow
+    rel = relax(scene, 1.3 * st.gamma_T, 0.6 * st.gamma_R, t)
+    dev = np.abs(rel.gamma_T - st.gamma_T) + np.abs(rel.gamma_R - st.gamma_R)
+    measured = (t[1] - t[0]) / math.log(dev[0] / dev[1])
+    assert measured == pytest.approx(slow, rel=2e-2)  # fast mode gone: exp(-8 slow/fast) tiny
+    # the loss rate of gamma_T alone is not the decay time for a light needle
+    if scene.mass_ratio == 100.0:
+        gain_T, loss_T, _, _ = __import__("theory.relaxation", fromlist=["_balance"])._balance(
+            scene, st.gamma_T, st.gamma_R)
+        assert slow * float(loss_T) > 10.0
+
+
+def test_jacobian_against_a_coarser_difference():
+    scene = Scene(0.7, 2.0, 0.05)
+    st = solve(scene)
+    j = jacobian(scene, st.gamma_T, st.gamma_R)
+    h = 1e-4
+    for col, e in enumerate(([h, 0.0], [0.0, h])):
+        up = np.array(rates(scene, st.gamma_T + e[0], st.gamma_R + e[1]))
+        dn = np.array(rates(scene, st.gamma_T - e[0], st.gamma_R - e[1]))
+        assert np.allclose(j[:, col], (up - dn) / (2 * h), rtol=1e-6, atol=1e-10)
+
+
+def test_relax_refuses_absurd_times_without_warnings():
+    import warnings
+
+    scene = Scene(0.9, 100.0, 1 / 12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a RuntimeWarning (overflow) would fail the test
+        with pytest.raises(InputError, match="slowest relaxation times"):
+            relax(scene, 1.0, 1.0, [0.0, 1e300])
+        with pytest.raises(InputError, match="gamma_T0"):
+            relax(scene, 1e300, 1.0, [0.0, 1.0])
+        far = relax(scene, 1e6, 1e6, [0.0, 0.9e6 * relaxation_times(scene)[0]])
+    st = solve(scene)
+    assert far.gamma_T[-1] == pytest.approx(st.gamma_T, rel=1e-8)

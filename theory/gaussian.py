@@ -31,7 +31,12 @@ from theory.result import Cost, Estimate, Provenance, record
 from theory.scene import L, M, InputError, Scene, check_number
 
 __all__ = ["TheoryResult", "solve", "solve_grid", "k_of", "gammas_from_ab",
-           "collision_frequency"]
+           "collision_frequency", "check_k", "K_MAX"]
+
+#: Largest k for which the integrals and the uniqueness of the root of eq (15) are tested
+#: (tests/test_theory_integrals.py, tests/test_theory_solve.py). k -> 0 is the disk limit
+#: and works down to k = 0.
+K_MAX = 1e7
 
 
 def k_of(mass_ratio, inertia):
@@ -41,6 +46,20 @@ def k_of(mass_ratio, inertia):
     """
     m = np.asarray(mass_ratio, dtype=float)
     return L * L * m * M / (4.0 * np.asarray(inertia, dtype=float) * (m + M))
+
+
+def check_k(mass_ratio, inertia):
+    """k of the scene(s), or :class:`InputError` when any k exceeds :data:`K_MAX`."""
+    k = k_of(mass_ratio, inertia)
+    big = np.asarray(k > K_MAX)
+    if np.any(big):
+        i = np.flatnonzero(big.ravel())[0]
+        kb = float(np.ravel(k)[i])
+        mb = float(np.ravel(np.broadcast_to(mass_ratio, np.shape(k)))[i])
+        ib = float(np.ravel(np.broadcast_to(inertia, np.shape(k)))[i])
+        raise InputError(f"k = L^2/(4 I (1/m + 1/M)) = {kb:.3g} (I/(ML^2) = {ib:.3g}, m/M = {mb:.3g}) "
+                         f"is outside the validated range [0, {K_MAX:g}] of the theory")
+    return k
 
 
 def gammas_from_ab(a, b, mass_ratio):
@@ -121,7 +140,7 @@ def solve(scene: Scene) -> TheoryResult:
     t0, c0 = time.perf_counter(), time.process_time()
     alpha = scene.restitution
     beta = 0.5 * (1.0 + alpha)
-    k = float(k_of(scene.mass_ratio, scene.inertia))
+    k = float(check_k(scene.mass_ratio, scene.inertia))
     if alpha == 1.0:
         a = 1.0  # g(1) = 0 exactly: equipartition
     else:
@@ -230,7 +249,7 @@ def solve_grid(restitution, mass_ratio=1.0, inertia=1.0 / 12.0, density=None, te
         raise InputError(f"grid of {alpha.size} scenes is too large (max 1e8)")
     alpha, m, inertia, n = (np.ascontiguousarray(v).ravel() for v in (alpha, m, inertia, n))
     beta = 0.5 * (1.0 + alpha)
-    k = k_of(m, inertia)
+    k = check_k(m, inertia)
     a = _illinois(beta, k)
     ints = integrals(a, k)
     b = np.where(alpha == 1.0, 1.0, beta * ints.I2 / ints.I1)
@@ -271,7 +290,7 @@ def collision_frequency(scene: Scene, gamma_T: float, gamma_R: float) -> float:
     gamma_R = check_number("gamma_R", gamma_R, low=0.0, low_open=False)
     m, T = scene.mass_ratio, scene.temperature
     a = gamma_R * (M + m) / (M + m * gamma_T)
-    k = float(k_of(m, scene.inertia))
+    k = float(check_k(m, scene.inertia))
     return float(_nu(scene.density, T, m, k, a, gamma_T, integrals(a, k).J1))
 
 

@@ -35,8 +35,10 @@ from theory.integrals import integrals
 from theory.result import Relaxation
 from theory.scene import L, M, InputError, Scene, check_number
 
-__all__ = ["relax", "rates", "relaxation_times"]
+__all__ = ["relax", "rates", "relaxation_times", "jacobian"]
 
+#: Latest output time accepted, in slowest decay times (the state is stationary long before).
+MAX_RELAXATION_TIMES = 1e6
 #: Tolerances of the ODE integration (gamma is O(1), so atol is a relative 1e-13 too).
 RTOL = 1e-11
 ATOL = 1e-13
@@ -87,15 +89,49 @@ def rates(scene: Scene, gamma_T, gamma_R):
     return gain_T - loss_T * gamma_T, gain_R - loss_R * gamma_R
 
 
-def relaxation_times(scene: Scene, gamma_T=1.0, gamma_R=1.0):
-    """Time scales (tau_T, tau_R) on which each temperature forgets its initial value.
+def jacobian(scene: Scene, gamma_T: float, gamma_R: float) -> np.ndarray:
+    """Jacobian d(rates)/d(gamma_T, gamma_R) of the energy balance at one state.
 
-    With d gamma/dt = gain - loss * gamma, tau = 1/loss at the given state (units
-    L sqrt(M/T)). These are the exact decay times only when the modes decouple; they
-    are meant for choosing time grids and burn-in lengths.
+    Central differences with a relative step 1e-6 (the rates are smooth; the result is
+    accurate to ~1e-10 relative), time in units of L sqrt(M/T).
     """
-    _, loss_T, _, loss_R = _balance(scene, gamma_T, gamma_R)
-    return 1.0 / float(loss_T), 1.0 / float(loss_R)
+    g = np.array([float(gamma_T), float(gamma_R)])
+    jac = np.empty((2, 2))
+    for j in range(2):
+        h = 1e-6 * max(g[j], 1e-3)
+        e = np.zeros(2)
+        e[j] = h
+        plus = np.array(rates(scene, *(g + e)), dtype=float)
+        minus = np.array(rates(scene, *np.maximum(g - e, 0.0)), dtype=float)
+        jac[:, j] = (plus - minus) / (h + min(h, g[j]))
+    return jac
+
+
+def relaxation_times(scene: Scene, gamma_T=None, gamma_R=None):
+    """Decay times (tau_slow, tau_fast) of the linearised energy balance, tau_slow >= tau_fast.
+
+    tau = 1/|Re lambda| for the two eigenvalues lambda of the Jacobian of :func:`rates` at
+    (gamma_T, gamma_R) (default: the stationary state of :func:`theory.solve`, where they
+    are the exact asymptotic decay times of the Gaussian theory). Units L sqrt(M/T).
+
+    The loss rates of the two balances (1/tau = loss in d gamma/dt = gain - loss gamma)
+    are not decay times: the gains depend on both gammas, and for light needles
+    (m/M = 100, alpha = 0.9) the slowest mode decays 15 times more slowly than the loss
+    rate of gamma_T at the stationary state suggests (tau_slow = 20.6 vs 1/loss_T = 1.37).
+    """
+    if gamma_T is None or gamma_R is None:
+        from theory.gaussian import solve
+
+        st = solve(scene)
+        gamma_T = st.gamma_T if gamma_T is None else gamma_T
+        gamma_R = st.gamma_R if gamma_R is None else gamma_R
+    # the rates are proportional to n: differentiate at n L^2 = 1 (no overflow for any n)
+    unit = Scene(scene.restitution, scene.mass_ratio, scene.inertia, density=1.0,
+                 temperature=scene.temperature)
+    ev = np.linalg.eigvals(jacobian(unit, gamma_T, gamma_R))
+    rate = np.sort(np.abs(ev.real))
+    with np.errstate(divide="ignore"):
+        return float(1.0 / rate[0] / scene.density), float(1.0 / rate[1] / scene.density)
 
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
@@ -125,8 +161,9 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
     """
     if not isinstance(scene, Scene):
         raise InputError(f"relax needs a Scene, got {type(scene).__name__}")
-    g_T0 = check_number("gamma_T0", gamma_T0, low=0.0)
-    g_R0 = check_number("gamma_R0", gamma_R0, low=0.0, low_open=False)
+    # beyond 1e6 bath temperatures the rates overflow nothing but mean nothing either
+    g_T0 = check_number("gamma_T0", gamma_T0, low=0.0, high=1e6, high_open=False)
+    g_R0 = check_number("gamma_R0", gamma_R0, low=0.0, high=1e6, low_open=False, high_open=False)
     try:
         t = np.asarray(times, dtype=float)
     except (TypeError, ValueError):
@@ -137,6 +174,16 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
         raise InputError(f"too many output times ({t.size}, max 1e7)")
     if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
         raise InputError("times must be finite, >= 0 and non-decreasing")
+    from theory.gaussian import check_k
+
+    check_k(scene.mass_ratio, scene.inertia)
+    if t[-1] > 0.0:
+        # far beyond the relaxation the solution is the stationary state; LSODA asked for
+        # 1e300 time units takes steps that overflow the rates
+        t_limit = MAX_RELAXATION_TIMES * relaxation_times(scene)[0]
+        if not t[-1] <= t_limit:
+            raise InputError(f"times must be <= {MAX_RELAXATION_TIMES:.0e} slowest relaxation times "
+                             f"({t_limit:.3g} L sqrt(M/T)), got {t[-1]:.3g}")
 
     def rhs(_t, y):
         # trial stages may overshoot below 0 by rounding; the physical domain is >= 0
@@ -153,7 +200,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
         tu, inverse = np.unique(t[later], return_inverse=True)
         sol = solve_ivp(rhs, (0.0, float(tu[-1])), [g_T0, g_R0], method="LSODA",
                         t_eval=tu, rtol=RTOL, atol=ATOL)
-        if not sol.success:  # pragma: no cover - Radau on this smooth system
+        if not sol.success:  # pragma: no cover - LSODA on this smooth system
             raise RuntimeError(f"relaxation ODE failed: {sol.message}")
         out_T[later] = sol.y[0][inverse]
         out_R[later] = sol.y[1][inverse]

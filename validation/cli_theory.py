@@ -33,7 +33,8 @@ def add_parser(subparsers):
     p.add_argument("--gamma-T0", type=number, default=None, help="initial gamma_T for --relax (default 1)")
     p.add_argument("--gamma-R0", type=number, default=None, help="initial gamma_R for --relax (default 1)")
     p.add_argument("--t-max", type=number, default=None,
-                   help="last time for --relax (default 10 x the slower relaxation time)")
+                   help="last time for --relax (default: 10 slowest decay times of the linearised balance, "
+                        "longer if needed to reach the stationary state within 1e-4)")
     p.add_argument("--points", type=count("points", 2, 10**6), default=101,
                    help="number of output times for --relax, including t = 0 (default 101)")
     p.add_argument("--json", action="store_true",
@@ -89,13 +90,25 @@ def _run_relax(args, scenes) -> int:
         raise InputError("--relax takes one scene: give single values of --alpha, --mass-ratio, "
                          "--inertia and --density")
     scene = scenes[0]
-    g_T0 = 1.0 if args.gamma_T0 is None else args.gamma_T0
-    g_R0 = 1.0 if args.gamma_R0 is None else args.gamma_R0
+    g_T0 = 1.0 if args.gamma_T0 is None else check_number("--gamma-T0", args.gamma_T0, low=0.0, high=1e6,
+                                                         high_open=False)
+    g_R0 = 1.0 if args.gamma_R0 is None else check_number("--gamma-R0", args.gamma_R0, low=0.0, high=1e6,
+                                                         low_open=False, high_open=False)
     stationary = solve(scene)
+    tau_slow = relaxation_times(scene)[0]  # slowest decay time at the stationary state
     if args.t_max is None:
-        t_max = 10.0 * max(relaxation_times(scene, stationary.gamma_T, stationary.gamma_R))
+        # 10 slowest decay times, lengthened until the end is within 1e-4 of the stationary
+        # state (far from it the decay can be slower than the linearised one)
+        t_max = 10.0 * tau_slow
+        for _ in range(8):
+            end = relax(scene, g_T0, g_R0, [0.0, t_max])
+            if (abs(end.gamma_T[-1] / stationary.gamma_T - 1.0) < 1e-4
+                    and abs(end.gamma_R[-1] / stationary.gamma_R - 1.0) < 1e-4):
+                break
+            t_max *= 2.0
     else:
-        t_max = check_number("--t-max", args.t_max, low=0.0)
+        t_max = check_number("--t-max", args.t_max, low=0.0, high=1e6 * tau_slow, high_open=False,
+                             unit=f"L sqrt(M/T); at most 1e6 slowest relaxation times")
     times = np.linspace(0.0, t_max, args.points)
     rel = relax(scene, g_T0, g_R0, times)
     if args.json:

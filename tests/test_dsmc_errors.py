@@ -1,0 +1,216 @@
+"""Error bars, burn-in, robustness and scaling of dsmc.run / dsmc.relax."""
+
+import math
+
+import numpy as np
+import pytest
+
+import dsmc
+from dsmc import kernel as K
+from dsmc import solver
+from dsmc.rng import seed_states
+from theory import InputError, Scene, solve
+
+# Reference for Scene(0.5) (alpha = 0.5, m/M = 1, I = 1/12, n L^2 = 1, T = 1): dsmc.run(Scene(0.5),
+# 80_000_000, replicas=16, seed=20261213, workers=1), needlebath 0.1.0 (working tree of
+# 2026-12-13 with the error-bar and burn-in fixes); 16 replicas, replica and blocking errors
+# agree within 6 %. (The Gaussian theory gives 0.518954 and 0.480019: the documented few 0.1 %.)
+REF = {"gamma_T": (0.5180736888234939, 0.00011124346521318607),
+       "gamma_R": (0.4800192963867892, 9.695726813111127e-05)}
+
+
+def test_error_bars_with_four_replicas_cover():
+    """120 seeds x 4 replicas x 25k collisions: count |x - ref| > 3 sigma over both gammas.
+
+    With honest Gaussian errors P(outside 3 sigma) = 0.27 %, so 240 checks expect 0.65
+    outside and P(X >= 5) = 7.5e-4 (Poisson). The replica error alone (3 degrees of
+    freedom) under-covers: on seeds 100-219 it left 16 of 240 outside (the max: 1)."""
+    outside = outside_replica_only = 0
+    methods = set()
+    for seed in range(120):
+        r = dsmc.run(Scene(0.5), 100_000, replicas=4, seed=seed)
+        for q in ("gamma_T", "gamma_R"):
+            est = getattr(r, q)
+            ref, ref_err = REF[q]
+            methods.add(r.error_bars[q]["method"])
+            if abs(est.value - ref) > 3 * math.hypot(est.error, ref_err):  # k = 3
+                outside += 1
+            if abs(est.value - ref) > 3 * math.hypot(r.error_bars[q]["replica_error"], ref_err):
+                outside_replica_only += 1
+    assert outside <= 4  # binomial tolerance above
+    assert outside_replica_only > outside  # the test sees the under-coverage it guards against
+    assert "blocking" in methods  # the max() did act
+
+
+def test_error_bar_record_and_disagreement_warning():
+    r = dsmc.run(Scene(0.5), 200_000, replicas=3, seed=2)
+    for q in ("gamma_T", "gamma_R"):
+        info = r.error_bars[q]
+        est = getattr(r, q)
+        assert est.error == max(info["replica_error"], info["blocking_error"])
+        assert info["method"] in ("replicas", "blocking")
+        assert info["degrees_of_freedom"] == (2 if info["method"] == "replicas"
+                                              else r.autocorrelation_time[q].degrees_of_freedom)
+        ratio = info["replica_error"] / info["blocking_error"]
+        assert (any(w.startswith(q) and "differ" in w for w in r.warnings)
+                == (not 0.5 <= ratio <= 2.0))
+    d = r.to_dict()
+    assert d["error_bars"]["gamma_T"]["method"] == r.error_bars["gamma_T"]["method"]
+    assert isinstance(d["warnings"], list) and d["burn_in_collisions"] == r.burn_in["total_collisions"]
+    # with many replicas the replica error is reported as is
+    r16 = dsmc.run(Scene(0.5), 320_000, replicas=16, seed=2, workers=2)
+    assert r16.error_bars["gamma_T"]["method"] == "replicas"
+    assert r16.gamma_T.error == r16.error_bars["gamma_T"]["replica_error"]
+
+
+def test_burn_in_uses_the_slowest_mode_and_starts_stationary():
+    # light needle: the loss rate of gamma_T is 15 x faster than the slowest decay
+    scene = Scene(0.9, mass_ratio=100.0)
+    plan = dsmc.burn_in_plan(scene)
+    th = solve(scene)
+    assert plan["start"] == (th.gamma_T, th.gamma_R)
+    sc = dsmc.time_scales(scene, th.gamma_T, th.gamma_R)
+    assert plan["energy_time"] > 10 / sc["nu_T"]
+    # from the bath temperature, the theory's relaxation has reached the stationary state
+    # (within 1 %) at the end of the burn-in
+    from theory import relax
+    end = relax(scene, 1.0, 1.0, [0.0, plan["time"]])
+    assert end.gamma_T[-1] == pytest.approx(th.gamma_T, rel=1e-2)
+    # and so has the DSMC ensemble itself (the old burn-in, 10/nu_T, left gamma_T = 0.62
+    # against 0.096); the DSMC sits within ~1 % of the theory for light needles
+    ens = dsmc.relax(scene, 1.0, 1.0, [plan["time"]], replicas=200, seed=3)
+    assert abs(ens.gamma_T[0] - th.gamma_T) <= 4 * ens.gamma_T_err[0] + 0.02 * th.gamma_T  # k = 4
+    r = dsmc.run(scene, 40_000, replicas=2, seed=1)
+    assert r.burn_in["start"] == [th.gamma_T, th.gamma_R]
+    assert r.burn_in["total_collisions"] >= 2 * solver.MIN_BURN_IN_COLLISIONS * 0.9
+
+
+@pytest.mark.parametrize("scene, why", [
+    (Scene(0.5, density=1e300), "rotation"),
+    (Scene(0.5, inertia=1e8), "barely turns"),
+    (Scene(0.5, mass_ratio=1e-10), "m/M"),
+    (Scene(0.5, density=1e-16), "too small"),
+])
+def test_absurd_burn_in_or_tiny_density_is_refused(scene, why):
+    with pytest.raises(InputError, match=why):
+        dsmc.run(scene, 1000, replicas=1)
+
+
+def test_given_burn_in_is_counted_and_checked():
+    r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=3, burn_in=50.0)
+    assert r.burn_in["time"] == 50.0 and r.burn_in["rule"] == "given"
+    assert r.cost.collisions == 20_000 and r.cost_burn_in_collisions > 0
+    with pytest.raises(InputError, match="burn-in would need"):
+        dsmc.run(Scene(0.5), 1000, replicas=1, burn_in=1e12)
+
+
+def test_burn_in_ends_exactly_at_burn_time():
+    # the kernel cuts the straddling flight: time and accumulated time end at max_time
+    st, rng = np.zeros(K.STATE_SIZE), seed_states(4, 1)[0].copy()
+    st[K.S_VX], st[K.S_OMEGA] = 0.7, 2.0
+    p = solver._params(Scene(0.5), "exact", 1e30, False)
+    arrays = K.new_arrays(1)
+    K.run_chunk(st, rng, p, *arrays, 10**6, 37.25, None)
+    assert st[K.S_TIME] == 37.25 and arrays[0][K.A_TIME] == pytest.approx(37.25, rel=1e-13)
+    assert st[K.S_THETA0] == st[K.S_THETA]
+
+
+def test_tiny_density_kernel_terminates_with_theta_reduced():
+    # each candidate turns the needle by ~1e16 rad: theta must stay small and finite
+    st, rng = np.zeros(K.STATE_SIZE), seed_states(5, 1)[0].copy()
+    st[K.S_VX], st[K.S_OMEGA] = 0.5, 3.0
+    p = solver._params(Scene(0.5, density=1e-16), "exact", 1e300, False)
+    arrays = K.new_arrays(1)
+    assert K.run_chunk(st, rng, p, *arrays, 200, math.inf, None) == 200
+    assert abs(st[K.S_THETA]) <= 2 * math.pi and arrays[1][K.C_ERROR] == 0
+
+
+@pytest.mark.parametrize("frozen", [None, 1])
+def test_nan_state_stops_the_kernel_with_a_flag(frozen):
+    st, rng = np.zeros(K.STATE_SIZE), seed_states(6, 1)[0].copy()
+    st[K.S_VX] = math.nan
+    p = solver._params(Scene(0.5), "exact", 1.0, False)
+    arrays = K.new_arrays(1)
+    assert K.run_chunk(st, rng, p, *arrays, 100, math.inf, frozen) == 0
+    assert arrays[1][K.C_ERROR] == K.ERR_NONFINITE
+    sums = np.zeros((4, 3))
+    assert K.relax_replica(st, rng, p, np.array([0.0, 1.0, 2.0]), *sums, frozen)[0] == -1
+
+
+def test_nan_state_gives_a_clear_error_from_run_and_relax(monkeypatch):
+    real = solver._initial_state
+
+    def broken(*a):
+        st = real(*a)
+        st[K.S_OMEGA] = math.nan
+        return st
+
+    monkeypatch.setattr(solver, "_initial_state", broken)
+    with pytest.raises(InputError, match="non-finite"):
+        dsmc.run(Scene(0.5), 1000, replicas=2)
+    with pytest.raises(InputError, match="could not be drawn"):
+        dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 1.0], replicas=3)
+
+
+def test_relax_memory_inputs_and_provenance():
+    rel = dsmc.relax(Scene(0.5), 1.0, 1.0, np.linspace(0, 0.01, 1_000_000), replicas=2, seed=1)
+    assert rel.gamma_T.shape == (1_000_000,)
+    with pytest.raises(InputError, match="replicas"):
+        dsmc.run(Scene(0.5), 10**6, replicas=100_000)
+    with pytest.raises(InputError, match="start"):
+        dsmc.run(Scene(0.5), 1000, start=(1,))
+    r = dsmc.relax(Scene(0.5), 2.0, 0.5, [0.0, 0.5, 1.0], replicas=200, seed=7, workers=2)
+    from theory.result import Relaxation
+    assert isinstance(r, Relaxation) and r.provenance.seed == 7 and r.cost.collisions > 0
+    d = r.to_dict()
+    assert d["seed"] == 7 and d["version"] and d["parameters"]["replicas"] == 200
+    one = dsmc.relax(Scene(0.5), 2.0, 0.5, [0.0, 0.5, 1.0], replicas=200, seed=7, workers=1)
+    np.testing.assert_array_equal(one.gamma_T, r.gamma_T)  # same numbers whatever the workers
+    np.testing.assert_array_equal(one.gamma_R_err, r.gamma_R_err)
+    # at t = 0 the ensemble is the initial Maxwellian: M v^2/(2T) = gamma_T0 Exp(1), sd 2
+    assert abs(r.gamma_T[0] - 2.0) <= 4 * 2.0 / math.sqrt(200)  # k = 4
+    assert r.gamma_T_err[0] == pytest.approx(2.0 / math.sqrt(200), rel=0.3)  # ~ 4 x its 7 % error
+
+
+def test_huge_temperature_does_not_overflow():
+    r = dsmc.run(Scene(0.5, temperature=1e300), 20_000, replicas=2, seed=1)
+    assert all(math.isfinite(x) for x in (r.gamma_T.value, r.gamma_T.error,
+                                          r.autocorrelation_time["gamma_T"].time))
+    rel = dsmc.relax(Scene(0.5, temperature=1e300), 1.0, 1.0, [0.0, 1.0], replicas=4)
+    assert np.all(np.isfinite(rel.gamma_T)) and np.all(np.isfinite(rel.gamma_T_err))
+
+
+def test_temperature_only_scales_velocities_bit_exactly():
+    # T = 4 doubles every velocity and halves every time, exactly in binary arithmetic:
+    # the same seed gives the same gammas to the last bit, and the same times in L sqrt(M/T)
+    a = dsmc.run(Scene(0.5, mass_ratio=2.0, temperature=1.0), 60_000, replicas=2, seed=5)
+    b = dsmc.run(Scene(0.5, mass_ratio=2.0, temperature=4.0), 60_000, replicas=2, seed=5)
+    assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
+    assert a.collision_frequency == b.collision_frequency
+    assert a.burn_in["time"] == b.burn_in["time"] and a.cost.candidates == b.cost.candidates
+    assert a.autocorrelation_time["gamma_R"].time == b.autocorrelation_time["gamma_R"].time
+
+
+def test_fully_inelastic_needle_matches_theory():
+    # alpha = 0: gamma = 1/2 (2 M/(2 M + m)) limits do not apply at M = m; compare with the
+    # Gaussian theory within the documented few 0.1 % deviation plus k = 4 error bars
+    scene = Scene(0.0)
+    r = dsmc.run(scene, 1_600_000, replicas=8, seed=9, workers=2)
+    th = solve(scene)
+    for q in ("gamma_T", "gamma_R"):
+        est = getattr(r, q)
+        assert abs(est.value - getattr(th, q)) <= 4 * est.error + 0.01 * getattr(th, q)  # k = 4 + 1 %
+    # and the disk-tracer limit at alpha = 0 for a needle that cannot turn (k -> 0)
+    disk = dsmc.run(Scene(0.0, inertia=1e3), 800_000, replicas=4, seed=10, workers=2, burn_in=2000.0)
+    expect = 1.0 / (2.0 + 1.0)  # (1+alpha) M / (2M + (1-alpha) m), Martin & Piasecki
+    assert abs(disk.gamma_T.value - expect) <= 4 * disk.gamma_T.error + 2e-3  # k = 4
+
+
+def test_progress_advances_per_chunk_and_counts_burn_in(monkeypatch):
+    monkeypatch.setattr(solver, "CHUNK", 5000)
+    seen = []
+    r = dsmc.run(Scene(0.5), 30_000, replicas=1, seed=1, workers=1, progress=seen.append)
+    assert len(seen) >= 6 and seen == sorted(seen) and seen[-1] == 1.0
+    # the burn-in (>= 1000 collisions) is part of the total: the first report is during it
+    # or just after it, below 1000 / 31000 of the measured work
+    assert seen[0] <= (r.burn_in["collisions"] + 5000) / (30_000 + r.burn_in["collisions"]) + 1e-12
