@@ -176,6 +176,10 @@ def _relaxation_record(method, scene, seed, relaxation, wall, cpu, **opts):
            "wall_seconds": wall, "cpu_seconds": cpu, "parameters": opts}
     from theory.result import VERSION
     out["version"] = VERSION
+    cost = getattr(relaxation, "cost", None)  # stochastic methods record what they simulated
+    if cost is not None:
+        out["collisions"] = cost.collisions
+        out["candidates"] = cost.candidates
     return jsonable(out)
 
 
