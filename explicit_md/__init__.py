@@ -5,6 +5,8 @@ The cross-check of the Boltzmann assumption (PHYSICS.md, "Explicit event-driven 
 ``explicit_md.relax(scene, gamma_T0, gamma_R0, times, ...) -> Relaxation`` (ensemble).
 """
 
-from .md import DEFAULT_BOX, DEFAULT_COLLAPSE_SPEED, BathProfile, MDResult, Replica, relax, run
+from .md import (DEFAULT_BOX, DEFAULT_COLLAPSE_SPEED, DEFAULT_FAR_BATH, BathProfile, MDResult, Replica,
+                 relax, run)
 
-__all__ = ["run", "relax", "MDResult", "BathProfile", "Replica", "DEFAULT_BOX", "DEFAULT_COLLAPSE_SPEED"]
+__all__ = ["run", "relax", "MDResult", "BathProfile", "Replica", "DEFAULT_BOX", "DEFAULT_COLLAPSE_SPEED",
+           "DEFAULT_FAR_BATH"]

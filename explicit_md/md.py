@@ -9,6 +9,17 @@ re-centred on the needle whenever the needle centre has moved a quarter of a box
 side from the window's centre, so the needle never comes near a wall however far it
 drifts.
 
+Far bath (``far_bath``). Bath points do not interact with each other, and a thermally
+re-emitted point is a fresh equilibrium point, so with ``"implicit"`` only the
+points inside a disk R of radius :data:`R_INNER` around the window centre (which
+contains the needle's confinement square of half-side :data:`CONFINE_IMPLICIT` plus L/2)
+are simulated, together with those that left R until they reach the wall; fresh points
+are injected at the boundary of R with the equilibrium inward flux, and filled into the
+newly covered part of R at a re-centring, except those whose straight backward path is
+one the simulation tracks (``explicit_md._implicit``). The cost per collision then does
+not depend on the box. ``"explicit"`` (:data:`DEFAULT_FAR_BATH`) simulates every point
+of the window.
+
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
 free flights (PHYSICS.md: averages at collisions are biased); error bars are the
 standard error over independent replicas.
@@ -42,10 +53,11 @@ import numpy as np
 from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
 from theory.scene import InputError, Scene, check_number
 
+from . import _implicit as KI
 from . import _kernel as K
 
 __all__ = ["MDResult", "BathProfile", "run", "relax", "Replica", "DEFAULT_BOX", "DEFAULT_COLLAPSE_SPEED",
-           "MIN_BOX"]
+           "MIN_BOX", "DEFAULT_FAR_BATH", "FAR_BATHS"]
 
 #: Default side of the bath window in units of L (tests show gammas unchanged at 2x).
 DEFAULT_BOX = 10.0
@@ -73,6 +85,17 @@ BATH_BINS = 20
 BOX_BINS = 20
 #: Re-emitted velocities kept per replica for the statistical test of the walls.
 REEMIT_KEEP = 4000
+#: Far-bath modes: "explicit" simulates every point of the window; "implicit" only the
+#: points inside the disk R around the centre and the escapees (explicit_md._implicit).
+FAR_BATHS = ("implicit", "explicit")
+#: Default far-bath mode. The implicit mode costs the same per collision in any window
+#: (60 L / 10 L: 1.1) but is not faster than the explicit one at the default 10 L box
+#: (measured 12.7 against 11.4 us per collision), so the default is unchanged for now.
+DEFAULT_FAR_BATH = "explicit"
+#: Implicit far bath: half-side W_c of the needle's confinement square and radius R_in of
+#: the explicit region R (sqrt(2) W_c + L/2 = 1.91 L < R_in: the needle's disk stays in R).
+CONFINE_IMPLICIT = 1.0
+R_INNER = 2.4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,6 +139,8 @@ class MDResult:
     """Window side in units of L."""
     walls: str
     """``thermal`` or ``specular``."""
+    far_bath: str
+    """``implicit`` (only the points near the needle are simulated) or ``explicit``."""
     collapse_speed: float
     """Regularisation speed v_c of inelastic collapse (units of sqrt(T/M))."""
     burn_in: int
@@ -149,7 +174,7 @@ class MDResult:
                     "temperature_err": self.bath.temperature_err}
         return record(
             self.scene, self.provenance, self.gamma_T, self.gamma_R, self.cost,
-            box=self.box, walls=self.walls, burn_in=self.burn_in,
+            box=self.box, walls=self.walls, far_bath=self.far_bath, burn_in=self.burn_in,
             collapse_speed=self.collapse_speed,
             recollision_fraction=self.recollision_fraction.value,
             recollision_fraction_err=self.recollision_fraction.error,
@@ -178,12 +203,28 @@ class Replica:
         Regularisation speed v_c (units of sqrt(T/M)).
     histograms, bath : bool
         Whether to sample the needle velocity histograms / the bath profiles.
+    far_bath : {"explicit", "implicit"}
+        Every point of the window simulated, or only those near the needle (see
+        :func:`run`; default here ``explicit``, the low-level tests' reference).
     """
 
     def __init__(self, scene: Scene, box: float, walls: str, seed, collapse_speed: float,
                  histograms: bool = False, bath: bool = True, sample_dt: float = 0.05,
                  bath_dt: float | None = None, n_points: int | None = None,
-                 r_active: float = None, r_wake: float = None, cap: float = None):
+                 r_active: float = None, r_wake: float = None, cap: float = None,
+                 far_bath: str = "explicit"):
+        if far_bath not in FAR_BATHS:
+            raise InputError(f"far_bath must be 'implicit' or 'explicit', got {far_bath!r}")
+        self.implicit = far_bath == "implicit"
+        self.far_bath = far_bath
+        if self.implicit:
+            if walls != "thermal":
+                raise InputError("far_bath='implicit' needs thermal walls (use far_bath='explicit' "
+                                 "for specular walls)")
+            if box < 2.0 * R_INNER:
+                raise InputError(f"far_bath='implicit' needs box >= {2 * R_INNER:g} L (the window "
+                                 f"must contain the explicit disk of radius {R_INNER:g} L), got {box:g}")
+            n_points = max(64, int(4 * scene.density * math.pi * R_INNER ** 2 + 64))
         r_active = R_ACTIVE if r_active is None else r_active
         r_wake = R_WAKE if r_wake is None else r_wake
         if cap is None:
@@ -195,7 +236,7 @@ class Replica:
         self.box = box
         npts = n_points if n_points is not None else max(1, int(round(n * box * box)))
         self.n_points = npts
-        fp = np.zeros(K.NFP)
+        fp = np.zeros(KI.NFP_IMP)
         fp[K.P_HALFBOX] = 0.5 * box
         fp[K.P_HALF] = 0.5
         fp[K.P_M] = scene.mass_ratio
@@ -205,17 +246,20 @@ class Replica:
         fp[K.P_T] = T
         fp[K.P_RACT] = r_active
         fp[K.P_RWAKE] = r_wake
-        fp[K.P_WCONF] = 0.25 * box
+        fp[K.P_WCONF] = CONFINE_IMPLICIT if self.implicit else 0.25 * box
+        fp[KI.P_RIN] = R_INNER
+        fp[KI.P_DENS] = n
         fp[K.P_DTS] = sample_dt * math.sqrt(1.0 / T)
         # a bath-profile sample costs O(N): one every N/20 time units costs ~ 20 point
         # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N
         if bath_dt is None:
-            bath_dt = max(0.5, npts / 20.0) / math.sqrt(T)
+            nb_ = 4 * n * math.pi * R_INNER ** 2 if self.implicit else npts
+            bath_dt = max(0.5, nb_ / 20.0) / math.sqrt(T)
         fp[K.P_DTB] = bath_dt
         fp[K.P_EPS] = 1e-12
         fp[K.P_HVMAX] = HIST_RANGE * math.sqrt(T)
         fp[K.P_HWMAX] = HIST_RANGE * math.sqrt(T / scene.inertia)
-        fp[K.P_RMAX] = 0.25 * box
+        fp[K.P_RMAX] = _profile_range(box, self.implicit)
         fp[K.P_REBASE] = 256.0
         fp[K.P_CAP0] = cap
         fp[K.P_SLACK] = r_wake - 0.5 - 0.05
@@ -246,8 +290,57 @@ class Replica:
         self.bathr = np.zeros((BATH_BINS, 2))
         self.bathx = np.zeros((BOX_BINS, 2))
         self.reem = np.zeros((REEMIT_KEEP, 2))
+        if self.implicit:
+            ip[KI.I_MARGIN] = int(n * math.pi * R_INNER ** 2 + 8 * math.sqrt(n * math.pi) * R_INNER + 32)
+            self.n_points = npts = max(npts, 4 * ip[KI.I_MARGIN])
+            self._alloc(npts)
+            self.cnt = np.zeros(4, dtype=np.int64)
+            self.freel = np.zeros(npts, dtype=np.int64)
+            self.epochs = np.zeros((KI.EPOCHS, 3))
+            self.barea = np.zeros(BATH_BINS)
+            KI.init_implicit(self.fs, fp, ip, self.acc, self.fpt, self.ipt, self.hkey, self.hid,
+                             self.hpos, self.alist, self.apos, self.cnt, self.freel, self.epochs,
+                             self.rng)
+            return
         K.init_state(self.fs, fp, ip, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
                      self.alist, self.apos, self.nact, self.rng)
+
+    def _alloc(self, npts):
+        self.fpt = np.zeros((npts, K.NPF))
+        self.ipt = np.zeros((npts, K.NPI), dtype=np.int64)
+        self.hkey = np.full(npts, np.inf)
+        self.hid = np.arange(npts, dtype=np.int64)
+        self.hpos = np.arange(npts, dtype=np.int64)
+        self.alist = np.zeros(npts, dtype=np.int64)
+        self.apos = np.full(npts, -1, dtype=np.int64)
+
+    def _grow(self):
+        """Double the slots of an implicit replica (keeps every point and its event)."""
+        old = self.fpt.shape[0]
+        new = 2 * old
+        keys = np.full(new, np.inf)
+        keys[:old] = self.hkey[self.hpos]
+        fpt, ipt, alist, apos = self.fpt, self.ipt, self.alist, self.apos
+        self._alloc(new)
+        self.fpt[:old] = fpt
+        self.ipt[:old] = ipt
+        self.alist[:old] = alist
+        self.apos[:old] = apos
+        K.heap_build(self.hkey, self.hid, self.hpos, keys)
+        nf = self.cnt[KI.C_NFREE]
+        freel = np.zeros(new, dtype=np.int64)
+        freel[:nf] = self.freel[:nf]
+        freel[nf:nf + new - old] = np.arange(new - 1, old - 1, -1)
+        self.freel = freel
+        self.cnt[KI.C_NFREE] = nf + new - old
+        self.n_points = new
+
+    @property
+    def tracked(self) -> int:
+        """Points currently simulated (all of them in the explicit mode)."""
+        if not self.implicit:
+            return self.fpt.shape[0]
+        return int(np.count_nonzero(self.ipt[:, KI.KIND]))
 
     @property
     def time(self) -> float:
@@ -262,10 +355,25 @@ class Replica:
         """
         if max_events is None:
             max_events = int(min(10_000 * collisions + 10_000_000 + 1000 * self.n_points, 2**62))
-        status = K.run_events(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt, self.hkey,
-                              self.hid, self.hpos, self.alist, self.apos, self.nact, self.rng,
-                              self.hist, self.hmom, self.bathr, self.bathx, self.reem,
-                              float(collisions), float(t_stop), int(max_events))
+        if self.implicit:
+            start = self.acc[K.A_COLL]
+            ev0 = self.acc[K.A_EVENTS]
+            while True:
+                left = collisions - (self.acc[K.A_COLL] - start)
+                budget = max_events - int(self.acc[K.A_EVENTS] - ev0)
+                status = KI.run_implicit(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt,
+                                         self.hkey, self.hid, self.hpos, self.alist, self.apos,
+                                         self.cnt, self.freel, self.epochs, self.rng, self.hist,
+                                         self.hmom, self.bathr, self.barea, self.reem,
+                                         float(left), float(t_stop), int(max(budget, 0)))
+                if status != -2:
+                    break
+                self._grow()
+        else:
+            status = K.run_events(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt, self.hkey,
+                                  self.hid, self.hpos, self.alist, self.apos, self.nact, self.rng,
+                                  self.hist, self.hmom, self.bathr, self.bathx, self.reem,
+                                  float(collisions), float(t_stop), int(max_events))
         if status < 0:
             raise RuntimeError(
                 f"MD event budget exceeded: {max_events} events without reaching {collisions} "
@@ -281,6 +389,9 @@ class Replica:
         fs[K.S_VX], fs[K.S_VY], fs[K.S_OM] = vx, vy, omega
         K._conf_time(t, fs, self.fp)
         fs[K.S_EXC] = 0.0
+        if self.implicit:
+            KI.replan_imp(t, fs, self.fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
+            return
         K.replan_all(t, fs, self.fp, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
         K._exc_time(fs, self.fp)
 
@@ -291,6 +402,8 @@ class Replica:
         self.hmom[:] = 0.0
         self.bathr[:] = 0.0
         self.bathx[:] = 0.0
+        if self.implicit:
+            self.barea[:] = 0.0
 
     # --- snapshots (tests) ---------------------------------------------------------------
     def needle_state(self, t: float | None = None) -> dict:
@@ -303,11 +416,13 @@ class Replica:
                 "omega": fs[K.S_OM]}
 
     def points(self, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (N, 2) and velocities (N, 2) of the points at absolute time t (default now)."""
+        """Positions (N, 2) and velocities (N, 2) of the simulated points at absolute time t
+        (default now; the implicit mode: inner points and escapees)."""
         tr = (self.time if t is None else t) - self.fs[K.S_ORIGIN]
-        dt = tr - self.fpt[:, K.PT]
-        pos = self.fpt[:, [K.PX, K.PY]] + self.fpt[:, [K.PVX, K.PVY]] * dt[:, None]
-        return pos, self.fpt[:, [K.PVX, K.PVY]].copy()
+        fpt = self.fpt[self.ipt[:, KI.KIND] != KI.FREE] if self.implicit else self.fpt
+        dt = tr - fpt[:, K.PT]
+        pos = fpt[:, [K.PX, K.PY]] + fpt[:, [K.PVX, K.PVY]] * dt[:, None]
+        return pos, fpt[:, [K.PVX, K.PVY]].copy()
 
     def total_energy(self) -> float:
         fs = self.fs
@@ -368,6 +483,19 @@ def default_burn_in(scene: Scene, box: float) -> int:
     return int(max(500.0, relax, crossing))
 
 
+def _profile_range(box, implicit):
+    """Outer radius of the bath profile: B/4 (annuli inside the window), and in the implicit
+    mode at most R_INNER + W_c (annuli are normalised by their area inside R, which is
+    never empty up to there)."""
+    return min(0.25 * box, R_INNER + CONFINE_IMPLICIT) if implicit else 0.25 * box
+
+
+def _nan_stats(x, sq):
+    if np.all(np.isnan(x)):
+        return np.full(x.shape[1], np.nan), np.full(x.shape[1], np.nan)
+    return np.nanmean(x, 0), np.nanstd(x, 0, ddof=1) / sq
+
+
 def _stats(values: np.ndarray) -> Estimate:
     v = np.asarray(values, dtype=float)
     return Estimate(float(v.mean()), float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0)
@@ -376,7 +504,7 @@ def _stats(values: np.ndarray) -> Estimate:
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int = 1,
         box: float | None = None, walls: str = "thermal", histograms: bool = False,
         progress=None, collapse_speed: float = DEFAULT_COLLAPSE_SPEED, burn_in: int | None = None,
-        bath: bool = True) -> MDResult:
+        bath: bool = True, far_bath: str | None = None) -> MDResult:
     """Event-driven MD of the needle in an explicit bath; temperatures with error bars.
 
     Parameters
@@ -411,6 +539,20 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         Collisions discarded per replica (default :func:`default_burn_in`).
     bath : bool
         Sample the bath density/temperature profiles (O(N) per sample, spaced in time).
+    far_bath : {"implicit", "explicit"}, optional
+        Default: :data:`DEFAULT_FAR_BATH` where it applies (thermal walls and box >= 2
+        R_INNER), otherwise ``explicit``; the mode that ran is recorded in the result.
+        ``explicit``: every point of the window is simulated (cost per collision grows
+        like the box side). ``implicit``: only the points inside a disk of radius
+        :data:`R_INNER` around the window centre (which contains the needle's
+        confinement square, half-side :data:`CONFINE_IMPLICIT`, plus L/2) and the points
+        that left it, until they reach the wall; fresh equilibrium points are injected
+        at the disk's boundary with the equilibrium inward flux (module
+        ``explicit_md._implicit``). Thermal walls only. The bath profiles then count
+        the points inside R only, each annulus normalised by its time-integrated area
+        inside R, out to min(B/4, R_INNER + W_c) from the needle (beyond R the bath is at
+        equilibrium by construction, apart from the escapees); the slab profile across
+        the window is not sampled (NaN).
 
     Returns
     -------
@@ -418,6 +560,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     """
     collisions, replicas, workers, box, vc = _check_inputs(scene, collisions, replicas, workers,
                                                            box, walls, collapse_speed)
+    far_bath = _check_far_bath(far_bath, walls, box)
     if collisions < replicas:
         raise InputError(f"collisions ({collisions}) must be at least the number of replicas ({replicas})")
     if burn_in is None:
@@ -445,7 +588,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     def one(i):
         t0 = time.perf_counter()
         c0 = time.thread_time()
-        rep = Replica(scene, box, walls, seeds[i], vc, histograms=histograms, bath=bath)
+        rep = Replica(scene, box, walls, seeds[i], vc, histograms=histograms, bath=bath,
+                      far_bath=far_bath)
         chunk = max(1000, min(200_000, (per[i] + burn_in) // 50 + 1))
         k = 0
         left = burn_in
@@ -473,7 +617,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
             outs = list(pool.map(one, range(replicas)))
     wall = time.perf_counter() - t0
     reps = [o[0] for o in outs]
-    return _collect(scene, reps, seed=seed, box=box, walls=walls, vc=vc, burn_in=burn_in,
+    return _collect(scene, reps, seed=seed, box=box, walls=walls, far_bath=far_bath, vc=vc, burn_in=burn_in,
                     histograms=histograms, bath=bath, replicas=replicas, collisions=collisions,
                     cost_wall=wall, cost_cpu=sum(o[2] for o in outs), compile_seconds=compile_seconds)
 
@@ -490,10 +634,32 @@ def _warm_up():
     rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", np.random.SeedSequence(0), 0.01,
                   histograms=True, bath=True)
     rep.advance(5)
+    rep = Replica(Scene(0.5, density=0.2), 2 * R_INNER, "thermal", np.random.SeedSequence(0), 0.01,
+                  histograms=True, bath=True, far_bath="implicit")
+    rep.advance(5)
+    rep._grow()
+    rep.advance(5)
     _WARM = True
 
 
-def _collect(scene, reps, *, seed, box, walls, vc, burn_in, histograms, bath, replicas, collisions,
+def _check_far_bath(far_bath, walls, box):
+    if far_bath is None:
+        if DEFAULT_FAR_BATH == "implicit" and walls == "thermal" and box >= 2 * R_INNER:
+            return "implicit"
+        return "explicit"
+    if far_bath not in FAR_BATHS:
+        raise InputError(f"far_bath must be 'implicit' or 'explicit', got {far_bath!r}")
+    if far_bath == "implicit":
+        if walls != "thermal":
+            raise InputError("far_bath='implicit' needs thermal walls; use far_bath='explicit' "
+                             "with specular walls")
+        if box < 2 * R_INNER:
+            raise InputError(f"far_bath='implicit' needs box >= {2 * R_INNER:g} L (the window must "
+                             f"contain the explicit disk of radius {R_INNER:g} L), got {box:g}")
+    return far_bath
+
+
+def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms, bath, replicas, collisions,
              cost_wall, cost_cpu, compile_seconds) -> MDResult:
     T = scene.temperature
     I = scene.inertia
@@ -521,6 +687,7 @@ def _collect(scene, reps, *, seed, box, walls, vc, burn_in, histograms, bath, re
         "anomalies": int(A[:, K.A_ANOM].sum()),
         "simulated_time": float(ttot.sum()),
         "points_per_replica": reps[0].n_points,
+        "far_bath": far_bath,
         "collisions_per_unit_time": float(coll.sum() / ttot.sum()),
     }
     hists = None
@@ -538,34 +705,56 @@ def _collect(scene, reps, *, seed, box, walls, vc, burn_in, histograms, bath, re
             hists[name] = Histogram(edges, dens.mean(axis=0),
                                     dens.std(axis=0, ddof=1) / math.sqrt(len(reps)),
                                     _stats(m2), _stats(kurt))
+    if far_bath == "implicit":
+        tt = float(ttot.sum())
+        diagnostics.update({
+            "tracked_points_at_end": [r.tracked for r in reps],
+            "injections_per_unit_time": float(A[:, KI.A_INJ].sum()) / tt,
+            "injection_rate_expected": float(reps[0].fs[KI.S_RATE]),
+            "injections_rejected_fraction": float(A[:, KI.A_INJREJ].sum()) / max(float(A[:, KI.A_INJ].sum()), 1),
+            "fill_points_per_recentring": float(A[:, KI.A_FILL].sum()) / max(float(A[:, K.A_RECENTRE].sum()), 1),
+            "fill_rejected_fraction": float(A[:, KI.A_FILLREJ].sum()) / max(float(A[:, KI.A_FILL].sum()), 1),
+            "escapes_per_collision": float(A[:, KI.A_LEAVE].sum()) / max(ncoll, 1),
+            "reentries_per_collision": float(A[:, KI.A_REENTER].sum()) / max(ncoll, 1),
+            "lookback_overflows": int(A[:, KI.A_LOOKBACK].sum()),
+        })
     profile = None
     if bath:
         n = scene.density
-        rmax = 0.25 * box
+        rmax = _profile_range(box, far_bath == "implicit")
         redges = np.linspace(0, rmax, BATH_BINS + 1)
-        area = np.pi * np.diff(redges ** 2)
-        dens = np.array([r.bathr[:, 0] / max(r.acc[K.A_BATHN], 1) / area / n for r in reps])
+        if far_bath == "implicit":
+            # density over the time-integrated area of each annulus inside R (only the
+            # bath inside R is explicit; outside it is at equilibrium by construction)
+            dens = np.array([r.bathr[:, 0] / np.maximum(r.barea, 1e-300) / n for r in reps])
+        else:
+            area = np.pi * np.diff(redges ** 2)
+            dens = np.array([r.bathr[:, 0] / max(r.acc[K.A_BATHN], 1) / area / n for r in reps])
         with np.errstate(invalid="ignore", divide="ignore"):
             temp = np.array([r.bathr[:, 1] / r.bathr[:, 0] / T for r in reps])
         xedges = np.linspace(-0.5 * box, 0.5 * box, BOX_BINS + 1)
         sl = box * np.diff(xedges)
         bd = np.array([r.bathx[:, 0] / max(r.acc[K.A_BATHN], 1) / sl / n for r in reps])
+        if far_bath == "implicit":
+            bd = np.full_like(bd, np.nan)
+            bt = np.full_like(bd, np.nan)
         with np.errstate(invalid="ignore", divide="ignore"):
             bt = np.array([r.bathx[:, 1] / r.bathx[:, 0] / T for r in reps])
         sq = math.sqrt(len(reps))
         profile = BathProfile(0.5 * (redges[1:] + redges[:-1]), dens.mean(0), dens.std(0, ddof=1) / sq,
                               np.nanmean(temp, 0), np.nanstd(temp, 0, ddof=1) / sq,
                               0.5 * (xedges[1:] + xedges[:-1]), bd.mean(0), bd.std(0, ddof=1) / sq,
-                              np.nanmean(bt, 0), np.nanstd(bt, 0, ddof=1) / sq)
+                              *_nan_stats(bt, sq))
     reem = None
     if walls == "thermal":
         reem = np.concatenate([r.reem[: int(r.acc[K.A_REEMN])] for r in reps])
     cost = Cost(collisions=ncoll, candidates=int(events), wall_seconds=cost_wall,
                 compile_seconds=compile_seconds, cpu_seconds=cost_cpu)
-    prov = Provenance.of("md", seed, box=box, walls=walls, replicas=replicas, collisions=collisions,
+    prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, replicas=replicas,
+                         collisions=collisions,
                          collapse_speed=vc, burn_in=burn_in)
     return MDResult(scene=scene, gamma_T=_stats(gT), gamma_R=_stats(gR), cost=cost, provenance=prov,
-                    box=box, walls=walls, collapse_speed=vc, burn_in=burn_in,
+                    box=box, walls=walls, far_bath=far_bath, collapse_speed=vc, burn_in=burn_in,
                     recollision_fraction=_stats(recoll), contact_time_fraction=_stats(contact),
                     hops_per_collision=_stats(reg), gamma_normal=_stats(gN), gamma_axial=_stats(gA),
                     bath=profile, histograms=hists, reemitted=reem, diagnostics=diagnostics,
@@ -574,7 +763,8 @@ def _collect(scene, reps, *, seed, box, walls, vc, burn_in, histograms, bath, re
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
           workers: int = 1, box: float | None = None, walls: str = "thermal",
-          collapse_speed: float = DEFAULT_COLLAPSE_SPEED, progress=None) -> Relaxation:
+          collapse_speed: float = DEFAULT_COLLAPSE_SPEED, progress=None,
+          far_bath: str | None = None) -> Relaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) of a needle started from Maxwellians at
     (gamma_T0, gamma_R0) in an equilibrium bath (no burn-in).
 
@@ -587,7 +777,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Non-decreasing times >= 0, units of L sqrt(M/T).
     replicas : int
         Ensemble size (>= 2); replica i uses ``SeedSequence(seed).spawn(replicas)[i]``.
-    seed, workers, box, walls, collapse_speed, progress
+    seed, workers, box, walls, collapse_speed, progress, far_bath
         As in :func:`run`.
 
     Returns
@@ -596,6 +786,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors.
     """
     _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed)
+    far_bath = _check_far_bath(far_bath, walls, box)
     g0 = [check_number(name, g, low=0.0, high=1e6) for name, g in (("gamma_T0", gamma_T0),
                                                                    ("gamma_R0", gamma_R0))]
     try:
@@ -617,7 +808,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
 
     def one(i):
         bath_seed, needle_seed = seeds[i].spawn(2)
-        rep = Replica(scene, box, walls, bath_seed, vc, bath=False)
+        rep = Replica(scene, box, walls, bath_seed, vc, bath=False, far_bath=far_bath)
         rng = np.random.default_rng(needle_seed)
         vx, vy = rng.normal(0.0, math.sqrt(g0[0] * T), 2)
         om = rng.normal(0.0, math.sqrt(g0[1] * T / scene.inertia))

@@ -47,3 +47,29 @@ def test_md_bad_input(argv, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "error" in err
+
+
+def test_md_json_reports_far_bath(capsys):
+    """The default (thermal walls) is explicit_md.DEFAULT_FAR_BATH; --far-bath explicit and
+    implicit are both reachable; the mode that ran is in the record and in its provenance
+    parameters."""
+    base = ["md", "--alpha", "0.8", "--density", "0.5", "--collisions", "2000", "--replicas", "2",
+            "--seed", "5", "--json"]
+    seen = {}
+    for extra in ([], ["--far-bath", "explicit"], ["--far-bath", "implicit"]):
+        assert main(base + extra) == 0
+        d = json.loads(capsys.readouterr().out)
+        seen[tuple(extra)] = d["far_bath"]
+        assert d["diagnostics"]["far_bath"] == d["far_bath"] == d["parameters"]["far_bath"]
+    from explicit_md import DEFAULT_FAR_BATH
+    assert seen == {(): DEFAULT_FAR_BATH, ("--far-bath", "explicit"): "explicit",
+                    ("--far-bath", "implicit"): "implicit"}
+
+
+def test_md_implicit_with_specular_walls_is_an_input_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(["md", "--walls", "specular", "--far-bath", "implicit",
+                               "--collisions", "100"]))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "implicit" in err

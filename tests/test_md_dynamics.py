@@ -103,7 +103,7 @@ def test_bath_far_from_inelastic_needle_is_thermal_and_uniform():
     """alpha = 0.5: the needle cools and compresses its neighbourhood, but far from it
     (r > 2 L in a 16 L window) the bath is at T and n within 3 %, and its density across
     the window is uniform outside the needle's region."""
-    r = explicit_md.run(Scene(0.5, density=1.0), 60_000, replicas=4, seed=4, box=16.0)
+    r = explicit_md.run(Scene(0.5, density=1.0), 60_000, replicas=4, seed=4, box=16.0, far_bath="explicit")
     b = r.bath
     far = b.radii > 2.0
     assert np.all(np.abs(b.density[far] - 1.0) <= 4 * b.density_err[far] + 0.03)  # k = 4, 3 %

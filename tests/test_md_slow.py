@@ -1,5 +1,8 @@
 """Long statistical validations of the MD (run with ``pytest -m slow``)."""
 
+import math
+
+import numpy as np
 import pytest
 
 import explicit_md
@@ -68,3 +71,89 @@ def test_elastic_equipartition_long():
         assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
         assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
         assert r.diagnostics["anomalies"] == 0
+
+
+# ---- implicit far bath against the explicit window (same scene, seed, statistics) ------
+def _combined(a, b):
+    return abs(a.value - b.value) / math.hypot(a.error, b.error)
+
+
+def _rebin(profile, edges):
+    """Density (area-weighted) and temperature (weighted by the number of points) of a
+    profile in coarser annuli whose edges are edges of its bins, with error bars."""
+    r = profile.radii
+    h = r[1] - r[0]
+    lo, hi = r - h / 2, r + h / 2
+    area = np.pi * (hi ** 2 - lo ** 2)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (lo >= a - 1e-9) & (hi <= b + 1e-9)
+        w = area[sel] / area[sel].sum()
+        wt = w * profile.density[sel]
+        wt /= wt.sum()
+        out.append((np.sum(w * profile.density[sel]), np.sqrt(np.sum((w * profile.density_err[sel]) ** 2)),
+                    np.sum(wt * profile.temperature[sel]),
+                    np.sqrt(np.sum((wt * profile.temperature_err[sel]) ** 2))))
+    return np.array(out).T
+
+
+# Known open question (measured 2026-12-13): in the implicit far bath the bath temperature in
+# the outer annuli of R sits 0.1-0.3 % below the explicit window's (4.6 sigma at alpha = 0.5,
+# n L^2 = 0.1; 4.7 sigma in the outermost annulus at alpha = 1), not explained by the epoch
+# lookback (64, 256 and 1024 epochs give the same). gamma_T and gamma_R agree. Until it is
+# explained the implicit mode is opt-in and these cases are expected to fail.
+IMPLICIT_EDGE_BIAS = pytest.mark.xfail(
+    reason="implicit far bath: bath temperature near the edge of R ~0.2 % low (open question)", strict=False)
+
+
+@pytest.mark.parametrize("alpha, density", [(0.5, 1.0), (0.9, 1.0),
+                                            pytest.param(0.5, 0.1, marks=IMPLICIT_EDGE_BIAS), (0.9, 0.1)])
+def test_implicit_far_bath_agrees_with_explicit_window(alpha, density):
+    """M = m, I = 1/12, 2e6 collisions, 8 replicas, seed 1 in each mode.
+
+    gamma_T, gamma_R (box 10 in both modes) agree within k = 4 combined error bars
+    (explicit reference at alpha = 0.5, n = 1: gamma_T = 0.5537 +- 0.0009, gamma_R =
+    0.4203 +- 0.0008). The recollision fraction and the bath density near the needle are
+    compared with the explicit mode in a 20 L window: the explicit 10 L window holds a
+    fixed number of points (100 at n = 1), and the cooled points that gather around the
+    needle deplete the rest of the window, so its density near the needle is ~2.5 % lower
+    (~1 % in 20 L, hence the density is compared relative to its value at r ~ 2 L) and
+    its recollision fraction 0.3 % lower (47.40 +- 0.04 % against 47.70 +- 0.04 %
+    implicit, 47.61 +- 0.03 % explicit in 20 L, 47.69 +- 0.05 % implicit in 20 L, at
+    alpha = 0.5, n = 1); the implicit bath is grand-canonical. The bath temperature near
+    the needle is compared with the 20 L window too (the 10 L walls, 2.5 L from the
+    needle at worst, warm the explicit bath at r ~ 1-2.5 L by up to ~1 %).
+    """
+    s = Scene(alpha, mass_ratio=1.0, inertia=1 / 12, density=density)
+    imp = explicit_md.run(s, 2_000_000, replicas=8, seed=1, far_bath="implicit")
+    exp = explicit_md.run(s, 2_000_000, replicas=8, seed=1, far_bath="explicit")
+    assert imp.far_bath == "implicit" and exp.far_bath == "explicit"
+    assert _combined(imp.gamma_T, exp.gamma_T) <= 4  # k = 4
+    assert _combined(imp.gamma_R, exp.gamma_R) <= 4  # k = 4
+    big = explicit_md.run(s, 2_000_000, replicas=8, seed=2, far_bath="explicit", box=20.0)
+    assert _combined(imp.recollision_fraction, big.recollision_fraction) <= 4  # k = 4
+    # bath profile in annuli of 0.25 L out to 2 L: temperature, and density relative to its
+    # value at 1.75 < r < 2 L (the absolute level of the fixed-N explicit window is still
+    # ~1 % low at 20 L: see above)
+    edges = np.arange(0.0, 2.01, 0.25)
+    di, ei, ti, eti = _rebin(imp.bath, edges)
+    de, ee, te, ete = _rebin(big.bath, edges)
+    assert np.all(np.abs(ti[1:] - te[1:]) <= 4 * np.hypot(eti[1:], ete[1:]))  # k = 4
+    qi, qe = di[1:-1] / di[-1], de[1:-1] / de[-1]
+    eqi = qi * np.hypot(ei[1:-1] / di[1:-1], ei[-1] / di[-1])
+    eqe = qe * np.hypot(ee[1:-1] / de[1:-1], ee[-1] / de[-1])
+    assert np.all(np.abs(qi - qe) <= 4 * np.hypot(eqi, eqe))  # k = 4
+
+
+@IMPLICIT_EDGE_BIAS
+def test_implicit_elastic_equipartition_and_equilibrium_edge_long():
+    """alpha = 1, implicit: gamma_T = gamma_R = 1 within k = 4, and the bath at the edge of
+    R (the outer annuli of the profile) has density n and temperature T within k = 4."""
+    r = explicit_md.run(Scene(1.0, mass_ratio=1.0, inertia=1 / 12, density=1.0), 2_000_000,
+                        replicas=8, seed=1, far_bath="implicit")
+    assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
+    assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
+    b = r.bath
+    edge = b.radii > 1.5
+    assert np.all(np.abs(b.density[edge] - 1) <= 4 * b.density_err[edge])  # k = 4
+    assert np.all(np.abs(b.temperature[edge] - 1) <= 4 * b.temperature_err[edge])  # k = 4

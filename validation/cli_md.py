@@ -25,6 +25,10 @@ def add_parser(subparsers):
                    help="threads running replicas (default 1; the result does not depend on it)")
     p.add_argument("--walls", choices=("thermal", "specular"), default="thermal",
                    help="thermal (flux-weighted re-emission) or specular walls (default thermal)")
+    p.add_argument("--far-bath", choices=("implicit", "explicit"), default=None,
+                   help="implicit: simulate only the bath points near the needle (cost per collision "
+                        "independent of the box; thermal walls only); explicit: every point of the "
+                        "window (default explicit)")
     p.add_argument("--collapse-speed", type=number, default=None,
                    help="regularisation speed v_c of inelastic collapse in sqrt(T/M) (default 0.01)")
     p.add_argument("--json", action="store_true", help="print one JSON record")
@@ -43,7 +47,7 @@ def run(args) -> int:
     with Progress("md") as bar:
         result = explicit_md.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
                                  workers=args.workers, box=args.box, walls=args.walls,
-                                 progress=bar, **kwargs)
+                                 far_bath=args.far_bath, progress=bar, **kwargs)
     if args.json:
         d = result.to_dict()
         d.pop("histograms", None)
@@ -53,7 +57,7 @@ def run(args) -> int:
     b = r.bath
     lines = [
         f"MD  alpha={scene.restitution:g}  m/M={scene.mass_ratio:g}  I={scene.inertia:.6g}  "
-        f"n L^2={scene.density:g}  box={r.box:g} L  walls={r.walls}",
+        f"n L^2={scene.density:g}  box={r.box:g} L  walls={r.walls}  far bath={r.far_bath}",
         f"  gamma_T = {r.gamma_T.value:.5f} +- {r.gamma_T.error:.5f}",
         f"  gamma_R = {r.gamma_R.value:.5f} +- {r.gamma_R.error:.5f}",
         f"  normal / axial: {r.gamma_normal.value:.5f} +- {r.gamma_normal.error:.5f} / "

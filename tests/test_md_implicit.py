@@ -1,0 +1,216 @@
+"""The implicit far bath of the MD (explicit_md._implicit): backward rejection against a
+plain time-stepping replay, self-consistency of the tracked set, injected flux (rate and
+distribution), equilibrium inside R, growth of the slots, and the mode switch."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+import explicit_md
+from explicit_md import _implicit as KI
+from explicit_md import _kernel as K
+from explicit_md import md
+from explicit_md.md import Replica
+from theory.scene import InputError, Scene
+
+FREE, INNER, ESC = 0, 1, 2
+
+
+def replay_reference(x, y, vx, vy, t, epochs, R, hb, dt):
+    """Plain time-stepping replay of the tracking rules along the straight line through
+    (x, y) at time t: epochs = [(cx, cy, T0), ...] oldest first, current coordinates.
+    Returns whether the line is tracked just before t."""
+    state = FREE
+    esc = (0.0, 0.0)
+    for e, (cx, cy, T0) in enumerate(epochs):
+        T1 = epochs[e + 1][2] if e + 1 < len(epochs) else t - 1e-7
+        if T1 <= T0:
+            break
+
+        def at(tau):
+            return x + vx * (tau - t), y + vy * (tau - t)
+
+        px, py = at(T0)
+        inside = (px - cx) ** 2 + (py - cy) ** 2 < R * R
+        if e == 0 or state == FREE:
+            state = INNER if inside else state
+        elif state == INNER and not inside:
+            state, esc = ESC, (cx, cy)
+        elif state == ESC and inside:
+            state = INNER
+        for tau in np.arange(T0, T1, dt):
+            px, py = at(tau)
+            inside = (px - cx) ** 2 + (py - cy) ** 2 < R * R
+            if state == FREE and inside:
+                state = INNER
+            elif state == INNER and not inside:
+                state, esc = ESC, (cx, cy)
+            elif state == ESC:
+                if abs(px - esc[0]) > hb or abs(py - esc[1]) > hb:
+                    state = FREE
+                if inside:
+                    state = INNER
+    return state != FREE
+
+
+def kernel_state(epochs, shift, origin, R, hb):
+    fs = np.zeros(K.NFS)
+    fs[K.S_ORIGIN] = origin
+    fs[K.S_SHIFTX], fs[K.S_SHIFTY] = shift
+    fs[KI.S_REACH] = max(math.hypot(cx, cy) for cx, cy, _ in epochs)
+    fp = np.zeros(KI.NFP_IMP)
+    fp[KI.P_RIN] = R
+    fp[K.P_HALFBOX] = hb
+    ep = np.zeros((KI.EPOCHS, 3))
+    for k, (cx, cy, T0) in enumerate(epochs):
+        ep[k] = (cx + shift[0], cy + shift[1], T0)
+    cnt = np.zeros(4, dtype=np.int64)
+    cnt[KI.C_NEPOCH] = len(epochs)
+    return fs, fp, ep, cnt
+
+
+def test_backward_rejection_matches_plain_replay():
+    """tracked_before (pre-scan + event replay) agrees with a plain time-stepping replay of
+    the same rules on random epoch histories and random candidates (grazing lines, where
+    the time step decides, may differ: at most 1 %)."""
+    rng = np.random.default_rng(11)
+    R, hb = 2.4, 5.0
+    n_cases, mismatch, tracked = 300, 0, 0
+    for _ in range(n_cases):
+        ne = int(rng.integers(2, 9))
+        steps = rng.normal(0.0, 1.0, (ne, 2))
+        steps[0] = 0.0
+        centres = np.cumsum(steps, axis=0)
+        centres -= centres[-1]  # the current centre is the origin
+        starts = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 3.0, ne - 1))]) + 100.0
+        t = starts[-1] + rng.uniform(0.0, 2.0)
+        if rng.random() < 0.5:  # an injection at the boundary of R
+            phi = rng.uniform(0, 2 * math.pi)
+            ex, ey = math.cos(phi), math.sin(phi)
+            vn = math.sqrt(-2 * math.log(rng.random()))
+            vt = rng.normal()
+            x, y, vx, vy = R * ex, R * ey, -vn * ex - vt * ey, -vn * ey + vt * ex
+        else:  # a point placed in R
+            r, ph = R * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
+            x, y = r * math.cos(ph), r * math.sin(ph)
+            vx, vy = rng.normal(0, 1, 2) * rng.choice([0.1, 1.0])
+            t = starts[-1] + 1e-9 if rng.random() < 0.5 else t
+        epochs = [(centres[k, 0], centres[k, 1], starts[k]) for k in range(ne)]
+        shift = tuple(rng.normal(0, 50, 2))
+        fs, fp, ep, cnt = kernel_state(epochs, shift, 40.0, R, hb)
+        acc = np.zeros(K.NACC)
+        got = KI.tracked_before(x, y, vx, vy, t - 40.0, fs, fp, acc, cnt, ep)
+        ref = replay_reference(x, y, vx, vy, t, epochs, R, hb, 2e-3)
+        mismatch += got != ref
+        tracked += ref
+    assert mismatch <= 0.01 * n_cases
+    assert 0.1 * n_cases < tracked < 0.9 * n_cases  # the cases exercise both answers
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_every_straight_tracked_point_is_recognised_as_tracked(seed):
+    """Self-consistency of the event loop with the rejection rule: every simulated point
+    that has not hit the needle since it was created moved in a straight line, so the
+    replay of its line must say 'tracked' (while the epoch buffer still holds the whole
+    history)."""
+    rep = Replica(Scene(0.7, density=1.0), 10.0, "thermal", np.random.SeedSequence(seed), 0.01,
+                  far_bath="implicit")
+    checked = 0
+    while rep.cnt[KI.C_NEPOCH] < KI.EPOCHS - 2:
+        rep.advance(4)
+        t = rep.fs[K.S_T]
+        for i in np.flatnonzero(rep.ipt[:, KI.KIND] != KI.FREE):
+            if rep.ipt[i, K.HIT]:
+                continue
+            dt = t - rep.fpt[i, K.PT]
+            x = rep.fpt[i, K.PX] + rep.fpt[i, K.PVX] * dt
+            y = rep.fpt[i, K.PY] + rep.fpt[i, K.PVY] * dt
+            assert KI.tracked_before(x, y, rep.fpt[i, K.PVX], rep.fpt[i, K.PVY], t, rep.fs, rep.fp,
+                                     rep.acc, rep.cnt, rep.epochs), i
+            checked += 1
+    assert checked > 300
+    assert rep.acc[K.A_ANOM] == 0
+
+
+def test_injected_flux_rate_and_distribution():
+    """Injection attempts at the boundary of R: a Poisson process of rate
+    n 2 pi R_in sqrt(T / (2 pi m)) (count within k = 4 Poisson error bars over the run);
+    normal component flux-weighted (Rayleigh), tangential N(0, T/m) (KS, fixed seed); a
+    plain Maxwellian normal component is rejected."""
+    m, T, n = 2.0, 1.5, 0.7
+    rep = Replica(Scene(1.0, mass_ratio=m, density=n, temperature=T), 10.0, "thermal",
+                  np.random.SeedSequence(4), 0.0, far_bath="implicit")
+    rep.advance(4000)
+    rate = n * 2 * math.pi * md.R_INNER * math.sqrt(T / (2 * math.pi * m))
+    expected = rate * rep.acc[K.A_TIME]
+    count = rep.acc[KI.A_INJ]
+    assert abs(count - expected) <= 4 * math.sqrt(expected)  # k = 4
+    k = int(rep.acc[K.A_REEMN])
+    assert k >= 3000
+    v = rep.reem[:k] / math.sqrt(T / m)
+    assert stats.kstest(v[:, 0], stats.rayleigh.cdf).pvalue > 1e-3
+    assert stats.kstest(v[:, 1], stats.norm.cdf).pvalue > 1e-3
+    assert stats.kstest(v[:, 0], stats.halfnorm.cdf).pvalue < 1e-6
+
+
+def test_bath_inside_R_is_at_equilibrium_for_an_elastic_needle():
+    """alpha = 1: the bath inside R (up to its edge) has density n and temperature T in
+    every annulus around the needle (k = 4 error bars + 1 %); the injected points, the
+    fill at re-centrings and the rejections together keep R at equilibrium (a rejection
+    rule that is off by a few per cent fails here)."""
+    r = explicit_md.run(Scene(1.0, density=1.0), 150_000, replicas=4, seed=6, far_bath="implicit")
+    b = r.bath
+    ok = b.radii > 0.25  # the innermost annuli are tiny and noisy
+    assert np.all(np.abs(b.density[ok] - 1) <= 4 * b.density_err[ok] + 0.01)  # k = 4
+    assert np.all(np.abs(b.temperature[ok] - 1) <= 4 * b.temperature_err[ok] + 0.01)  # k = 4
+    assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
+    assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
+    assert r.diagnostics["anomalies"] == 0
+    assert np.all(np.isnan(b.box_density))
+
+
+def test_growing_the_slots_leaves_the_trajectory_unchanged():
+    """Doubling the slot arrays mid-run (heap rebuilt) gives the same run, bit for bit."""
+    s = Scene(0.6, density=1.0)
+    a = Replica(s, 10.0, "thermal", np.random.SeedSequence(3), 0.01, far_bath="implicit")
+    b = Replica(s, 10.0, "thermal", np.random.SeedSequence(3), 0.01, far_bath="implicit")
+    a.advance(300)
+    b.advance(300)
+    b._grow()
+    b._grow()
+    a.advance(2000)
+    b.advance(2000)
+    assert b.fpt.shape[0] == 4 * a.fpt.shape[0]
+    assert np.array_equal(a.acc, b.acc)
+    assert a.needle_state() == b.needle_state()
+
+
+def test_cost_per_collision_does_not_grow_with_the_box():
+    """Events per collision are the same in a 10 L and a 40 L window in the implicit mode
+    (in the explicit mode they grow like the box side), within 5 %."""
+    s = Scene(0.9, density=1.0)
+    ev = {}
+    for box in (10.0, 40.0):
+        rep = Replica(s, box, "thermal", np.random.SeedSequence(2), 0.01, far_bath="implicit")
+        rep.advance(3000)
+        ev[box] = rep.acc[K.A_EVENTS] / rep.acc[K.A_COLL]
+    assert abs(ev[40.0] / ev[10.0] - 1) < 0.05
+
+
+def test_mode_switch_and_errors():
+    s = Scene(0.8, density=0.5)
+    r = explicit_md.run(s, 2000, replicas=2, seed=1)
+    assert r.far_bath == md.DEFAULT_FAR_BATH and r.to_dict()["far_bath"] == md.DEFAULT_FAR_BATH
+    assert dict(r.provenance.parameters)["far_bath"] == md.DEFAULT_FAR_BATH
+    i = explicit_md.run(s, 2000, replicas=2, seed=1, far_bath="implicit")
+    assert i.far_bath == "implicit" and dict(i.provenance.parameters)["far_bath"] == "implicit"
+    e = explicit_md.run(s, 2000, replicas=2, seed=1, far_bath="explicit")
+    assert e.far_bath == "explicit" and dict(e.provenance.parameters)["far_bath"] == "explicit"
+    sp = explicit_md.run(Scene(1.0, density=0.5), 1000, replicas=2, walls="specular")
+    assert sp.far_bath == "explicit"
+    with pytest.raises(InputError, match="far_bath"):
+        explicit_md.run(s, 1000, far_bath="lazy")
+    with pytest.raises(InputError, match="implicit"):
+        explicit_md.run(s, 1000, far_bath="implicit", walls="specular")
