@@ -608,8 +608,10 @@ def _map_study(st, by_key):
     ax = charts.stability_map(cats, values, alphas, xlabel=xlabel, notes=notes)
     ref_name = {"theory": "exact DSMC", "dsmc": "the Gaussian theory", "md": "exact DSMC"}[method]
     ax.set_title(f"{method}: stability over (alpha, {xlabel}); reference: {ref_name}", fontsize=9)
+    slow = (f"; slow = relative error bar above {SLOW_TARGET[method]:.0%} at this budget"
+            if math.isfinite(SLOW_TARGET[method]) else "; the theory is never slow")
     caption = (f"Stability map of {method}; cells show the worst deviation from {ref_name} in error bars "
-               f"(k = {K_AGREE:g}); slow = relative error bar above {SLOW_TARGET[method]:.0%} at this budget"
+               f"(k = {K_AGREE:g}){slow}"
                + (f" or not finished within {st.meta['time_limit']:g} s. " if st.meta.get("time_limit") else ". ")
                + {"dsmc": "For the DSMC a yellow cell is the theory's departure, the DSMC being exact for the "
                           "Boltzmann equation.",
