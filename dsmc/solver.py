@@ -22,7 +22,7 @@ from dsmc import kernel as K
 from dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
 from dsmc.rng import PyXoshiro, seed_states
 from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, jsonable, record
-from theory.scene import InputError, Scene, check_number
+from theory.scene import InputError, Scene, check_number, check_times
 
 __all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
            "MAX_COLLISIONS", "time_scales", "burn_in_plan"]
@@ -727,14 +727,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, None)
     g0 = (check_gamma("gamma_T0", gamma_T0), check_gamma("gamma_R0", gamma_R0))
-    try:
-        t = np.asarray(times, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError("times must be an array of numbers") from None
-    if t.size == 0 or t.size > 1_000_000:
-        raise InputError(f"times must hold 1 to 1e6 values, got {t.size}")
-    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
-        raise InputError("times must be finite, >= 0 and non-decreasing")
+    t = check_times(times)
     time_unit = math.sqrt(K.M / scene.temperature) * K.L
     t_abs = t * time_unit
     nu = time_scales(scene, max(g0[0], 1.0), max(g0[1], 1.0))["collision_frequency"]

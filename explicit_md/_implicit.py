@@ -629,18 +629,7 @@ def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, f
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_ENTER:
             acc[K.A_ENTER] += 1.0
-            xn, yn, th = K._needle_at(fs, t)
-            dx = fpt[i, PX] - xn
-            dy = fpt[i, PY] - yn
-            cs = math.cos(th)
-            sn = math.sin(th)
-            d = dy * cs - dx * sn
-            if abs(d) > 1e-12:
-                ipt[i, SIDE] = 1 if d > 0.0 else -1
-            else:
-                lam = dx * cs + dy * sn
-                dp = ((fpt[i, PVY] - fs[K.S_VY]) * cs - (fpt[i, PVX] - fs[K.S_VX]) * sn) - fs[K.S_OM] * lam
-                ipt[i, SIDE] = -1 if dp > 0.0 else 1
+            K.enter_disk(i, t, fs, fpt, ipt)
             ipt[i, IND] = 1
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_EXIT:

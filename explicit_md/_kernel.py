@@ -281,6 +281,27 @@ def _needle_at(fs, t):
 
 
 @_jit
+def enter_disk(i, t, fs, fpt, ipt):
+    """Record the side of the needle point i is on as it enters the disk |r| <= L/2.
+
+    The side is read once, here: a point cannot change side inside the disk without a
+    collision, and reading sign(d) after a contact would see roundoff of either sign.
+    """
+    xn, yn, th = _needle_at(fs, t)
+    dx = fpt[i, PX] - xn
+    dy = fpt[i, PY] - yn
+    cs = math.cos(th)
+    sn = math.sin(th)
+    d = dy * cs - dx * sn
+    if abs(d) > 1e-12:
+        ipt[i, SIDE] = 1 if d > 0.0 else -1
+    else:  # entering on the needle's line: the side it is about to move to
+        lam = dx * cs + dy * sn
+        dp = ((fpt[i, PVY] - fs[S_VY]) * cs - (fpt[i, PVX] - fs[S_VX]) * sn) - fs[S_OM] * lam
+        ipt[i, SIDE] = -1 if dp > 0.0 else 1
+
+
+@_jit
 def schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos):
     """Compute point i's next event from time t and update the heap."""
     tw = fpt[i, PTW]
@@ -809,20 +830,7 @@ def run_events(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, nact_arr
             schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_ENTER:
             acc[A_ENTER] += 1.0
-            # the side a point is on is read once, when it enters the disk swept by the
-            # needle: it cannot change inside the disk without a collision
-            xn, yn, th = _needle_at(fs, t)
-            dx = fpt[i, PX] - xn
-            dy = fpt[i, PY] - yn
-            cs = math.cos(th)
-            sn = math.sin(th)
-            d = dy * cs - dx * sn
-            if abs(d) > 1e-12:
-                ipt[i, SIDE] = 1 if d > 0.0 else -1
-            else:
-                lam = dx * cs + dy * sn
-                dp = ((fpt[i, PVY] - fs[S_VY]) * cs - (fpt[i, PVX] - fs[S_VX]) * sn) - fs[S_OM] * lam
-                ipt[i, SIDE] = -1 if dp > 0.0 else 1
+            enter_disk(i, t, fs, fpt, ipt)
             ipt[i, IND] = 1
             schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_EXIT:

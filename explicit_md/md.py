@@ -51,7 +51,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
-from theory.scene import InputError, Scene, check_number
+from theory.scene import InputError, Scene, check_number, check_times
 
 from . import _implicit as KI
 from . import _kernel as K
@@ -789,14 +789,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     far_bath = _check_far_bath(far_bath, walls, box)
     g0 = [check_number(name, g, low=0.0, high=1e6) for name, g in (("gamma_T0", gamma_T0),
                                                                    ("gamma_R0", gamma_R0))]
-    try:
-        t = np.asarray(times, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError("times must be an array of numbers") from None
-    if t.size == 0 or t.size > 1_000_000:
-        raise InputError(f"times must hold 1 to 1e6 values, got {t.size}")
-    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
-        raise InputError("times must be finite, >= 0 and non-decreasing")
+    t = check_times(times)
     _warm_up()
     T = scene.temperature
     tu = math.sqrt(1.0 / T)  # L sqrt(M/T)
