@@ -274,13 +274,7 @@ class Replica:
         self.fp, self.ip = fp, ip
         self.fs = np.zeros(K.NFS)
         self.acc = np.zeros(K.NACC)
-        self.fpt = np.zeros((npts, K.NPF))
-        self.ipt = np.zeros((npts, K.NPI), dtype=np.int64)
-        self.hkey = np.full(npts, np.inf)
-        self.hid = np.arange(npts, dtype=np.int64)
-        self.hpos = np.arange(npts, dtype=np.int64)
-        self.alist = np.zeros(npts, dtype=np.int64)
-        self.apos = np.full(npts, -1, dtype=np.int64)
+        self._alloc(npts)
         self.nact = np.zeros(1, dtype=np.int64)
         self.rng = seed.generate_state(4, dtype=np.uint64)
         if not self.rng.any():  # xoshiro's one forbidden state
