@@ -213,17 +213,10 @@ class Replica:
                  bath_dt: float | None = None, n_points: int | None = None,
                  r_active: float = None, r_wake: float = None, cap: float = None,
                  far_bath: str = "explicit"):
-        if far_bath not in FAR_BATHS:
-            raise InputError(f"far_bath must be 'implicit' or 'explicit', got {far_bath!r}")
+        far_bath = _check_far_bath(far_bath, walls, box)
         self.implicit = far_bath == "implicit"
         self.far_bath = far_bath
         if self.implicit:
-            if walls != "thermal":
-                raise InputError("far_bath='implicit' needs thermal walls (use far_bath='explicit' "
-                                 "for specular walls)")
-            if box < 2.0 * R_INNER:
-                raise InputError(f"far_bath='implicit' needs box >= {2 * R_INNER:g} L (the window "
-                                 f"must contain the explicit disk of radius {R_INNER:g} L), got {box:g}")
             n_points = max(64, int(4 * scene.density * math.pi * R_INNER ** 2 + 64))
         r_active = R_ACTIVE if r_active is None else r_active
         r_wake = R_WAKE if r_wake is None else r_wake
