@@ -1,15 +1,17 @@
 """Benchmark of the event-driven MD: needle collisions per second on one core.
 
     python benchmarks/bench_md.py [--collisions 200000] [--alpha 0.9] [--modes implicit,explicit]
-                                  [--out bench_md.json]
+                                  [--rounds 1] [--out bench_md.json]
 
 Runs one replica at n L^2 = 1 (M = m, I = 1/12) in windows of 10, 20, 40 and 60 L for each
 far-bath mode (``implicit``: only the points near the needle are simulated; ``explicit``:
 every point of the window), after a burn-in, and reports collisions per second
 (regularised hops of sustained contacts are not counted as collisions), events per
 collision by kind, and per mode the cost per collision in the 60 L window over the 10 L
-window, all measured in the same run. Compilation (or loading the numba cache) is timed
-separately.
+window, all measured in the same run (with ``--rounds K`` the whole set is repeated K
+times, interleaved, and each round is reported: the machine is shared and noisy).
+Compilation (or loading the numba cache) is timed separately. The bath profile is sampled,
+as in a default run.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ def main(argv=None) -> int:
     ap.add_argument("--density", type=float, default=1.0)
     ap.add_argument("--boxes", type=str, default="10,20,40,60")
     ap.add_argument("--modes", type=str, default="implicit,explicit")
+    ap.add_argument("--rounds", type=int, default=1, help="repeat the whole set, interleaved")
     ap.add_argument("--out", type=str, default=None, help="write the results as JSON")
     args = ap.parse_args(argv)
 
@@ -69,14 +72,22 @@ def main(argv=None) -> int:
 
     rows = []
     ratios = {}
-    for mode in args.modes.split(","):
-        mine = [measure(mode, float(b)) for b in args.boxes.split(",")]
-        rows += mine
-        by_box = {r["box"]: r for r in mine}
-        if 10.0 in by_box and 60.0 in by_box:
-            ratios[mode] = by_box[60.0]["microseconds_per_collision"] / by_box[10.0]["microseconds_per_collision"]
-    for mode, ratio in ratios.items():
-        print(f"{mode}: cost per collision, 60 L / 10 L window: {ratio:.2f}")
+    for rnd in range(args.rounds):
+        for mode in args.modes.split(","):
+            mine = [dict(measure(mode, float(b)), round=rnd) for b in args.boxes.split(",")]
+            rows += mine
+            by_box = {r["box"]: r for r in mine}
+            if 10.0 in by_box and 60.0 in by_box:
+                ratios.setdefault(mode, []).append(
+                    by_box[60.0]["microseconds_per_collision"] / by_box[10.0]["microseconds_per_collision"])
+    for mode, rs in ratios.items():
+        print(f"{mode}: cost per collision, 60 L / 10 L window: " + ", ".join(f"{r:.2f}" for r in rs))
+    if len(args.modes.split(",")) > 1:
+        for rnd in range(args.rounds):
+            r10 = {r["far_bath"]: r for r in rows if r["round"] == rnd and r["box"] == 10.0}
+            if "implicit" in r10 and "explicit" in r10:
+                print(f"round {rnd}: 10 L window, implicit / explicit cost per collision: "
+                      f"{r10['implicit']['microseconds_per_collision'] / r10['explicit']['microseconds_per_collision']:.2f}")
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     print(f"import {t_import:.2f} s, compile or cache load {t_compile:.2f} s; "
           f"load average {load[0]:.2f} on {os.cpu_count()} cores" if load else "")

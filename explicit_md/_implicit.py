@@ -38,9 +38,16 @@ restricted to that set of trajectories. Hence
 Deleting an escapee at its wall is the thermal wall of the explicit window (the wall's
 re-emitted point is a fresh one), and the replay deletes it at the same wall, so the
 tracked set and the implicit bath never overlap or leave a gap. The last ``EPOCHS``
-epochs are replayed; a candidate whose path was still in reach at the start of the
-oldest one is accepted and counted in A_LOOKBACK (diagnostic ``lookback_overflows``;
-~1e-4 to 1e-3 of the candidates at n L^2 = 1 to 0.1).
+epochs are replayed (an index of blocks of ``BLOCK`` epochs, each with the radius of its
+centres, lets the scan skip the blocks the path never came near); a candidate whose path
+was still in reach at the start of the oldest one is accepted and counted in A_LOOKBACK
+(diagnostic ``lookback_overflows``; measured 1.6e-4 of the candidates at n L^2 = 1 and
+3.6e-4 at 0.1, M = m, with the default R_in = 1.22 L and W_c = 0.5 L).
+
+Because the inner points are exactly the bath inside R, a re-centring changes no planned
+event except the time at which a point leaves R (``recentre_imp``), and the bath profile
+around the needle counts the tracked points and adds the untracked bath outside R by
+Monte Carlo with the same replay (``bath_sample_imp``).
 """
 
 from __future__ import annotations
@@ -61,7 +68,7 @@ PTE = 7
 EV_ENTR = 8
 FREE, INNER, ESCAPEE = 0, 1, 2
 # extra float parameters (the fp array of an implicit replica has NFP_IMP entries)
-P_RIN, P_DENS = 20, 21
+P_RIN, P_DENS, P_NMC = 20, 21, 22
 NFP_IMP = 24
 # extra int parameters
 I_MARGIN = 8
@@ -73,8 +80,12 @@ S_REACH = 19  # max |c_e - c| over the epochs kept (bounds the backward scan)
 (A_INJ, A_INJREJ, A_FILL, A_FILLREJ, A_LEAVE, A_REENTER, A_LOOKBACK, A_DELETED) = range(24, 32)
 # counters cnt[:]
 C_NACT, C_NFREE, C_NEPOCH = 0, 1, 2
-#: Epochs kept in the ring buffer for the backward rejection.
-EPOCHS = 64
+#: Epochs kept in the ring buffer for the backward rejection, and epochs per block of its
+#: index (the ring's columns: centre x, centre y, start time, block radius EP_RAD).
+EPOCHS = 256
+BLOCK = 16
+EP_COLS = 4
+EP_RAD = 3
 
 
 @_jit
@@ -153,6 +164,20 @@ def _reenter(i, t, acc, fp, fpt, ipt):
 
 
 @_jit
+def _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt):
+    """A point that joins R within R_act of the needle is active at once (what its
+    immediate wake-up would do, without the event)."""
+    xn, yn, th = K._needle_at(fs, t)
+    dx = fpt[i, PX] - xn
+    dy = fpt[i, PY] - yn
+    ra = fp[K.P_RACT]
+    if ipt[i, ACT] == 0 and dx * dx + dy * dy < ra * ra:
+        ipt[i, ACT] = 1
+        ipt[i, IND] = 0
+        cnt[C_NACT] = K._activate(i, alist, apos, cnt[C_NACT])
+
+
+@_jit
 def _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel):
     """A fresh inner point (recollision flag cleared); -1 if no free slot (an anomaly)."""
     nf = cnt[C_NFREE]
@@ -215,6 +240,21 @@ def _wall_after(x, y, vx, vy, t, tau, cx, cy, hb):
 
 
 @_jit
+def _closest2(x, y, vx, vy, v2, cx, cy, lo, hi):
+    """Squared smallest distance from (cx, cy) of the path (x, y) + v s, s in [lo, hi]."""
+    dx = x - cx
+    dy = y - cy
+    s = -(dx * vx + dy * vy) / v2 if v2 > 0.0 else 0.0
+    if s < lo:
+        s = lo
+    elif s > hi:
+        s = hi
+    qx = dx + vx * s
+    qy = dy + vy * s
+    return qx * qx + qy * qy
+
+
+@_jit
 def tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
     """Whether a bath point at (x, y) with velocity (vx, vy) at time t, followed back along
     its straight path, is one the simulation tracks (an inner point or an escapee) or one
@@ -237,43 +277,50 @@ def tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
     hb = fp[K.P_HALFBOX]
     shx = fs[K.S_SHIFTX]
     shy = fs[K.S_SHIFTY]
-    nchk = min(ne, kb)
+    # the epochs scanned: those of the last kb // BLOCK blocks (the oldest block of the
+    # ring is partly overwritten by the newest one and is no longer scanned)
+    qn = (ne - 1) // BLOCK
+    e_lo = max(0, qn - kb // BLOCK + 1) * BLOCK
+    nchk = ne - e_lo
+    older = e_lo > 0  # epochs before the scanned ones exist
     # cheap pre-scan (no square roots): the oldest epoch whose R the path met during the
-    # epoch; the replay starts there (untracked before it)
+    # epoch; the replay starts there (untracked before it). Blocks of BLOCK epochs whose
+    # centres lie within EP_RAD of the block's first centre are skipped whole when the path
+    # stays farther than R + EP_RAD from that centre during the block.
     v2 = vx * vx + vy * vy
     # the path is farther than |v| (tabs - T1) - |x| - |c_e| >= |v| (tabs - T1) - R - reach
     # from c_e during epoch e: no older epoch can matter once that exceeds R
     vabs = math.sqrt(v2)
     horizon = 2.0 * R + fs[S_REACH]
     first = -1
-    for j in range(nchk):
-        k = (ne - 1 - j) % kb
-        T0 = epochs[k, 2]
-        if j == 0:
-            T1 = tabs - 1e-7
+    for q in range(qn, e_lo // BLOCK - 1, -1):
+        eb = q * BLOCK
+        ee = min(ne - 1, eb + BLOCK - 1)  # newest epoch of the block
+        if q == qn:
+            Tb1 = tabs - 1e-7
+        else:
+            Tb1 = epochs[(ee + 1) % kb, 2]
+            if vabs * (tabs - Tb1) > horizon:
+                break
+        kb0 = eb % kb
+        Tb0 = epochs[kb0, 2]
+        if Tb1 > Tb0:
+            rb = R + epochs[kb0, EP_RAD]
+            if _closest2(x, y, vx, vy, v2, epochs[kb0, 0] - shx, epochs[kb0, 1] - shy,
+                         Tb0 - tabs, Tb1 - tabs) >= rb * rb:
+                continue
+        for e in range(ee, eb - 1, -1):
+            k = e % kb
+            T0 = epochs[k, 2]
+            T1 = tabs - 1e-7 if e == ne - 1 else epochs[(e + 1) % kb, 2]
             if T1 <= T0:
                 continue
-        else:
-            T1 = epochs[(ne - j) % kb, 2]
-            if vabs * (tabs - T1) > horizon:
-                break
-        dx = x - (epochs[k, 0] - shx)
-        dy = y - (epochs[k, 1] - shy)
-        # p(tau) - c = d + v (tau - tabs), tau in [T0, T1]
-        s = -(dx * vx + dy * vy) / v2 if v2 > 0.0 else 0.0
-        lo = T0 - tabs
-        hi = T1 - tabs
-        if s < lo:
-            s = lo
-        elif s > hi:
-            s = hi
-        qx = dx + vx * s
-        qy = dy + vy * s
-        if qx * qx + qy * qy < R * R:
-            first = j
+            if _closest2(x, y, vx, vy, v2, epochs[k, 0] - shx, epochs[k, 1] - shy,
+                         T0 - tabs, T1 - tabs) < R * R:
+                first = ne - 1 - e
     if first < 0:
-        if ne > kb and vabs * (tabs - epochs[(ne - nchk + 1) % kb, 2]) <= horizon:
-            k = (ne - nchk) % kb
+        if older and vabs * (tabs - epochs[(e_lo + 1) % kb, 2]) <= horizon:
+            k = e_lo % kb
             T0 = epochs[k, 2]
             px = x + vx * (T0 - tabs) - (epochs[k, 0] - shx)
             py = y + vy * (T0 - tabs) - (epochs[k, 1] - shy)
@@ -300,7 +347,7 @@ def tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
         if j == first:
             if inside:
                 state = INNER
-            if j == nchk - 1 and ne > kb:
+            if j == nchk - 1 and older:
                 acc[A_LOOKBACK] += 1.0
         elif state == INNER and not inside:
             state = ESCAPEE
@@ -337,18 +384,51 @@ def tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
 
 @_jit
 def _push_epoch(t, fs, cnt, epochs):
+    """Start an epoch at the current centre: its row (centre, start time), the radius of
+    its block (max distance of the block's centres from its first one), and S_REACH, a
+    bound on max |c_e - c| over the scanned epochs (bounds the scan of tracked_before)."""
     kb = epochs.shape[0]
-    k = cnt[C_NEPOCH] % kb
-    epochs[k, 0] = fs[K.S_SHIFTX]
-    epochs[k, 1] = fs[K.S_SHIFTY]
+    e = cnt[C_NEPOCH]
+    k = e % kb
+    cx = fs[K.S_SHIFTX]
+    cy = fs[K.S_SHIFTY]
+    epochs[k, 0] = cx
+    epochs[k, 1] = cy
     epochs[k, 2] = t + fs[K.S_ORIGIN]
-    cnt[C_NEPOCH] += 1
+    epochs[k, EP_RAD] = 0.0
+    k0 = k - k % BLOCK
+    d = math.sqrt((cx - epochs[k0, 0]) ** 2 + (cy - epochs[k0, 1]) ** 2)
+    if d > epochs[k0, EP_RAD]:
+        epochs[k0, EP_RAD] = d
+    cnt[C_NEPOCH] = e + 1
+    _set_reach(fs, cnt, epochs)
+
+
+@_jit
+def _set_reach(fs, cnt, epochs):
+    kb = epochs.shape[0]
+    ne = cnt[C_NEPOCH]
+    qn = (ne - 1) // BLOCK
     reach = 0.0
-    for j in range(min(cnt[C_NEPOCH], kb)):
-        d = math.sqrt((epochs[j, 0] - fs[K.S_SHIFTX]) ** 2 + (epochs[j, 1] - fs[K.S_SHIFTY]) ** 2)
-        if d > reach:
-            reach = d
+    for q in range(max(0, qn - kb // BLOCK + 1), qn + 1):
+        k0 = (q * BLOCK) % kb
+        d = math.sqrt((epochs[k0, 0] - fs[K.S_SHIFTX]) ** 2 + (epochs[k0, 1] - fs[K.S_SHIFTY]) ** 2)
+        if d + epochs[k0, EP_RAD] > reach:
+            reach = d + epochs[k0, EP_RAD]
     fs[S_REACH] = reach
+
+
+def index_epochs(fs, cnt, epochs):
+    """Fill the block radii and S_REACH of an epoch ring written row by row (tests)."""
+    kb = epochs.shape[0]
+    ne = int(cnt[C_NEPOCH])
+    epochs[:, EP_RAD] = 0.0
+    for e in range(max(0, ne - kb), ne):
+        k = e % kb
+        k0 = k - k % BLOCK
+        d = math.hypot(epochs[k, 0] - epochs[k0, 0], epochs[k, 1] - epochs[k0, 1])
+        epochs[k0, EP_RAD] = max(epochs[k0, EP_RAD], d)
+    _set_reach(fs, cnt, epochs)
 
 
 @_jit
@@ -375,7 +455,7 @@ def _poisson(lam, rng):
 
 
 @_jit
-def inject(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, epochs, rng, reem):
+def inject(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng, reem):
     """One Poisson injection attempt at the boundary of R (equilibrium inward flux)."""
     R = fp[P_RIN]
     sig = math.sqrt(fp[K.P_T] / fp[K.P_M])
@@ -399,6 +479,7 @@ def inject(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, epochs, rn
         return
     i = _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel)
     if i >= 0:
+        _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
         schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
 
 
@@ -433,7 +514,9 @@ def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt
     fs[K.S_SHIFTY] += sy
     _push_epoch(t, fs, cnt, epochs)
     K._conf_time(t, fs, fp)
-    fs[K.S_EXC] = 0.0
+    # events are relative to the needle and the wake-up test has no square here, so the
+    # shift leaves every planned event valid (and the excess displacement S_EXC counting)
+    # except the times at which points leave R, which moved
     R2 = fp[P_RIN] * fp[P_RIN]
     n = fpt.shape[0]
     for i in range(n):
@@ -449,12 +532,17 @@ def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt
                 acc[A_LEAVE] += 1.0
                 _to_escapee(i, t, fp, fpt, ipt, alist, apos, cnt)
                 _entry_time(i, t, fp, fpt)
+                schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
             else:
                 _leave_time(i, t, fp, fpt)
-            schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
+                # the planned event stands unless it was leaving the old R, or the new
+                # exit comes first (the contact and wake-up searches stop at the exit)
+                if ipt[i, EVT] == EV_WALL or fpt[i, PTW] < hkey[hpos[i]]:
+                    schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif r2 < R2:
             # an escapee inside the new R is an inner point again (keeps its flag HIT)
             _reenter(i, t, acc, fp, fpt, ipt)
+            _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         else:
             # other escapees keep their wall time (a time, unchanged by the shift), but the
@@ -483,9 +571,9 @@ def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt
             continue
         i = _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel)
         if i >= 0:
+            _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
     acc[K.A_RECENTRE] += 1.0
-    K._exc_time(fs, fp)
 
 
 @_jit
@@ -495,32 +583,29 @@ def _fill_mean(fp):
 
 
 @_jit
-def _lens(r, R, d):
-    """Area of the intersection of disks of radii r and R with centres d apart."""
-    if d >= r + R:
-        return 0.0
-    if d <= abs(R - r):
-        m = min(r, R)
-        return math.pi * m * m
-    a1 = (d * d + r * r - R * R) / (2.0 * d * r)
-    a2 = (d * d + R * R - r * r) / (2.0 * d * R)
-    a1 = min(1.0, max(-1.0, a1))
-    a2 = min(1.0, max(-1.0, a2))
-    q = (-d + r + R) * (d + r - R) * (d - r + R) * (d + r + R)
-    return r * r * math.acos(a1) + R * R * math.acos(a2) - 0.5 * math.sqrt(max(q, 0.0))
+def bath_sample_imp(tb, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, epochs, rng_mc):
+    """Bath profile around the needle over whole annuli r < rmax at time tb.
 
+    The tracked points (inner points, which are the whole bath inside R, and escapees)
+    are counted. The rest of the bath outside R is the untracked equilibrium field, whose
+    density at (x, v) is n f_M(v) when ``tracked_before`` says the line is untracked and 0
+    otherwise: it is integrated by Monte Carlo, P_NMC candidates uniform in the disk
+    r < rmax with Maxwellian velocities, each candidate outside R that the test accepts
+    standing for n pi rmax^2 / P_NMC points (unbiased; its own stream ``rng_mc``, so the
+    dynamics does not depend on whether the profile is sampled).
 
-@_jit
-def bath_sample_imp(tb, fs, fp, ip, acc, fpt, ipt, bath, barea):
-    """Bath profile around the needle from the inner points (the complete bath inside R);
-    the area of each annulus inside R is accumulated alongside (exact lens areas)."""
+    Counting only the inner points, each annulus normalised by its area inside R, is
+    biased: the centre of R is a past position of the needle, and the bath is not uniform
+    around where the needle was (at alpha = 1, n L^2 = 1: density and temperature 0.25 %
+    low within 0.3 L of the edge of R, 3 sigma).
+    """
     xn, yn, th = K._needle_at(fs, tb)
     nr = ip[K.I_NRB]
     rmax = fp[K.P_RMAX]
     m = fp[K.P_M]
     n = fpt.shape[0]
     for i in range(n):
-        if ipt[i, KIND] != INNER:
+        if ipt[i, KIND] == FREE:
             continue
         dt = tb - fpt[i, PT]
         x = fpt[i, PX] + fpt[i, PVX] * dt
@@ -530,18 +615,33 @@ def bath_sample_imp(tb, fs, fp, ip, acc, fpt, ipt, bath, barea):
             k = int(r / rmax * nr)
             bath[k, 0] += 1.0
             bath[k, 1] += 0.5 * m * (fpt[i, PVX] ** 2 + fpt[i, PVY] ** 2)
-    d = math.sqrt(xn * xn + yn * yn)
-    prev = 0.0
+    R2 = fp[P_RIN] * fp[P_RIN]
+    nmc = int(fp[P_NMC])
+    w = fp[P_DENS] * math.pi * rmax * rmax / nmc
+    sig = math.sqrt(fp[K.P_T] / m)
+    lookback = acc[A_LOOKBACK]  # the diagnostic counts the dynamics' candidates only
+    for _ in range(nmc):
+        r = rmax * math.sqrt(rand_open(rng_mc))
+        ph = 2.0 * math.pi * rand_open(rng_mc)
+        x = xn + r * math.cos(ph)
+        y = yn + r * math.sin(ph)
+        if x * x + y * y < R2:
+            continue
+        vx = sig * rand_normal(rng_mc)
+        vy = sig * rand_normal(rng_mc)
+        if not tracked_before(x, y, vx, vy, tb, fs, fp, acc, cnt, epochs):
+            k = int(r / rmax * nr)
+            bath[k, 0] += w
+            bath[k, 1] += w * 0.5 * m * (vx * vx + vy * vy)
+    acc[A_LOOKBACK] = lookback
     for k in range(nr):
-        a = _lens(rmax * (k + 1) / nr, fp[P_RIN], d)
-        barea[k] += a - prev
-        prev = a
+        barea[k] += math.pi * (rmax / nr) ** 2 * (2 * k + 1)
     acc[K.A_BATHN] += 1.0
 
 
 @_jit
 def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng,
-                 hist, hmom, bath, barea, reem, target, t_stop, max_events):
+                 rng_mc, hist, hmom, bath, barea, reem, target, t_stop, max_events):
     """Event loop of the implicit-far-bath MD (cf. ``_kernel.run_events``). Returns 0
     (target reached), 1 (t_stop reached), -1 (event budget exhausted) or -2 (fewer free
     slots than ip[I_MARGIN]: grow the arrays and call again)."""
@@ -578,10 +678,10 @@ def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, f
                 K._hist_sample(tg, fs, fp, ip, acc, hist, hmom)
                 fs[K.S_TSAMP] += fp[K.P_DTS]
             elif bath_on and tg == fs[K.S_TBATH]:
-                bath_sample_imp(tg, fs, fp, ip, acc, fpt, ipt, bath, barea)
+                bath_sample_imp(tg, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, epochs, rng_mc)
                 fs[K.S_TBATH] += fp[K.P_DTB]
             elif tg == fs[S_TINJ]:
-                inject(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, epochs, rng, reem)
+                inject(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng, reem)
                 fs[S_TINJ] += _rand_exp(rng) / fs[S_RATE]
             elif tg == fs[K.S_TEXC]:
                 replan_imp(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos)
@@ -609,6 +709,7 @@ def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, f
                 schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_ENTR:
             _reenter(i, t, acc, fp, fpt, ipt)
+            _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_WAKE:
             acc[K.A_WAKES] += 1.0

@@ -47,7 +47,7 @@ S_X, S_Y, S_VX, S_VY, S_TH, S_OM, S_TN, S_T, S_ORIGIN, S_CAP, S_TCONF, S_TSAMP, 
 NFS = 20
 # float parameters fp[:]
 (P_HALFBOX, P_HALF, P_M, P_I, P_ALPHA, P_VC, P_T, P_RACT, P_RWAKE, P_WCONF, P_DTS, P_DTB,
- P_EPS, P_HVMAX, P_HWMAX, P_RMAX, P_REBASE, P_CAP0, P_SLACK) = range(19)
+ P_EPS, P_HVMAX, P_HWMAX, P_RMAX, P_REBASE, P_CAP0, P_SLACK, P_WSQ) = range(20)
 NFP = 20
 # int parameters ip[:]
 I_WALLS, I_HIST, I_NBIN, I_NRB, I_REEMK, I_BATH, I_NX = range(7)
@@ -312,7 +312,7 @@ def schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos):
     ev = EV_WALL
     te = tw
     if ipt[i, ACT] == 0:
-        w = fp[P_WCONF] + fp[P_RWAKE]
+        w = fp[P_WSQ]
         tau = cone_wake(px, py, fpt[i, PVX], fpt[i, PVY], fp[P_RWAKE], fs[S_CAP],
                         xn, yn, w, tw - t)
         if t + tau < te:

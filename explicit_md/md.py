@@ -17,8 +17,8 @@ are simulated, together with those that left R until they reach the wall; fresh 
 are injected at the boundary of R with the equilibrium inward flux, and filled into the
 newly covered part of R at a re-centring, except those whose straight backward path is
 one the simulation tracks (``explicit_md._implicit``). The cost per collision then does
-not depend on the box. ``"explicit"`` (:data:`DEFAULT_FAR_BATH`) simulates every point
-of the window.
+not depend on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal walls.
+``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
 free flights (PHYSICS.md: averages at collisions are biased); error bars are the
@@ -88,14 +88,18 @@ REEMIT_KEEP = 4000
 #: Far-bath modes: "explicit" simulates every point of the window; "implicit" only the
 #: points inside the disk R around the centre and the escapees (explicit_md._implicit).
 FAR_BATHS = ("implicit", "explicit")
-#: Default far-bath mode. The implicit mode costs the same per collision in any window
-#: (60 L / 10 L: 1.1) but is not faster than the explicit one at the default 10 L box
-#: (measured 12.7 against 11.4 us per collision), so the default is unchanged for now.
-DEFAULT_FAR_BATH = "explicit"
+#: Default far-bath mode (thermal walls; specular walls run "explicit"). The implicit
+#: mode costs the same per collision in any window and less than the explicit one in
+#: the default 10 L window (benchmarks/bench_md.py).
+DEFAULT_FAR_BATH = "implicit"
 #: Implicit far bath: half-side W_c of the needle's confinement square and radius R_in of
-#: the explicit region R (sqrt(2) W_c + L/2 = 1.91 L < R_in: the needle's disk stays in R).
-CONFINE_IMPLICIT = 1.0
-R_INNER = 2.4
+#: the explicit region R (sqrt(2) W_c + L/2 = 1.207 L < R_in: the needle's disk stays in
+#: R; R_in + sqrt(2) W_c = 1.93 L < R_ACTIVE: every point in R is active). Small is fast:
+#: the events per collision grow with R_in, re-centrings (cheap) with 1/W_c.
+CONFINE_IMPLICIT = 0.5
+R_INNER = 1.22
+#: Outer radius of the implicit mode's bath profile (units of L; at most B/4).
+PROFILE_RANGE = 2.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,14 +244,26 @@ class Replica:
         fp[K.P_RACT] = r_active
         fp[K.P_RWAKE] = r_wake
         fp[K.P_WCONF] = CONFINE_IMPLICIT if self.implicit else 0.25 * box
+        # the wake-up test's square (K.cone_wake): the confinement square widened by R_wake.
+        # The implicit mode does without it (no use inside R, and then a re-centring leaves
+        # every wake-up time valid: _implicit.recentre_imp re-plans only what R changes)
+        fp[K.P_WSQ] = math.inf if self.implicit else fp[K.P_WCONF] + r_wake
         fp[KI.P_RIN] = R_INNER
         fp[KI.P_DENS] = n
+        # Monte Carlo candidates per profile sample for the untracked bath outside R: half
+        # the number of bath points in the profile disk (then their noise is comparable
+        # with the bath's own Poisson noise)
+        fp[KI.P_NMC] = max(4, round(0.5 * n * math.pi * _profile_range(box, True) ** 2))
         fp[K.P_DTS] = sample_dt * math.sqrt(1.0 / T)
         # a bath-profile sample costs O(N): one every N/20 time units costs ~ 20 point
-        # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N
+        # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N.
+        # Implicit: the tracked points plus P_NMC Monte Carlo candidates, one sample every
+        # 2 time units at least (the bath within the profile range is renewed in ~2.5)
         if bath_dt is None:
-            nb_ = 4 * n * math.pi * R_INNER ** 2 if self.implicit else npts
-            bath_dt = max(0.5, nb_ / 20.0) / math.sqrt(T)
+            if self.implicit:
+                bath_dt = max(2.0, n * math.pi * PROFILE_RANGE ** 2 / 10.0) / math.sqrt(T)
+            else:
+                bath_dt = max(0.5, npts / 20.0) / math.sqrt(T)
         fp[K.P_DTB] = bath_dt
         fp[K.P_EPS] = 1e-12
         fp[K.P_HVMAX] = HIST_RANGE * math.sqrt(T)
@@ -256,6 +272,10 @@ class Replica:
         fp[K.P_REBASE] = 256.0
         fp[K.P_CAP0] = cap
         fp[K.P_SLACK] = r_wake - 0.5 - 0.05
+        if self.implicit and R_INNER + math.sqrt(2.0) * CONFINE_IMPLICIT < r_active:
+            # every point in R is within R_act of the needle, hence active (contact and
+            # disk-entry times are exact): no wake-up times, nothing for a re-plan to fix
+            fp[K.P_SLACK] = math.inf
         ip = np.zeros(K.NIP, dtype=np.int64)
         ip[K.I_WALLS] = 0 if walls == "thermal" else 1
         ip[K.I_HIST] = 1 if histograms else 0
@@ -269,21 +289,28 @@ class Replica:
         self.acc = np.zeros(K.NACC)
         self._alloc(npts)
         self.nact = np.zeros(1, dtype=np.int64)
-        self.rng = seed.generate_state(4, dtype=np.uint64)
-        if not self.rng.any():  # xoshiro's one forbidden state
-            self.rng[0] = 1
+        # the dynamics' stream, and a second one for the Monte Carlo part of the implicit
+        # bath profile (so the dynamics does not depend on whether the profile is sampled)
+        state = seed.generate_state(8, dtype=np.uint64)
+        self.rng, self.rng_mc = state[:4].copy(), state[4:].copy()
+        for s in (self.rng, self.rng_mc):
+            if not s.any():  # xoshiro's one forbidden state
+                s[0] = 1
         self.hist = np.zeros((3, HIST_BINS))
         self.hmom = np.zeros((3, 2))
         self.bathr = np.zeros((BATH_BINS, 2))
         self.bathx = np.zeros((BOX_BINS, 2))
         self.reem = np.zeros((REEMIT_KEEP, 2))
         if self.implicit:
-            ip[KI.I_MARGIN] = int(n * math.pi * R_INNER ** 2 + 8 * math.sqrt(n * math.pi) * R_INNER + 32)
-            self.n_points = npts = max(npts, 4 * ip[KI.I_MARGIN])
+            # free slots kept before an event: a re-centring's fill adds at most a Poisson
+            # number of mean n pi R_in^2 (+ 8 standard deviations)
+            mean = n * math.pi * R_INNER ** 2
+            ip[KI.I_MARGIN] = int(mean + 8 * math.sqrt(mean) + 8)
+            self.n_points = npts = max(npts, 2 * ip[KI.I_MARGIN])
             self._alloc(npts)
             self.cnt = np.zeros(4, dtype=np.int64)
             self.freel = np.zeros(npts, dtype=np.int64)
-            self.epochs = np.zeros((KI.EPOCHS, 3))
+            self.epochs = np.zeros((KI.EPOCHS, KI.EP_COLS))
             self.barea = np.zeros(BATH_BINS)
             KI.init_implicit(self.fs, fp, ip, self.acc, self.fpt, self.ipt, self.hkey, self.hid,
                              self.hpos, self.alist, self.apos, self.cnt, self.freel, self.epochs,
@@ -350,7 +377,7 @@ class Replica:
                 budget = max_events - int(self.acc[K.A_EVENTS] - ev0)
                 status = KI.run_implicit(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt,
                                          self.hkey, self.hid, self.hpos, self.alist, self.apos,
-                                         self.cnt, self.freel, self.epochs, self.rng, self.hist,
+                                         self.cnt, self.freel, self.epochs, self.rng, self.rng_mc, self.hist,
                                          self.hmom, self.bathr, self.barea, self.reem,
                                          float(left), float(t_stop), int(max(budget, 0)))
                 if status != -2:
@@ -472,9 +499,9 @@ def default_burn_in(scene: Scene, box: float) -> int:
 
 def _profile_range(box, implicit):
     """Outer radius of the bath profile: B/4 (annuli inside the window), and in the implicit
-    mode at most R_INNER + W_c (annuli are normalised by their area inside R, which is
-    never empty up to there)."""
-    return min(0.25 * box, R_INNER + CONFINE_IMPLICIT) if implicit else 0.25 * box
+    mode at most :data:`PROFILE_RANGE` (the part of an annulus outside R is integrated by
+    Monte Carlo, at a cost that grows with its area)."""
+    return min(0.25 * box, PROFILE_RANGE) if implicit else 0.25 * box
 
 
 def _nan_stats(x, sq):
@@ -535,11 +562,10 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         confinement square, half-side :data:`CONFINE_IMPLICIT`, plus L/2) and the points
         that left it, until they reach the wall; fresh equilibrium points are injected
         at the disk's boundary with the equilibrium inward flux (module
-        ``explicit_md._implicit``). Thermal walls only. The bath profiles then count
-        the points inside R only, each annulus normalised by its time-integrated area
-        inside R, out to min(B/4, R_INNER + W_c) from the needle (beyond R the bath is at
-        equilibrium by construction, apart from the escapees); the slab profile across
-        the window is not sampled (NaN).
+        ``explicit_md._implicit``). Thermal walls only. The bath profiles, out to
+        min(B/4, R_INNER + W_c) from the needle, count the tracked points and add the
+        untracked bath outside R by Monte Carlo (``_implicit.bath_sample_imp``); the
+        slab profile across the window is not sampled (NaN).
 
     Returns
     -------
@@ -711,8 +737,8 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
         rmax = _profile_range(box, far_bath == "implicit")
         redges = np.linspace(0, rmax, BATH_BINS + 1)
         if far_bath == "implicit":
-            # density over the time-integrated area of each annulus inside R (only the
-            # bath inside R is explicit; outside it is at equilibrium by construction)
+            # tracked points plus the Monte Carlo integral of the untracked bath, over
+            # the time-integrated area of each annulus (see _implicit.bath_sample_imp)
             dens = np.array([r.bathr[:, 0] / np.maximum(r.barea, 1e-300) / n for r in reps])
         else:
             area = np.pi * np.diff(redges ** 2)

@@ -59,32 +59,37 @@ def kernel_state(epochs, shift, origin, R, hb):
     fs = np.zeros(K.NFS)
     fs[K.S_ORIGIN] = origin
     fs[K.S_SHIFTX], fs[K.S_SHIFTY] = shift
-    fs[KI.S_REACH] = max(math.hypot(cx, cy) for cx, cy, _ in epochs)
     fp = np.zeros(KI.NFP_IMP)
     fp[KI.P_RIN] = R
     fp[K.P_HALFBOX] = hb
-    ep = np.zeros((KI.EPOCHS, 3))
+    ep = np.zeros((KI.EPOCHS, KI.EP_COLS))
     for k, (cx, cy, T0) in enumerate(epochs):
-        ep[k] = (cx + shift[0], cy + shift[1], T0)
+        ep[k, :3] = (cx + shift[0], cy + shift[1], T0)
     cnt = np.zeros(4, dtype=np.int64)
     cnt[KI.C_NEPOCH] = len(epochs)
+    KI.index_epochs(fs, cnt, ep)  # block radii of the scan's index, and S_REACH
+    assert fs[KI.S_REACH] >= max(math.hypot(cx, cy) for cx, cy, _ in epochs) - 1e-12
     return fs, fp, ep, cnt
 
 
-def test_backward_rejection_matches_plain_replay():
+@pytest.mark.parametrize("n_cases, epochs_range, spacing, R, seed",
+                         [(300, (2, 9), (0.3, 3.0), 2.4, 11),
+                          # many epochs: several blocks of the scan's index
+                          (100, (17, 60), (0.05, 0.6), 1.22, 12)])
+def test_backward_rejection_matches_plain_replay(n_cases, epochs_range, spacing, R, seed):
     """tracked_before (pre-scan + event replay) agrees with a plain time-stepping replay of
     the same rules on random epoch histories and random candidates (grazing lines, where
     the time step decides, may differ: at most 1 %)."""
-    rng = np.random.default_rng(11)
-    R, hb = 2.4, 5.0
-    n_cases, mismatch, tracked = 300, 0, 0
+    rng = np.random.default_rng(seed)
+    hb = 5.0
+    mismatch, tracked = 0, 0
     for _ in range(n_cases):
-        ne = int(rng.integers(2, 9))
-        steps = rng.normal(0.0, 1.0, (ne, 2))
+        ne = int(rng.integers(*epochs_range))
+        steps = rng.normal(0.0, 1.0 if ne < 10 else 0.4, (ne, 2))
         steps[0] = 0.0
         centres = np.cumsum(steps, axis=0)
         centres -= centres[-1]  # the current centre is the origin
-        starts = np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 3.0, ne - 1))]) + 100.0
+        starts = np.concatenate([[0.0], np.cumsum(rng.uniform(*spacing, ne - 1))]) + 100.0
         t = starts[-1] + rng.uniform(0.0, 2.0)
         if rng.random() < 0.5:  # an injection at the boundary of R
             phi = rng.uniform(0, 2 * math.pi)

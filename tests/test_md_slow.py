@@ -97,17 +97,7 @@ def _rebin(profile, edges):
     return np.array(out).T
 
 
-# Known open question (measured 2026-12-13): in the implicit far bath the bath temperature in
-# the outer annuli of R sits 0.1-0.3 % below the explicit window's (4.6 sigma at alpha = 0.5,
-# n L^2 = 0.1; 4.7 sigma in the outermost annulus at alpha = 1), not explained by the epoch
-# lookback (64, 256 and 1024 epochs give the same). gamma_T and gamma_R agree. Until it is
-# explained the implicit mode is opt-in and these cases are expected to fail.
-IMPLICIT_EDGE_BIAS = pytest.mark.xfail(
-    reason="implicit far bath: bath temperature near the edge of R ~0.2 % low (open question)", strict=False)
-
-
-@pytest.mark.parametrize("alpha, density", [(0.5, 1.0), (0.9, 1.0),
-                                            pytest.param(0.5, 0.1, marks=IMPLICIT_EDGE_BIAS), (0.9, 0.1)])
+@pytest.mark.parametrize("alpha, density", [(0.5, 1.0), (0.9, 1.0), (0.5, 0.1), (0.9, 0.1)])
 def test_implicit_far_bath_agrees_with_explicit_window(alpha, density):
     """M = m, I = 1/12, 2e6 collisions, 8 replicas, seed 1 in each mode.
 
@@ -145,10 +135,12 @@ def test_implicit_far_bath_agrees_with_explicit_window(alpha, density):
     assert np.all(np.abs(qi - qe) <= 4 * np.hypot(eqi, eqe))  # k = 4
 
 
-@IMPLICIT_EDGE_BIAS
 def test_implicit_elastic_equipartition_and_equilibrium_edge_long():
-    """alpha = 1, implicit: gamma_T = gamma_R = 1 within k = 4, and the bath at the edge of
-    R (the outer annuli of the profile) has density n and temperature T within k = 4."""
+    """alpha = 1, implicit: gamma_T = gamma_R = 1 within k = 4, and the bath in the outer
+    annuli of the profile (r > 1.5 L, across the edge of R) has density n and temperature T
+    within k = 4. (A profile of the inner points alone, normalised by each annulus's area
+    inside R, fails here: 0.25 % low near the edge of R, because the centre of R is a past
+    position of the needle; the profile adds the bath outside R by Monte Carlo.)"""
     r = explicit_md.run(Scene(1.0, mass_ratio=1.0, inertia=1 / 12, density=1.0), 2_000_000,
                         replicas=8, seed=1, far_bath="implicit")
     assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
