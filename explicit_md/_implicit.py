@@ -2,9 +2,9 @@
 
 Bath points do not interact with each other and a thermally re-emitted point is a fresh
 equilibrium point, so only points that may ever meet the needle need to be simulated.
-The needle centre is confined to the square |X|, |Y| <= W_c around the current centre c
-(origin of coordinates; the needle is re-centred when it leaves the square) and its disk
-|r - X| <= L/2 lies inside the disk R = {|r| <= R_in}, sqrt(2) W_c + L/2 < R_in.
+The needle centre is confined to the disk |X| <= W_c around the current centre c (origin
+of coordinates; the needle is re-centred when it leaves that disk), so its own disk
+|r - X| <= L/2 lies inside the disk R = {|r| <= R_in}, W_c + L/2 < R_in.
 
 Tracked points (slots of the point arrays, ``KIND``):
 
@@ -115,6 +115,26 @@ def _window_wall(i, t, fp, fpt):
     """Time at which escapee i reaches the wall of the window around the current origin."""
     tau, wid = K.wall_time(fpt[i, PX], fpt[i, PY], fpt[i, PVX], fpt[i, PVY], fp[K.P_HALFBOX])
     fpt[i, PTW] = t + tau
+
+
+@_jit
+def conf_time(t, fs, fp):
+    """Time at which the needle centre leaves the confinement disk |X| <= W_c."""
+    x = fs[K.S_X]
+    y = fs[K.S_Y]
+    vx = fs[K.S_VX]
+    vy = fs[K.S_VY]
+    A = vx * vx + vy * vy
+    tau = INF
+    if A > 0.0:
+        w = fp[K.P_WCONF]
+        b = x * vx + y * vy
+        c = x * x + y * y - w * w
+        disc = b * b - A * c
+        tau = (-b + math.sqrt(disc)) / A if disc > 0.0 else 0.0
+        if tau < 0.0:
+            tau = 0.0
+    fs[K.S_TCONF] = fs[K.S_TN] + tau
 
 
 @_jit
@@ -504,7 +524,7 @@ def replan_imp(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos):
 
 @_jit
 def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng):
-    """Move the centre c (window, R, confinement square) onto the needle centre."""
+    """Move the centre c (window, R, confinement disk) onto the needle centre."""
     K._advance_needle(t, fs, acc)
     sx = fs[K.S_X]
     sy = fs[K.S_Y]
@@ -513,7 +533,7 @@ def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt
     fs[K.S_SHIFTX] += sx
     fs[K.S_SHIFTY] += sy
     _push_epoch(t, fs, cnt, epochs)
-    K._conf_time(t, fs, fp)
+    conf_time(t, fs, fp)
     # events are relative to the needle and the wake-up test has no square here, so the
     # shift leaves every planned event valid (and the excess displacement S_EXC counting)
     # except the times at which points leave R, which moved
@@ -743,7 +763,7 @@ def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, f
         elif ev == EV_CONTACT:
             K._collide(i, t, fs, fp, acc, fpt, ipt)
             _leave_time(i, t, fp, fpt)
-            K._conf_time(t, fs, fp)
+            conf_time(t, fs, fp)
             K._exc_time(fs, fp)
             if ipt[i, ACT] == 0:
                 schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
@@ -823,7 +843,7 @@ def init_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, 
                 ipt[i, IND] = 1
                 d = y * cs - x * sn
                 ipt[i, SIDE] = 1 if d > 0.0 else -1
-    K._conf_time(0.0, fs, fp)
+    conf_time(0.0, fs, fp)
     for i in range(n):
         if ipt[i, KIND] == INNER:
             schedule_imp(i, 0.0, fs, fp, fpt, ipt, hkey, hid, hpos)

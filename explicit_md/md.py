@@ -12,7 +12,7 @@ drifts.
 Far bath (``far_bath``). Bath points do not interact with each other, and a thermally
 re-emitted point is a fresh equilibrium point, so with ``"implicit"`` only the
 points inside a disk R of radius :data:`R_INNER` around the window centre (which
-contains the needle's confinement square of half-side :data:`CONFINE_IMPLICIT` plus L/2)
+contains the needle's confinement disk of radius :data:`CONFINE_IMPLICIT` plus L/2)
 are simulated, together with those that left R until they reach the wall; fresh points
 are injected at the boundary of R with the equilibrium inward flux, and filled into the
 newly covered part of R at a re-centring, except those whose straight backward path is
@@ -92,11 +92,11 @@ FAR_BATHS = ("implicit", "explicit")
 #: mode costs the same per collision in any window and less than the explicit one in
 #: the default 10 L window (benchmarks/bench_md.py).
 DEFAULT_FAR_BATH = "implicit"
-#: Implicit far bath: half-side W_c of the needle's confinement square and radius R_in of
-#: the explicit region R (sqrt(2) W_c + L/2 = 1.207 L < R_in: the needle's disk stays in
-#: R; R_in + sqrt(2) W_c = 1.93 L < R_ACTIVE: every point in R is active). Small is fast:
-#: the events per collision grow with R_in, re-centrings (cheap) with 1/W_c.
-CONFINE_IMPLICIT = 0.5
+#: Implicit far bath: radius W_c of the needle's confinement disk and radius R_in of the
+#: explicit region R (W_c + L/2 = 1.2 L < R_in: the needle's disk stays in R; R_in + W_c =
+#: 1.92 L < R_ACTIVE: every point in R is active). Small is fast: the events per
+#: collision grow with R_in, re-centrings (cheap) with 1/W_c.
+CONFINE_IMPLICIT = 0.7
 R_INNER = 1.22
 #: Outer radius of the implicit mode's bath profile (units of L; at most B/4).
 PROFILE_RANGE = 2.5
@@ -272,7 +272,7 @@ class Replica:
         fp[K.P_REBASE] = 256.0
         fp[K.P_CAP0] = cap
         fp[K.P_SLACK] = r_wake - 0.5 - 0.05
-        if self.implicit and R_INNER + math.sqrt(2.0) * CONFINE_IMPLICIT < r_active:
+        if self.implicit and R_INNER + CONFINE_IMPLICIT < r_active:
             # every point in R is within R_act of the needle, hence active (contact and
             # disk-entry times are exact): no wake-up times, nothing for a re-plan to fix
             fp[K.P_SLACK] = math.inf
@@ -401,11 +401,12 @@ class Replica:
         t = fs[K.S_T]
         K._advance_needle(t, fs, self.acc)
         fs[K.S_VX], fs[K.S_VY], fs[K.S_OM] = vx, vy, omega
-        K._conf_time(t, fs, self.fp)
         fs[K.S_EXC] = 0.0
         if self.implicit:
+            KI.conf_time(t, fs, self.fp)
             KI.replan_imp(t, fs, self.fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
             return
+        K._conf_time(t, fs, self.fp)
         K.replan_all(t, fs, self.fp, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
         K._exc_time(fs, self.fp)
 
@@ -559,7 +560,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         ``explicit``: every point of the window is simulated (cost per collision grows
         like the box side). ``implicit``: only the points inside a disk of radius
         :data:`R_INNER` around the window centre (which contains the needle's
-        confinement square, half-side :data:`CONFINE_IMPLICIT`, plus L/2) and the points
+        confinement disk, radius :data:`CONFINE_IMPLICIT`, plus L/2) and the points
         that left it, until they reach the wall; fresh equilibrium points are injected
         at the disk's boundary with the equilibrium inward flux (module
         ``explicit_md._implicit``). Thermal walls only. The bath profiles, out to

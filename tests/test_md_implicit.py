@@ -219,3 +219,22 @@ def test_mode_switch_and_errors():
         explicit_md.run(s, 1000, far_bath="lazy")
     with pytest.raises(InputError, match="implicit"):
         explicit_md.run(s, 1000, far_bath="implicit", walls="specular")
+
+
+def test_confinement_disk_exit_time():
+    """conf_time: the needle centre reaches |X| = W_c at the predicted time, and stays
+    inside before it (plain sampling of the straight path), for random states in the disk."""
+    rng = np.random.default_rng(5)
+    fp = np.zeros(KI.NFP_IMP)
+    fp[K.P_WCONF] = w = 0.7
+    for _ in range(500):
+        fs = np.zeros(K.NFS)
+        r, ph = w * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
+        fs[K.S_X], fs[K.S_Y] = r * math.cos(ph), r * math.sin(ph)
+        fs[K.S_VX], fs[K.S_VY] = rng.normal(0, 1, 2) * rng.choice([1e-3, 1.0, 30.0])
+        fs[K.S_TN] = t0 = rng.uniform(0, 10)
+        KI.conf_time(t0, fs, fp)
+        tau = fs[K.S_TCONF] - t0
+        path = lambda s: math.hypot(fs[K.S_X] + fs[K.S_VX] * s, fs[K.S_Y] + fs[K.S_VY] * s)
+        assert abs(path(tau) - w) < 1e-9
+        assert all(path(s) <= w + 1e-12 for s in np.linspace(0, tau, 50))
