@@ -79,7 +79,11 @@ S_REACH = 19  # max |c_e - c| over the epochs kept (bounds the backward scan)
 # extra accumulators
 (A_INJ, A_INJREJ, A_FILL, A_FILLREJ, A_LEAVE, A_REENTER, A_LOOKBACK, A_DELETED) = range(24, 32)
 # counters cnt[:]
-C_NACT, C_NFREE, C_NEPOCH = 0, 1, 2
+C_NACT, C_NFREE, C_NEPOCH, C_NLIVE = 0, 1, 2, 3
+# columns of the slot lists ``freel``: the stack of free slots, the list of the live
+# (tracked) slots, and each slot's position in that list (-1 if free): the O(N) passes
+# (re-centring, re-plan, bath profile) visit the tracked points only
+F_FREE, F_LIVE, F_LPOS = 0, 1, 2
 #: Epochs kept in the ring buffer for the backward rejection, and epochs per block of its
 #: index (the ring's columns: centre x, centre y, start time, block radius EP_RAD).
 EPOCHS = 256
@@ -204,8 +208,12 @@ def _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, fre
     if nf == 0:
         acc[K.A_ANOM] += 1.0
         return -1
-    i = freel[nf - 1]
+    i = freel[nf - 1, F_FREE]
     cnt[C_NFREE] = nf - 1
+    nl = cnt[C_NLIVE]
+    freel[nl, F_LIVE] = i
+    freel[i, F_LPOS] = nl
+    cnt[C_NLIVE] = nl + 1
     fpt[i, PX] = x
     fpt[i, PY] = y
     fpt[i, PVX] = vx
@@ -224,8 +232,15 @@ def _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, fre
 def _delete(i, fpt, ipt, hkey, hid, hpos, cnt, freel):
     ipt[i, KIND] = FREE
     ipt[i, ACT] = 0
-    freel[cnt[C_NFREE]] = i
+    freel[cnt[C_NFREE], F_FREE] = i
     cnt[C_NFREE] += 1
+    nl = cnt[C_NLIVE] - 1
+    m = freel[i, F_LPOS]
+    last = freel[nl, F_LIVE]
+    freel[m, F_LIVE] = last
+    freel[last, F_LPOS] = m
+    freel[i, F_LPOS] = -1
+    cnt[C_NLIVE] = nl
     heap_update(hkey, hid, hpos, i, INF)
 
 
@@ -504,7 +519,7 @@ def inject(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, free
 
 
 @_jit
-def replan_imp(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos):
+def replan_imp(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel):
     """Re-plan the inner points with a speed cap adapted to the needle (as _kernel.replan)."""
     K._advance_needle(t, fs, acc)
     if acc[K.A_TIME] > 20.0:
@@ -514,8 +529,8 @@ def replan_imp(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos):
     fs[K.S_CAP] = max(fp[K.P_CAP0] * sig, 0.05 * math.sqrt(fp[K.P_T]))
     fs[K.S_EXC] = 0.0
     acc[K.A_REPLAN] += 1.0
-    n = fpt.shape[0]
-    for i in range(n):
+    for m in range(cnt[C_NLIVE]):
+        i = freel[m, F_LIVE]
         if ipt[i, KIND] == INNER:
             K._advance_point(i, t, fpt)
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
@@ -538,11 +553,9 @@ def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt
     # shift leaves every planned event valid (and the excess displacement S_EXC counting)
     # except the times at which points leave R, which moved
     R2 = fp[P_RIN] * fp[P_RIN]
-    n = fpt.shape[0]
-    for i in range(n):
+    for m in range(cnt[C_NLIVE]):
+        i = freel[m, F_LIVE]
         kind = ipt[i, KIND]
-        if kind == FREE:
-            continue
         K._advance_point(i, t, fpt)
         fpt[i, PX] -= sx
         fpt[i, PY] -= sy
@@ -603,7 +616,7 @@ def _fill_mean(fp):
 
 
 @_jit
-def bath_sample_imp(tb, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, epochs, rng_mc):
+def bath_sample_imp(tb, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, freel, epochs, rng_mc):
     """Bath profile around the needle over whole annuli r < rmax at time tb.
 
     The tracked points (inner points, which are the whole bath inside R, and escapees)
@@ -623,10 +636,8 @@ def bath_sample_imp(tb, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, epochs, rng
     nr = ip[K.I_NRB]
     rmax = fp[K.P_RMAX]
     m = fp[K.P_M]
-    n = fpt.shape[0]
-    for i in range(n):
-        if ipt[i, KIND] == FREE:
-            continue
+    for j in range(cnt[C_NLIVE]):
+        i = freel[j, F_LIVE]
         dt = tb - fpt[i, PT]
         x = fpt[i, PX] + fpt[i, PVX] * dt
         y = fpt[i, PY] + fpt[i, PVY] * dt
@@ -698,13 +709,13 @@ def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, f
                 K._hist_sample(tg, fs, fp, ip, acc, hist, hmom)
                 fs[K.S_TSAMP] += fp[K.P_DTS]
             elif bath_on and tg == fs[K.S_TBATH]:
-                bath_sample_imp(tg, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, epochs, rng_mc)
+                bath_sample_imp(tg, fs, fp, ip, acc, fpt, ipt, bath, barea, cnt, freel, epochs, rng_mc)
                 fs[K.S_TBATH] += fp[K.P_DTB]
             elif tg == fs[S_TINJ]:
                 inject(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng, reem)
                 fs[S_TINJ] += _rand_exp(rng) / fs[S_RATE]
             elif tg == fs[K.S_TEXC]:
-                replan_imp(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos)
+                replan_imp(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel)
             else:
                 recentre_imp(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt,
                              freel, epochs, rng)
@@ -818,8 +829,10 @@ def init_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, 
         apos[i] = -1
         for k in range(K.NPI):
             ipt[i, k] = 0
-        freel[i] = n - 1 - i
+        freel[i, F_FREE] = n - 1 - i
+        freel[i, F_LPOS] = -1
     cnt[C_NFREE] = n
+    cnt[C_NLIVE] = 0
     cnt[C_NACT] = 0
     cnt[C_NEPOCH] = 0
     _push_epoch(0.0, fs, cnt, epochs)
@@ -844,7 +857,6 @@ def init_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, 
                 d = y * cs - x * sn
                 ipt[i, SIDE] = 1 if d > 0.0 else -1
     conf_time(0.0, fs, fp)
-    for i in range(n):
-        if ipt[i, KIND] == INNER:
-            schedule_imp(i, 0.0, fs, fp, fpt, ipt, hkey, hid, hpos)
+    for m in range(cnt[C_NLIVE]):
+        schedule_imp(freel[m, F_LIVE], 0.0, fs, fp, fpt, ipt, hkey, hid, hpos)
     K._exc_time(fs, fp)

@@ -258,10 +258,10 @@ class Replica:
         # a bath-profile sample costs O(N): one every N/20 time units costs ~ 20 point
         # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N.
         # Implicit: the tracked points plus P_NMC Monte Carlo candidates, one sample every
-        # 2 time units at least (the bath within the profile range is renewed in ~2.5)
+        # 4 time units at least (the bath within the profile range is renewed in ~2.5)
         if bath_dt is None:
             if self.implicit:
-                bath_dt = max(2.0, n * math.pi * PROFILE_RANGE ** 2 / 10.0) / math.sqrt(T)
+                bath_dt = max(4.0, n * math.pi * PROFILE_RANGE ** 2 / 5.0) / math.sqrt(T)
             else:
                 bath_dt = max(0.5, npts / 20.0) / math.sqrt(T)
         fp[K.P_DTB] = bath_dt
@@ -309,7 +309,7 @@ class Replica:
             self.n_points = npts = max(npts, 2 * ip[KI.I_MARGIN])
             self._alloc(npts)
             self.cnt = np.zeros(4, dtype=np.int64)
-            self.freel = np.zeros(npts, dtype=np.int64)
+            self.freel = np.zeros((npts, 3), dtype=np.int64)  # free stack, live list, positions
             self.epochs = np.zeros((KI.EPOCHS, KI.EP_COLS))
             self.barea = np.zeros(BATH_BINS)
             KI.init_implicit(self.fs, fp, ip, self.acc, self.fpt, self.ipt, self.hkey, self.hid,
@@ -342,9 +342,12 @@ class Replica:
         self.apos[:old] = apos
         K.heap_build(self.hkey, self.hid, self.hpos, keys)
         nf = self.cnt[KI.C_NFREE]
-        freel = np.zeros(new, dtype=np.int64)
-        freel[:nf] = self.freel[:nf]
-        freel[nf:nf + new - old] = np.arange(new - 1, old - 1, -1)
+        freel = np.zeros((new, 3), dtype=np.int64)
+        freel[:nf, KI.F_FREE] = self.freel[:nf, KI.F_FREE]
+        freel[nf:nf + new - old, KI.F_FREE] = np.arange(new - 1, old - 1, -1)
+        freel[:old, KI.F_LIVE] = self.freel[:, KI.F_LIVE]
+        freel[:old, KI.F_LPOS] = self.freel[:, KI.F_LPOS]
+        freel[old:, KI.F_LPOS] = -1
         self.freel = freel
         self.cnt[KI.C_NFREE] = nf + new - old
         self.n_points = new
@@ -354,7 +357,7 @@ class Replica:
         """Points currently simulated (all of them in the explicit mode)."""
         if not self.implicit:
             return self.fpt.shape[0]
-        return int(np.count_nonzero(self.ipt[:, KI.KIND]))
+        return int(self.cnt[KI.C_NLIVE])
 
     @property
     def time(self) -> float:
@@ -404,7 +407,8 @@ class Replica:
         fs[K.S_EXC] = 0.0
         if self.implicit:
             KI.conf_time(t, fs, self.fp)
-            KI.replan_imp(t, fs, self.fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
+            KI.replan_imp(t, fs, self.fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
+                          self.cnt, self.freel)
             return
         K._conf_time(t, fs, self.fp)
         K.replan_all(t, fs, self.fp, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)

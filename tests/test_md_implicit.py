@@ -238,3 +238,21 @@ def test_confinement_disk_exit_time():
         path = lambda s: math.hypot(fs[K.S_X] + fs[K.S_VX] * s, fs[K.S_Y] + fs[K.S_VY] * s)
         assert abs(path(tau) - w) < 1e-9
         assert all(path(s) <= w + 1e-12 for s in np.linspace(0, tau, 50))
+
+
+def test_live_list_holds_exactly_the_tracked_slots():
+    """The list of live slots (the O(N) passes visit only these) is the set of slots with
+    a tracked point, each recorded at its position, after a run with deletions and growth."""
+    rep = Replica(Scene(0.6, density=1.0), 10.0, "thermal", np.random.SeedSequence(8), 0.01,
+                  far_bath="implicit")
+    for k in range(6):
+        rep.advance(500)
+        if k == 2:
+            rep._grow()
+        nl = rep.cnt[KI.C_NLIVE]
+        live = rep.freel[:nl, KI.F_LIVE]
+        assert sorted(live) == sorted(np.flatnonzero(rep.ipt[:, KI.KIND] != KI.FREE))
+        assert np.array_equal(rep.freel[live, KI.F_LPOS], np.arange(nl))
+        free = np.flatnonzero(rep.ipt[:, KI.KIND] == KI.FREE)
+        assert np.all(rep.freel[free, KI.F_LPOS] == -1)
+        assert rep.cnt[KI.C_NFREE] + nl == rep.fpt.shape[0]
