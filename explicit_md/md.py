@@ -59,8 +59,13 @@ from . import _kernel as K
 __all__ = ["MDResult", "BathProfile", "run", "relax", "Replica", "DEFAULT_BOX", "DEFAULT_COLLAPSE_SPEED",
            "MIN_BOX", "DEFAULT_FAR_BATH", "FAR_BATHS"]
 
-#: Default side of the bath window in units of L (tests show gammas unchanged at 2x).
-DEFAULT_BOX = 10.0
+#: Default side of the bath window in units of L. Points leaving the needle are
+#: thermalised at the window's walls, so the window must hold the scattered points that
+#: the needle can still catch up with: at alpha = 0.5, M = m, n L^2 = 1 (implicit bath) the
+#: recollision fraction is 47.50(4) % in 10 L, 47.74(5) % in 20 L and 47.75(2) % in 40 L
+#: (gamma_R 0.4201(6), 0.4183(9), 0.4180(5)); tests/test_md_slow.py checks 20 L against
+#: 40 L. The implicit bath costs about the same per collision in any window.
+DEFAULT_BOX = 20.0
 #: Smallest window side accepted (the needle must stay B/4 - L/2 >= 0.75 L from the walls).
 MIN_BOX = 5.0
 #: Default regularisation speed v_c of inelastic collapse (units of sqrt(T/M)).
@@ -89,8 +94,8 @@ REEMIT_KEEP = 4000
 #: points inside the disk R around the centre and the escapees (explicit_md._implicit).
 FAR_BATHS = ("implicit", "explicit")
 #: Default far-bath mode (thermal walls; specular walls run "explicit"). The implicit
-#: mode costs the same per collision in any window and less than the explicit one in
-#: the default 10 L window (benchmarks/bench_md.py).
+#: mode costs about the same per collision in any window, and less than the explicit one
+#: already in a 10 L window (benchmarks/bench_md.py).
 DEFAULT_FAR_BATH = "implicit"
 #: Implicit far bath: radius W_c of the needle's confinement disk and radius R_in of the
 #: explicit region R (W_c + L/2 = 1.2 L < R_in: the needle's disk stays in R; R_in + W_c =

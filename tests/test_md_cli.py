@@ -17,7 +17,7 @@ def test_md_json(capsys):
                 "scene", "seed", "version", "box", "walls", "burn_in"):
         assert key in d, key
     assert d["seed"] == 5 and d["scene"]["restitution"] == 0.8 and d["scene"]["density"] == 0.5
-    assert d["walls"] == "thermal" and d["box"] == 10.0
+    assert d["walls"] == "thermal" and d["box"] == 20.0 and d["far_bath"] == "implicit"
     assert 0.5 < d["gamma_T"] < 1.0
 
 

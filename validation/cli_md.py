@@ -15,7 +15,7 @@ def add_parser(subparsers):
                     "diagnostics that explain departures from the Boltzmann equation.")
     add_scene_arguments(p)
     p.add_argument("--box", type=number, default=None,
-                   help="side of the bath window in units of L (default 10, at least 5)")
+                   help="side of the bath window in units of L (default 20, at least 5)")
     p.add_argument("--collisions", type=count("collisions"), default=10**6,
                    help="needle collisions after burn-in, total over replicas (default 1e6)")
     p.add_argument("--replicas", type=count("replicas", 2, MAX_REPLICAS), default=4,
