@@ -6,8 +6,8 @@ thermal (flux-weighted re-emission at the bath temperature T, PHYSICS.md) or spe
 (for conservation tests). Points do not interact with each other; needle-point
 collisions follow the rule of PHYSICS.md with restitution alpha. The window is
 re-centred on the needle whenever the needle centre has moved a quarter of a box
-side from the window's centre, so the needle never comes near a wall however far it
-drifts.
+side from the window's centre (implicit mode: :data:`CONFINE_IMPLICIT`), so the needle
+never comes near a wall however far it drifts.
 
 Far bath (``far_bath``). Bath points do not interact with each other, and a thermally
 re-emitted point is a fresh equilibrium point, so with ``"implicit"`` only the
@@ -16,8 +16,8 @@ contains the needle's confinement disk of radius :data:`CONFINE_IMPLICIT` plus L
 are simulated, together with those that left R until they reach the wall; fresh points
 are injected at the boundary of R with the equilibrium inward flux, and filled into the
 newly covered part of R at a re-centring, except those whose straight backward path is
-one the simulation tracks (``explicit_md._implicit``). The cost per collision then does
-not depend on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal walls.
+one the simulation tracks (``explicit_md._implicit``). The cost per collision then hardly
+depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal walls.
 ``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over

@@ -42,7 +42,8 @@ def test_collapse_regularisation_vanishes():
 def test_heavy_slowly_turning_needle_agrees_with_dsmc_long():
     """m/M = 0.01 with I = M L^2 (a needle that turns slowly): recollisions are rare
     (0.44 %) and the MD agrees with the exact Boltzmann equation (DSMC). Measured with 4e6
-    collisions, 16 replicas, seed 4: gamma_T +0.4, gamma_R -0.6 standard errors."""
+    collisions, 16 replicas, seed 4, 20 L window: gamma_T -0.0, gamma_R -0.2 standard
+    errors."""
     dsmc = pytest.importorskip("dsmc")
     s = Scene(0.5, mass_ratio=0.01, inertia=1.0, density=0.1)
     r = explicit_md.run(s, 4_000_000, replicas=16, seed=4)
@@ -61,8 +62,8 @@ def test_heavy_needle_leading_face_recollisions(mass_ratio, recollisions):
     m/M = 0.01, 1.8 % at 0.003), which the Boltzmann equation omits; with I = M L^2 the
     recollisions fall to 0.44 % and the MD agrees (test above), so the deficit is physics of
     the hard needle, not an error of the MD. Measured with 4e6 collisions, 16 replicas,
-    seed 4: gamma_R -4.6 % (-12.1 standard errors) at m/M = 0.01, -2.9 % (-3.7) at 0.003
-    (seed 5: -1.5 %, -1.9); the explicit 10 L window gives the same within its error bars."""
+    seed 4, 20 L window: gamma_R -5.0 % (-14.6 standard errors) at m/M = 0.01, -3.1 %
+    (-3.8) at 0.003; gamma_T -2.3 and +0.2 standard errors."""
     dsmc = pytest.importorskip("dsmc")
     s = Scene(0.5, mass_ratio=mass_ratio, density=0.1)
     r = explicit_md.run(s, 4_000_000, replicas=16, seed=4)
