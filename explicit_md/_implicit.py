@@ -9,8 +9,9 @@ of coordinates; the needle is re-centred when it leaves that disk), so its own d
 Tracked points (slots of the point arrays, ``KIND``):
 
 * *inner* points (KIND 1): every bath point inside R, with the full machinery of
-  ``_kernel`` (wake-ups, active zone, contact prediction). Their "wall" time ``PTW`` is
-  the time at which they leave R.
+  ``_kernel`` (wake-ups, active zone, contact prediction; with the default radii every
+  inner point is within R_act of the needle, hence active, and nothing needs waking).
+  Their "wall" time ``PTW`` is the time at which they leave R.
 * *escapees* (KIND 2): points that left R. A straight line that leaves a convex region
   never re-enters it, so while R is fixed an escapee's only event is its arrival at the
   wall of the window (square of half-side B/2 around the centre at which it escaped),
@@ -41,8 +42,8 @@ tracked set and the implicit bath never overlap or leave a gap. The last ``EPOCH
 epochs are replayed (an index of blocks of ``BLOCK`` epochs, each with the radius of its
 centres, lets the scan skip the blocks the path never came near); a candidate whose path
 was still in reach at the start of the oldest one is accepted and counted in A_LOOKBACK
-(diagnostic ``lookback_overflows``; measured 1.6e-4 of the candidates at n L^2 = 1 and
-3.6e-4 at 0.1, M = m, with the default R_in = 1.22 L and W_c = 0.5 L).
+(diagnostic ``lookback_overflows``; measured 6e-5 to 9e-5 of the candidates at n L^2 = 1
+and 1.4e-4 at 0.1, M = m, alpha = 0.5 to 0.9, with the default R_in = 1.22 L, W_c = 0.7 L).
 
 Because the inner points are exactly the bath inside R, a re-centring changes no planned
 event except the time at which a point leaves R (``recentre_imp``), and the bath profile
