@@ -94,25 +94,25 @@ EP_RAD = 3
 
 
 @_jit
-def _leave_time(i, t, fp, fpt):
-    """Time at which inner point i (at time t) leaves the disk R (radius R_in at the origin)."""
-    x = fpt[i, PX]
-    y = fpt[i, PY]
-    vx = fpt[i, PVX]
-    vy = fpt[i, PVY]
+def _disk_exit(x, y, vx, vy, r):
+    """Time after which (x, y) moving at (vx, vy) leaves the disk |p| < r about the origin
+    (0 if it is outside and leaving, inf if it is at rest)."""
     A = vx * vx + vy * vy
     if A == 0.0:
-        fpt[i, PTW] = INF
-        return
+        return INF
     b = x * vx + y * vy
-    c = x * x + y * y - fp[P_RIN] * fp[P_RIN]
+    c = x * x + y * y - r * r
     disc = b * b - A * c
     if disc < 0.0:
         disc = 0.0
     tau = (-b + math.sqrt(disc)) / A
-    if tau < 0.0:
-        tau = 0.0
-    fpt[i, PTW] = t + tau
+    return tau if tau > 0.0 else 0.0
+
+
+@_jit
+def _leave_time(i, t, fp, fpt):
+    """Time at which inner point i (at time t) leaves the disk R (radius R_in at the origin)."""
+    fpt[i, PTW] = t + _disk_exit(fpt[i, PX], fpt[i, PY], fpt[i, PVX], fpt[i, PVY], fp[P_RIN])
 
 
 @_jit
@@ -125,21 +125,8 @@ def _window_wall(i, t, fp, fpt):
 @_jit
 def conf_time(t, fs, fp):
     """Time at which the needle centre leaves the confinement disk |X| <= W_c."""
-    x = fs[K.S_X]
-    y = fs[K.S_Y]
-    vx = fs[K.S_VX]
-    vy = fs[K.S_VY]
-    A = vx * vx + vy * vy
-    tau = INF
-    if A > 0.0:
-        w = fp[K.P_WCONF]
-        b = x * vx + y * vy
-        c = x * x + y * y - w * w
-        disc = b * b - A * c
-        tau = (-b + math.sqrt(disc)) / A if disc > 0.0 else 0.0
-        if tau < 0.0:
-            tau = 0.0
-    fs[K.S_TCONF] = fs[K.S_TN] + tau
+    fs[K.S_TCONF] = fs[K.S_TN] + _disk_exit(fs[K.S_X], fs[K.S_Y], fs[K.S_VX], fs[K.S_VY],
+                                            fp[K.P_WCONF])
 
 
 @_jit
@@ -190,8 +177,8 @@ def _reenter(i, t, acc, fp, fpt, ipt):
 
 @_jit
 def _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt):
-    """A point that joins R within R_act of the needle is active at once (what its
-    immediate wake-up would do, without the event)."""
+    """Activate point i if it is within R_act of the needle: at a wake-up, and at once for
+    a point that joins R (what its immediate wake-up would do, without the event)."""
     xn, yn, th = K._needle_at(fs, t)
     dx = fpt[i, PX] - xn
     dy = fpt[i, PY] - yn
@@ -437,34 +424,14 @@ def _push_epoch(t, fs, cnt, epochs):
     if d > epochs[k0, EP_RAD]:
         epochs[k0, EP_RAD] = d
     cnt[C_NEPOCH] = e + 1
-    _set_reach(fs, cnt, epochs)
-
-
-@_jit
-def _set_reach(fs, cnt, epochs):
-    kb = epochs.shape[0]
-    ne = cnt[C_NEPOCH]
-    qn = (ne - 1) // BLOCK
+    qn = e // BLOCK
     reach = 0.0
     for q in range(max(0, qn - kb // BLOCK + 1), qn + 1):
         k0 = (q * BLOCK) % kb
-        d = math.sqrt((epochs[k0, 0] - fs[K.S_SHIFTX]) ** 2 + (epochs[k0, 1] - fs[K.S_SHIFTY]) ** 2)
-        if d + epochs[k0, EP_RAD] > reach:
-            reach = d + epochs[k0, EP_RAD]
+        d = math.sqrt((epochs[k0, 0] - cx) ** 2 + (epochs[k0, 1] - cy) ** 2) + epochs[k0, EP_RAD]
+        if d > reach:
+            reach = d
     fs[S_REACH] = reach
-
-
-def index_epochs(fs, cnt, epochs):
-    """Fill the block radii and S_REACH of an epoch ring written row by row (tests)."""
-    kb = epochs.shape[0]
-    ne = int(cnt[C_NEPOCH])
-    epochs[:, EP_RAD] = 0.0
-    for e in range(max(0, ne - kb), ne):
-        k = e % kb
-        k0 = k - k % BLOCK
-        d = math.hypot(epochs[k, 0] - epochs[k0, 0], epochs[k, 1] - epochs[k0, 1])
-        epochs[k0, EP_RAD] = max(epochs[k0, EP_RAD], d)
-    _set_reach(fs, cnt, epochs)
 
 
 @_jit
@@ -745,14 +712,7 @@ def run_implicit(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, f
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_WAKE:
             acc[K.A_WAKES] += 1.0
-            xn, yn, th = K._needle_at(fs, t)
-            dx = fpt[i, PX] - xn
-            dy = fpt[i, PY] - yn
-            ra = fp[K.P_RACT]
-            if dx * dx + dy * dy < ra * ra:
-                ipt[i, ACT] = 1
-                ipt[i, IND] = 0
-                cnt[C_NACT] = K._activate(i, alist, apos, cnt[C_NACT])
+            _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
             schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
         elif ev == EV_DEACT:
             ipt[i, ACT] = 0

@@ -63,11 +63,11 @@ def kernel_state(epochs, shift, origin, R, hb):
     fp[KI.P_RIN] = R
     fp[K.P_HALFBOX] = hb
     ep = np.zeros((KI.EPOCHS, KI.EP_COLS))
-    for k, (cx, cy, T0) in enumerate(epochs):
-        ep[k, :3] = (cx + shift[0], cy + shift[1], T0)
     cnt = np.zeros(4, dtype=np.int64)
-    cnt[KI.C_NEPOCH] = len(epochs)
-    KI.index_epochs(fs, cnt, ep)  # block radii of the scan's index, and S_REACH
+    for cx, cy, T0 in epochs:  # as the event loop's re-centrings write the ring
+        fs[K.S_SHIFTX], fs[K.S_SHIFTY] = cx + shift[0], cy + shift[1]
+        KI._push_epoch(T0 - origin, fs, cnt, ep)
+    fs[K.S_SHIFTX], fs[K.S_SHIFTY] = shift
     assert fs[KI.S_REACH] >= max(math.hypot(cx, cy) for cx, cy, _ in epochs) - 1e-12
     return fs, fp, ep, cnt
 
