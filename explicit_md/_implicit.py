@@ -42,8 +42,9 @@ tracked set and the implicit bath never overlap or leave a gap. The last ``EPOCH
 epochs are replayed (an index of blocks of ``BLOCK`` epochs, each with the radius of its
 centres, lets the scan skip the blocks the path never came near); a candidate whose path
 was still in reach at the start of the oldest one is accepted and counted in A_LOOKBACK
-(diagnostic ``lookback_overflows``; measured 6e-5 to 9e-5 of the candidates at n L^2 = 1
-and 1.4e-4 at 0.1, M = m, alpha = 0.5 to 0.9, with the default R_in = 1.22 L, W_c = 0.7 L).
+(diagnostics ``lookback_overflows`` and ``lookback_overflow_fraction``; measured 1.8e-5 of
+the candidates at n L^2 = 1 and 6.4e-5 at 0.1, alpha = 0.9, M = m, in the default 20 L
+window with 1024 epochs; 256 epochs gave 4.2e-4 and 1.1e-3).
 
 Because the inner points are exactly the bath inside R, a re-centring changes no planned
 event except the time at which a point leaves R (``recentre_imp``), and the bath profile
@@ -87,7 +88,7 @@ C_NACT, C_NFREE, C_NEPOCH, C_NLIVE = 0, 1, 2, 3
 F_FREE, F_LIVE, F_LPOS = 0, 1, 2
 #: Epochs kept in the ring buffer for the backward rejection, and epochs per block of its
 #: index (the ring's columns: centre x, centre y, start time, block radius EP_RAD).
-EPOCHS = 256
+EPOCHS = 1024
 BLOCK = 16
 EP_COLS = 4
 EP_RAD = 3

@@ -98,11 +98,13 @@ FAR_BATHS = ("implicit", "explicit")
 #: already in a 10 L window (benchmarks/bench_md.py).
 DEFAULT_FAR_BATH = "implicit"
 #: Implicit far bath: radius W_c of the needle's confinement disk and radius R_in of the
-#: explicit region R (W_c + L/2 = 1.2 L < R_in: the needle's disk stays in R; R_in + W_c =
-#: 1.92 L < R_ACTIVE: every point in R is active). Small is fast: the events per
-#: collision grow with R_in, re-centrings (cheap) with 1/W_c.
+#: explicit region R for n L^2 >= DILUTE (W_c + L/2 = 1.2 L < R_in: the needle's disk stays
+#: in R; R_in + W_c = 1.92 L < R_ACTIVE: every point in R is active). Small is fast: the
+#: events per collision grow with R_in, re-centrings with 1/W_c (_implicit_geometry).
 CONFINE_IMPLICIT = 0.7
 R_INNER = 1.22
+#: Below this density the confinement radius grows like n^(-1/2) (see _implicit_geometry).
+DILUTE = 0.1
 #: Outer radius of the implicit mode's bath profile (units of L; at most B/4).
 PROFILE_RANGE = 2.5
 
@@ -226,7 +228,10 @@ class Replica:
         self.implicit = far_bath == "implicit"
         self.far_bath = far_bath
         if self.implicit:
-            n_points = max(64, int(4 * scene.density * math.pi * R_INNER ** 2 + 64))
+            w_conf, r_in = _implicit_geometry(scene.density, box)
+            n_points = max(64, int(4 * scene.density * math.pi * r_in ** 2 + 64))
+            if r_active is None:  # every point in R active
+                r_active = max(R_ACTIVE, r_in + w_conf + 0.08)
         r_active = R_ACTIVE if r_active is None else r_active
         r_wake = R_WAKE if r_wake is None else r_wake
         if cap is None:
@@ -248,12 +253,12 @@ class Replica:
         fp[K.P_T] = T
         fp[K.P_RACT] = r_active
         fp[K.P_RWAKE] = r_wake
-        fp[K.P_WCONF] = CONFINE_IMPLICIT if self.implicit else 0.25 * box
+        fp[K.P_WCONF] = w_conf if self.implicit else 0.25 * box
         # the wake-up test's square (K.cone_wake): the confinement square widened by R_wake.
         # The implicit mode does without it (no use inside R, and then a re-centring leaves
         # every wake-up time valid: _implicit.recentre_imp re-plans only what R changes)
         fp[K.P_WSQ] = math.inf if self.implicit else fp[K.P_WCONF] + r_wake
-        fp[KI.P_RIN] = R_INNER
+        fp[KI.P_RIN] = r_in if self.implicit else R_INNER
         fp[KI.P_DENS] = n
         # Monte Carlo candidates per profile sample for the untracked bath outside R: half
         # the number of bath points in the profile disk (then their noise is comparable
@@ -277,7 +282,7 @@ class Replica:
         fp[K.P_REBASE] = 256.0
         fp[K.P_CAP0] = cap
         fp[K.P_SLACK] = r_wake - 0.5 - 0.05
-        if self.implicit and R_INNER + CONFINE_IMPLICIT < r_active:
+        if self.implicit and r_in + w_conf < r_active:
             # every point in R is within R_act of the needle, hence active (contact and
             # disk-entry times are exact): no wake-up times, nothing for a re-plan to fix
             fp[K.P_SLACK] = math.inf
@@ -309,7 +314,7 @@ class Replica:
         if self.implicit:
             # free slots kept before an event: a re-centring's fill adds at most a Poisson
             # number of mean n pi R_in^2 (+ 8 standard deviations)
-            mean = n * math.pi * R_INNER ** 2
+            mean = n * math.pi * r_in ** 2
             ip[KI.I_MARGIN] = int(mean + 8 * math.sqrt(mean) + 8)
             self.n_points = npts = max(npts, 2 * ip[KI.I_MARGIN])
             self._alloc(npts)
@@ -505,6 +510,18 @@ def default_burn_in(scene: Scene, box: float) -> int:
     rate = scene.density * math.sqrt(2.0 * scene.temperature / math.pi) * math.sqrt(1.0 / m + 1.0)
     crossing = 3.0 * box / math.sqrt(scene.temperature / m) * rate
     return int(max(500.0, relax, crossing))
+
+
+def _implicit_geometry(density, box):
+    """(W_c, R_in) of the implicit far bath: the radius of the needle's confinement disk
+    and of the explicit region R. W_c = CONFINE_IMPLICIT for n L^2 >= DILUTE and grows like
+    n^(-1/2) below: the needle flies farther between collisions in a dilute bath, and a
+    re-centring costs about as much as an event (at n L^2 = 0.01: 2.2 L, 25 instead of 81
+    re-centrings per collision, half the cost). R_in - W_c = R_INNER - CONFINE_IMPLICIT
+    (0.52 L: the needle's disk stays in R) and R lies inside the window."""
+    w = CONFINE_IMPLICIT * math.sqrt(max(1.0, DILUTE / density))
+    w = min(w, 0.5 * box - (R_INNER - CONFINE_IMPLICIT))
+    return w, w + (R_INNER - CONFINE_IMPLICIT)
 
 
 def _profile_range(box, implicit):
@@ -740,6 +757,10 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
             "escapes_per_collision": float(A[:, KI.A_LEAVE].sum()) / max(ncoll, 1),
             "reentries_per_collision": float(A[:, KI.A_REENTER].sum()) / max(ncoll, 1),
             "lookback_overflows": int(A[:, KI.A_LOOKBACK].sum()),
+            "lookback_overflow_fraction": float(A[:, KI.A_LOOKBACK].sum())
+            / max(float(A[:, KI.A_INJ].sum() + A[:, KI.A_FILL].sum()), 1),
+            "explicit_disk_radius": float(reps[0].fp[KI.P_RIN]),
+            "confinement_radius": float(reps[0].fp[K.P_WCONF]),
         })
     profile = None
     if bath:

@@ -148,7 +148,7 @@ def test_injected_flux_rate_and_distribution():
     rep = Replica(Scene(1.0, mass_ratio=m, density=n, temperature=T), 10.0, "thermal",
                   np.random.SeedSequence(4), 0.0, far_bath="implicit")
     rep.advance(4000)
-    rate = n * 2 * math.pi * md.R_INNER * math.sqrt(T / (2 * math.pi * m))
+    rate = n * 2 * math.pi * rep.fp[KI.P_RIN] * math.sqrt(T / (2 * math.pi * m))
     expected = rate * rep.acc[K.A_TIME]
     count = rep.acc[KI.A_INJ]
     assert abs(count - expected) <= 4 * math.sqrt(expected)  # k = 4
@@ -256,3 +256,26 @@ def test_live_list_holds_exactly_the_tracked_slots():
         free = np.flatnonzero(rep.ipt[:, KI.KIND] == KI.FREE)
         assert np.all(rep.freel[free, KI.F_LPOS] == -1)
         assert rep.cnt[KI.C_NFREE] + nl == rep.fpt.shape[0]
+
+
+def test_dilute_bath_geometry_and_equilibrium():
+    """Below n L^2 = DILUTE the confinement disk grows like n^(-1/2) (R_in - W_c fixed, R
+    inside the window, every point of R active); at alpha = 1 the bath around the needle
+    is then still at equilibrium (k = 4 error bars + 1 %) and the needle at equipartition."""
+    w, r = md._implicit_geometry(0.01, 20.0)
+    assert w == pytest.approx(md.CONFINE_IMPLICIT * math.sqrt(10.0))
+    assert r - w == pytest.approx(md.R_INNER - md.CONFINE_IMPLICIT)
+    assert md._implicit_geometry(0.5, 20.0) == (md.CONFINE_IMPLICIT, md.R_INNER)
+    w5, r5 = md._implicit_geometry(1e-4, 5.0)
+    assert r5 <= 2.5 + 1e-12
+    rep = Replica(Scene(1.0, density=0.02), 20.0, "thermal", np.random.SeedSequence(2), 0.0,
+                  far_bath="implicit")
+    assert rep.fp[K.P_RACT] > rep.fp[KI.P_RIN] + rep.fp[K.P_WCONF]
+    r = explicit_md.run(Scene(1.0, density=0.02), 60_000, replicas=4, seed=6)
+    b = r.bath
+    ok = b.radii > 0.25
+    assert np.all(np.abs(b.density[ok] - 1) <= 4 * b.density_err[ok] + 0.01)  # k = 4
+    assert np.all(np.abs(b.temperature[ok] - 1) <= 4 * b.temperature_err[ok] + 0.01)  # k = 4
+    assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
+    assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
+    assert r.diagnostics["anomalies"] == 0
