@@ -160,3 +160,18 @@ def test_implicit_elastic_equipartition_and_equilibrium_edge_long():
     edge = b.radii > 1.5
     assert np.all(np.abs(b.density[edge] - 1) <= 4 * b.density_err[edge])  # k = 4
     assert np.all(np.abs(b.temperature[edge] - 1) <= 4 * b.temperature_err[edge])  # k = 4
+
+
+def test_dilute_implicit_bath_agrees_with_explicit_window():
+    """n L^2 = 0.03, where the implicit bath's confinement disk is enlarged (1.28 L):
+    gamma_T, gamma_R and the recollision fraction agree with the explicit window of the
+    same side (20 L, 12 points) within k = 4 combined error bars. Measured: gamma_T
+    0.5536(12) against 0.5536(8), gamma_R 0.4445(8) against 0.4410(11), recollisions
+    40.99(5) % against 41.11(5) %."""
+    s = Scene(0.5, density=0.03)
+    imp = explicit_md.run(s, 1_000_000, replicas=8, seed=3, far_bath="implicit")
+    exp = explicit_md.run(s, 1_000_000, replicas=8, seed=4, far_bath="explicit")
+    assert imp.diagnostics["confinement_radius"] > 1.2
+    assert _combined(imp.gamma_T, exp.gamma_T) <= 4  # k = 4
+    assert _combined(imp.gamma_R, exp.gamma_R) <= 4  # k = 4
+    assert _combined(imp.recollision_fraction, exp.recollision_fraction) <= 4  # k = 4
