@@ -459,6 +459,20 @@ def _poisson(lam, rng):
 
 
 @_jit
+def _admit(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs):
+    """A fresh equilibrium candidate (injected at the boundary of R, or filled in at a
+    re-centring) becomes an inner point unless its backward path is tracked; returns
+    whether it was admitted."""
+    if tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
+        return False
+    i = _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel)
+    if i >= 0:
+        _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
+        schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
+    return True
+
+
+@_jit
 def inject(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng, reem):
     """One Poisson injection attempt at the boundary of R (equilibrium inward flux)."""
     R = fp[P_RIN]
@@ -478,13 +492,9 @@ def inject(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, free
     y = R * ey
     vx = -vn * ex - vt * ey
     vy = -vn * ey + vt * ex
-    if tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
+    if not _admit(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt,
+                  freel, epochs):
         acc[A_INJREJ] += 1.0
-        return
-    i = _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel)
-    if i >= 0:
-        _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
-        schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
 
 
 @_jit
@@ -568,13 +578,9 @@ def recentre_imp(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt
         vx = sig * rand_normal(rng)
         vy = sig * rand_normal(rng)
         acc[A_FILL] += 1.0
-        if tracked_before(x, y, vx, vy, t, fs, fp, acc, cnt, epochs):
+        if not _admit(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt,
+                      freel, epochs):
             acc[A_FILLREJ] += 1.0
-            continue
-        i = _new_point(x, y, vx, vy, t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel)
-        if i >= 0:
-            _wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
-            schedule_imp(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
     acc[K.A_RECENTRE] += 1.0
 
 

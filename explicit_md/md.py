@@ -632,22 +632,20 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         rep = Replica(scene, box, walls, seeds[i], vc, histograms=histograms, bath=bath,
                       far_bath=far_bath)
         chunk = max(1000, min(200_000, (per[i] + burn_in) // 50 + 1))
-        k = 0
-        left = burn_in
-        while left > 0:
-            step = min(chunk, left)
-            rep.advance(step)
-            left -= step
-            k += step
-            report(i, k)
+        sofar = 0
+
+        def advance(n):  # in chunks, reporting progress
+            nonlocal sofar
+            while n > 0:
+                step = min(chunk, n)
+                rep.advance(step)
+                n -= step
+                sofar += step
+                report(i, sofar)
+
+        advance(burn_in)
         rep.reset_statistics()
-        left = per[i]
-        while left > 0:
-            step = min(chunk, left)
-            rep.advance(step)
-            left -= step
-            k += step
-            report(i, k)
+        advance(per[i])
         return rep, time.perf_counter() - t0, time.thread_time() - c0
 
     t0 = time.perf_counter()
