@@ -50,7 +50,7 @@ def yardstick(path, scene, collisions):
 def cold_compile_seconds():
     """First-call cost in a fresh process with an empty numba cache."""
     with tempfile.TemporaryDirectory() as tmp:
-        code = ("import time, dsmc; from theory.scene import Scene; t = time.perf_counter(); "
+        code = ("import time, dsmc; from needlebath.scene import Scene; t = time.perf_counter(); "
                 "r = dsmc.run(Scene(0.5), 1000, replicas=1); print(r.cost.compile_seconds)")
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp, PYTHONPATH=str(ROOT))
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
@@ -71,8 +71,8 @@ def main(argv=None):
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurement")
     args = ap.parse_args(argv)
 
-    import dsmc
-    from theory.scene import Scene
+    from needlebath import dsmc
+    from needlebath.scene import Scene
 
     scene = Scene(args.alpha, args.mass_ratio, args.inertia, args.density)
     n = int(args.collisions)

@@ -37,10 +37,10 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     import numpy as np
 
-    from explicit_md import _kernel as K
-    from explicit_md import md
-    from theory.result import VERSION
-    from theory.scene import Scene
+    from needlebath.explicit_md import _kernel as K
+    from needlebath.explicit_md import md
+    from needlebath.result import VERSION
+    from needlebath.scene import Scene
     t_import = time.perf_counter() - t0
     t0 = time.perf_counter()
     md._warm_up()

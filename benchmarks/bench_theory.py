@@ -16,8 +16,10 @@ import time
 
 import numpy as np
 
-import theory
-from theory import Scene, solve, solve_grid
+import needlebath
+from needlebath import theory
+from needlebath import Scene
+from needlebath.theory import solve, solve_grid
 
 
 def best_of(repeats, fn):
@@ -56,7 +58,7 @@ def main(argv=None):
                             scalar_seconds_per_point=t_scalar, speedup_vs_scalar=t_scalar / (t / n)))
         print(f"{name:52s} {n} points: {t * 1e3:8.1f} ms  ({t / n * 1e6:6.2f} us/point; scalar solve "
               f"{t_scalar * 1e6:7.1f} us/point, ratio {t_scalar / (t / n):5.1f}x)")
-    record = dict(benchmark="theory.solve_grid", version=theory.VERSION, repeats=args.repeats,
+    record = dict(benchmark="theory.solve_grid", version=needlebath.VERSION, repeats=args.repeats,
                   python=platform.python_version(), numpy=np.__version__, machine=platform.machine(),
                   results=results)
     if args.out:

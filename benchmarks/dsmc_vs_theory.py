@@ -18,10 +18,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import dsmc  # noqa: E402
-import theory  # noqa: E402
-from theory.result import jsonable  # noqa: E402
-from theory.scene import Scene  # noqa: E402
+from needlebath import dsmc  # noqa: E402
+from needlebath import theory  # noqa: E402
+from needlebath.result import jsonable  # noqa: E402
+from needlebath.scene import Scene  # noqa: E402
 
 
 def paper_scenes(density=1.0):

@@ -33,10 +33,10 @@ def main(argv=None) -> int:
 
     import numpy as np
 
-    import dsmc
-    import explicit_md
-    from theory.result import VERSION
-    from theory.scene import Scene
+    from needlebath import dsmc
+    from needlebath import explicit_md
+    from needlebath.result import VERSION
+    from needlebath.scene import Scene
 
     rows = []
     print("| alpha | n L^2 | gamma_T MD | DSMC | dev | gamma_R MD | DSMC | dev | recoll. | contact | "

@@ -8,8 +8,8 @@ for comparison. See :func:`run` and :func:`relax`.
 
 Example::
 
-    >>> import dsmc
-    >>> from theory.scene import Scene
+    >>> from needlebath import dsmc
+    >>> from needlebath import Scene
     >>> r = dsmc.run(Scene(0.5), 10**7, replicas=4, seed=1, workers=None)
     >>> r.gamma_T, r.gamma_R                      # Estimate(value, error), time averages
     >>> r.autocorrelation_time["gamma_T"]         # tau in L sqrt(M/T) and in collisions
@@ -26,7 +26,7 @@ shifts of the exact stationary gammas between n = 0.01, 1 and 100 are below ~0.1
 biased by +13 % (n = 0.01) to -6 % (n = 100) in gamma_T at alpha = 0.5, M = m.
 """
 
-from dsmc.solver import (RATES, AutocorrelationTime, DSMCRelaxation, DSMCResult, burn_in_plan, relax,
+from needlebath.dsmc.solver import (RATES, AutocorrelationTime, DSMCRelaxation, DSMCResult, burn_in_plan, relax,
                          run, time_scales)
 
 __all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES", "time_scales",

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from theory.result import Estimate
+from needlebath.result import Estimate
 
 __all__ = ["replica_estimate", "blocking", "blocking_from_levels", "blocking_plateau",
            "sokal_tau", "ar1_tau"]

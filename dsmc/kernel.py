@@ -50,8 +50,8 @@ import math
 
 import numpy as np
 
-from dsmc._numba import jit
-from dsmc.rng import exponential, normal, uniform, uniform_open
+from needlebath._numba import jit
+from needlebath.dsmc.rng import exponential, normal, uniform, uniform_open
 
 M = 1.0
 L = 1.0

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from dsmc.rng import PyXoshiro
+from needlebath.dsmc.rng import PyXoshiro
 
 __all__ = ["simulate", "flux_integral"]
 

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from dsmc._numba import jit
+from needlebath._numba import jit
 
 __all__ = ["seed_states", "PyXoshiro", "STATE_WORDS"]
 

@@ -18,11 +18,11 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from dsmc import kernel as K
-from dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
-from dsmc.rng import PyXoshiro, seed_states
-from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, jsonable, record
-from theory.scene import InputError, Scene, check_number, check_times
+from needlebath.dsmc import kernel as K
+from needlebath.dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
+from needlebath.dsmc.rng import PyXoshiro, seed_states
+from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, jsonable, record
+from needlebath.scene import InputError, Scene, check_number, check_times
 
 __all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
            "MAX_COLLISIONS", "time_scales", "burn_in_plan"]
@@ -164,7 +164,7 @@ def _count(name, value, low, high):
 
 def _check_common(scene, replicas, seed, workers, rate, progress):
     if not isinstance(scene, Scene):
-        raise InputError(f"scene must be a theory.scene.Scene, got {type(scene).__name__}")
+        raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
     replicas = _count("replicas", replicas, 1, MAX_REPLICAS)
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
@@ -237,8 +237,8 @@ def burn_in_plan(scene: Scene) -> dict:
     collision frequency ``nu`` there, the estimated burn-in ``collisions`` per replica and
     ``source``.
     """
-    from theory.gaussian import solve
-    from theory.relaxation import relaxation_times
+    from needlebath.theory.gaussian import solve
+    from needlebath.theory.relaxation import relaxation_times
 
     time_unit = math.sqrt(K.M / scene.temperature) * K.L
     try:
@@ -674,7 +674,7 @@ def _histograms(scene, outs, counts):
 
 @dataclasses.dataclass(frozen=True)
 class DSMCRelaxation(Relaxation):
-    """A :class:`theory.result.Relaxation` (``times``, ``gamma_T``, ``gamma_R`` and their
+    """A :class:`needlebath.result.Relaxation` (``times``, ``gamma_T``, ``gamma_R`` and their
     errors) with what it cost and where it came from."""
 
     scene: Scene | None = None
@@ -719,7 +719,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     Returns
     -------
     DSMCRelaxation
-        A theory.result.Relaxation: ensemble means of M v^2/(2T) and I omega^2/T at
+        A needlebath.result.Relaxation: ensemble means of M v^2/(2T) and I omega^2/T at
         ``times`` with standard errors (std over replicas / sqrt(replicas); NaN for one
         replica), plus ``cost`` and ``provenance`` (seed, version, parameters). Memory is
         O(workers x len(times)): the ensemble is summed batch by batch, in batch order

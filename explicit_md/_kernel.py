@@ -31,7 +31,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._numba import CACHE
+from needlebath._numba import jit
 
 # ---- layout of the state arrays ---------------------------------------------------------
 # point floats fpt[i, :]
@@ -61,7 +61,7 @@ NACC = 32
 MAXIT = 20000  # Frenkel-Maguire steps before a search is suspended (and resumed by an event)
 INF = np.inf
 
-_jit = nb.njit(cache=CACHE, nogil=True, fastmath=False)
+_jit = jit(error_model="python")
 
 
 # ---- random numbers: xoshiro256** in a per-replica uint64[4] (reproducible whatever the

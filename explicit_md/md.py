@@ -50,8 +50,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
-from theory.scene import InputError, Scene, check_number, check_times
+from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
+from needlebath.scene import InputError, Scene, check_number, check_times
 
 from . import _implicit as KI
 from . import _kernel as K
@@ -170,7 +170,7 @@ class MDResult:
     """M <v_a^2>_t / T for the component along the needle."""
     bath: BathProfile | None
     histograms: dict | None
-    """``v_normal``, ``v_axial``, ``omega`` -> :class:`theory.result.Histogram`, or None."""
+    """``v_normal``, ``v_axial``, ``omega`` -> :class:`needlebath.result.Histogram`, or None."""
     reemitted: np.ndarray | None
     """Re-emitted (normal, tangential) velocities from the thermal walls, shape (k, 2)."""
     diagnostics: dict
@@ -469,7 +469,7 @@ class Replica:
 # ------------------------------------------------------------------------------------------
 def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_speed):
     if not isinstance(scene, Scene):
-        raise InputError(f"scene must be a theory.scene.Scene, got {type(scene).__name__}")
+        raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
     for name, value, low, high in (("collisions", collisions, 1, 10**12),
                                    ("replicas", replicas, 2, 100_000),
                                    ("workers", workers, 1, 1024)):
@@ -825,7 +825,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
 
     Returns
     -------
-    theory.result.Relaxation
+    needlebath.result.Relaxation
         Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors.
     """
     _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed)

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import dsmc
-import theory
-from dsmc import solver
-from theory.scene import InputError, Scene
-from validation.cli import main
+from needlebath import dsmc
+from needlebath import theory
+from needlebath.dsmc import solver
+from needlebath.scene import InputError, Scene
+from needlebath.validation.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -175,13 +175,17 @@ def _make_unwritable(path: Path):
 
 def test_compiles_where_no_cache_is_writable(tmp_path):
     # copy the packages, make every numba cache location unusable, and run
-    for pkg in ("dsmc", "theory"):
+    # the source layout (the root package and the method folders beside it) on PYTHONPATH
+    for pkg in ("needlebath", "dsmc", "theory"):
         shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))
-    (tmp_path / "dsmc" / "__pycache__").write_text("a file where the in-tree cache would go")
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    for pkg in ("needlebath", "dsmc"):
+        (tmp_path / pkg / "__pycache__").write_text("a file where the in-tree cache would go")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(_make_unwritable(tmp_path)),
                XDG_CACHE_HOME=str(_make_unwritable(tmp_path / "x")), HOME=str(_make_unwritable(tmp_path / "h")),
                PYTHONPATH=str(tmp_path), PYTHONDONTWRITEBYTECODE="1")
-    code = ("import dsmc; from theory.scene import Scene; "
+    code = ("from needlebath import dsmc, Scene; "
+            f"assert dsmc.__file__.startswith({str(tmp_path)!r}), dsmc.__file__; "
             "r = dsmc.run(Scene(0.5), 20000, replicas=2, seed=1); "
             "print(r.gamma_T.value, r.cost.compile_seconds)")
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True,

@@ -5,11 +5,12 @@ import math
 import numpy as np
 import pytest
 
-import dsmc
-from dsmc import kernel as K
-from dsmc import solver
-from dsmc.rng import seed_states
-from theory import InputError, Scene, solve
+from needlebath import dsmc
+from needlebath.dsmc import kernel as K
+from needlebath.dsmc import solver
+from needlebath.dsmc.rng import seed_states
+from needlebath import InputError, Scene
+from needlebath.theory import solve
 
 # Reference for Scene(0.5) (alpha = 0.5, m/M = 1, I = 1/12, n L^2 = 1, T = 1): dsmc.run(Scene(0.5),
 # 80_000_000, replicas=16, seed=20261213, workers=1), needlebath 0.1.0 (working tree of
@@ -73,7 +74,7 @@ def test_burn_in_uses_the_slowest_mode_and_starts_stationary():
     assert plan["energy_time"] > 10 / sc["nu_T"]
     # from the bath temperature, the theory's relaxation has reached the stationary state
     # (within 1 %) at the end of the burn-in
-    from theory import relax
+    from needlebath.theory import relax
     end = relax(scene, 1.0, 1.0, [0.0, plan["time"]])
     assert end.gamma_T[-1] == pytest.approx(th.gamma_T, rel=1e-2)
     # and so has the DSMC ensemble itself (the old burn-in, 10/nu_T, left gamma_T = 0.62
@@ -160,7 +161,7 @@ def test_relax_memory_inputs_and_provenance():
     with pytest.raises(InputError, match="start"):
         dsmc.run(Scene(0.5), 1000, start=(1,))
     r = dsmc.relax(Scene(0.5), 2.0, 0.5, [0.0, 0.5, 1.0], replicas=200, seed=7, workers=2)
-    from theory.result import Relaxation
+    from needlebath.result import Relaxation
     assert isinstance(r, Relaxation) and r.provenance.seed == 7 and r.cost.collisions > 0
     d = r.to_dict()
     assert d["seed"] == 7 and d["version"] and d["parameters"]["replicas"] == 200

@@ -8,9 +8,9 @@ import math
 
 import pytest
 
-import dsmc
-import theory
-from theory.scene import Scene
+from needlebath import dsmc
+from needlebath import theory
+from needlebath.scene import Scene
 
 
 def _close(est, ref, k, ref_err=0.0):

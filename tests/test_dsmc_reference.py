@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from dsmc import kernel as K
-from dsmc.analysis import blocking, blocking_from_levels
-from dsmc.reference import flux_integral, simulate
-from dsmc.rng import seed_states
-from theory.scene import Scene
+from needlebath.dsmc import kernel as K
+from needlebath.dsmc.analysis import blocking, blocking_from_levels
+from needlebath.dsmc.reference import flux_integral, simulate
+from needlebath.dsmc.rng import seed_states
+from needlebath.scene import Scene
 
 
 def _kernel_setup(scene, rate, h=1e30, seed=3):

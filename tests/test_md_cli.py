@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from validation.cli import main
+from needlebath.validation.cli import main
 
 
 def test_md_json(capsys):
@@ -61,7 +61,7 @@ def test_md_json_reports_far_bath(capsys):
         d = json.loads(capsys.readouterr().out)
         seen[tuple(extra)] = d["far_bath"]
         assert d["diagnostics"]["far_bath"] == d["far_bath"] == d["parameters"]["far_bath"]
-    from explicit_md import DEFAULT_FAR_BATH
+    from needlebath.explicit_md import DEFAULT_FAR_BATH
     assert seen == {(): DEFAULT_FAR_BATH, ("--far-bath", "explicit"): "explicit",
                     ("--far-bath", "implicit"): "implicit"}
 

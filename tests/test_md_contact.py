@@ -7,8 +7,8 @@ import numpy as np
 import pymunk
 import pytest
 
-from explicit_md import _kernel as K
-from explicit_md.reference import collide, disk_window, first_contact_scan, signed_distance
+from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md.reference import collide, disk_window, first_contact_scan, signed_distance
 
 HALF = 0.5
 EPS = 1e-12

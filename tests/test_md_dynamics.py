@@ -7,10 +7,10 @@ import pymunk
 import pytest
 from scipy import stats
 
-import explicit_md
-from explicit_md import _kernel as K
-from explicit_md.md import Replica
-from theory.scene import Scene
+from needlebath import explicit_md
+from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md.md import Replica
+from needlebath.scene import Scene
 
 
 def replica(alpha=1.0, density=1.0, box=8.0, walls="thermal", seed=0, vc=0.01, **kw):
@@ -39,7 +39,7 @@ def test_specular_elastic_conserves_energy_and_momentum_balance():
 
 def test_collision_rule_matches_reference_and_conserves():
     """A single kernel collision against the plain reference rule (explicit_md.reference)."""
-    from explicit_md.reference import collide
+    from needlebath.explicit_md.reference import collide
 
     rng = np.random.default_rng(5)
     for _ in range(200):
@@ -198,11 +198,11 @@ def test_heavy_needle_agrees_with_boltzmann():
     s = Scene(0.5, mass_ratio=0.01, density=0.1)
     r = explicit_md.run(s, 80_000, replicas=8, seed=2)
     try:
-        import dsmc
+        from needlebath import dsmc
         ref = dsmc.run(s, 400_000, replicas=8, seed=2)
         refT, refR = ref.gamma_T, ref.gamma_R
     except ImportError:  # pragma: no cover - dsmc not installed
-        import theory
+        from needlebath import theory
         t = theory.solve(s)
         refT, refR = explicit_md.md.Estimate(t.gamma_T, 0.0), explicit_md.md.Estimate(t.gamma_R, 0.0)
     assert abs(r.gamma_T.deviation(refT)) <= 4  # k = 4
@@ -224,7 +224,7 @@ def test_relaxation_from_a_hot_needle():
     a = explicit_md.relax(Scene(0.7, density=0.5), 1.0, 1.0, [0.0, 2.0], replicas=4, seed=1, workers=1)
     b = explicit_md.relax(Scene(0.7, density=0.5), 1.0, 1.0, [0.0, 2.0], replicas=4, seed=1, workers=2)
     np.testing.assert_array_equal(a.gamma_T, b.gamma_T)
-    from theory.scene import InputError
+    from needlebath.scene import InputError
     with pytest.raises(InputError, match="times"):
         explicit_md.relax(Scene(0.7), 1.0, 1.0, [1.0, 0.5])
     with pytest.raises(InputError, match="gamma_T0"):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from explicit_md import _kernel as K
+from needlebath.explicit_md import _kernel as K
 
 
 def test_heap_random_updates_match_reference():

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-import explicit_md
-from explicit_md import _implicit as KI
-from explicit_md import _kernel as K
-from explicit_md import md
-from explicit_md.md import Replica
-from theory.scene import InputError, Scene
+from needlebath import explicit_md
+from needlebath.explicit_md import _implicit as KI
+from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md import md
+from needlebath.explicit_md.md import Replica
+from needlebath.scene import InputError, Scene
 
 FREE, INNER, ESC = 0, 1, 2
 

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-import explicit_md
-from theory.scene import InputError, Scene
+from needlebath import explicit_md
+from needlebath.scene import InputError, Scene
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-import explicit_md
-from theory.scene import Scene
+from needlebath import explicit_md
+from needlebath.scene import Scene
 
 pytestmark = pytest.mark.slow
 

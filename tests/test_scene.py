@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from theory.scene import InputError, Scene
+from needlebath.scene import InputError, Scene
 
 
 def test_defaults_are_the_papers_homogeneous_needle():

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from theory.integrals import B_QUAD, K_SMALL, integrals
-from theory.scene import InputError
+from needlebath.theory.integrals import B_QUAD, K_SMALL, integrals
+from needlebath.scene import InputError
 
 NAMES = ("J1", "I1", "I2", "I3", "I4")
 

@@ -7,8 +7,10 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-import theory
-from theory import InputError, Scene, solve, solve_grid
+import needlebath
+from needlebath import theory
+from needlebath import InputError, Scene
+from needlebath.theory import solve, solve_grid
 
 
 def brute_force(alpha, m, inertia, M=1.0, L=1.0):
@@ -204,7 +206,7 @@ def test_result_record():
     assert d["gamma_T"] == r.gamma_T and d["gamma_T_err"] == 0.0
     assert d["a"] == r.a and d["b"] == r.b and d["k"] == r.k
     assert d["scene"]["density"] == 2.0
-    assert d["wall_seconds"] >= 0 and d["version"] == theory.VERSION
+    assert d["wall_seconds"] >= 0 and d["version"] == needlebath.VERSION
     with pytest.raises(Exception):
         r.gamma_T = 0.0  # frozen
 
@@ -222,7 +224,7 @@ def test_solve_matches_brute_force_on_random_scenes():
 def test_eq15_root_is_unique():
     """h(a) = a I3/I4 rises strictly from h(0) = 0 to h(1) = 1 (checked on a grid), so
     eq (15), h(a) = (1 + alpha)/2, has exactly one root in [0, 1] for every alpha."""
-    from theory.integrals import integrals
+    from needlebath.theory.integrals import integrals
 
     a = np.linspace(0, 1, 1001)[:, None]
     k = np.geomspace(1e-10, 1e7, 120)[None, :]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from validation import charts
+from needlebath.validation import charts
 
 
 def _check(ax):

@@ -9,9 +9,9 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from test_validation_report import fakes  # noqa: F401 - fixture: stand-in methods
-from theory.scene import InputError
-from validation.cli import main
-from validation.regress import load_baseline, regress
+from needlebath.scene import InputError
+from needlebath.validation.cli import main
+from needlebath.validation.regress import load_baseline, regress
 
 
 @pytest.fixture
@@ -81,7 +81,7 @@ def test_stored_baseline_keys_and_seeds_are_stable():
     change silently: resumed sweeps and CI baselines depend on them."""
     from pathlib import Path
 
-    from validation.runner import point_seed
+    from needlebath.validation.runner import point_seed
     path = Path(__file__).parent / "validation" / "regress_baseline.json"
     seed, points, records = load_baseline(path)   # also checks each stored key against its point
     assert seed == 2026 and len(points) == len(records) >= 20

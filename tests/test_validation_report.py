@@ -16,9 +16,9 @@ import re
 import numpy as np
 import pytest
 
-from theory.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
-from validation import runner, scenes
-from validation.suite import K_AGREE, run_validation, verdict
+from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
+from needlebath.validation import runner, scenes
+from needlebath.validation.suite import K_AGREE, run_validation, verdict
 
 
 def _gauss(scene):
@@ -106,9 +106,9 @@ def test_verdict_states_k_and_the_difference():
 
 
 def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
-    import validation.suite
-    real = validation.suite.available
-    monkeypatch.setattr(validation.suite, "available", lambda m, task="steady": (False, "`explicit_md.relax` "
+    import needlebath.validation.suite
+    real = needlebath.validation.suite.available
+    monkeypatch.setattr(needlebath.validation.suite, "available", lambda m, task="steady": (False, "`explicit_md.relax` "
                         "does not exist yet") if (m, task) == ("md", "relax") else real(m, task))
     summary = run_validation(TINY, tmp_path, seed=3, workers=1, methods=("theory", "dsmc", "md"))
     html = (tmp_path / "report.html").read_text()
@@ -142,7 +142,7 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
 
 
 def test_validate_cli_bad_input_is_one_line(tmp_path, capsys):
-    from validation.cli import main
+    from needlebath.validation.cli import main
     f = tmp_path / "file"
     f.write_text("x")
     assert main(["validate", "--quick", "--out", str(f)]) == 2

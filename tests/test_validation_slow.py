@@ -16,7 +16,7 @@ ROOT = HERE.parent
 
 
 def _needlebath(*args, timeout):
-    return subprocess.run([sys.executable, "-m", "validation", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "needlebath", *args], capture_output=True, text=True,
                           timeout=timeout, cwd=str(ROOT))
 
 

@@ -14,11 +14,11 @@ import sys
 import numpy as np
 import pytest
 
-from theory.result import Cost, Estimate, Provenance, record
-from theory.scene import InputError, Scene
-from validation import runner
-from validation.runner import Point, point_key, point_seed, run_point
-from validation.sweep import grid_points, load_results, run_points
+from needlebath.result import Cost, Estimate, Provenance, record
+from needlebath.scene import InputError, Scene
+from needlebath.validation import runner
+from needlebath.validation.runner import Point, point_key, point_seed, run_point
+from needlebath.validation.sweep import grid_points, load_results, run_points
 
 CALLS = []
 
@@ -94,7 +94,7 @@ def test_dask_local_cluster_gives_the_same_numbers():
 
 def test_unreachable_scheduler_is_one_line_input_error():
     with pytest.raises(InputError, match="cannot reach the dask scheduler"):
-        from validation.sweep import executor
+        from needlebath.validation.sweep import executor
         with executor(scheduler="tcp://127.0.0.1:9", timeout=1):
             pass
 
@@ -145,7 +145,7 @@ def test_failing_method_is_a_recorded_failure_not_a_crash():
 
 
 def _cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "validation", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "needlebath", *args], capture_output=True, text=True,
                           timeout=timeout, cwd=str(__import__("pathlib").Path(__file__).parent.parent))
 
 
@@ -163,7 +163,7 @@ def test_cli_bad_input_is_one_line(args):
 
 def test_cli_sweep_json_and_resume(tmp_path, capsys):
     from test_validation_report import fake_dsmc
-    from validation.cli import main
+    from needlebath.validation.cli import main
     saved = dict(runner._ADAPTERS), set(runner._REGISTERED)
     runner.register_method("dsmc", fake_dsmc)
     try:

@@ -26,9 +26,9 @@ import time
 import numpy as np
 from scipy.optimize import brentq
 
-from theory.integrals import integrals
-from theory.result import Cost, Estimate, Provenance, record
-from theory.scene import L, M, InputError, Scene, check_number
+from needlebath.theory.integrals import integrals
+from needlebath.result import Cost, Estimate, Provenance, record
+from needlebath.scene import L, M, InputError, Scene, check_number
 
 __all__ = ["TheoryResult", "solve", "solve_grid", "k_of", "gammas_from_ab",
            "collision_frequency", "check_k", "K_MAX"]
@@ -114,7 +114,7 @@ class TheoryResult:
                                collision_frequency(self.scene, self.gamma_T, self.gamma_R))
 
     def to_dict(self) -> dict:
-        """The flat JSON record (:func:`theory.result.record`) plus a, b, k and nu."""
+        """The flat JSON record (:func:`needlebath.result.record`) plus a, b, k and nu."""
         return record(self.scene, self.provenance, Estimate(self.gamma_T, 0.0),
                       Estimate(self.gamma_R, 0.0), self.cost, a=self.a, b=self.b, k=self.k,
                       collision_frequency=self.collision_frequency)

@@ -201,7 +201,7 @@ def integrals(a, k) -> Integrals:
     """
     a, k = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(k, dtype=float))
     if np.any(~np.isfinite(a)) or np.any(~np.isfinite(k)) or np.any(a < 0) or np.any(k < 0):
-        from theory.scene import InputError
+        from needlebath.scene import InputError
         raise InputError("integrals need finite a >= 0 and k >= 0")
     shape = a.shape
     a = a.ravel()

@@ -31,9 +31,9 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from theory.integrals import integrals
-from theory.result import Relaxation
-from theory.scene import L, M, InputError, Scene, check_number
+from needlebath.theory.integrals import integrals
+from needlebath.result import Relaxation
+from needlebath.scene import L, M, InputError, Scene, check_number
 
 __all__ = ["relax", "rates", "relaxation_times", "jacobian"]
 
@@ -120,7 +120,7 @@ def relaxation_times(scene: Scene, gamma_T=None, gamma_R=None):
     rate of gamma_T at the stationary state suggests (tau_slow = 20.6 vs 1/loss_T = 1.37).
     """
     if gamma_T is None or gamma_R is None:
-        from theory.gaussian import solve
+        from needlebath.theory.gaussian import solve
 
         st = solve(scene)
         gamma_T = st.gamma_T if gamma_T is None else gamma_T
@@ -174,7 +174,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
         raise InputError(f"too many output times ({t.size}, max 1e7)")
     if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
         raise InputError("times must be finite, >= 0 and non-decreasing")
-    from theory.gaussian import check_k
+    from needlebath.theory.gaussian import check_k
 
     check_k(scene.mass_ratio, scene.inertia)
     if t[-1] > 0.0:

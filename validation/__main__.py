@@ -1,5 +1,5 @@
 import sys
 
-from validation.cli import main
+from needlebath.validation.cli import main
 
 sys.exit(main())

@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from theory.scene import InputError
+from needlebath.scene import InputError
 
 #: Subcommands in the order ``--help`` lists them.
 SUBCOMMANDS = ("theory", "dsmc", "md", "sweep", "validate", "baseline", "regress")
@@ -30,11 +30,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Temperatures of an inelastic needle in a thermal point bath: "
                     "Gaussian-ansatz theory, exact DSMC and event-driven MD, cross-checked.",
     )
-    from theory.result import VERSION
+    from needlebath.result import VERSION
     parser.add_argument("--version", action="version", version=f"needlebath {VERSION}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     for name in SUBCOMMANDS:
-        module = importlib.import_module(f"validation.cli_{name}")
+        module = importlib.import_module(f"needlebath.validation.cli_{name}")
         module.add_parser(sub)
     return parser
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from validation.cli_common import MAX_WORKERS, count
+from needlebath.validation.cli_common import MAX_WORKERS, count
 
 
 def add_parser(subparsers):
@@ -23,9 +23,9 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from validation.progress import Progress
-    from validation.regress import write_baseline
-    from validation.scenes import regress_points
+    from needlebath.validation.progress import Progress
+    from needlebath.validation.regress import write_baseline
+    from needlebath.validation.scenes import regress_points
 
     with Progress("baseline") as bar:
         base = write_baseline(regress_points(), args.out, seed=args.seed, workers=args.workers, progress=bar)

@@ -10,7 +10,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from theory.scene import InputError, Scene
+from needlebath.scene import InputError, Scene
 
 #: Largest collision count accepted on the command line ("absurd sizes" are refused).
 MAX_COLLISIONS = 10**12
@@ -104,7 +104,7 @@ def scene_from_args(args) -> Scene:
 
 
 def print_json(obj) -> None:
-    from theory.result import jsonable
+    from needlebath.result import jsonable
     json.dump(jsonable(obj), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from validation.cli_common import (MAX_WORKERS, add_scene_arguments, count, number, print_json,
+from needlebath.validation.cli_common import (MAX_WORKERS, add_scene_arguments, count, number, print_json,
                                    scene_from_args)
 
 #: dsmc.run keeps a blocking accumulator per replica: at most 1e4 replicas (dsmc.solver).
@@ -36,8 +36,8 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    import dsmc
-    from validation.progress import Progress
+    from needlebath import dsmc
+    from needlebath.validation.progress import Progress
 
     scene = scene_from_args(args)
     with Progress("dsmc") as bar:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_scene_arguments, count, number,
+from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_scene_arguments, count, number,
                                    print_json, scene_from_args)
 
 
@@ -37,8 +37,8 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    import explicit_md
-    from validation.progress import Progress
+    from needlebath import explicit_md
+    from needlebath.validation.progress import Progress
 
     scene = scene_from_args(args)
     kwargs = {}

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from validation.cli_common import MAX_WORKERS, InputError, count, number
+from needlebath.validation.cli_common import MAX_WORKERS, InputError, count, number
 
 
 def add_parser(subparsers):
@@ -26,8 +26,8 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from validation.progress import Progress
-    from validation.regress import format_table, junit_xml, regress
+    from needlebath.validation.progress import Progress
+    from needlebath.validation.regress import format_table, junit_xml, regress
 
     if args.junit and not Path(args.junit).resolve().parent.is_dir():
         raise InputError(f"--junit: directory {Path(args.junit).parent} does not exist")

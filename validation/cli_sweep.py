@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputError, add_scene_arguments, count,
+from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputError, add_scene_arguments, count,
                                    print_json)
 
 
@@ -46,9 +46,9 @@ def _fmt(value, err=None):
 
 
 def run(args) -> int:
-    from validation.progress import Progress
-    from validation.runner import available
-    from validation.sweep import grid_points, run_points
+    from needlebath.validation.progress import Progress
+    from needlebath.validation.runner import available
+    from needlebath.validation.sweep import grid_points, run_points
 
     options = {}
     if args.method != "theory":

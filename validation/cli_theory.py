@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from validation.cli_common import InputError, count, grid, number, print_json
+from needlebath.validation.cli_common import InputError, count, grid, number, print_json
 
 #: Largest outer-product grid the command accepts (printing, not solving, sets the limit).
 MAX_POINTS = 100_000
@@ -46,7 +46,7 @@ def add_parser(subparsers):
 def _scenes(args):
     import numpy as np
 
-    from theory.scene import Scene
+    from needlebath.scene import Scene
 
     axes = [np.atleast_1d(v) for v in (args.alpha, args.mass_ratio, args.inertia, args.density)]
     size = int(np.prod([len(v) for v in axes], dtype=float))
@@ -64,8 +64,8 @@ def _results(scenes):
 
     import numpy as np
 
-    from theory.gaussian import TheoryResult, solve, solve_grid
-    from theory.result import Cost, Provenance
+    from needlebath.theory.gaussian import TheoryResult, solve, solve_grid
+    from needlebath.result import Cost, Provenance
 
     if len(scenes) == 1:
         return [solve(scenes[0])]
@@ -82,9 +82,9 @@ def _results(scenes):
 def _run_relax(args, scenes) -> int:
     import numpy as np
 
-    from theory import relax, relaxation_times, solve
-    from theory.result import VERSION
-    from theory.scene import check_number
+    from needlebath.theory import relax, relaxation_times, solve
+    from needlebath.result import VERSION
+    from needlebath.scene import check_number
 
     if len(scenes) != 1:
         raise InputError("--relax takes one scene: give single values of --alpha, --mass-ratio, "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-from validation.cli_common import MAX_WORKERS, count
+from needlebath.validation.cli_common import MAX_WORKERS, count
 
 
 def add_parser(subparsers):
@@ -33,9 +33,9 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from validation import scenes
-    from validation.progress import Progress
-    from validation.suite import run_validation
+    from needlebath.validation import scenes
+    from needlebath.validation.progress import Progress
+    from needlebath.validation.suite import run_validation
 
     workers = args.workers or max(1, min(os.cpu_count() or 1, MAX_WORKERS))
     log = lambda msg: print(f"needlebath validate: {msg}", file=sys.stderr)

@@ -15,10 +15,10 @@ import time
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
 
-from theory.result import VERSION, jsonable
-from theory.scene import InputError, Scene
-from validation.runner import Point, available, point_key
-from validation.sweep import run_points
+from needlebath.result import VERSION, jsonable
+from needlebath.scene import InputError, Scene
+from needlebath.validation.runner import Point, available, point_key
+from needlebath.validation.sweep import run_points
 
 __all__ = ["write_baseline", "load_baseline", "regress", "format_table", "junit_xml", "FORMAT"]
 

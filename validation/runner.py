@@ -7,7 +7,7 @@ the same numbers whatever executor, worker or order runs it.
 
 The adapters call the packages' public functions (``theory.solve``, ``dsmc.run``,
 ``explicit_md.run`` and the ``relax`` functions) and return the record of
-:func:`theory.result.record` plus ``status`` (``"ok"`` or ``"failed"``), ``point`` (the key),
+:func:`needlebath.result.record` plus ``status`` (``"ok"`` or ``"failed"``), ``point`` (the key),
 ``root_seed`` and, on failure, ``failure`` (a category: stall, collapse, no root, error) and
 ``message``. A method that raises does not stop a sweep: its failure is a result (bad input,
 an :class:`InputError`, does stop it, in one line).
@@ -25,7 +25,7 @@ from typing import Callable
 
 import numpy as np
 
-from theory.scene import InputError, Scene
+from needlebath.scene import InputError, Scene
 
 __all__ = ["Point", "point_key", "point_seed", "run_point", "register_method", "method_function",
            "available", "METHODS", "TASKS"]
@@ -130,7 +130,7 @@ def point_seed(root_seed: int, point: Point) -> int:
 # --- adapters ---------------------------------------------------------------------------
 
 def _theory_steady(scene, seed, **opts):
-    import theory
+    from needlebath import theory
     t0 = time.perf_counter(), time.process_time()
     res = theory.solve(scene)
     wall, cpu = time.perf_counter() - t0[0], time.process_time() - t0[1]
@@ -144,37 +144,37 @@ def _theory_steady(scene, seed, **opts):
 
 
 def _dsmc_steady(scene, seed, collisions=10**5, replicas=4, rate="exact", histograms=False, **_):
-    import dsmc
+    from needlebath import dsmc
     res = dsmc.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1,
                    rate=rate, histograms=bool(histograms))
     rec = res.to_dict()
     if histograms and "histograms" not in rec and getattr(res, "histograms", None) is not None:
-        from theory.result import jsonable
+        from needlebath.result import jsonable
         rec["histograms"] = jsonable(res.histograms)
     return rec
 
 
 def _md_steady(scene, seed, collisions=10**4, replicas=4, box=None, walls="thermal",
                histograms=False, **_):
-    import explicit_md
+    from needlebath import explicit_md
     kwargs = dict(replicas=int(replicas), seed=seed, workers=1, walls=walls, histograms=bool(histograms))
     if box is not None:
         kwargs["box"] = box
     res = explicit_md.run(scene, int(collisions), **kwargs)
     rec = res.to_dict()
     if histograms and "histograms" not in rec and getattr(res, "histograms", None) is not None:
-        from theory.result import jsonable
+        from needlebath.result import jsonable
         rec["histograms"] = jsonable(res.histograms)
     return rec
 
 
 def _relaxation_record(method, scene, seed, relaxation, wall, cpu, **opts):
-    from theory.result import jsonable
+    from needlebath.result import jsonable
     out = {"method": method, "task": "relax", "scene": scene.to_dict(), "seed": seed,
            "times": relaxation.times, "gamma_T": relaxation.gamma_T, "gamma_R": relaxation.gamma_R,
            "gamma_T_err": relaxation.gamma_T_err, "gamma_R_err": relaxation.gamma_R_err,
            "wall_seconds": wall, "cpu_seconds": cpu, "parameters": opts}
-    from theory.result import VERSION
+    from needlebath.result import VERSION
     out["version"] = VERSION
     cost = getattr(relaxation, "cost", None)  # stochastic methods record what they simulated
     if cost is not None:
@@ -184,7 +184,7 @@ def _relaxation_record(method, scene, seed, relaxation, wall, cpu, **opts):
 
 
 def _relax(module_name, scene, seed, gamma_T0, gamma_R0, times, replicas=None, **opts):
-    module = importlib.import_module(module_name)
+    module = importlib.import_module(f"needlebath.{module_name}")
     t0, c0 = time.perf_counter(), time.process_time()
     times = np.asarray(times, dtype=float)
     if module_name == "theory":
@@ -218,8 +218,8 @@ _ADAPTERS: dict[tuple[str, str], Callable] = {
     ("md", "relax"): _md_relax,
 }
 
-_MODULES = {"theory": ("theory", "solve", "relax"), "dsmc": ("dsmc", "run", "relax"),
-            "md": ("explicit_md", "run", "relax")}
+_MODULES = {"theory": ("needlebath.theory", "solve", "relax"), "dsmc": ("needlebath.dsmc", "run", "relax"),
+            "md": ("needlebath.explicit_md", "run", "relax")}
 
 
 def register_method(name: str, function: Callable, task: str = "steady") -> None:
@@ -374,7 +374,7 @@ def run_point(point: Point, root_seed: int, function: Callable | None = None) ->
                "gamma_T": None, "gamma_T_err": None, "gamma_R": None, "gamma_R_err": None,
                "wall_seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
                "parameters": point.opts}
-        from theory.result import VERSION, jsonable
+        from needlebath.result import VERSION, jsonable
         rec["version"] = VERSION
         rec = jsonable(rec)
     rec.setdefault("task", point.task)

@@ -13,8 +13,8 @@ import dataclasses
 
 import numpy as np
 
-from theory.scene import Scene
-from validation.runner import Point
+from needlebath.scene import Scene
+from needlebath.validation.runner import Point
 
 __all__ = ["Budget", "QUICK", "FULL", "REGRESS", "Study", "studies", "regress_points", "budget"]
 

@@ -19,12 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from theory.result import VERSION, jsonable
-from theory.scene import InputError, Scene
-from validation import charts, scenes
-from validation.report import Figure, Section, Table, write_report
-from validation.runner import available, point_key
-from validation.sweep import run_points
+from needlebath.result import VERSION, jsonable
+from needlebath.scene import InputError, Scene
+from needlebath.validation import charts, scenes
+from needlebath.validation.report import Figure, Section, Table, write_report
+from needlebath.validation.runner import available, point_key
+from needlebath.validation.sweep import run_points
 
 __all__ = ["run_validation", "analyse", "K_AGREE", "compare"]
 
@@ -108,18 +108,18 @@ def _warm_up(methods, log):
         try:
             warnings.simplefilter("ignore", RuntimeWarning)  # tiny warm-up runs have tiny statistics
             if method == "dsmc":
-                import dsmc
+                from needlebath import dsmc
                 dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1)
                 dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, histograms=True)
                 dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, rate="frozen")
                 dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)
             elif method == "md":
-                import explicit_md
+                from needlebath import explicit_md
                 explicit_md.run(Scene(0.5, density=0.1), 100, replicas=2, seed=0, workers=1)
                 if hasattr(explicit_md, "relax"):
                     explicit_md.relax(Scene(0.5, density=0.1), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)
             elif method == "theory":
-                import theory
+                from needlebath import theory
                 theory.solve(Scene(0.5))
         except Exception as exc:  # the real points will record the failure
             log(f"warm-up of {method} failed: {type(exc).__name__}: {exc}")
@@ -210,7 +210,7 @@ def _get(by_key, p):
 
 def _theory_curve(x, restitution, mass_ratio, inertia):
     try:
-        import theory
+        from needlebath import theory
         g = theory.solve_grid(restitution=np.asarray(restitution, float), mass_ratio=np.asarray(mass_ratio, float),
                               inertia=np.asarray(inertia, float))
         return {"x": np.asarray(x, float), "gamma_T": np.asarray(g["gamma_T"], float),
@@ -350,7 +350,7 @@ def _hist_study(st, by_key):
 def _omega_in_reduced_units(h, scene, gamma_R):
     """Express an omega histogram in units of sqrt(T/I), so that its variance is gamma_R.
 
-    Histograms record omega itself (``theory.result.Histogram``: variance gamma_R T/I).
+    Histograms record omega itself (``needlebath.result.Histogram``: variance gamma_R T/I).
     """
     scale = math.sqrt(scene.inertia / scene.temperature)  # omega -> omega sqrt(I/T)
     out = dict(h)

@@ -24,8 +24,8 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from theory.scene import InputError, Scene
-from validation.runner import Point, method_function, point_key, run_point
+from needlebath.scene import InputError, Scene
+from needlebath.validation.runner import Point, method_function, point_key, run_point
 
 __all__ = ["grid_points", "run_points", "load_results", "executor", "InlineExecutor"]
 
