@@ -29,6 +29,8 @@ __all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime"
 
 #: Rate methods: the exact thinning, and the paper's frozen-rate approximation.
 RATES = ("exact", "frozen")
+#: Collision operators: ``contact`` (the paper's single-contact Boltzmann equation).
+OPERATORS = ("contact",)
 #: Largest total collision count accepted (beyond it a run would take days).
 MAX_COLLISIONS = 10**12
 #: Replicas of :func:`relax` (a few doubles each) and of :func:`run` (each keeps its own
@@ -162,7 +164,7 @@ def _count(name, value, low, high):
     return x
 
 
-def _check_common(scene, replicas, seed, workers, rate, progress):
+def _check_common(scene, replicas, seed, workers, rate, progress, operator="contact"):
     if not isinstance(scene, Scene):
         raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
     replicas = _count("replicas", replicas, 1, MAX_REPLICAS)
@@ -176,6 +178,8 @@ def _check_common(scene, replicas, seed, workers, rate, progress):
     workers = _count("workers", workers, 1, MAX_WORKERS)
     if rate not in RATES:
         raise InputError(f"rate must be one of {', '.join(RATES)}, got {rate!r}")
+    if operator not in OPERATORS:
+        raise InputError(f"operator must be one of {', '.join(OPERATORS)}, got {operator!r}")
     if progress is not None and not callable(progress):
         raise InputError("progress must be a callable taking the fraction done, or None")
     return replicas, int(seed), workers
@@ -440,7 +444,7 @@ def _map_threads(func, items, workers, progress, total, done, stop):
 
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
-        rate: str = "exact", histograms: bool = False, progress=None,
+        rate: str = "exact", operator: str = "contact", histograms: bool = False, progress=None,
         start: tuple[float, float] | None = None, burn_in: float | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
@@ -483,7 +487,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         of those and the pooled blocking errors (``error_bars``; ``warnings`` when the two
         differ by more than 2x).
     """
-    replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress)
+    replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
     if replicas > MAX_RUN_REPLICAS:
         raise InputError(f"replicas must be <= {MAX_RUN_REPLICAS} for run (each keeps its blocking "
                          f"accumulator), got {replicas}; use more collisions per replica instead")
@@ -701,7 +705,8 @@ RELAX_BATCH = 64
 
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 1000,
-          seed: int = 0, workers: int | None = 1, rate: str = "exact") -> DSMCRelaxation:
+          seed: int = 0, workers: int | None = 1, rate: str = "exact",
+          operator: str = "contact") -> DSMCRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) from Maxwellians at (gamma_T0, gamma_R0).
 
     Parameters
@@ -725,7 +730,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         O(workers x len(times)): the ensemble is summed batch by batch, in batch order
         (so the numbers do not depend on ``workers``).
     """
-    replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, None)
+    replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, None, operator)
     g0 = (check_gamma("gamma_T0", gamma_T0), check_gamma("gamma_R0", gamma_R0))
     t = check_times(times)
     time_unit = math.sqrt(K.M / scene.temperature) * K.L

@@ -35,7 +35,7 @@ METHODS = ("theory", "dsmc", "md")
 TASKS = ("steady", "relax")
 
 #: Method options a point may carry (everything else is refused).
-OPTION_NAMES = frozenset({"collisions", "replicas", "rate", "histograms", "box", "walls",
+OPTION_NAMES = frozenset({"collisions", "replicas", "rate", "operator", "histograms", "box", "walls",
                           "gamma_T0", "gamma_R0", "times", "time_limit", "repeat"})
 
 
@@ -52,6 +52,8 @@ class Point:
     options : tuple
         Sorted ``(name, value)`` pairs of method options: ``collisions`` (total over
         replicas), ``replicas``, ``rate`` (dsmc: ``exact`` or the paper's approximation),
+        ``operator`` (dsmc: ``contact``, the paper's equation and the default, which a key
+        leaves out, or ``encounter``, its dilute limit),
         ``histograms``, ``box``/``walls`` (md); for ``task="relax"``: ``gamma_T0``,
         ``gamma_R0`` and ``times`` (a tuple, in units of L sqrt(M/T)); ``time_limit`` (wall
         seconds, the point is killed after it); ``repeat`` (an index that only changes the
@@ -74,8 +76,8 @@ class Point:
             raise InputError(f"unknown method option(s): {', '.join(sorted(bad))}")
         clean = {}
         for name, value in options.items():
-            if value is None:
-                continue
+            if value is None or (name == "operator" and value == "contact"):
+                continue  # the default operator keeps the keys (and seeds) points always had
             if isinstance(value, (list, tuple, np.ndarray)):
                 value = tuple(float(v) for v in value)
             elif isinstance(value, np.generic):
@@ -90,7 +92,8 @@ class Point:
     def describe(self) -> str:
         """Short human label, e.g. ``dsmc alpha=0.9 m/M=1 I=0.0833 n=1``."""
         s = self.scene
-        extra = {k: v for k, v in self.options if k in ("rate", "walls") and v not in ("exact", "thermal")}
+        extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator")
+                 and v not in ("exact", "thermal", "contact")}
         tail = "".join(f" {k}={v}" for k, v in extra.items())
         return (f"{self.method}{'/relax' if self.task == 'relax' else ''} alpha={s.restitution:g} "
                 f"m/M={s.mass_ratio:g} I={s.inertia:.4g} nL2={s.density:g}{tail}")
@@ -143,10 +146,11 @@ def _theory_steady(scene, seed, **opts):
     return rec
 
 
-def _dsmc_steady(scene, seed, collisions=10**5, replicas=4, rate="exact", histograms=False, **_):
+def _dsmc_steady(scene, seed, collisions=10**5, replicas=4, rate="exact", operator="contact",
+                 histograms=False, **_):
     from needlebath import dsmc
     res = dsmc.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1,
-                   rate=rate, histograms=bool(histograms))
+                   rate=rate, operator=operator, histograms=bool(histograms))
     rec = res.to_dict()
     if histograms and "histograms" not in rec and getattr(res, "histograms", None) is not None:
         from needlebath.result import jsonable
@@ -183,13 +187,17 @@ def _relaxation_record(method, scene, seed, relaxation, wall, cpu, **opts):
     return jsonable(out)
 
 
-def _relax(module_name, scene, seed, gamma_T0, gamma_R0, times, replicas=None, **opts):
+def _relax(module_name, scene, seed, gamma_T0, gamma_R0, times, replicas=None, operator="contact", **opts):
     module = importlib.import_module(f"needlebath.{module_name}")
     t0, c0 = time.perf_counter(), time.process_time()
     times = np.asarray(times, dtype=float)
     if module_name == "theory":
         rel = module.relax(scene, gamma_T0, gamma_R0, times)
         seed = None
+    elif module_name == "dsmc":
+        rel = module.relax(scene, gamma_T0, gamma_R0, times, replicas=int(replicas), seed=seed, workers=1,
+                           operator=operator)
+        opts["operator"] = operator
     else:
         rel = module.relax(scene, gamma_T0, gamma_R0, times, replicas=int(replicas), seed=seed, workers=1)
     return _relaxation_record({"theory": "theory", "dsmc": "dsmc", "explicit_md": "md"}[module_name],
