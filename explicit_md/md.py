@@ -21,8 +21,15 @@ depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal wa
 ``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
-free flights (PHYSICS.md: averages at collisions are biased); error bars are the
-standard error over independent replicas.
+free flights (PHYSICS.md: averages at collisions are biased). Error bars follow the
+DSMC's rule (``dsmc.solver``): the standard error over independent replicas with at
+least :data:`FEW_REPLICAS` replicas; with fewer, the larger of it and the pooled
+Flyvbjerg-Petersen blocking error of each replica's own time series (one replica: the
+blocking error alone). The series is :data:`SNAPSHOTS` consecutive stretches of equal
+numbers of collisions per replica; the time average is a ratio (integral of v^2 over
+the simulated time), so blocking is applied to its linearisation
+z_k = (a_k - gamma t_k) / <t_k> (a_k, t_k: the stretch's integral and duration), whose
+mean has the ratio's variance to first order (``_blocking_error``).
 
 Inelastic collapse (PHYSICS.md) is regularised with a named parameter
 ``collapse_speed`` v_c (for alpha < 1): a collision leaves the pair separating with
@@ -52,6 +59,9 @@ import numpy as np
 
 from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
 from needlebath.scene import InputError, Scene, check_number, check_times
+
+from needlebath.dsmc.analysis import blocking, blocking_plateau
+from needlebath.dsmc.solver import ERROR_DISAGREEMENT, FEW_REPLICAS
 
 from . import _implicit as KI
 from . import _kernel as K
@@ -89,6 +99,10 @@ HIST_BINS = 60
 #: Radial bins of the bath profile, out to B/4 (annuli entirely inside the window).
 BATH_BINS = 20
 BOX_BINS = 20
+#: Stretches of equal numbers of collisions per replica whose integrals are kept for the
+#: blocking error (the accumulators are read between kernel calls: same trajectory, bit
+#: for bit, whatever the number). 2048 stretches leave >= 32 blocks up to blocks of 64.
+SNAPSHOTS = 2048
 #: Re-emitted velocities kept per replica for the statistical test of the walls.
 REEMIT_KEEP = 4000
 #: Far-bath modes: "explicit" simulates every point of the window; "implicit" only the
@@ -177,6 +191,14 @@ class MDResult:
     """Event counts per collision, re-plans, re-centrings, anomalies (all should be 0)."""
     replica_gamma_T: np.ndarray
     replica_gamma_R: np.ndarray
+    error_bars: dict = dataclasses.field(default_factory=dict)
+    """Per quantity (``gamma_T``, ``gamma_R``, ``gamma_normal``, ``gamma_axial``,
+    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision``):
+    ``method`` ("replicas" or "blocking": which error is reported), ``degrees_of_freedom``,
+    ``replica_error``, ``blocking_error``, their ``ratio`` and ``converged`` (a blocking
+    plateau was found in every replica)."""
+    warnings: tuple = ()
+    """Readable warnings about the error bars (disagreeing estimates, unconverged blocking)."""
 
     def to_dict(self) -> dict:
         bath = None
@@ -196,7 +218,7 @@ class MDResult:
             gamma_normal=self.gamma_normal.value, gamma_normal_err=self.gamma_normal.error,
             gamma_axial=self.gamma_axial.value, gamma_axial_err=self.gamma_axial.error,
             bath=bath, diagnostics=self.diagnostics,
-            histograms=self.histograms,
+            histograms=self.histograms, error_bars=self.error_bars, warnings=list(self.warnings),
         )
 
 
@@ -467,11 +489,11 @@ class Replica:
 
 
 # ------------------------------------------------------------------------------------------
-def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_speed):
+def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_speed, min_replicas=1):
     if not isinstance(scene, Scene):
         raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
     for name, value, low, high in (("collisions", collisions, 1, 10**12),
-                                   ("replicas", replicas, 2, 100_000),
+                                   ("replicas", replicas, min_replicas, 100_000),
                                    ("workers", workers, 1, 1024)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             if isinstance(value, float) and math.isfinite(value) and value == int(value):
@@ -557,8 +579,11 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         Needle-point collisions to average over, total over replicas, after burn-in
         (every collision counts, including the hops of a sustained contact).
     replicas : int
-        Independent replicas (>= 2; the error bars are their standard error). Replica i
-        uses ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``.
+        Independent replicas (>= 1). Replica i uses
+        ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``. Error bars: the replica
+        standard error with >= :data:`FEW_REPLICAS` replicas; with fewer, the larger of
+        it and the pooled blocking error (one replica: blocking alone; ``error_bars``
+        says which, ``warnings`` when the two disagree or blocking found no plateau).
     seed : int
         Root seed.
     workers : int
@@ -645,7 +670,15 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
 
         advance(burn_in)
         rep.reset_statistics()
-        advance(per[i])
+        # production in SNAPSHOTS stretches of (nearly) equal collision counts; the
+        # accumulators after each stretch give the series for the blocking error
+        nsnap = min(SNAPSHOTS, per[i])
+        bounds = [per[i] * k // nsnap for k in range(nsnap + 1)]
+        snaps = np.empty((nsnap, len(_SERIES_COLS)))
+        for k in range(nsnap):
+            advance(bounds[k + 1] - bounds[k])
+            snaps[k] = rep.acc[_SERIES_COLS]
+        rep.snapshots = snaps
         return rep, time.perf_counter() - t0, time.thread_time() - c0
 
     t0 = time.perf_counter()
@@ -796,12 +829,91 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
     prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, replicas=replicas,
                          collisions=collisions,
                          collapse_speed=vc, burn_in=burn_in)
-    return MDResult(scene=scene, gamma_T=_stats(gT), gamma_R=_stats(gR), cost=cost, provenance=prov,
+    est, error_bars, warnings = {}, {}, []
+    for name, values, num, den, scale in (
+            ("gamma_T", gT, K.A_V2, K.A_TIME, 0.5 / T), ("gamma_R", gR, K.A_W2, K.A_TIME, I / T),
+            ("gamma_normal", gN, K.A_VN2, K.A_TIME, 1.0 / T), ("gamma_axial", gA, K.A_VA2, K.A_TIME, 1.0 / T),
+            ("recollision_fraction", recoll, K.A_RECOLL, K.A_COLL, 1.0),
+            ("contact_time_fraction", contact, K.A_CONTACT, K.A_TIME, 1.0),
+            ("hops_per_collision", reg, K.A_REG, K.A_COLL, 1.0)):
+        blk = [_blocking_error(r.snapshots, _SERIES_COLS.index(num), _SERIES_COLS.index(den), scale)
+               for r in reps] if all(hasattr(r, "snapshots") for r in reps) else []
+        est[name], error_bars[name], warn = _error_bar(name, values, blk)
+        warnings.extend(warn)
+    return MDResult(scene=scene, gamma_T=est["gamma_T"], gamma_R=est["gamma_R"], cost=cost, provenance=prov,
                     box=box, walls=walls, far_bath=far_bath, collapse_speed=vc, burn_in=burn_in,
-                    recollision_fraction=_stats(recoll), contact_time_fraction=_stats(contact),
-                    hops_per_collision=_stats(reg), gamma_normal=_stats(gN), gamma_axial=_stats(gA),
+                    recollision_fraction=est["recollision_fraction"],
+                    contact_time_fraction=est["contact_time_fraction"],
+                    hops_per_collision=est["hops_per_collision"], gamma_normal=est["gamma_normal"],
+                    gamma_axial=est["gamma_axial"],
                     bath=profile, histograms=hists, reemitted=reem, diagnostics=diagnostics,
-                    replica_gamma_T=gT, replica_gamma_R=gR)
+                    replica_gamma_T=gT, replica_gamma_R=gR, error_bars=error_bars,
+                    warnings=tuple(warnings))
+
+
+#: Accumulator columns kept after each production stretch (for the blocking errors).
+_SERIES_COLS = [K.A_TIME, K.A_V2, K.A_W2, K.A_VN2, K.A_VA2, K.A_COLL, K.A_RECOLL, K.A_CONTACT, K.A_REG]
+
+
+def _blocking_error(snapshots, num, den, scale):
+    """Blocking standard error of one replica's ratio estimate scale * sum(a) / sum(t).
+
+    ``snapshots`` holds the cumulative accumulators after each production stretch
+    (shape (k, len(_SERIES_COLS))); a_k, t_k are the stretch increments of columns
+    ``num`` and ``den``. The ratio r = sum a / sum t has, to first order, the variance of
+    the mean of z_k = (a_k - r t_k) / mean(t), which Flyvbjerg-Petersen blocking
+    (``dsmc.analysis.blocking``, read off by ``blocking_plateau``) estimates with the
+    stretches' correlations. Returns (error, degrees_of_freedom, converged); NaN error
+    when the series is too short for a plateau (fewer than 32 blocks at every level).
+    """
+    inc = np.diff(snapshots, axis=0, prepend=0.0)
+    a, t = inc[:, num], inc[:, den]
+    if t.sum() <= 0.0:
+        return math.nan, 0, False
+    r = a.sum() / t.sum()
+    z = (a - r * t) / t.mean()
+    levels = blocking(z)
+    vom, level, ok = blocking_plateau(levels)
+    if not math.isfinite(vom):
+        return math.nan, 0, False
+    return scale * math.sqrt(vom), int(levels["n_blocks"][level]) - 1, ok
+
+
+def _error_bar(name, values, blk):
+    """Reported estimate of one quantity and its error bar: the DSMC's rule
+    (``dsmc.solver._error_bar``). R >= FEW_REPLICAS: the replica standard error (R - 1
+    degrees of freedom). R = 1: the pooled blocking error. 1 < R < FEW_REPLICAS: the
+    larger of the two (the replica error with R - 1 <= 8 degrees of freedom is itself
+    uncertain by ~1/sqrt(2 (R - 1)) and under-covers). The value is the plain mean over
+    replicas, whose pooled blocking variance is sum(err_r^2) / R^2."""
+    v = np.asarray(values, dtype=float)
+    R = v.size
+    value = float(v.mean())
+    err_r = float(v.std(ddof=1) / math.sqrt(R)) if R > 1 else math.nan
+    errs = [b[0] for b in blk]
+    if blk and all(math.isfinite(e) for e in errs):
+        err_b = math.sqrt(sum(e * e for e in errs)) / R
+        dof_b = sum(b[1] for b in blk)
+        conv = all(b[2] for b in blk)
+    else:
+        err_b, dof_b, conv = math.nan, 0, False
+    finite_b = math.isfinite(err_b) and err_b > 0
+    if (R == 1 and finite_b) or (R < FEW_REPLICAS and finite_b and err_b > err_r):
+        method, err, dof = "blocking", err_b, dof_b
+    elif R == 1:
+        method, err, dof = "blocking", math.nan, 0
+    else:
+        method, err, dof = "replicas", err_r, R - 1
+    ratio = err_r / err_b if (finite_b and math.isfinite(err_r) and err_b > 0) else math.nan
+    warnings = []
+    if math.isfinite(ratio) and ratio > 0 and not 1.0 / ERROR_DISAGREEMENT <= ratio <= ERROR_DISAGREEMENT:
+        warnings.append(f"{name}: replica and blocking errors differ by a factor {max(ratio, 1 / ratio):.2g} "
+                        f"({err_r:.3g} vs {err_b:.3g}): the run may be too short for its correlation time")
+    if method == "blocking" and not conv:
+        warnings.append(f"{name}: the blocking analysis found no plateau: the error bar is a lower bound")
+    info = {"method": method, "degrees_of_freedom": int(dof), "replica_error": err_r,
+            "blocking_error": err_b, "ratio": ratio, "converged": bool(conv)}
+    return Estimate(value, float(err)), info, warnings
 
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
@@ -828,7 +940,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     needlebath.result.Relaxation
         Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors.
     """
-    _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed)
+    _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed,
+                                                  min_replicas=2)
     far_bath = _check_far_bath(far_bath, walls, box)
     g0 = [check_number(name, g, low=0.0, high=1e6) for name, g in (("gamma_T0", gamma_T0),
                                                                    ("gamma_R0", gamma_R0))]

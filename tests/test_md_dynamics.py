@@ -231,6 +231,44 @@ def test_relaxation_from_a_hot_needle():
         explicit_md.relax(Scene(0.7), -1.0, 1.0, [1.0])
 
 
+def _coverage(replicas, seeds=60, collisions=4000):
+    """|value - 1| / error of gamma_T and gamma_R over many short elastic runs (alpha = 1,
+    M = m, n L^2 = 1: the exact answer is 1), the fraction beyond k = 2 and the rms."""
+    z = []
+    for s in range(seeds):
+        r = explicit_md.run(Scene(1.0, density=1.0), collisions, replicas=replicas, seed=1000 + s,
+                            burn_in=100, bath=False)
+        z += [(r.gamma_T.value - 1.0) / r.gamma_T.error, (r.gamma_R.value - 1.0) / r.gamma_R.error]
+    z = np.abs(np.array(z))
+    return int(np.sum(z > 2.0)), float(np.sqrt(np.mean(z ** 2)))
+
+
+@pytest.mark.parametrize("replicas", [1, 4])
+def test_error_bars_cover(replicas):
+    """Coverage of the MD error bars (the DSMC's few-replica rule: blocking alone for one
+    replica, the larger of the replica and blocking errors for four). 60 seeds x 2
+    quantities: a correct error bar leaves 4.6 % of the intervals beyond k = 2 (5.5 of
+    120, binomial sd 2.3) and an rms |z| of 1 (sd ~ 0.07). Measured: 6 misses, rms 0.98
+    (R = 1); 4 misses, rms 1.00 (R = 4); the plain replica error at R = 4 (t with 3
+    degrees of freedom) misses 18."""
+    misses, rms = _coverage(replicas)
+    assert misses <= 12  # k = 2 intervals: at most 10 % of 120 (binomial 2.9 sd above 5.5)
+    assert 0.75 < rms < 1.3  # ~4 sd of the rms of 120 unit normals
+
+
+def test_one_replica_gives_a_blocking_error():
+    r = explicit_md.run(Scene(0.5, mass_ratio=1.0, density=1.0), 20_000, replicas=1, seed=7, bath=False)
+    for q in ("gamma_T", "gamma_R"):
+        info = r.error_bars[q]
+        assert info["method"] == "blocking" and info["degrees_of_freedom"] > 100
+        assert 0 < getattr(r, q).error < 0.05 and math.isnan(info["replica_error"])
+    assert r.to_dict()["error_bars"]["gamma_R"]["method"] == "blocking"
+    # with >= 10 replicas the error is the replica standard error
+    r10 = explicit_md.run(Scene(0.5, mass_ratio=1.0, density=1.0), 10_000, replicas=10, seed=7, bath=False)
+    assert r10.error_bars["gamma_T"]["method"] == "replicas"
+    assert r10.gamma_T.error == pytest.approx(np.std(r10.replica_gamma_T, ddof=1) / math.sqrt(10), rel=1e-12)
+
+
 def test_progress_is_reported_up_to_one():
     seen = []
     explicit_md.run(Scene(0.9, density=0.5), 4000, replicas=2, seed=1, progress=seen.append)

@@ -13,8 +13,9 @@ from needlebath.scene import InputError, Scene
     ({"box": float("nan")}, "box"),
     ({"box": -10}, "box"),
     ({"walls": "sticky"}, "walls"),
-    ({"replicas": 1}, "replicas"),
+    ({"replicas": 0}, "replicas"),
     ({"replicas": -4}, "replicas"),
+    ({"replicas": 2.5}, "replicas"),
     ({"workers": 0}, "workers"),
     ({"collapse_speed": -0.1}, "collapse_speed"),
     ({"collapse_speed": float("nan")}, "collapse_speed"),
@@ -44,11 +45,17 @@ def test_bad_scene():
         explicit_md.run(Scene(0.5, density=1e-4), 1000)
 
 
-def test_messages_are_one_line():
-    try:
-        explicit_md.run(Scene(0.5), 1000, box=2)
-    except InputError as exc:
-        assert "\n" not in str(exc)
+@pytest.mark.parametrize("kwargs", [{"box": 2}, {"replicas": 0}, {"walls": "sticky"},
+                                    {"collapse_speed": 0.0}])
+def test_messages_are_one_line(kwargs):
+    with pytest.raises(InputError) as info:  # fails if nothing is raised
+        explicit_md.run(Scene(0.5), 1000, **kwargs)
+    assert str(info.value) and "\n" not in str(info.value)
+
+
+def test_relax_needs_two_replicas():
+    with pytest.raises(InputError, match="replicas"):
+        explicit_md.relax(Scene(0.5), 1.0, 1.0, [0.0, 1.0], replicas=1)
 
 
 def test_elastic_needle_accepts_no_regularisation():
