@@ -41,7 +41,7 @@ Kernels take ``frozen`` = None (exact) or 1 (frozen rate): numba prunes the ``fr
 None`` branch at compile time, so each method gets its own specialised loop. The hot helpers
 are inlined at numba IR level (``inline="always"``); sin/cos come from a short Cody-Waite +
 polynomial routine (``_sincos``), normal and exponential variates from ziggurats
-(:mod:`dsmc.rng`). Compiled code is cached on disk where a cache directory is writable.
+(:mod:`needlebath._rng`). Compiled code is cached on disk where a cache directory is writable.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ import math
 import numpy as np
 
 from needlebath._numba import jit
-from needlebath.dsmc.rng import exponential, normal, uniform, uniform_open
+from needlebath._rng import exponential, normal, uniform, uniform_open
 
 M = 1.0
 L = 1.0

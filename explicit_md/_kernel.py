@@ -31,7 +31,10 @@ import math
 import numba as nb
 import numpy as np
 
+from needlebath._contact import (MAXIT, chord_exit, contact_impulse, contact_lever, entry_side,
+                                 first_contact)
 from needlebath._numba import jit
+from needlebath._rng import next_u64, normal_box_muller, uniform_open
 
 # ---- layout of the state arrays ---------------------------------------------------------
 # point floats fpt[i, :]
@@ -58,45 +61,20 @@ NIP = 10
  A_VN2, A_VA2, A_NOTAPP, A_EWALL) = range(24)
 NACC = 32
 
-MAXIT = 20000  # Frenkel-Maguire steps before a search is suspended (and resumed by an event)
+# MAXIT (Frenkel-Maguire steps before a search is suspended, and resumed by an event),
+# first_contact, the side on entry, the chord exit and the contact rule with its collapse
+# regularisation live in needlebath._contact, shared with the encounter operator.
 INF = np.inf
 
 _jit = jit(error_model="python")
 
 
-# ---- random numbers: xoshiro256** in a per-replica uint64[4] (reproducible whatever the
-# thread a replica runs on; numba's global generator is per thread) --------------------
-@_jit
-def _rotl(x, k):
-    return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
-
-
-@_jit
-def rand_u64(s):
-    s0, s1, s2, s3 = s[0], s[1], s[2], s[3]
-    result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
-    t = s1 << np.uint64(17)
-    s2 ^= s0
-    s3 ^= s1
-    s1 ^= s2
-    s0 ^= s3
-    s2 ^= t
-    s3 = _rotl(s3, 45)
-    s[0], s[1], s[2], s[3] = s0, s1, s2, s3
-    return result
-
-
-@_jit
-def rand_open(s):
-    """Uniform in (0, 1] (safe for log)."""
-    return (float(rand_u64(s) >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
-
-
-@_jit
-def rand_normal(s):
-    u1 = rand_open(s)
-    u2 = rand_open(s)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+# ---- random numbers: the shared xoshiro256** (needlebath._rng) in a per-replica uint64[4]
+# (reproducible whatever the thread a replica runs on; numba's global generator is per
+# thread). rand_normal is the Box-Muller normal that defines the MD's trajectories.
+rand_u64 = next_u64
+rand_open = uniform_open
+rand_normal = normal_box_muller
 
 
 # ---- 4-ary heap of point indices keyed by their next event time (half the depth of a
@@ -150,53 +128,6 @@ def heap_build(hkey, hid, hpos, keys):
 
 
 # ---- geometry ---------------------------------------------------------------------------
-@_jit
-def first_contact(px, py, dvx, dvy, th, om, side, t0, t1, half, eps):
-    """First root of f(t) = side * d(t) in [t0, t1] with f decreasing through it.
-
-    Frenkel-Maguire bounded-curvature stepping: in the disk |r| <= half, |d''| <= D2 =
-    2 |omega| |dv| + omega^2 half, so f(t + h) >= f + f' h - D2 h^2 / 2 and the positive
-    root h of that parabola is a step that cannot jump over a root. A point at f <= eps
-    that is moving away (f' >= 0) is treated as sitting on the root just processed and
-    steps off it. Returns (t, status): status 1 contact at t, 0 none in [t0, t1],
-    2 suspended after MAXIT steps (no contact before t; search again from there).
-    """
-    D2 = 2.0 * abs(om) * math.sqrt(dvx * dvx + dvy * dvy) + om * om * half
-    t = t0
-    for _ in range(MAXIT):
-        if t > t1:
-            return t1, 0
-        a = th + om * t
-        sn = math.sin(a)
-        cs = math.cos(a)
-        rx = px + dvx * t
-        ry = py + dvy * t
-        d = ry * cs - rx * sn
-        lam = rx * cs + ry * sn
-        dp = (dvy * cs - dvx * sn) - om * lam
-        f = side * d
-        fp = side * dp
-        if f <= eps:
-            if fp < 0.0:
-                return t, 1
-            f = 0.0
-        if D2 > 0.0:
-            disc = math.sqrt(fp * fp + 2.0 * D2 * f)
-            if fp < 0.0:
-                h = 2.0 * f / (disc - fp)
-            else:
-                h = (fp + disc) / D2
-        else:
-            if fp < 0.0:
-                h = f / (-fp)
-            else:
-                return t1, 0
-        if h < 1e-15:
-            h = 1e-15
-        t += h
-    return t, 2
-
-
 @_jit
 def cone_wake(px, py, vx, vy, rw, c, xn, yn, w, tmax):
     """Earliest tau in [0, tmax] at which |p + v tau| <= rw + c tau AND the point lies in
@@ -290,15 +221,8 @@ def enter_disk(i, t, fs, fpt, ipt):
     xn, yn, th = _needle_at(fs, t)
     dx = fpt[i, PX] - xn
     dy = fpt[i, PY] - yn
-    cs = math.cos(th)
-    sn = math.sin(th)
-    d = dy * cs - dx * sn
-    if abs(d) > 1e-12:
-        ipt[i, SIDE] = 1 if d > 0.0 else -1
-    else:  # entering on the needle's line: the side it is about to move to
-        lam = dx * cs + dy * sn
-        dp = ((fpt[i, PVY] - fs[S_VY]) * cs - (fpt[i, PVX] - fs[S_VX]) * sn) - fs[S_OM] * lam
-        ipt[i, SIDE] = -1 if dp > 0.0 else 1
+    ipt[i, SIDE] = entry_side(dx, dy, fpt[i, PVX] - fs[S_VX], fpt[i, PVY] - fs[S_VY],
+                              math.cos(th), math.sin(th), fs[S_OM])
 
 
 @_jit
@@ -349,16 +273,7 @@ def schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos):
                 ev = evk
         else:
             # inside the disk: exit time of the chord, and the first contact before it
-            if A == 0.0:
-                t2 = INF
-            else:
-                disc = b * b - A * cd
-                if disc <= 0.0:
-                    t2 = 0.0
-                else:
-                    t2 = (-b + math.sqrt(disc)) / A
-                    if t2 < 0.0:
-                        t2 = 0.0
+            t2 = chord_exit(A, b, cd)
             tlim = min(t2, tw - t)
             tc, status = first_contact(px, py, dvx, dvy, th, fs[S_OM], float(ipt[i, SIDE]),
                                        0.0, tlim, h, fp[P_EPS])
@@ -655,42 +570,23 @@ def _collide(i, t, fs, fp, acc, fpt, ipt):
     sn = math.sin(th)
     rx = fpt[i, PX] - fs[S_X]
     ry = fpt[i, PY] - fs[S_Y]
-    lam = rx * cs + ry * sn
-    h = fp[P_HALF]
     # the point must be on the segment: counted as an anomaly otherwise (tests assert 0)
-    if abs(ry * cs - rx * sn) > 1e-9 or abs(lam) > h + 1e-9:
+    lam, anomalous = contact_lever(rx, ry, cs, sn, fp[P_HALF])
+    if anomalous:
         acc[A_ANOM] += 1.0
-    if lam > h:
-        lam = h
-    elif lam < -h:
-        lam = -h
     nx = -sn
     ny = cs
     m = fp[P_M]
     inertia = fp[P_I]
     g = (fs[S_VX] - fpt[i, PVX]) * nx + (fs[S_VY] - fpt[i, PVY]) * ny + lam * fs[S_OM]
     side = float(ipt[i, SIDE])
-    # approach speed along the point's side; a contact reported at the roundoff level with
-    # side * g <= 0 (g ~ 1e-17) is processed as a contact with zero approach speed
-    gin = side * g
-    if gin <= 0.0:
-        acc[A_NOTAPP] += 1.0
-        gin = 0.0
-    gout = fp[P_ALPHA] * gin
     vc = fp[P_VC]
-    # elastic collisions cannot collapse: no regularisation at alpha = 1 (energy is then
-    # conserved to roundoff), except a 1e-15 push off an exactly tangential contact
-    raised = gout < vc and fp[P_ALPHA] < 1.0
-    if raised:
-        gout = vc
-    elif gout == 0.0:
-        gout = 1e-15
-    # a hop of a sustained contact: raised, and arriving at a speed of the order of v_c
-    # (for alpha < 1/2 a fast contact raised to v_c is still counted as a collision)
-    hop = raised and gin < 2.0 * vc
-    # target g' = -side * gout; J = (g' - g) / (1/m + 1/M + lam^2/I) (PHYSICS.md rule with
-    # alpha_eff = gout / gin >= alpha)
-    J = (-side * gout - g) / (1.0 / m + 1.0 + lam * lam / inertia)
+    # the shared rule (needlebath._contact): approach speed side * g (a roundoff-level
+    # contact with side * g <= 0 is processed with zero approach speed), separation speed
+    # max(alpha side g, v_c) for alpha < 1, and whether this contact is a hop
+    J, gout, hop, not_approaching = contact_impulse(g, side, lam, fp[P_ALPHA], vc, m, inertia)
+    if not_approaching:
+        acc[A_NOTAPP] += 1.0
     fs[S_VX] += J * nx
     fs[S_VY] += J * ny
     fs[S_OM] += lam * J / inertia
