@@ -90,6 +90,28 @@ def test_elastic_is_equipartition():
         assert g["gamma_T"] == 1.0 and g["gamma_R"] == 1.0
 
 
+@pytest.mark.parametrize("m, inertia", [(1.0, 1 / 12), (1e-3, 1e-2), (30.0, 1 / 16), (3.0, 1e2)])
+def test_nearly_elastic_approaches_equipartition_linearly(m, inertia):
+    """alpha = 1 is hard-coded in solve (a = b = 1); the root-finding branch must meet it.
+    At alpha = 1 - eps the deficits 1 - gamma agree with the independent brute force
+    (rel 1e-5 of the deficit at eps = 1e-5) and are linear in eps: the slopes at eps =
+    1e-5 and 1e-8 agree to 1e-3 (the relative curvature is O(eps): 3e-3 between 1e-4 and
+    1e-7 at m/M = 30) and are positive (gamma < 1 for alpha < 1)."""
+    slopes = {}
+    for eps in (1e-5, 1e-8):
+        r = solve(Scene(1.0 - eps, m, inertia))
+        g = solve_grid(1.0 - eps, m, inertia)
+        slopes[eps] = ((1 - r.gamma_T) / eps, (1 - r.gamma_R) / eps)
+        assert g["gamma_T"] == pytest.approx(r.gamma_T, rel=1e-12)
+        if eps == 1e-5:
+            ref = brute_force(1.0 - eps, m, inertia)
+            assert 1 - r.gamma_T == pytest.approx(1 - ref[0], rel=1e-5)
+            assert 1 - r.gamma_R == pytest.approx(1 - ref[1], rel=1e-5)
+    for q in range(2):
+        assert slopes[1e-8][q] == pytest.approx(slopes[1e-5][q], rel=1e-3)
+        assert slopes[1e-8][q] > 0.1
+
+
 def test_light_bath_limit():
     """m/M -> 0: gamma_T = gamma_R = (1 + alpha)/2 (eq 18), corrections O(m/M) and O(k)."""
     for alpha in [0.0, 0.4, 0.9]:
@@ -118,7 +140,26 @@ def test_disk_tracer_limit():
             assert r.gamma_T == pytest.approx(mp, rel=10 * r.k, abs=0)
             beta = (1 + alpha) / 2
             assert r.gamma_R == pytest.approx(beta * (1 + m * mp) / (1 + m), rel=10 * r.k, abs=0)
-            assert abs(r.gamma_T - mp) > 0 or r.k == 0  # the O(k) correction is really there
+
+
+@pytest.mark.parametrize("alpha, m", [(0.0, 1.0), (0.5, 0.1), (0.8, 30.0)])
+def test_disk_tracer_limit_is_approached_at_first_order(alpha, m):
+    """The O(k) correction to the disk tracer is really there and linear: the coefficient
+    c(k) = (gamma_T(k) - gamma_disk)/k is the same at k = 1e-4 and 1e-5 (to 1e-2, the O(k)
+    relative curvature), non-zero, and matches the brute force at k = 1e-3 (a solve that
+    ignored k, or reduced every scene with small k to the disk, would give c = 0)."""
+    mp = (1 + alpha) / (2 + (1 - alpha) * m)
+    c = {}
+    for k in (1e-3, 1e-4, 1e-5):
+        inertia = 1.0 / (4 * k * (1 / m + 1))
+        r = solve(Scene(alpha, m, inertia))
+        assert r.k == pytest.approx(k, rel=1e-14)
+        c[k] = (r.gamma_T - mp) / k
+        if k == 1e-3:
+            ref = brute_force(alpha, m, inertia)
+            assert c[k] == pytest.approx((ref[0] - mp) / k, rel=1e-6)
+    assert abs(c[1e-4]) > 1e-3
+    assert c[1e-5] == pytest.approx(c[1e-4], rel=1e-2)
 
 
 def random_scenes(n, seed=2004):
