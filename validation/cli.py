@@ -3,18 +3,34 @@
 Each subcommand lives in its own module ``validation/cli_<name>.py`` that defines
 ``add_parser(subparsers)`` (registering its arguments and ``set_defaults(run=...)``) and a
 ``run(args) -> int``. Bad input anywhere ends in one line on stderr and exit status 2.
+
+Ctrl-C (SIGINT) and SIGTERM end a command with one line on stderr and exit status 130 or
+143 (128 + the signal); a module may define ``resume_hint(args) -> str`` to say in that
+line how to pick up where the run stopped.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 from needlebath.scene import InputError
 
 #: Subcommands in the order ``--help`` lists them.
-SUBCOMMANDS = ("theory", "dsmc", "md", "sweep", "validate", "baseline", "regress")
+SUBCOMMANDS = ("theory", "dsmc", "md", "sweep", "validate", "baseline", "regress", "plot")
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C, so that the same clean-up runs."""
+
+    signum = signal.SIGTERM
+
+
+def _on_sigterm(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up short
+    raise Terminated()
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -45,16 +61,29 @@ def main(argv=None) -> int:
     if not getattr(args, "run", None):
         parser.print_help(sys.stderr)
         return 2
+    previous = signal.getsignal(signal.SIGTERM)
+    try:
+        signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (e.g. main() called from a thread): leave it be
+        previous = None
     try:
         status = args.run(args)
     except InputError as exc:
         print(f"needlebath {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"needlebath {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        hint = ""
+        module = sys.modules.get(getattr(args.run, "__module__", ""), None)
+        if hasattr(module, "resume_hint"):
+            hint = "; " + module.resume_hint(args)
+        print(f"needlebath {args.command}: interrupted by {signal.Signals(signum).name}{hint}", file=sys.stderr)
+        return 128 + int(signum)
     except BrokenPipeError:  # e.g. `needlebath theory ... | head`
         return 0
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return int(status or 0)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from needlebath.validation.cli_common import MAX_WORKERS, count
+from needlebath.validation.cli_common import MAX_WORKERS, add_quiet_argument, count
 
 
 def add_parser(subparsers):
@@ -18,18 +18,33 @@ def add_parser(subparsers):
     p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
     p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
                    help="local worker processes (default 1)")
+    add_quiet_argument(p)
     p.set_defaults(run=run)
     return p
 
 
 def run(args) -> int:
+    import contextlib
+    from pathlib import Path
+
     from needlebath.validation.progress import Progress
     from needlebath.validation.regress import write_baseline
     from needlebath.validation.scenes import regress_points
+    from needlebath.validation.sweep import output_lock
 
-    with Progress("baseline") as bar:
+    out = Path(args.out)
+    # one writer per baseline file (its directory must exist: write_baseline says so otherwise)
+    lock = (output_lock(out, what=f"the baseline {out}") if out.resolve().parent.is_dir() and not out.is_dir()
+            else contextlib.nullcontext())
+    with lock, Progress("baseline", unit="pt", quiet=args.quiet) as bar:
         base = write_baseline(regress_points(), args.out, seed=args.seed, workers=args.workers, progress=bar)
     print(f"wrote {args.out}: {len(base['points'])} points, {base['wall_seconds']:.1f} s")
     for s in sorted({s["reason"] for s in base["skipped"]}):
         print(f"needlebath baseline: skipped points: {s}", file=sys.stderr)
     return 0
+
+
+def resume_hint(args) -> str:
+    """The interrupted-run line's advice (validation.cli)."""
+    return (f"{args.out} was not written (a baseline is written whole, at the end); "
+            "run the same command again")

@@ -97,6 +97,12 @@ def add_scene_arguments(parser, *, density=True, grids=False, density_default=1.
                             help=f"bath density n L^2 (default {density_default:g})")
 
 
+def add_quiet_argument(parser):
+    """--quiet: no progress bar (there is none anyway when stderr is not a terminal)."""
+    parser.add_argument("--quiet", "-q", action="store_true",
+                        help="no progress bar (none is drawn when stderr is not a terminal)")
+
+
 def scene_from_args(args) -> Scene:
     """The Scene named by scalar --alpha/--mass-ratio/--inertia[/--density]."""
     return Scene(restitution=args.alpha, mass_ratio=args.mass_ratio, inertia=args.inertia,
@@ -109,5 +115,5 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
-__all__ = ["number", "grid", "count", "add_scene_arguments", "scene_from_args", "print_json",
+__all__ = ["number", "grid", "count", "add_scene_arguments", "add_quiet_argument", "scene_from_args", "print_json",
            "InputError", "MAX_COLLISIONS", "MAX_REPLICAS", "MAX_WORKERS"]

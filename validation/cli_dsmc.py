@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from needlebath.validation.cli_common import (MAX_WORKERS, add_scene_arguments, count, number, print_json,
-                                   scene_from_args)
+from needlebath.validation.cli_common import (MAX_WORKERS, add_quiet_argument, add_scene_arguments, count,
+                                              number, print_json, scene_from_args)
 
 #: dsmc.run keeps a blocking accumulator per replica: at most 1e4 replicas (dsmc.solver).
 MAX_RUN_REPLICAS = 10_000
@@ -26,12 +26,15 @@ def add_parser(subparsers):
                    help="threads (default: all cores); results do not depend on it")
     p.add_argument("--rate", choices=("exact", "frozen"), default="exact",
                    help="exact thinning (default) or the paper's frozen-rate approximation")
+    from needlebath.dsmc import solver  # the help states the solver's own constants
     p.add_argument("--burn-in", type=number, default=None,
-                   help="simulated time discarded per replica, in L sqrt(M/T) (default: 10 slowest "
-                        "relaxation times of the Gaussian theory, at least 1000 collisions)")
+                   help="simulated time discarded per replica, in L sqrt(M/T) (default: "
+                        f"{solver.BURN_IN_RELAXATION_TIMES:g} slowest relaxation times of the Gaussian "
+                        f"theory, at least {solver.MIN_BURN_IN_COLLISIONS} collisions)")
     p.add_argument("--histograms", action="store_true",
                    help="also sample the v.u_perp, v.u and omega distributions")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_quiet_argument(p)
     p.set_defaults(run=run)
 
 
@@ -40,7 +43,7 @@ def run(args) -> int:
     from needlebath.validation.progress import Progress
 
     scene = scene_from_args(args)
-    with Progress("dsmc") as bar:
+    with Progress("dsmc", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
         result = dsmc.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
                           workers=args.workers, rate=args.rate, histograms=args.histograms,
                           progress=bar, burn_in=args.burn_in)

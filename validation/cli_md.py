@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
-from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_scene_arguments, count, number,
-                                   print_json, scene_from_args)
+from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_quiet_argument, add_scene_arguments,
+                                              count, number, print_json, scene_from_args)
+
+#: Fewest replicas the CLI accepts (explicit_md.run's own rule).
+MIN_REPLICAS = 2
 
 
 def add_parser(subparsers):
+    # the defaults the help states are the package's own constants, so that they cannot drift
+    from needlebath.explicit_md import md
+
     p = subparsers.add_parser(
         "md", help="event-driven MD: hard needle among explicit bath points with thermal walls",
         description="Event-driven molecular dynamics of one hard needle among non-interacting "
@@ -15,23 +21,28 @@ def add_parser(subparsers):
                     "diagnostics that explain departures from the Boltzmann equation.")
     add_scene_arguments(p)
     p.add_argument("--box", type=number, default=None,
-                   help="side of the bath window in units of L (default 20, at least 5)")
+                   help=f"side of the bath window in units of L (default {md.DEFAULT_BOX:g}, at least "
+                        f"{md.MIN_BOX:g})")
     p.add_argument("--collisions", type=count("collisions"), default=10**6,
                    help="needle collisions after burn-in, total over replicas (default 1e6)")
-    p.add_argument("--replicas", type=count("replicas", 2, MAX_REPLICAS), default=4,
+    p.add_argument("--replicas", type=count("replicas", MIN_REPLICAS, MAX_REPLICAS), default=4,
                    help="independent replicas for the error bars (default 4)")
     p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
     p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
                    help="threads running replicas (default 1; the result does not depend on it)")
     p.add_argument("--walls", choices=("thermal", "specular"), default="thermal",
                    help="thermal (flux-weighted re-emission) or specular walls (default thermal)")
-    p.add_argument("--far-bath", choices=("implicit", "explicit"), default=None,
+    other = [f for f in md.FAR_BATHS if f != md.DEFAULT_FAR_BATH][0]
+    p.add_argument("--far-bath", choices=md.FAR_BATHS, default=None,
                    help="implicit: simulate only the bath points near the needle (cost per collision "
                         "independent of the box; thermal walls only); explicit: every point of the "
-                        "window (default explicit)")
+                        f"window (default {md.DEFAULT_FAR_BATH} with thermal walls, {other} with specular "
+                        "walls)")
     p.add_argument("--collapse-speed", type=number, default=None,
-                   help="regularisation speed v_c of inelastic collapse in sqrt(T/M) (default 0.01)")
+                   help="regularisation speed v_c of inelastic collapse in sqrt(T/M) "
+                        f"(default {md.DEFAULT_COLLAPSE_SPEED:g})")
     p.add_argument("--json", action="store_true", help="print one JSON record")
+    add_quiet_argument(p)
     p.set_defaults(run=run)
     return p
 
@@ -44,7 +55,7 @@ def run(args) -> int:
     kwargs = {}
     if args.collapse_speed is not None:
         kwargs["collapse_speed"] = args.collapse_speed
-    with Progress("md") as bar:
+    with Progress("md", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
         result = explicit_md.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
                                  workers=args.workers, box=args.box, walls=args.walls,
                                  far_bath=args.far_bath, progress=bar, **kwargs)

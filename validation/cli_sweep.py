@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputError, add_scene_arguments, count,
-                                   print_json)
+from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputError, add_quiet_argument,
+                                              add_scene_arguments, count, print_json)
 
 
 def add_parser(subparsers):
@@ -31,8 +31,12 @@ def add_parser(subparsers):
                         "skipped when the sweep is run again")
     p.add_argument("--rate", default="exact", choices=("exact", "frozen"),
                    help="dsmc collision rate: exact (thinning, default) or the paper's frozen-rate approximation")
+    p.add_argument("--operator", default=None, choices=("contact", "encounter"),
+                   help="dsmc collision operator: contact (the paper's equation, default) or encounter "
+                        "(its dilute limit); dsmc only")
     p.add_argument("--walls", default="thermal", choices=("thermal", "specular"), help="md walls (default thermal)")
     p.add_argument("--json", action="store_true", help='print {"points": [...]} as JSON')
+    add_quiet_argument(p)
     p.set_defaults(run=run)
     return p
 
@@ -51,12 +55,15 @@ def run(args) -> int:
     from needlebath.validation.sweep import grid_points, run_points
 
     options = {}
+    if args.operator is not None and args.method != "dsmc":
+        raise InputError(f"--operator is an option of the dsmc, not of --method {args.method}")
     if args.method != "theory":
         if args.collisions < args.replicas:
             raise InputError(f"--collisions ({args.collisions}) must be at least --replicas ({args.replicas})")
         options = dict(collisions=args.collisions, replicas=args.replicas)
         if args.method == "dsmc":
             options["rate"] = args.rate
+            options["operator"] = args.operator or "contact"  # the default is left out of the point key
         if args.method == "md":
             options["walls"] = args.walls
     points = grid_points(args.method, alpha=args.alpha, mass_ratio=args.mass_ratio, inertia=args.inertia,
@@ -64,10 +71,11 @@ def run(args) -> int:
     ok, why = available(args.method)
     if not ok:
         raise InputError(f"method {args.method} is not available: {why}")
-    with Progress(f"sweep {args.method} ({len(points)} points)") as bar:
+    with Progress(f"sweep {args.method}", unit="pt", quiet=args.quiet) as bar:
         records = run_points(points, args.seed, workers=args.workers, scheduler=args.scheduler,
                              results=args.resume, progress=bar)
-    failed = [r for r in records if r.get("status") != "ok"]
+    failed = [r for r in records if r.get("status") == "failed"]
+    errors = [r for r in records if r.get("status") not in ("ok", "failed")]
     if args.json:
         print_json({"points": records})
     else:
@@ -77,9 +85,20 @@ def run(args) -> int:
             print(f"{s['restitution']:7.4g} {s['mass_ratio']:8.4g} {s['inertia']:8.4g} {s['density']:8.4g}  "
                   f"{_fmt(r.get('gamma_T'), r.get('gamma_T_err')):>20}  "
                   f"{_fmt(r.get('gamma_R'), r.get('gamma_R_err')):>20}  {r.get('status')}")
-    for r in failed:
+    # a physical failure (stall, collapse, no root, slow) is data; an error is a bug: exit 1
+    for r in failed + errors:
         s = r["scene"]
+        what = "failed" if r in failed else "error"
         print(f"needlebath sweep: point alpha={s['restitution']:g} m/M={s['mass_ratio']:g} "
-              f"I={s['inertia']:g} n={s['density']:g} failed ({r.get('failure')}): {r.get('message')}",
+              f"I={s['inertia']:g} n={s['density']:g} {what} ({r.get('failure')}): {r.get('message')}",
               file=sys.stderr)
-    return 1 if failed else 0
+    if errors:
+        print(f"needlebath sweep: {len(errors)} point(s) ended in an error (a bug, not physics)", file=sys.stderr)
+    return 1 if errors else 0
+
+
+def resume_hint(args) -> str:
+    """The interrupted-run line's advice (validation.cli)."""
+    if args.resume:
+        return f"finished points are in {args.resume}; run the same command again to compute the rest"
+    return "no results were kept (give --resume FILE to keep finished points)"

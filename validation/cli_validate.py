@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-from needlebath.validation.cli_common import MAX_WORKERS, count
+from needlebath.validation.cli_common import MAX_WORKERS, add_quiet_argument, count
 
 
 def add_parser(subparsers):
@@ -28,18 +28,29 @@ def add_parser(subparsers):
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="address of a dask distributed scheduler to run the points on")
     p.add_argument("--fresh", action="store_true", help="ignore OUT/points.jsonl and recompute every point")
+    add_quiet_argument(p)
     p.set_defaults(run=run, budget="quick")
     return p
 
 
 def run(args) -> int:
+    import contextlib
+    from pathlib import Path
+
     from needlebath.validation import scenes
     from needlebath.validation.progress import Progress
     from needlebath.validation.suite import run_validation
+    from needlebath.validation.sweep import output_lock
 
     workers = args.workers or max(1, min(os.cpu_count() or 1, MAX_WORKERS))
     log = lambda msg: print(f"needlebath validate: {msg}", file=sys.stderr)
-    with Progress(f"validate --{args.budget}") as bar:
+    out = Path(args.out)
+    with contextlib.suppress(OSError):  # run_validation names any problem with --out
+        out.mkdir(parents=True, exist_ok=True)
+    # one writer per --out, for the whole run (points, then the report); the same lock as
+    # run_points takes on OUT/points.jsonl
+    lock = output_lock(out / "points.jsonl", what=f"--out {out}") if out.is_dir() else contextlib.nullcontext()
+    with lock, Progress(f"validate --{args.budget}", unit="pt", quiet=args.quiet) as bar:
         summary = run_validation(scenes.budget(args.budget), args.out, seed=args.seed, workers=workers,
                                  scheduler=args.scheduler, progress=bar, log=log, resume=not args.fresh)
     t = summary["timing"]
@@ -50,4 +61,24 @@ def run(args) -> int:
     if summary["missing"]:
         methods = sorted({f"{m['method']} ({m['task']})" for m in summary["missing"]})
         print(f"not run: {', '.join(methods)} (see the report)", file=sys.stderr)
+    errors = {}
+    for study in summary["studies"].values():
+        for r in study["points"]:
+            if r.get("status") not in ("ok", "failed"):
+                errors[r.get("point")] = r
+    for r in errors.values():
+        s = r.get("scene", {})
+        print(f"needlebath validate: error in {r.get('method')} ({r.get('task', 'steady')}) at alpha="
+              f"{s.get('restitution')} m/M={s.get('mass_ratio')} I={s.get('inertia'):.4g} n={s.get('density')}: "
+              f"{r.get('message')}", file=sys.stderr)
+    if errors:
+        print(f"needlebath validate: {len(errors)} point(s) ended in an error (a bug, not physics); "
+              f"the report marks them", file=sys.stderr)
+        return 1
     return 0
+
+
+def resume_hint(args) -> str:
+    """The interrupted-run line's advice (validation.cli)."""
+    again = "the same command without --fresh" if args.fresh else "the same command"
+    return f"finished points are in {args.out}/points.jsonl; run {again} again to compute the rest"

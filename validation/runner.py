@@ -7,10 +7,21 @@ the same numbers whatever executor, worker or order runs it.
 
 The adapters call the packages' public functions (``theory.solve``, ``dsmc.run``,
 ``explicit_md.run`` and the ``relax`` functions) and return the record of
-:func:`needlebath.result.record` plus ``status`` (``"ok"`` or ``"failed"``), ``point`` (the key),
-``root_seed`` and, on failure, ``failure`` (a category: stall, collapse, no root, error) and
-``message``. A method that raises does not stop a sweep: its failure is a result (bad input,
-an :class:`InputError`, does stop it, in one line).
+:func:`needlebath.result.record` plus ``status``, ``point`` (the key), ``root_seed`` and,
+unless ``status`` is ``"ok"``, ``failure`` (a category) and ``message``.
+
+``record["status"]`` is one of:
+
+- ``"ok"``: finite gamma_T, gamma_R;
+- ``"failed"``: a physical failure, data for the stability maps (``failure``: ``stall``,
+  ``collapse``, ``no root``, or ``slow`` when the point's ``time_limit`` ran out), see
+  :func:`classify_failure`;
+- ``"error"``: a Python exception that is none of those, or a non-finite temperature: a
+  bug in our code (``failure`` is ``"error"``). ``validate``, ``sweep`` and ``regress``
+  exit non-zero and list such points.
+
+A method that raises does not stop a sweep: its failure or error is a result (bad input,
+an :class:`InputError`, does stop it, in one line; so does KeyboardInterrupt).
 """
 
 from __future__ import annotations
@@ -28,11 +39,13 @@ import numpy as np
 from needlebath.scene import InputError, Scene
 
 __all__ = ["Point", "point_key", "point_seed", "run_point", "register_method", "method_function",
-           "available", "METHODS", "TASKS"]
+           "available", "classify_failure", "METHODS", "TASKS", "STATUSES"]
 
 #: Methods the sweep knows, and the tasks each can do.
 METHODS = ("theory", "dsmc", "md")
 TASKS = ("steady", "relax")
+#: Values of record["status"]: a result, a physical failure (data), an error (a bug).
+STATUSES = ("ok", "failed", "error")
 
 #: Method options a point may carry (everything else is refused).
 OPTION_NAMES = frozenset({"collisions", "replicas", "rate", "operator", "histograms", "box", "walls",
@@ -271,7 +284,11 @@ def available(method: str, task: str = "steady") -> tuple[bool, str]:
 
 
 def classify_failure(exc: BaseException) -> str:
-    """Category of a failed point for the stability maps: stall, collapse, no root or error."""
+    """Category of a failed point for the stability maps: stall, collapse, no root, slow or error.
+
+    Every category but ``"error"`` is a physical failure (record status ``"failed"``);
+    ``"error"`` is anything else (status ``"error"``).
+    """
     if isinstance(exc, TimeLimitExceeded):
         return "slow"
     text = f"{type(exc).__name__} {exc}".lower()
@@ -305,6 +322,8 @@ def _with_time_limit(function, limit, *args, **kwargs):
     pid = os.fork()
     if pid == 0:  # child
         os.close(read_fd)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C and SIGTERM are the parent's to handle;
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # it kills this child on its way out
         try:
             try:
                 payload = pickle.dumps(("ok", function(*args, **kwargs)))
@@ -331,7 +350,9 @@ def _with_time_limit(function, limit, *args, **kwargs):
                 chunks.append(data)
     finally:
         os.close(read_fd)
-        os.waitpid(pid, 0)
+        if os.waitpid(pid, os.WNOHANG) == (0, 0):  # still running (interrupted, or timed out)
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
     if not chunks:
         raise RuntimeError("the point's process died without a result")
     status, value = pickle.loads(b"".join(chunks))
@@ -370,14 +391,15 @@ def run_point(point: Point, root_seed: int, function: Callable | None = None) ->
         for name in ("gamma_T", "gamma_R"):
             value = rec.get(name)
             if point.task == "steady" and (value is None or not math.isfinite(float(value))):
-                rec["status"] = "failed"
+                rec["status"] = "error"  # a method that returns no number without raising: a bug
                 rec["failure"] = "error"
                 rec["message"] = f"{name} is not a finite number"
     except InputError:
         raise  # bad input for this point (a count, an option): the user's to fix, one line
     except Exception as exc:  # a method failure is a result of the sweep, not a crash
+        category = classify_failure(exc)
         rec = {"method": point.method, "task": point.task, "scene": point.scene.to_dict(),
-               "seed": seed, "status": "failed", "failure": classify_failure(exc),
+               "seed": seed, "status": "error" if category == "error" else "failed", "failure": category,
                "message": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:300],
                "gamma_T": None, "gamma_T_err": None, "gamma_R": None, "gamma_R_err": None,
                "wall_seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
