@@ -9,7 +9,8 @@ import math
 
 import numpy as np
 
-__all__ = ["signed_distance", "disk_window", "first_contact_scan", "collide"]
+__all__ = ["signed_distance", "disk_window", "first_contact_scan", "collide", "collide_regularised",
+           "two_body_encounter"]
 
 
 def signed_distance(p, dv, theta, omega, t):
@@ -79,3 +80,73 @@ def collide(v1, omega, v2, theta, lam, restitution, m, M, inertia):
     g = (v1 - v2) @ n + lam * omega
     J = -(1.0 + restitution) * g / (1.0 / m + 1.0 / M + lam ** 2 / inertia)
     return v1 + J * n / M, omega + lam * J / inertia, v2 - J * n / m
+
+
+def collide_regularised(v1, omega, v2, theta, lam, side, restitution, collapse_speed, m, M, inertia):
+    """The collision rule with the MD's regularisation of inelastic collapse, plainly.
+
+    The point is on side ``side`` (+1/-1) of the needle; it approaches at gin = side * g.
+    It leaves at gout = alpha gin, raised to v_c when alpha < 1 and alpha gin < v_c (module
+    doc of ``explicit_md.md``). The contact is a *hop* (a regularised contact of a
+    sustained contact) when it was raised and arrived slower than 2 v_c.
+
+    Returns (v1', omega', v2', kind, gout) with kind "collision" or "hop".
+    """
+    n = np.array([-math.sin(theta), math.cos(theta)])
+    v1 = np.asarray(v1, dtype=float)
+    v2 = np.asarray(v2, dtype=float)
+    g = (v1 - v2) @ n + lam * omega
+    gin = side * g
+    gout = restitution * gin
+    raised = restitution < 1.0 and gout < collapse_speed
+    if raised:
+        gout = collapse_speed
+    # g' = -side gout: an effective restitution gout / gin in the plain rule
+    J = -(g + side * gout) / (1.0 / m + 1.0 / M + lam ** 2 / inertia)
+    kind = "hop" if raised and gin < 2.0 * collapse_speed else "collision"
+    return v1 + J * n / M, omega + lam * J / inertia, v2 - J * n / m, kind, gout
+
+
+def two_body_encounter(x1, v1, theta, omega, x2, v2, *, restitution, collapse_speed, m, inertia,
+                       t_end, M=1.0, half=0.5, grid=200_001):
+    """Every contact of one needle and one point moving alone until ``t_end``.
+
+    Plain stepping: free flight, the first contact on a fine grid
+    (:func:`first_contact_scan`, restarted 1e-9 after each contact, when the separating
+    point is clear of the needle), the rule :func:`collide_regularised`. The point's side
+    is read once, when it is inside the disk |r| <= L/2 and cannot change side without a
+    contact. Used to hold the kernel's counters to a contact sequence built independently.
+
+    Returns
+    -------
+    (contacts, final)
+        ``contacts``: list of (t, lam, kind, gout); ``final``: dict of the needle's
+        ``v``, ``omega`` and the point's ``v`` after the last contact.
+    """
+    x1, v1, x2, v2 = (np.array(a, dtype=float) for a in (x1, v1, x2, v2))
+    t = 0.0
+    side = None
+    out = []
+    while t < t_end:
+        p = x2 - x1
+        dv = v2 - v1
+        win = disk_window(p, dv, half)
+        if win is None or win[1] <= 0.0:
+            break
+        t0, t1 = max(win[0], 0.0), min(win[1], t_end - t)
+        if t0 >= t1:
+            break
+        if side is None:
+            d, _ = signed_distance(p, dv, theta, omega, t0)
+            side = 1 if float(d) > 0 else -1
+        tc = first_contact_scan(p, dv, theta, omega, side, t0 + (1e-9 if out else 0.0), t1, grid=grid)
+        if tc is None:
+            break
+        x1, x2, theta = x1 + v1 * tc, x2 + v2 * tc, theta + omega * tc
+        t += tc
+        u = np.array([math.cos(theta), math.sin(theta)])
+        lam = float((x2 - x1) @ u)
+        v1, omega, v2, kind, gout = collide_regularised(v1, omega, v2, theta, lam, side, restitution,
+                                                        collapse_speed, m, M, inertia)
+        out.append((t, lam, kind, gout))
+    return out, {"v": v1, "omega": omega, "point_v": v2}

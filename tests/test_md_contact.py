@@ -183,3 +183,136 @@ def test_contact_just_processed_is_skipped():
         else:
             assert tr is None
     assert recollide > 10  # turning needles catch points again: the case is exercised
+
+
+# ---- counters of the contact rule on constructed two-body encounters ---------------------
+def _encounter_replica(alpha, m, inertia, vc, theta, omega, x2, v2=(0.0, 0.0)):
+    """A replica with one point, inside the needle's disk, on the side it is on; the needle
+    at the origin at rest translationally, turning at omega; specular walls 10 L away."""
+    from needlebath import Scene
+    from needlebath.explicit_md.md import Replica
+
+    rep = Replica(Scene(alpha, mass_ratio=m, inertia=inertia, density=1 / 400), 20.0, "specular",
+                  np.random.SeedSequence(0), vc, bath=False, n_points=1, far_bath="explicit")
+    fs = rep.fs
+    fs[K.S_X] = fs[K.S_Y] = 0.0
+    fs[K.S_TH] = theta
+    fs[K.S_TN] = fs[K.S_T]
+    rep.ipt[0, :] = 0
+    rep.apos[:] = -1
+    rep.nact[0] = K._activate(0, rep.alist, rep.apos, 0)
+    rep.ipt[0, K.ACT] = 1
+    rep.ipt[0, K.IND] = 1
+    rep.ipt[0, K.SIDE] = 1 if x2[1] * math.cos(theta) - x2[0] * math.sin(theta) > 0 else -1
+    rep.fpt[0, K.PX], rep.fpt[0, K.PY] = x2
+    rep.fpt[0, K.PVX], rep.fpt[0, K.PVY] = v2
+    rep.fpt[0, K.PT] = fs[K.S_T]
+    rep.acc[:] = 0.0
+    rep.set_needle(0.0, 0.0, omega)
+    return rep
+
+
+@pytest.mark.parametrize("alpha, m, vc, sequence", [
+    (1.0, 0.01, 0.0, (3, 0)),     # elastic: the face catches the point twice more
+    (0.5, 0.01, 0.01, (6, 66)),   # bouncing on the leading face, then hops to the tip
+    (0.5, 1.0, 0.01, (6, 28)),    # M = m
+    (0.0, 0.01, 0.01, (1, 117)),  # alpha = 0: every later contact is raised to v_c
+])
+def test_counters_on_a_swept_point(alpha, m, vc, sequence):
+    """A point at rest at r = 0.1 L, 0.4 rad ahead of a needle turning at omega = 3: the
+    face strikes it, and (r < 0.2 L) catches it again on its way out. The kernel's
+    collision, recollision and hop counters, the contact time and the final velocities
+    equal those of the plain two-body stepping of ``explicit_md.reference`` (independent
+    search and rule). The sequences (collisions, hops) are written next to each case.
+    Every collision after the first is a recollision (the point never reaches a wall)."""
+    from needlebath.explicit_md.reference import two_body_encounter
+
+    x2 = (0.1 * math.cos(0.4), 0.1 * math.sin(0.4))
+    rep = _encounter_replica(alpha, m, 1 / 12, vc, 0.0, 3.0, x2)
+    rep.advance(10**6, t_stop=rep.time + 3.0)
+    contacts, final = two_body_encounter((0, 0), (0, 0), 0.0, 3.0, x2, (0, 0), restitution=alpha,
+                                         collapse_speed=vc, m=m, inertia=1 / 12, t_end=3.0)
+    kinds = [c[2] for c in contacts]
+    n_coll, n_hop = kinds.count("collision"), kinds.count("hop")
+    assert (n_coll, n_hop) == sequence  # the constructed sequence (reference)
+    a = rep.acc
+    assert a[K.A_COLL] == n_coll
+    assert a[K.A_RECOLL] == n_coll - 1
+    assert a[K.A_REG] == n_hop
+    assert a[K.A_ANOM] == 0 and a[K.A_NOTAPP] == 0
+    # contact time: the intervals that follow a contact leaving slower than v_c
+    ref_contact = sum(t1[0] - t0[0] for t0, t1 in zip(contacts, contacts[1:]) if t0[3] <= vc)
+    assert a[K.A_CONTACT] == pytest.approx(ref_contact, rel=1e-6, abs=1e-9)
+    nd = rep.needle_state()
+    np.testing.assert_allclose([nd["vx"], nd["vy"], nd["omega"]], [*final["v"], final["omega"]],
+                               rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(rep.points()[1][0], final["point_v"], rtol=1e-7, atol=1e-9)
+
+
+def test_a_recollision_needs_a_previous_hit_since_the_wall():
+    """The recollision flag is cleared at a wall: the same point struck again after a wall
+    contact is a fresh collision. Two encounters of one point, with a specular wall hit
+    between them (the point is sent back by the wall): two collisions, no recollision."""
+    from needlebath import Scene
+    from needlebath.explicit_md.md import Replica
+
+    rep = Replica(Scene(1.0, mass_ratio=1e-3, inertia=1.0, density=1 / 36), 6.0, "specular",
+                  np.random.SeedSequence(0), 0.0, bath=False, n_points=1, far_bath="explicit")
+    fs = rep.fs
+    fs[K.S_X] = fs[K.S_Y] = 0.0
+    fs[K.S_TH] = 0.0
+    fs[K.S_TN] = fs[K.S_T]
+    rep.ipt[0, :] = 0
+    rep.apos[:] = -1
+    rep.fpt[0, K.PX], rep.fpt[0, K.PY] = 0.05, 2.5
+    rep.fpt[0, K.PVX], rep.fpt[0, K.PVY] = 0.0, -1.0  # straight down onto the needle's face
+    rep.fpt[0, K.PT] = fs[K.S_T]
+    rep.acc[:] = 0.0
+    rep.set_needle(0.0, 0.0, 0.0)
+    rep.advance(2)
+    assert rep.acc[K.A_COLL] == 2 and rep.acc[K.A_WALLS] >= 1
+    assert rep.acc[K.A_RECOLL] == 0
+
+
+def test_contact_rule_v_c_branch():
+    """One contact through the kernel's _collide at set approach speeds gin (units of v_c):
+    alpha gin >= v_c: plain restitution, a collision; alpha gin < v_c: raised to v_c, a hop
+    when gin < 2 v_c, a collision otherwise (alpha < 1/2); alpha = 1: never raised. The
+    outgoing normal speed is read off the velocities (side g' = -gout)."""
+    vc = 0.01
+    cases = [  # alpha, gin / v_c, expected gout / v_c, hop
+        (0.5, 10.0, 5.0, False), (0.5, 2.5, 1.25, False), (0.5, 1.5, 1.0, True),
+        (0.5, 0.2, 1.0, True), (0.3, 3.0, 1.0, False), (0.3, 1.9, 1.0, True),
+        (1.0, 0.5, 0.5, False), (0.0, 5.0, 1.0, False), (0.0, 1.0, 1.0, True),
+    ]
+    from needlebath import Scene
+    from needlebath.explicit_md.md import Replica
+
+    for alpha, gin, gout, hop in cases:
+        rep = Replica(Scene(alpha, mass_ratio=0.7, inertia=0.1, density=0.2), 5.0, "thermal",
+                      np.random.SeedSequence(1), vc, bath=False)
+        lam, theta, side = 0.3, 0.4, -1
+        n = np.array([-math.sin(theta), math.cos(theta)])
+        u = np.array([math.cos(theta), math.sin(theta)])
+        fs = rep.fs
+        fs[K.S_X:K.S_Y + 1] = 0.0
+        om = 0.2
+        v1 = np.array([0.1, -0.05])
+        # point velocity along n chosen so that side * g = gin * v_c
+        g = side * gin * vc
+        v2 = v1 + n * (lam * om - g) + 0.3 * u  # (v1 - v2).n + lam om = g
+        fs[K.S_VX], fs[K.S_VY], fs[K.S_TH], fs[K.S_OM], fs[K.S_TN] = v1[0], v1[1], theta, om, 0.0
+        rep.fpt[0, K.PX:K.PY + 1] = lam * u
+        rep.fpt[0, K.PVX:K.PVY + 1] = v2
+        rep.fpt[0, K.PT] = 0.0
+        rep.ipt[0, K.SIDE] = side
+        rep.ipt[0, K.HIT] = 0
+        rep.ipt[0, K.CONT] = 0
+        rep.acc[:] = 0.0
+        g0 = (v1 - v2) @ n + lam * om
+        assert side * g0 == pytest.approx(gin * vc, rel=1e-12)
+        K._collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
+        g1 = (np.array([fs[K.S_VX], fs[K.S_VY]]) - rep.fpt[0, K.PVX:K.PVY + 1]) @ n + lam * fs[K.S_OM]
+        assert -side * g1 == pytest.approx(gout * vc, rel=1e-9), (alpha, gin)
+        assert rep.acc[K.A_REG] == (1 if hop else 0) and rep.acc[K.A_COLL] == (0 if hop else 1), (alpha, gin)
+        assert rep.ipt[0, K.CONT] == (1 if gout <= 1.0 else 0)  # sustained contact starts

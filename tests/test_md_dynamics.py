@@ -38,7 +38,11 @@ def test_specular_elastic_conserves_energy_and_momentum_balance():
 
 
 def test_collision_rule_matches_reference_and_conserves():
-    """A single kernel collision against the plain reference rule (explicit_md.reference)."""
+    """A single kernel collision against the plain reference rule (explicit_md.reference),
+    and what it must conserve whatever alpha: momentum M v + m v_p and angular momentum
+    about the origin I omega + M x x v + m x_p x v_p (the impulse acts at the contact); the
+    relative normal velocity reverses to -alpha g, and the kinetic energy drops by exactly
+    (1 - alpha^2) g^2 / (2 (1/m + 1/M + lam^2/I)) (zero at alpha = 1)."""
     from needlebath.explicit_md.reference import collide
 
     rng = np.random.default_rng(5)
@@ -66,8 +70,23 @@ def test_collision_rule_matches_reference_and_conserves():
         rep.ipt[0, K.SIDE] = side
         K._collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
         r1, rom, r2 = collide(v1, om, v2, theta, lam, alpha, m, 1.0, inertia)
-        np.testing.assert_allclose([fs[K.S_VX], fs[K.S_VY], fs[K.S_OM]], [*r1, rom], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(rep.fpt[0, K.PVX:K.PVY + 1], r2, rtol=1e-12, atol=1e-12)
+        w1 = np.array([fs[K.S_VX], fs[K.S_VY]])
+        w2 = rep.fpt[0, K.PVX:K.PVY + 1].copy()
+        wom = fs[K.S_OM]
+        np.testing.assert_allclose([*w1, wom], [*r1, rom], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(w2, r2, rtol=1e-12, atol=1e-12)
+        # conservation laws of the kernel's own output (M = 1, needle centre at the origin)
+        scale = abs(g) + np.abs(v1).sum() + m * np.abs(v2).sum() + abs(om)
+        np.testing.assert_allclose(w1 + m * w2, v1 + m * v2, rtol=0, atol=1e-13 * scale)
+        xp = lam * u  # the point sits on the needle at the contact
+        cross = lambda a, b: a[0] * b[1] - a[1] * b[0]
+        assert abs(inertia * wom + m * cross(xp, w2) - inertia * om - m * cross(xp, v2)) < 1e-13 * scale
+        g1 = (w1 - w2) @ n + lam * wom
+        assert g1 == pytest.approx(-alpha * g, rel=1e-10, abs=1e-13 * scale)
+        energy = lambda a, b, c: 0.5 * a @ a + 0.5 * inertia * b * b + 0.5 * m * c @ c
+        loss = (1 - alpha ** 2) * g * g / (2 * (1 / m + 1 + lam * lam / inertia))
+        e0 = energy(v1, om, v2)
+        assert energy(w1, wom, w2) == pytest.approx(e0 - loss, rel=1e-12, abs=1e-14 * e0)
 
 
 def test_elastic_thermal_walls_equipartition():
