@@ -1,5 +1,8 @@
 """Public DSMC entry points: :func:`run` (stationary temperatures, error bars, histograms)
-and :func:`relax` (ensemble relaxation from given temperatures).
+and :func:`relax` (ensemble relaxation from given temperatures), with either collision
+operator: ``contact`` (rung 2 of the ladder, the paper's Boltzmann equation, kernels in
+:mod:`needlebath.dsmc.kernel`) or ``encounter`` (rung 3, its exact dilute limit: the whole
+two-body encounter with a fresh point, :mod:`needlebath.dsmc.encounter`).
 
 Units: reduced, M = L = k_B = 1; velocities in L/time, omega in 1/time with time in the
 absolute reduced unit; times given to and reported by this module are in units of
@@ -18,19 +21,24 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from needlebath.dsmc import encounter as E
 from needlebath.dsmc import kernel as K
 from needlebath.dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
-from needlebath.dsmc.rng import PyXoshiro, seed_states
+from needlebath._rng import PyXoshiro, seed_states
 from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, jsonable, record
 from needlebath.scene import InputError, Scene, check_number, check_times
 
-__all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
-           "MAX_COLLISIONS", "time_scales", "burn_in_plan"]
+__all__ = ["run", "relax", "DSMCResult", "EncounterResult", "DSMCRelaxation", "AutocorrelationTime",
+           "RATES", "OPERATORS", "MAX_COLLISIONS", "MAX_CONTACT_BUDGET", "time_scales", "burn_in_plan"]
 
 #: Rate methods: the exact thinning, and the paper's frozen-rate approximation.
 RATES = ("exact", "frozen")
-#: Collision operators: ``contact`` (the paper's single-contact Boltzmann equation).
-OPERATORS = ("contact",)
+#: Collision operators: ``contact`` (the paper's single-contact Boltzmann equation) and
+#: ``encounter`` (its exact dilute limit: every contact of a two-body encounter).
+OPERATORS = ("contact", "encounter")
+#: Largest contact budget of one encounter accepted (a capped encounter costs that many
+#: contacts, ~1e-7 s each).
+MAX_CONTACT_BUDGET = 10**9
 #: Largest total collision count accepted (beyond it a run would take days).
 MAX_COLLISIONS = 10**12
 #: Replicas of :func:`relax` (a few doubles each) and of :func:`run` (each keeps its own
@@ -123,6 +131,8 @@ class DSMCResult:
     ``degrees_of_freedom`` of it, ``replica_error``, ``blocking_error`` and their ``ratio``."""
     warnings: tuple = ()
     """Readable warnings about the error bars (disagreeing estimates, unconverged blocking)."""
+    operator: str = "contact"
+    """Collision operator: ``contact`` (the paper's equation) or ``encounter`` (its dilute limit)."""
 
     @property
     def cost_burn_in_collisions(self) -> int:
@@ -144,10 +154,76 @@ class DSMCResult:
             "error_bars": self.error_bars,
             "warnings": list(self.warnings),
             "burn_in_collisions": self.cost_burn_in_collisions,
+            "operator": self.operator,
         }
+        extra.update(self._extra_fields())
         if self.histograms is not None:
             extra["histograms"] = self.histograms
         return record(self.scene, self.provenance, self.gamma_T, self.gamma_R, self.cost, **extra)
+
+    def _extra_fields(self) -> dict:
+        return {}
+
+
+@dataclasses.dataclass(frozen=True)
+class EncounterResult(DSMCResult):
+    """A :class:`DSMCResult` of the encounter operator (``operator="encounter"``), the exact
+    dilute limit of the explicit bath (:mod:`needlebath.dsmc.encounter`).
+
+    An *encounter* is the entry of a fresh point into the disk of radius L/2 around the
+    needle centre, followed to its exit; ``cost.collisions`` (the ``collisions`` argument
+    of :func:`run`) counts the encounters with at least one contact, and
+    ``cost.collisions_per_second`` is per wall second. Per-replica ratios are pooled with
+    :func:`needlebath.dsmc.analysis.replica_estimate` (error bar: the replica standard
+    error; NaN with one replica). The contact counters follow the MD's definitions
+    (``explicit_md._kernel._collide``): a *hop* is a contact raised to v_c that arrived
+    slower than 2 v_c; every other contact is a *collision*, and a *recollision* when the
+    point already touched the needle.
+    """
+
+    collapse_speed: float = 0.0
+    """v_c of the collapse regularisation, units of sqrt(T/M) (the MD's ``collapse_speed``)."""
+    contact_budget: int = 0
+    """Contacts allowed in one encounter."""
+    encounters: int = 0
+    """Entries into the disk (after burn-in, all replicas), with or without a contact."""
+    contacts_per_encounter: Estimate = Estimate(math.nan, math.nan)
+    """Contacts (hops included) per encounter with at least one contact (per collision)."""
+    contacts_per_entry: Estimate = Estimate(math.nan, math.nan)
+    """Contacts (hops included) per entry."""
+    recollision_fraction: Estimate = Estimate(math.nan, math.nan)
+    """Recollisions / collisions, hops excluded from both (the MD's ``recollision_fraction``)."""
+    hops_per_collision: Estimate = Estimate(math.nan, math.nan)
+    """Hops of sustained contacts / collisions (the MD's ``hops_per_collision``)."""
+    miss_fraction: Estimate = Estimate(math.nan, math.nan)
+    """Fraction of the entries with no contact."""
+    encounter_time: Estimate = Estimate(math.nan, math.nan)
+    """Mean duration tau_e of an encounter (entry to exit of the disk, over all entries), in
+    L sqrt(M/T). It takes no time on the operator's clock."""
+    overlap_density: Estimate = Estimate(math.nan, math.nan)
+    """n* L^2 = 1 / (c tau_e), where c = entries per unit time per unit density (c =
+    L E|u - v| averaged over the stationary state): by Little's law the disk holds on
+    average n c tau_e points in encounter, one at n = n*. Independent of the scene's n;
+    the dilute limit needs n << n* (PHYSICS.md: encounters overlap when n L E|u - v| tau_e
+    is no longer small). Computed per replica as n T_run / (sum of encounter durations)."""
+    capped_encounters: int = 0
+    """Encounters ended at the contact budget (all replicas, burn-in excluded)."""
+    diagnostics: dict = dataclasses.field(default_factory=dict)
+    """``suspended_searches`` (first-contact searches resumed after MAXIT steps),
+    ``not_approaching_contacts``, ``anomalies`` (contacts off the segment: 0),
+    ``encounter_time_hit`` (mean duration of the encounters with a contact, L sqrt(M/T)),
+    ``burn_in_capped_encounters``."""
+
+    def _extra_fields(self) -> dict:
+        out = {"collapse_speed": self.collapse_speed, "contact_budget": self.contact_budget,
+               "encounters": self.encounters, "capped_encounters": self.capped_encounters,
+               "diagnostics": self.diagnostics}
+        for name in ("contacts_per_encounter", "contacts_per_entry", "recollision_fraction",
+                     "hops_per_collision", "miss_fraction", "encounter_time", "overlap_density"):
+            est = getattr(self, name)
+            out[name] = est.value
+            out[name + "_err"] = est.error
+        return out
 
 
 # --- input checks --------------------------------------------------------------------
@@ -180,6 +256,9 @@ def _check_common(scene, replicas, seed, workers, rate, progress, operator="cont
         raise InputError(f"rate must be one of {', '.join(RATES)}, got {rate!r}")
     if operator not in OPERATORS:
         raise InputError(f"operator must be one of {', '.join(OPERATORS)}, got {operator!r}")
+    if operator == "encounter" and rate == "frozen":
+        raise InputError("rate='frozen' approximates the contact operator's free flights; the encounter "
+                         "operator has none (its waits are exact): use rate='exact'")
     if progress is not None and not callable(progress):
         raise InputError("progress must be a callable taking the fraction done, or None")
     return replicas, int(seed), workers
@@ -222,8 +301,14 @@ def time_scales(scene: Scene, gamma_T: float = 1.0, gamma_R: float = 1.0) -> dic
     }
 
 
-def burn_in_plan(scene: Scene) -> dict:
+def burn_in_plan(scene: Scene, operator: str = "contact") -> dict:
     """Default start and burn-in of a replica, from the Gaussian theory.
+
+    With ``operator="encounter"`` the rotation time is not a relaxation time (the
+    orientation is uniform at every encounter, so the axial velocity does not wait for the
+    needle to turn): the relaxation time is the energy time alone, and the start and rates
+    are those of the contact theory (the encounter's own stationary state differs by up to
+    tens of per cent at small alpha; ten relaxation times absorb it).
 
     The start is the Maxwellian at the theory's stationary (gamma_T, gamma_R), so only the
     small non-Gaussian deviation has to relax. The relaxation time is the larger of the
@@ -262,25 +347,26 @@ def burn_in_plan(scene: Scene) -> dict:
                   "temperature (the theory is outside its validated k range)")
     scales = time_scales(scene, *start)
     rotation = scales["rotation_time"]
-    tau = max(energy, rotation)
+    tau = energy if operator == "encounter" else max(energy, rotation)
     nu = scales["collision_frequency"]
     burn = max(BURN_IN_RELAXATION_TIMES * tau, MIN_BURN_IN_COLLISIONS / nu)
     return {"start": start, "relaxation_time": tau, "energy_time": energy, "rotation_time": rotation,
             "time": burn, "nu": nu, "collisions": burn * nu, "source": source}
 
 
-def _check_feasible(scene, plan, burn_time):
-    """InputError when a replica's burn-in would be absurdly long, or the needle turns so
-    far between collisions that its orientation is lost to rounding."""
+def _check_feasible(scene, plan, burn_time, operator="contact"):
+    """InputError when a replica's burn-in would be absurdly long, or (contact operator) the
+    needle turns so far between collisions that its orientation is lost to rounding (the
+    encounter operator draws a fresh orientation at each encounter)."""
     nu = plan["nu"]
     turn = 1.0 / (plan["rotation_time"] * nu)  # radians per mean free flight
-    if not turn <= MAX_TURN_PER_FLIGHT:
+    if operator == "contact" and not turn <= MAX_TURN_PER_FLIGHT:
         raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} rad "
                          f"between collisions (more than {MAX_TURN_PER_FLIGHT:.0e}), so its orientation at "
                          "a collision is lost to rounding")
     coll = burn_time * nu
     if not coll <= MAX_BURN_IN_COLLISIONS:
-        if plan["energy_time"] >= plan["rotation_time"]:
+        if plan["energy_time"] >= plan["rotation_time"] or operator == "encounter":
             if scene.mass_ratio < 1e-2:
                 why = (f"a bath point changes the needle's energy by a fraction ~ m/M = "
                        f"{scene.mass_ratio:.3g} per collision")
@@ -298,8 +384,11 @@ def _check_feasible(scene, plan, burn_time):
 
 # --- replicas ------------------------------------------------------------------------
 
-def _params(scene, rate, h, histograms):
-    p = np.zeros(K.PARAM_SIZE)
+def _params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0):
+    p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
+    if operator == "encounter":
+        p[E.P_VC] = collapse_speed * math.sqrt(scene.temperature / K.M)  # as the MD's fp[P_VC]
+        p[E.P_BUDGET] = budget
     p[K.P_N] = scene.density
     p[K.P_M] = scene.mass_ratio
     p[K.P_I] = scene.inertia
@@ -332,9 +421,9 @@ def _frozen_arg(rate):
     return None if rate == "exact" else 1
 
 
-def _warm(rate, relax=False) -> float:
-    """Compile (or load from the cache) the kernel for ``rate``; seconds it took."""
-    key = (rate, relax)
+def _warm(rate, relax=False, operator="contact") -> float:
+    """Compile (or load from the cache) the kernel for ``rate`` and ``operator``; seconds it took."""
+    key = (rate, relax, operator)
     with _compile_lock:
         if key in _compiled:
             return 0.0
@@ -342,8 +431,14 @@ def _warm(rate, relax=False) -> float:
         scene = Scene(0.5)
         rng = seed_states(0, 1)[0].copy()
         st = _initial_state(rng, scene, 1.0, 1.0)
-        p = _params(scene, rate, 1.0, True)
-        if relax:
+        p = _params(scene, rate, 1.0, True, operator, 0.01, 10)
+        if operator == "encounter":
+            if relax:
+                out = np.zeros((4, 1))
+                E.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], E.new_tally())
+            else:
+                E.run_chunk(st, rng, p, *K.new_arrays(4), E.new_tally(), 1, math.inf)
+        elif relax:
             out = np.zeros((4, 1))
             K.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], _frozen_arg(rate))
         else:
@@ -372,44 +467,58 @@ def _kernel_check(counts, scene, index, phase):
 
 
 def _run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_expected, start,
-                 done, index, stop, tick):
+                 done, index, stop, tick, operator="contact"):
     """Burn-in to exactly ``burn_time``, then ``collisions`` collisions, in chunks.
 
-    Returns (accumulators, burn-in collisions, CPU seconds). Chunks bound the time between
+    Returns (accumulators, burn-in collisions, CPU seconds, burn-in capped encounters);
+    with the encounter operator the accumulators end with the encounter tallies
+    (``encounter.X_*``). Chunks bound the time between
     progress reports (``done[index]`` counts burn-in collisions, up to ``burn_expected``,
     plus measured ones; ``tick()`` is called after each chunk when not None) and between
     checks of ``stop``."""
     t_cpu = _time.thread_time()
     st = _initial_state(rng_state, scene, *start)
     nbins = HIST_BINS if params[K.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
-    arrays = K.new_arrays(nbins)
+    encounter = operator == "encounter"
+
+    def fresh():
+        return K.new_arrays(nbins) + ((E.new_tally(),) if encounter else ())
+
+    def step(arrays, chunk, max_time):
+        if encounter:
+            E.run_chunk(st, rng_state, params, *arrays, chunk, max_time)
+        else:
+            K.run_chunk(st, rng_state, params, *arrays, chunk, max_time, frozen)
+
+    arrays = fresh()
     # burn-in: the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
     while st[K.S_TIME] < burn_time:
         if stop.is_set():
             raise _Stopped
-        K.run_chunk(st, rng_state, params, *arrays, CHUNK, burn_time, frozen)
+        step(arrays, CHUNK, burn_time)
         _kernel_check(arrays[1], scene, index, "burn-in")
         done[index] = min(int(arrays[1][K.C_COLL]), burn_expected)
         if tick is not None:
             tick()
     burn_collisions = int(arrays[1][K.C_COLL])
+    burn_capped = int(arrays[5][E.X_CAPPED]) if encounter else 0
     burn_expected = done[index]
     st[K.S_TIME] = 0.0
     st[K.S_BINFILL] = st[K.S_BINT] = st[K.S_BINR] = 0.0
     st[K.S_THETA0] = st[K.S_THETA]
-    arrays = K.new_arrays(nbins)
+    arrays = fresh()
     left = collisions
     while left > 0:
         if stop.is_set():
             raise _Stopped
         chunk = min(CHUNK, left)
-        K.run_chunk(st, rng_state, params, *arrays, chunk, math.inf, frozen)
+        step(arrays, chunk, math.inf)
         _kernel_check(arrays[1], scene, index, "measurement")
         left -= chunk
         done[index] = burn_expected + collisions - left
         if tick is not None:
             tick()
-    return arrays, burn_collisions, _time.thread_time() - t_cpu
+    return arrays, burn_collisions, _time.thread_time() - t_cpu, burn_capped
 
 
 def _map_threads(func, items, workers, progress, total, done, stop):
@@ -445,7 +554,8 @@ def _map_threads(func, items, workers, progress, total, done, stop):
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         rate: str = "exact", operator: str = "contact", histograms: bool = False, progress=None,
-        start: tuple[float, float] | None = None, burn_in: float | None = None) -> DSMCResult:
+        start: tuple[float, float] | None = None, burn_in: float | None = None,
+        collapse_speed: float | None = None, contact_budget: int | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
     Parameters
@@ -453,7 +563,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scene : Scene
         Restitution, mass ratio m/M, inertia I/(M L^2), bath density n L^2, temperature T.
     collisions : int
-        Total accepted collisions over all replicas after burn-in (split evenly).
+        Total accepted collisions over all replicas after burn-in (split evenly); with the
+        encounter operator, encounters with at least one contact.
     replicas : int
         Independent replicas (<= 10000); replica i draws from
         ``SeedSequence(seed).spawn(replicas)[i]``.
@@ -465,7 +576,12 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     rate : {"exact", "frozen"}
         "exact": Lewis-Shedler thinning of the time-dependent collision rate (default).
         "frozen": the paper's approximation (waiting time from the rate at the start of
-        the flight); its error depends on the density.
+        the flight); its error depends on the density. Contact operator only.
+    operator : {"contact", "encounter"}
+        "contact" (default): the paper's Boltzmann equation, one contact with a fresh point
+        per collision. "encounter": its exact dilute limit, every contact of the two-body
+        encounter with a point entering the needle's disk (:mod:`needlebath.dsmc.encounter`);
+        returns an :class:`EncounterResult`.
     histograms : bool
         Also sample v.u_perp, v.u and omega at uniform grid times (costs ~10 %).
     progress : callable or None
@@ -479,15 +595,23 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         relaxation times of the linearised Gaussian energy balance or rotation times,
         at least 1000 collisions). Burn-ins estimated above 1e9 collisions per replica
         are refused with an InputError naming the reason.
+    collapse_speed : float or None
+        Encounter operator only: v_c of the collapse regularisation, units of sqrt(T/M)
+        (> 0 when alpha < 1; None: ``explicit_md.DEFAULT_COLLAPSE_SPEED``, the MD's default).
+    contact_budget : int or None
+        Encounter operator only: contacts allowed in one encounter (None:
+        ``encounter.DEFAULT_CONTACT_BUDGET``); an encounter that reaches it is ended there
+        and counted in ``capped_encounters``.
 
     Returns
     -------
-    DSMCResult
+    DSMCResult or EncounterResult
         Error bars: replica standard errors with >= 10 replicas; with fewer, the larger
         of those and the pooled blocking errors (``error_bars``; ``warnings`` when the two
         differ by more than 2x).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
+    vc, budget = _encounter_options(scene, operator, collapse_speed, contact_budget)
     if replicas > MAX_RUN_REPLICAS:
         raise InputError(f"replicas must be <= {MAX_RUN_REPLICAS} for run (each keeps its blocking "
                          f"accumulator), got {replicas}; use more collisions per replica instead")
@@ -496,7 +620,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         raise InputError(f"histograms must be True or False, got {histograms!r}")
 
     time_unit = math.sqrt(K.M / scene.temperature) * K.L  # L sqrt(M/T) in absolute units
-    plan = burn_in_plan(scene)
+    plan = burn_in_plan(scene, operator)
     if start is None:
         g0 = tuple(float(x) for x in plan["start"])
         start_rule = "stationary Gaussian theory" if plan["start"] != (1.0, 1.0) else "bath temperature"
@@ -510,15 +634,17 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         burn_time = plan["time"]
         rule = (f"{BURN_IN_RELAXATION_TIMES:g} x max(slowest decay time of the linearised Gaussian "
                 f"energy balance, sqrt(I/(gamma_R T))), at least {MIN_BURN_IN_COLLISIONS} collisions, "
-                "per replica")
+                "per replica") if operator == "contact" else (
+                f"{BURN_IN_RELAXATION_TIMES:g} x the slowest decay time of the linearised Gaussian energy "
+                f"balance (contact theory), at least {MIN_BURN_IN_COLLISIONS} collisions, per replica")
     else:
         burn_time = time_unit * check_number("burn_in", burn_in, low=0.0, low_open=False, unit="L sqrt(M/T)")
         rule = "given"
-    burn_expected = _check_feasible(scene, plan, burn_time)
+    burn_expected = _check_feasible(scene, plan, burn_time, operator)
     scales = time_scales(scene, *plan["start"])
-    compile_seconds = _warm(rate)
+    compile_seconds = _warm(rate, operator=operator)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
-    params = _params(scene, rate, h, histograms)
+    params = _params(scene, rate, h, histograms, operator, vc, budget)
     frozen = _frozen_arg(rate)
     states = seed_states(seed, replicas)
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
@@ -534,7 +660,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
 
     def task(i):
         return _run_replica(states[i], scene, params, frozen, per[i], burn_time, burn_each, g0,
-                            done, i, stop, tick)
+                            done, i, stop, tick, operator)
 
     t0 = _time.perf_counter()
     outs = _map_threads(task, list(range(replicas)), workers, progress, total, done, stop)
@@ -596,13 +722,80 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     candidates = int(counts[:, K.C_CAND].sum())
     cost = Cost(collisions=int(counts[:, K.C_COLL].sum()), candidates=candidates, wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=float(sum(o[2] for o in outs)))
+    fields = dict(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
+                  autocorrelation_time=auto, burn_in=burn_info, histograms=hist,
+                  replicas=replicas, rate=rate, workers=workers,
+                  replica_gamma_T=g_t, replica_gamma_R=g_r, collision_frequency=nu,
+                  error_bars=error_bars, operator=operator)
+    if operator == "contact":
+        prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
+                             burn_in=burn_info["time"], start=list(g0), operator=operator)
+        return DSMCResult(provenance=prov, warnings=tuple(warnings), **fields)
     prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
-                         burn_in=burn_info["time"], start=list(g0))
-    return DSMCResult(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
-                      provenance=prov, autocorrelation_time=auto, burn_in=burn_info, histograms=hist,
-                      replicas=replicas, rate=rate, workers=workers,
-                      replica_gamma_T=g_t, replica_gamma_R=g_r, collision_frequency=nu,
-                      error_bars=error_bars, warnings=tuple(warnings))
+                         burn_in=burn_info["time"], start=list(g0), operator=operator,
+                         collapse_speed=vc, contact_budget=budget)
+    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings)
+    return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse_speed=vc,
+                           contact_budget=budget, **enc, **fields)
+
+
+def _encounter_options(scene, operator, collapse_speed, contact_budget):
+    """(v_c, contact budget) of the encounter operator; refuses them with the contact one."""
+    if operator != "encounter":
+        for name, value in (("collapse_speed", collapse_speed), ("contact_budget", contact_budget)):
+            if value is not None:
+                raise InputError(f"{name} applies to operator='encounter' only (the contact operator has "
+                                 "one contact per collision)")
+        return 0.0, 0
+    if collapse_speed is None:
+        from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED  # lazy: explicit_md imports this module
+        collapse_speed = DEFAULT_COLLAPSE_SPEED
+    vc = check_number("collapse_speed", collapse_speed, low=0.0, high=1.0, low_open=False)
+    if vc == 0.0 and scene.alpha < 1.0:
+        raise InputError("collapse_speed must be > 0 when restitution < 1: without it an inelastic "
+                         "collapse has infinitely many contacts")
+    budget = E.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
+        _count("contact_budget", contact_budget, 1, MAX_CONTACT_BUDGET)
+    return vc, budget
+
+
+def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
+    """The encounter counters of :class:`EncounterResult`, pooled over replicas (appends a
+    warning when encounters were capped)."""
+    tal = np.array([o[0][5] for o in outs])  # (R, TALLY_SIZE)
+    hit = tal[:, E.X_HIT]
+    entries = tal[:, E.X_ENTRIES]
+    coll = tal[:, E.X_COLL]
+
+    def ratio(num, den):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return replica_estimate(num / den, den) if den.sum() > 0 else Estimate(math.nan, math.nan)
+
+    capped = int(tal[:, E.X_CAPPED].sum())
+    if capped:
+        warnings.append(f"{capped} of {int(entries.sum())} encounters reached the contact budget of {budget} "
+                        "contacts and were ended there (capped_encounters)")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        overlap = scene.density * t_run / tal[:, E.X_DURATION]
+    return {
+        "encounters": int(entries.sum()),
+        "contacts_per_encounter": ratio(tal[:, E.X_CONTACTS], hit),
+        "contacts_per_entry": ratio(tal[:, E.X_CONTACTS], entries),
+        "recollision_fraction": ratio(tal[:, E.X_RECOLL], coll),
+        "hops_per_collision": ratio(tal[:, E.X_HOPS], coll),
+        "miss_fraction": ratio(entries - hit, entries),
+        "encounter_time": ratio(tal[:, E.X_DURATION] / time_unit, entries),
+        "overlap_density": replica_estimate(overlap, entries),
+        "capped_encounters": capped,
+        "diagnostics": {
+            "suspended_searches": int(tal[:, E.X_RESCAN].sum()),
+            "not_approaching_contacts": int(tal[:, E.X_NOTAPP].sum()),
+            "anomalies": int(tal[:, E.X_ANOM].sum()),
+            "encounter_time_hit": float(tal[:, E.X_DURATION_HIT].sum() / time_unit / max(hit.sum(), 1.0)),
+            "burn_in_capped_encounters": int(sum(o[3] for o in outs)),
+            "simulated_time": float(t_run.sum() / time_unit),
+        },
+    }
 
 
 def _error_bar(name, rep, auto, replicas):
@@ -684,13 +877,15 @@ class DSMCRelaxation(Relaxation):
     scene: Scene | None = None
     replicas: int = 0
     rate: str = "exact"
+    operator: str = "contact"
     cost: Cost = Cost()
     provenance: Provenance = Provenance.of("dsmc")
 
     def to_dict(self) -> dict:
         """JSON record: the arrays, scene, seed, version, cost and parameters."""
         c = self.cost
-        return jsonable({"method": "dsmc", "task": "relax", "scene": self.scene.to_dict(),
+        return jsonable({"method": "dsmc", "task": "relax", "operator": self.operator,
+                         "scene": self.scene.to_dict(),
                          "times": self.times, "gamma_T": self.gamma_T, "gamma_R": self.gamma_R,
                          "gamma_T_err": self.gamma_T_err, "gamma_R_err": self.gamma_R_err,
                          "collisions": c.collisions, "candidates": c.candidates,
@@ -706,7 +901,8 @@ RELAX_BATCH = 64
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 1000,
           seed: int = 0, workers: int | None = 1, rate: str = "exact",
-          operator: str = "contact") -> DSMCRelaxation:
+          operator: str = "contact", collapse_speed: float | None = None,
+          contact_budget: int | None = None) -> DSMCRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) from Maxwellians at (gamma_T0, gamma_R0).
 
     Parameters
@@ -718,8 +914,9 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Non-decreasing times >= 0 in units of L sqrt(M/T) (as ``theory.relax``).
     replicas : int
         Ensemble size; replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``.
-    seed, workers, rate
-        As in :func:`run`.
+    seed, workers, rate, operator, collapse_speed, contact_budget
+        As in :func:`run` (with ``operator="encounter"`` the ensemble follows the dilute
+        limit; ``cost.collisions`` then counts encounters with a contact).
 
     Returns
     -------
@@ -731,6 +928,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         (so the numbers do not depend on ``workers``).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, None, operator)
+    vc, budget = _encounter_options(scene, operator, collapse_speed, contact_budget)
     g0 = (check_gamma("gamma_T0", gamma_T0), check_gamma("gamma_R0", gamma_R0))
     t = check_times(times)
     time_unit = math.sqrt(K.M / scene.temperature) * K.L
@@ -740,14 +938,14 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     if expected > MAX_COLLISIONS:
         raise InputError(f"relax would need about {expected:.2g} collisions (replicas x collision "
                          f"frequency x last time), more than {MAX_COLLISIONS:.0e}")
-    if t_abs[-1] > 0:
+    if t_abs[-1] > 0 and operator == "contact":
         sc = time_scales(scene, *g0)
         turn = 1.0 / (sc["rotation_time"] * nu) if g0[1] > 0 else 0.0
         if not turn <= MAX_TURN_PER_FLIGHT:
             raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
                              "rad between collisions, so its orientation at a collision is lost to rounding")
-    compile_seconds = _warm(rate, relax=True)
-    params = _params(scene, rate, 1.0, False)
+    compile_seconds = _warm(rate, relax=True, operator=operator)
+    params = _params(scene, rate, 1.0, False, operator, vc, budget)
     frozen = _frozen_arg(rate)
     states = seed_states(seed, replicas)
     batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
@@ -760,7 +958,11 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
             if stop.is_set():
                 raise _Stopped
             st = _initial_state(states[i], scene, *g0)
-            c, nc = K.relax_replica(st, states[i], params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
+            if operator == "encounter":
+                c, nc = E.relax_replica(st, states[i], params, t_abs, sums[0], sums[1], sums[2], sums[3],
+                                        E.new_tally())
+            else:
+                c, nc = K.relax_replica(st, states[i], params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
             if c < 0:
                 raise KernelError(f"DSMC relax stopped in replica {i}: a free flight could not be drawn "
                                   f"(non-finite state or runaway thinning) for n L^2 = {scene.density:.3g}, "
@@ -810,7 +1012,9 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         et = er = np.full(t.size, np.nan)
     cost = Cost(collisions=int(coll), candidates=int(cand), wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
+    extra = {} if operator == "contact" else {"collapse_speed": vc, "contact_budget": budget}
     prov = Provenance.of("dsmc", seed, task="relax", rate=rate, replicas=replicas,
-                         gamma_T0=g0[0], gamma_R0=g0[1])
+                         gamma_T0=g0[0], gamma_R0=g0[1], operator=operator, **extra)
     return DSMCRelaxation(times=t, gamma_T=mean_t, gamma_R=2.0 * mean_r, gamma_T_err=et, gamma_R_err=er,
-                          scene=scene, replicas=replicas, rate=rate, cost=cost, provenance=prov)
+                          scene=scene, replicas=replicas, rate=rate, operator=operator, cost=cost,
+                          provenance=prov)

@@ -25,8 +25,20 @@ def add_parser(subparsers):
     p.add_argument("--workers", type=count("workers", high=MAX_WORKERS), default=None,
                    help="threads (default: all cores); results do not depend on it")
     p.add_argument("--rate", choices=("exact", "frozen"), default="exact",
-                   help="exact thinning (default) or the paper's frozen-rate approximation")
-    from needlebath.dsmc import solver  # the help states the solver's own constants
+                   help="exact: thinning of the exact rate; frozen: the paper's frozen-rate approximation "
+                        "(default exact)")
+    from needlebath.dsmc import encounter, solver  # the help states the solver's own constants
+    from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
+    p.add_argument("--operator", choices=solver.OPERATORS, default="contact",
+                   help="collision operator: contact (default; the paper's Boltzmann equation, one contact "
+                        "per collision) or encounter (its exact dilute limit: every contact of the two-body "
+                        "encounter with a point entering the needle's disk)")
+    p.add_argument("--collapse-speed", type=number, default=None,
+                   help="encounter operator: v_c of the collapse regularisation in sqrt(T/M) (default "
+                        f"{DEFAULT_COLLAPSE_SPEED:g}, the MD's)")
+    p.add_argument("--contact-budget", type=count("contact-budget", high=solver.MAX_CONTACT_BUDGET),
+                   default=None, help="encounter operator: contacts allowed per encounter (default "
+                                      f"{encounter.DEFAULT_CONTACT_BUDGET:g}; capped encounters are counted)")
     p.add_argument("--burn-in", type=number, default=None,
                    help="simulated time discarded per replica, in L sqrt(M/T) (default: "
                         f"{solver.BURN_IN_RELAXATION_TIMES:g} slowest relaxation times of the Gaussian "
@@ -46,7 +58,8 @@ def run(args) -> int:
     with Progress("dsmc", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
         result = dsmc.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
                           workers=args.workers, rate=args.rate, histograms=args.histograms,
-                          progress=bar, burn_in=args.burn_in)
+                          progress=bar, burn_in=args.burn_in, operator=args.operator,
+                          collapse_speed=args.collapse_speed, contact_budget=args.contact_budget)
     if args.json:
         print_json(result.to_dict())
         return 0
@@ -67,7 +80,8 @@ def _fmt(est, digits=5, why="n/a (one replica)"):
 
 def _print_text(r):
     s, c = r.scene, r.cost
-    print(f"DSMC ({r.rate} rate) of a needle: alpha = {s.alpha:g}, m/M = {s.mass_ratio:g}, "
+    op = getattr(r, "operator", "contact")
+    print(f"DSMC ({op} operator, {r.rate} rate) of a needle: alpha = {s.alpha:g}, m/M = {s.mass_ratio:g}, "
           f"I/(ML^2) = {s.inertia:.6g}, n L^2 = {s.density:g}, T = {s.temperature:g}")
     for q, label in (("gamma_T", "<M v^2>/(2T) "), ("gamma_R", "<I omega^2>/T")):
         info = r.error_bars.get(q, {})
@@ -81,6 +95,17 @@ def _print_text(r):
     b = r.burn_in
     print(f"  burn-in per replica: {b['time']:.3g} L sqrt(M/T) ({b['collisions']:.0f} collisions, "
           f"{r.cost_burn_in_collisions:.4g} in all), from gamma = ({b['start'][0]:.4g}, {b['start'][1]:.4g})")
+    if op == "encounter":
+        print(f"  encounter operator (dilute limit), v_c = {r.collapse_speed:g} sqrt(T/M), "
+              f"contact budget {r.contact_budget}: {r.encounters:.4g} entries into the disk")
+        for name, label, unit in (("contacts_per_encounter", "contacts per encounter (with a contact)", ""),
+                                  ("recollision_fraction", "recollision fraction", ""),
+                                  ("hops_per_collision", "hops per collision", ""),
+                                  ("miss_fraction", "miss fraction (entries with no contact)", ""),
+                                  ("encounter_time", "encounter time", " L sqrt(M/T)"),
+                                  ("overlap_density", "overlap density n L^2", "")):
+            print(f"  {label:40s} = {_fmt(getattr(r, name), 4)}{unit}")
+        print(f"  capped encounters                        = {r.capped_encounters}")
     if r.histograms:
         for name, h in r.histograms.items():
             print(f"  {name:8s}: variance {_fmt(h.variance, 4)}, excess kurtosis {_fmt(h.excess_kurtosis, 3)}")

@@ -1,0 +1,389 @@
+"""Rung 3 of the ladder: the encounter operator, the exact dilute limit of the explicit bath
+(numba kernels).
+
+The ladder (issue 9): theory (contact operator, Gaussian ansatz) -> ``dsmc`` with the
+contact operator (the paper's Boltzmann equation, exact) -> ``dsmc`` with the encounter
+operator (this module) -> the explicit MD at bath density n. This rung drops what rung 2
+assumes about a collision: that it is a single contact with a fresh thermal point, which
+is then forgotten. Here a collision is the whole two-body encounter of the needle with
+one fresh point, with every contact it has: the recollisions with the same point, the
+chatter of an inelastic collapse and sustained sliding. What it still leaves out, compared
+with the MD, are the many-body effects of a finite density (depletion and cooling of the
+needle's neighbourhood, overlapping encounters).
+
+Construction (PHYSICS.md, "The dilute limit is an encounter operator"). Reduced units
+M = L = 1, bath temperature T, point mass m, sd = sqrt(T/m).
+
+* Candidates are fresh thermal points ENTERING the disk of radius L/2 around the needle
+  centre (the needle is its diameter, so a point inside cannot change side without a
+  contact). For a point velocity u ~ Maxwellian(sd) and needle centre velocity v, the
+  entry rate is n L |u - v| (the disk's cross-section is its diameter L whatever the
+  direction), so entries arrive at rate n L E|u - v| and the point that enters has
+  density ~ |u - v| phi(u); its impact parameter is uniform across the diameter
+  perpendicular to u - v.
+* Exact thinning: |u - v| <= |v| + |u|, so candidates arrive at the constant rate
+  n L (|v| + E|u|), E|u| = sd sqrt(pi/2), with u drawn from the mixture
+  ~ (|v| + |u|) phi(u) (weight |v|: Maxwellian; weight E|u|: density ~ |u| phi(u), speed
+  sd * chi_3, direction uniform) and accepted with probability |u - v| / (|v| + |u|).
+  Between encounters v and omega are constant, so the bound is exact over the whole wait
+  and a rejected candidate changes nothing.
+* At the start of each encounter the orientation theta is uniform and independent: in the
+  limit n -> 0 the needle turns an unbounded angle between two encounters.
+* The encounter follows the two-body motion (both bodies free between contacts) with the
+  MD's first-contact search, every contact with the MD's rule and its collapse
+  regularisation v_c (all three from :mod:`needlebath._contact`), until the point leaves
+  the disk with no contact ahead: its relative path is then a straight line away from a
+  convex disk, so no later contact is possible.
+* The encounter takes no time on the clock (time is in units of 1/n; the kernel's clock
+  runs with the scene's n, so that collision frequencies compare with the contact DSMC's).
+  gamma_T, gamma_R are time averages over the waits between encounters (rejected
+  candidates' waits included): E_T and E_R are constant during a wait.
+
+The two traps (PHYSICS.md), avoided by construction and caught by the equipartition test
+at alpha = 1 (tests/test_encounter.py):
+
+1. Starting from the contact DSMC's sampled contact (lambda uniform, flux |g|) and then
+   following recontacts: such a "first" contact may be one the point already had on its
+   way in (gamma_R near 0.68 instead of 1 at alpha = 1). Here an encounter starts at the
+   entry into the disk, before any contact.
+2. Keeping the finite-n rotation between instantaneous encounters (theta turned by omega
+   times the wait): the encounter's own duration is then missing from the clock (gamma_T
+   about 1.5 % above 1 at alpha = 1, n L^2 = 1). Here theta is redrawn uniform.
+
+Sustained contact uses the MD's regularisation: for alpha < 1 no contact leaves the pair
+separating slower than v_c (``collapse_speed``, the MD's default); the bouncing then ends
+in elastic hops of normal speed v_c that converge to frictionless sliding as v_c -> 0.
+Each encounter has a budget of contacts; one that reaches it is ended there (the point is
+released where it is), counted in ``capped_encounters`` and reported.
+
+Counting, as the MD's event kernel does (``explicit_md._kernel._collide``): a contact is a
+*hop* (the MD's A_REG) when the regularisation raised it and it arrived slower than 2 v_c,
+otherwise a *collision* (A_COLL); a collision is a *recollision* (A_RECOLL) when the point
+already touched the needle (in this encounter). ``recollision_fraction`` = recollisions /
+collisions and ``hops_per_collision`` = hops / collisions, with those MD definitions. The
+``collisions`` of :func:`needlebath.dsmc.run` with this operator are encounters with at
+least one contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from needlebath._contact import (CONTACT_EPS, chord_exit, contact_impulse, contact_lever, entry_side,
+                                 first_contact)
+from needlebath._numba import jit
+from needlebath._rng import exponential, normal, uniform
+from needlebath.dsmc import kernel as K
+
+__all__ = ["run_chunk", "relax_replica", "encounter", "new_tally", "PARAM_SIZE", "DEFAULT_CONTACT_BUDGET"]
+
+L = K.L
+M = K.M
+HALF = 0.5 * L
+#: Extra parameters after the contact DSMC's (dsmc.kernel.P_*), which the time-grid
+#: bookkeeping (kernel._add_flight) reads.
+P_VC = K.PARAM_SIZE          # collapse speed v_c (velocity units)
+P_BUDGET = K.PARAM_SIZE + 1  # contact budget of one encounter
+PARAM_SIZE = K.PARAM_SIZE + 2
+#: Contacts allowed in one encounter (a capped encounter is counted, never hangs the run).
+DEFAULT_CONTACT_BUDGET = 100_000
+#: Suspended first-contact searches (MAXIT steps each) allowed in one encounter.
+MAX_RESCANS = 1000
+
+# encounter tallies: float64 array (exact integers up to 2^53)
+(X_ENTRIES, X_HIT, X_CONTACTS, X_COLL, X_RECOLL, X_HOPS, X_CAPPED, X_DURATION, X_DURATION_HIT,
+ X_RESCAN, X_NOTAPP, X_ANOM) = range(12)
+TALLY_SIZE = 12
+
+_SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
+_TWO_PI = 2.0 * math.pi
+_INF = math.inf
+
+
+def new_tally():
+    """Fresh encounter tallies of one replica (float64, see X_*)."""
+    return np.zeros(TALLY_SIZE)
+
+
+@jit()
+def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally):
+    """One two-body encounter of the needle with a point entering its disk.
+
+    Parameters
+    ----------
+    vx, vy, om : float
+        Needle velocity (L/time) and angular velocity (1/time) at the entry.
+    ux, uy : float
+        The point's velocity (L/time); u != v.
+    b : float
+        Impact parameter in [-L/2, L/2] across the diameter perpendicular to u - v (the
+        point enters at -sqrt((L/2)^2 - b^2) (u - v)/|u - v| + b e_perp).
+    th : float
+        Needle orientation at the entry (rad).
+    m, inertia, alpha, vc : float
+        m/M, I/(M L^2), restitution, collapse speed v_c.
+    budget : int
+        Contacts allowed; the encounter is ended at the budget (counted in X_CAPPED).
+    tally : float64 array (TALLY_SIZE,)
+        Updated in place (X_* counters; X_ENTRIES and X_HIT are the caller's).
+
+    Returns
+    -------
+    (vx, vy, om, ux, uy, contacts, duration, th)
+        The needle's and the point's velocities after the encounter, the number of
+        contacts (hops included), its duration (time from entry to exit of the disk, or
+        to the budget) and the orientation at the end.
+    """
+    wx = ux - vx
+    wy = uy - vy
+    w = math.sqrt(wx * wx + wy * wy)
+    ex = wx / w
+    ey = wy / w
+    s = math.sqrt(max(HALF * HALF - b * b, 0.0))
+    px = -ex * s - ey * b
+    py = -ey * s + ex * b
+    side = float(entry_side(px, py, wx, wy, math.cos(th), math.sin(th), om))
+    elapsed = 0.0
+    contacts = 0
+    rescans = 0
+    hit = False
+    while True:
+        dvx = ux - vx
+        dvy = uy - vy
+        t2 = chord_exit(dvx * dvx + dvy * dvy, px * dvx + py * dvy, px * px + py * py - HALF * HALF)
+        tc, status = first_contact(px, py, dvx, dvy, th, om, side, 0.0, t2, HALF, CONTACT_EPS)
+        if status == 0:
+            elapsed += t2
+            break
+        # both bodies free up to tc (the frame moves with the needle centre)
+        px += dvx * tc
+        py += dvy * tc
+        th += om * tc
+        elapsed += tc
+        if status == 2:  # suspended after MAXIT steps: resume from here, as the MD does
+            tally[X_RESCAN] += 1.0
+            rescans += 1
+            if rescans > MAX_RESCANS:
+                tally[X_CAPPED] += 1.0
+                break
+            continue
+        cs = math.cos(th)
+        sn = math.sin(th)
+        lam, anomalous = contact_lever(px, py, cs, sn, HALF)
+        if anomalous:
+            tally[X_ANOM] += 1.0
+        nx = -sn
+        ny = cs
+        g = (vx - ux) * nx + (vy - uy) * ny + lam * om
+        J, gout, hop, not_approaching = contact_impulse(g, side, lam, alpha, vc, m, inertia)
+        if not_approaching:
+            tally[X_NOTAPP] += 1.0
+        vx += J * nx / M
+        vy += J * ny / M
+        om += lam * J / inertia
+        ux -= J * nx / m
+        uy -= J * ny / m
+        if hop:
+            tally[X_HOPS] += 1.0
+        else:
+            tally[X_COLL] += 1.0
+            if hit:
+                tally[X_RECOLL] += 1.0
+        hit = True
+        contacts += 1
+        if contacts >= budget:
+            tally[X_CAPPED] += 1.0
+            break
+    tally[X_CONTACTS] += contacts
+    tally[X_DURATION] += elapsed
+    if contacts > 0:
+        tally[X_DURATION_HIT] += elapsed
+    return vx, vy, om, ux, uy, contacts, elapsed, th
+
+
+@jit(inline="always")
+def _entry_candidate(speed, sd, mean_u, rng):
+    """A point velocity from the mixture ~ (|v| + |u|) phi(u): with weight |v| the
+    Maxwellian, with weight E|u| = sd sqrt(pi/2) the density ~ |u| phi(u) (speed sd chi_3,
+    direction uniform). Returns (ux, uy, |u|)."""
+    if uniform(rng) * (speed + mean_u) < speed:
+        ux = sd * normal(rng)
+        uy = sd * normal(rng)
+        return ux, uy, math.sqrt(ux * ux + uy * uy)
+    a = normal(rng)
+    c = normal(rng)
+    d = normal(rng)
+    u = sd * math.sqrt(a * a + c * c + d * d)
+    phi = _TWO_PI * uniform(rng)
+    return u * math.cos(phi), u * math.sin(phi), u
+
+
+@jit(inline="always")
+def _next_entry(vx, vy, n, sd, mean_u, rng):
+    """Wait to the next entry by thinning at the constant rate n L (|v| + E|u|).
+
+    Returns (wait, ux, uy, candidates); wait is NaN when it cannot be drawn (non-finite
+    state), candidates < 0 when more than MAX_CANDIDATES were needed."""
+    speed = math.sqrt(vx * vx + vy * vy)
+    inv_rate = 1.0 / (n * L * (speed + mean_u))
+    if not inv_rate < _INF:
+        return math.nan, 0.0, 0.0, 0
+    wait = 0.0
+    cand = 0
+    while True:
+        cand += 1
+        if cand > K.MAX_CANDIDATES:
+            return math.nan, 0.0, 0.0, -cand
+        wait += exponential(rng) * inv_rate
+        ux, uy, u = _entry_candidate(speed, sd, mean_u, rng)
+        rx = ux - vx
+        ry = uy - vy
+        if uniform(rng) * (speed + u) < math.sqrt(rx * rx + ry * ry):
+            return wait, ux, uy, cand
+
+
+@jit(inline="always")
+def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, tally, rng):
+    """A fresh orientation and impact parameter, then the encounter."""
+    th = _TWO_PI * uniform(rng)
+    b = L * (uniform(rng) - 0.5)
+    tally[X_ENTRIES] += 1.0
+    vx, vy, om, ux, uy, contacts, duration, th = encounter(vx, vy, om, ux, uy, b, th, m, inertia,
+                                                           alpha, vc, budget, tally)
+    if contacts > 0:
+        tally[X_HIT] += 1.0
+    return vx, vy, om, contacts
+
+
+@jit()
+def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_collisions, max_time):
+    """Run encounters until ``max_collisions`` more have at least one contact, or the time
+    reaches ``max_time``; the arrays are those of ``dsmc.kernel.run_chunk`` plus ``tally``.
+
+    A wait that would end after ``max_time`` is cut there (its part before ``max_time`` is
+    accumulated, the entry is dropped): the entries are a Poisson process of constant
+    rate during a wait, so restarting the thinning at ``max_time`` changes nothing in law.
+    counts[C_COLL] counts encounters with a contact, counts[C_CAND] thinning candidates.
+    The orientation in ``state`` is used only by the histogram samples on the time grid:
+    after each encounter it is redrawn uniform (the orientation at a typical time of the
+    dilute limit is independent of v and omega) and turns at omega during the wait.
+    On a non-finite state or a runaway wait, counts[C_ERROR] is set and the kernel returns.
+    """
+    n = params[K.P_N]
+    m = params[K.P_M]
+    inertia = params[K.P_I]
+    alpha = params[K.P_ALPHA]
+    vc = params[P_VC]
+    budget = int(params[P_BUDGET])
+    sd = math.sqrt(params[K.P_T] / m)
+    inv_temp = 1.0 / params[K.P_T]
+    mean_u = sd * _SQRT_HALF_PI
+    h = params[K.P_H]
+    vx = state[K.S_VX]
+    vy = state[K.S_VY]
+    omega = state[K.S_OMEGA]
+    time = state[K.S_TIME]
+    s_et = acc[K.A_ET]
+    s_er = acc[K.A_ER]
+    s_et2 = acc[K.A_ET2]
+    s_er2 = acc[K.A_ER2]
+    s_time = acc[K.A_TIME]
+    done = 0
+    cand = 0
+    while done < max_collisions and time < max_time:
+        wait, ux, uy, nc = _next_entry(vx, vy, n, sd, mean_u, rng)
+        if not wait < _INF or not omega - omega == 0.0:
+            counts[K.C_ERROR] = K.ERR_CANDIDATES if nc < 0 else K.ERR_NONFINITE
+            break
+        cand += nc
+        cut = time + wait > max_time
+        if cut:
+            wait = max_time - time
+        e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
+        e_r = 0.5 * inertia * omega * omega * inv_temp
+        s_et += e_t * wait
+        s_er += e_r * wait
+        s_et2 += e_t * e_t * wait
+        s_er2 += e_r * e_r * wait
+        s_time += wait
+        fill = state[K.S_BINFILL] + wait
+        if fill < h:
+            state[K.S_BINFILL] = fill
+            state[K.S_BINT] += e_t * wait
+            state[K.S_BINR] += e_r * wait
+        else:
+            K._add_flight(e_t, e_r, wait, state[K.S_THETA0], vx, vy, omega, state, params,
+                          counts, blocks, hist, hmom)
+        if cut:
+            time = max_time
+            state[K.S_THETA0] = np.fmod(state[K.S_THETA0] + omega * wait, _TWO_PI)
+            break
+        time += wait
+        vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
+                                                      budget, tally, rng)
+        state[K.S_THETA0] = _TWO_PI * uniform(rng)
+        if contacts > 0:
+            done += 1
+    acc[K.A_ET] = s_et
+    acc[K.A_ER] = s_er
+    acc[K.A_ET2] = s_et2
+    acc[K.A_ER2] = s_er2
+    acc[K.A_TIME] = s_time
+    state[K.S_VX] = vx
+    state[K.S_VY] = vy
+    state[K.S_OMEGA] = omega
+    state[K.S_THETA] = state[K.S_THETA0]
+    state[K.S_TIME] = time
+    counts[K.C_COLL] += done
+    counts[K.C_CAND] += cand
+    return done
+
+
+@jit()
+def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally):
+    """As ``dsmc.kernel.relax_replica`` with the encounter operator: add E_T/T, (E_T/T)^2,
+    E_R/T, (E_R/T)^2 of one replica at the sorted ``times`` to the ensemble sums (the state
+    at t is the one after every encounter before t). Returns (collisions, candidates), the
+    collisions being encounters with a contact; collisions = -1 when a wait could not be
+    drawn."""
+    n = params[K.P_N]
+    m = params[K.P_M]
+    inertia = params[K.P_I]
+    alpha = params[K.P_ALPHA]
+    vc = params[P_VC]
+    budget = int(params[P_BUDGET])
+    sd = math.sqrt(params[K.P_T] / m)
+    inv_temp = 1.0 / params[K.P_T]
+    mean_u = sd * _SQRT_HALF_PI
+    vx = state[K.S_VX]
+    vy = state[K.S_VY]
+    omega = state[K.S_OMEGA]
+    t = 0.0
+    j = 0
+    nt = times.shape[0]
+    ncoll = 0
+    cand = 0
+    while j < nt:
+        wait, ux, uy, nc = _next_entry(vx, vy, n, sd, mean_u, rng)
+        if not wait < _INF or not omega - omega == 0.0:
+            return -1, cand
+        cand += nc
+        t += wait
+        x_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
+        x_r = 0.5 * inertia * omega * omega * inv_temp
+        while j < nt and times[j] < t:
+            sum_t[j] += x_t
+            sum_t2[j] += x_t * x_t
+            sum_r[j] += x_r
+            sum_r2[j] += x_r * x_r
+            j += 1
+        vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
+                                                      budget, tally, rng)
+        if contacts > 0:
+            ncoll += 1
+    state[K.S_VX] = vx
+    state[K.S_VY] = vy
+    state[K.S_OMEGA] = omega
+    return ncoll, cand
