@@ -34,7 +34,7 @@ def test_md_text(capsys):
     ["md", "--density", "0", "--collisions", "100"],
     ["md", "--box", "2", "--collisions", "100"],
     ["md", "--collisions", "-3"],
-    ["md", "--collisions", "100", "--replicas", "1"],
+    ["md", "--collisions", "100", "--replicas", "0"],
     ["md", "--alpha", "nan", "--collisions", "100"],
     ["md", "--alpha", "1.5", "--collisions", "100"],
     ["md", "--walls", "sticky", "--collisions", "100"],
@@ -73,3 +73,14 @@ def test_md_implicit_with_specular_walls_is_an_input_error(capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "implicit" in err
+
+
+def test_md_one_replica_gets_a_blocking_error_bar(capsys):
+    """--replicas 1 runs (it was refused) and reports the blocking error of its time series."""
+    assert main(["md", "--alpha", "0.5", "--collisions", "4000", "--replicas", "1", "--seed", "2",
+                 "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["parameters"]["replicas"] == 1
+    for q in ("gamma_T", "gamma_R"):
+        assert d["error_bars"][q]["method"] == "blocking"
+        assert d[f"{q}_err"] == d["error_bars"][q]["blocking_error"] > 0

@@ -5,8 +5,8 @@ from __future__ import annotations
 from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_quiet_argument, add_scene_arguments,
                                               count, number, print_json, scene_from_args)
 
-#: Fewest replicas the CLI accepts (explicit_md.run's own rule).
-MIN_REPLICAS = 2
+#: Fewest replicas: one replica gets the blocking error bar of its time series (explicit_md.run).
+MIN_REPLICAS = 1
 
 
 def add_parser(subparsers):
@@ -26,7 +26,8 @@ def add_parser(subparsers):
     p.add_argument("--collisions", type=count("collisions"), default=10**6,
                    help="needle collisions after burn-in, total over replicas (default 1e6)")
     p.add_argument("--replicas", type=count("replicas", MIN_REPLICAS, MAX_REPLICAS), default=4,
-                   help="independent replicas for the error bars (default 4)")
+                   help="independent replicas (default 4; one replica gets a blocking error bar from its "
+                        "time series, fewer than 10 the larger of the replica and blocking errors)")
     p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
     p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
                    help="threads running replicas (default 1; the result does not depend on it)")

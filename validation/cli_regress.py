@@ -17,7 +17,7 @@ def add_parser(subparsers):
     p.add_argument("--baseline", required=True, metavar="FILE", help="baseline file")
     p.add_argument("--sigma", type=number, default=4.0,
                    help="threshold in combined error bars (default 4)")
-    p.add_argument("--junit", metavar="FILE", default=None, help="also write JUnit XML for CI systems")
+    p.add_argument("--junit", metavar="FILE", default=None, help="also write JUnit XML for CI systems (default: none)")
     p.add_argument("--verbose", action="store_true", help="print every quantity, not only those that moved")
     p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
                    help="local worker processes (default 1)")

@@ -25,15 +25,17 @@ def add_parser(subparsers):
     p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
                    help="local worker processes (default 1: run in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="address of a dask distributed scheduler (e.g. tcp://host:8786) to run the points on")
+                   help="address of a dask distributed scheduler (e.g. tcp://host:8786) to run the points on "
+                        "(default: none, local processes)")
     p.add_argument("--resume", metavar="FILE", default=None,
                    help="JSON Lines results file: finished points are appended as they complete and "
-                        "skipped when the sweep is run again")
+                        "skipped when the sweep is run again (default: none, nothing is kept)")
     p.add_argument("--rate", default="exact", choices=("exact", "frozen"),
-                   help="dsmc collision rate: exact (thinning, default) or the paper's frozen-rate approximation")
+                   help="dsmc collision rate: exact (thinning) or the paper's frozen-rate approximation "
+                        "(default exact)")
     p.add_argument("--operator", default=None, choices=("contact", "encounter"),
-                   help="dsmc collision operator: contact (the paper's equation, default) or encounter "
-                        "(its dilute limit); dsmc only")
+                   help="dsmc collision operator: contact (the paper's equation) or encounter (its dilute "
+                        "limit); dsmc only (default contact)")
     p.add_argument("--walls", default="thermal", choices=("thermal", "specular"), help="md walls (default thermal)")
     p.add_argument("--json", action="store_true", help='print {"points": [...]} as JSON')
     add_quiet_argument(p)

@@ -26,7 +26,8 @@ def add_parser(subparsers):
     p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=None,
                    help="local worker processes (default: number of CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="address of a dask distributed scheduler to run the points on")
+                   help="address of a dask distributed scheduler to run the points on "
+                        "(default: none, local processes)")
     p.add_argument("--fresh", action="store_true", help="ignore OUT/points.jsonl and recompute every point")
     add_quiet_argument(p)
     p.set_defaults(run=run, budget="quick")
