@@ -2,9 +2,14 @@
 
 A baseline is JSON: ``{"format": "needlebath-baseline/1", "seed", "version", "points": [...]}``
 where each point is a sweep record (its ``point`` key, ``options``, scene and method let it
-be re-run exactly, with the same derived seed). :func:`regress` re-runs every point and
-flags a quantity that moved by more than ``sigma`` combined error bars; a deterministic
-quantity (zero error bars, the theory) is flagged when it moves beyond round-off.
+be re-run exactly, with the same derived seed). :func:`regress` re-runs every point.
+Re-runs use the same seeds, so unchanged code gives the same numbers bit for bit: such a
+quantity is reported as ``bit-identical``. Any other is compared with the combined error
+test: it is flagged when it moved by more than ``sigma`` combined error bars; a
+deterministic quantity (zero error bars, the theory) is flagged when it moves beyond
+round-off. A point whose re-run failed (record status ``"failed"``: a physical failure
+such as a stall) or raised an error in our code (status ``"error"``) fails the regression
+and is listed with its status.
 """
 
 from __future__ import annotations
@@ -110,24 +115,35 @@ def _rows(old: list[dict], new: list[dict], sigma: float) -> list[dict]:
                               for k, v in (o.get("options") or {}).items()}).describe()
         for q in ("gamma_T", "gamma_R"):
             ov, oe = float(o[q]), float(o.get(f"{q}_err") or 0.0)
-            if n.get("status") != "ok" or n.get(q) is None:
+            status = n.get("status", "ok")
+            if status != "ok" or n.get(q) is None:
+                status = status if status in ("failed", "error") else "error"
                 rows.append(dict(point=label, quantity=q, baseline=ov, baseline_err=oe, value=None, err=None,
-                                 deviation=math.inf, passed=False,
-                                 message=f"failed now ({n.get('failure')}): {n.get('message')}"))
+                                 deviation=math.inf, passed=False, identical=False, status=status,
+                                 message=f"{status} now ({n.get('failure')}): {n.get('message')}"))
                 continue
             nv, ne = float(n[q]), float(n.get(f"{q}_err") or 0.0)
+            identical = nv == ov and ne == oe
             err = math.hypot(oe, ne)
             diff = nv - ov
-            if err > 0:
+            if identical:
+                dev, passed = 0.0, True
+            elif err > 0:
                 dev = diff / err
                 passed = abs(dev) <= sigma
             else:
                 tol = EXACT_RTOL * max(1.0, abs(ov))
                 dev = 0.0 if diff == 0 else diff / tol
                 passed = abs(diff) <= tol
+            if identical:
+                message = "bit-identical"
+            elif passed:
+                message = f"moved {diff:+.3g} ({dev:+.1f} combined error bars): within {sigma:g}"
+            else:
+                message = f"moved {diff:+.3g} ({dev:+.1f} combined error bars)"
             rows.append(dict(point=label, quantity=q, baseline=ov, baseline_err=oe, value=nv, err=ne,
-                             deviation=dev, passed=passed,
-                             message="" if passed else f"moved {diff:+.3g} ({dev:+.1f} combined error bars)"))
+                             deviation=dev, passed=passed, identical=identical, status="ok",
+                             message=message))
     return rows
 
 
@@ -143,7 +159,10 @@ def regress(path, *, sigma: float = 4.0, workers: int = 1, progress=None) -> tup
     t0 = time.perf_counter()
     new = run_points(points, seed, workers=workers, progress=progress)
     rows = _rows(old, new, sigma)
-    info = {"seed": seed, "sigma": sigma, "points": len(points), "wall_seconds": time.perf_counter() - t0}
+    info = {"seed": seed, "sigma": sigma, "points": len(points), "wall_seconds": time.perf_counter() - t0,
+            "identical": sum(r["identical"] for r in rows),
+            "error_points": sorted({r["point"] for r in rows if r["status"] == "error"}),
+            "failed_points": sorted({r["point"] for r in rows if r["status"] == "failed"})}
     return all(r["passed"] for r in rows), rows, info
 
 
@@ -161,20 +180,32 @@ def format_table(rows: list[dict], sigma: float, *, failures_only: bool = False)
         if failures_only and r["passed"]:
             continue
         dev = r["deviation"]
-        d = "inf" if not math.isfinite(dev) else f"{dev:+.1f}"
-        lines.append(f"{'ok' if r['passed'] else 'FAIL':4} {r['point'][:52]:<52} {r['quantity']:<8} "
-                     f"{_v(r['baseline'], r['baseline_err']):>20} {_v(r['value'], r['err']):>20} {d:>8}")
+        d = "inf" if not math.isfinite(dev) else ("=" if r.get("identical") else f"{dev:+.1f}")
+        status = r.get("status", "ok")
+        mark = "ok" if r["passed"] else ("ERR" if status == "error" else "FAIL")
+        lines.append(f"{mark:4} {r['point'][:52]:<52} {r['quantity']:<8} "
+                     f"{_v(r['baseline'], r['baseline_err']):>20} {_v(r['value'], r['err']):>20} {d:>8}"
+                     + (f"  {r['message']}" if status != "ok" else ""))
     bad = sum(not r["passed"] for r in rows)
+    same = sum(bool(r.get("identical")) for r in rows)
+    errors = sorted({r["point"] for r in rows if r.get("status") == "error"})
+    failed = sorted({r["point"] for r in rows if r.get("status") == "failed"})
+    if errors:
+        lines.append(f"{len(errors)} point(s) raised an error in the code: " + "; ".join(errors))
+    if failed:
+        lines.append(f"{len(failed)} point(s) failed (physical failure): " + "; ".join(failed))
     lines.append(f"{bad} of {len(rows)} quantities moved beyond {sigma:g} combined error bars"
-                 + (" (exact quantities: beyond round-off)" if bad else ""))
+                 + (" (exact quantities: beyond round-off)" if bad else "")
+                 + f"; {same} of {len(rows)} bit-identical")
     return "\n".join(lines)
 
 
 def junit_xml(rows: list[dict], info: dict) -> str:
     """JUnit XML: one testcase per (point, quantity), a <failure> for each that moved."""
-    fails = sum(not r["passed"] for r in rows)
+    errs = sum(r.get("status") == "error" for r in rows)
+    fails = sum(not r["passed"] for r in rows) - errs
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           f'<testsuites><testsuite name="needlebath-regress" tests="{len(rows)}" failures="{fails}" errors="0" '
+           f'<testsuites><testsuite name="needlebath-regress" tests="{len(rows)}" failures="{fails}" errors="{errs}" '
            f'time="{info.get("wall_seconds", 0.0):.3f}">']
     for r in rows:
         name = quoteattr(f"{r['point']} {r['quantity']}")
@@ -182,7 +213,8 @@ def junit_xml(rows: list[dict], info: dict) -> str:
         if not r["passed"]:
             msg = (f"{r['quantity']}: baseline {_v(r['baseline'], r['baseline_err'])}, now {_v(r['value'], r['err'])}; "
                    f"{r['message']}; threshold {info['sigma']:g} sigma")
-            out.append(f"<failure message={quoteattr(msg)}>{escape(msg)}</failure>")
+            tag = "error" if r.get("status") == "error" else "failure"
+            out.append(f"<{tag} message={quoteattr(msg)}>{escape(msg)}</{tag}>")
         out.append("</testcase>")
     out.append("</testsuite></testsuites>")
     return "\n".join(out) + "\n"

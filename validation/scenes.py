@@ -202,22 +202,39 @@ def studies(b: Budget) -> list[Study]:
 
 
 def regress_points() -> list[Point]:
-    """The CI regression set (about a minute on one core, compilation included).
+    """The CI regression set (about two minutes on one core, compilation included).
 
-    Theory on Fig. 2's alphas and three mass ratios; exact DSMC on a (alpha, m/M) grid
-    and the frozen-rate variant on two scenes, 6e6 and 1e6 collisions (error bars ~0.05-0.1 %);
-    MD on four short runs (alpha = 1 checks equipartition with the walls).
+    The budgets are chosen so that ``regress`` (4 combined error bars) sees a shift of
+    0.5 % in any contact-DSMC gamma and of 1 % in the precise MD point's gammas
+    (tests/validation/README.md lists the smallest shift each point sees):
+
+    - theory on Fig. 2's alphas and on m/M = 0.1, 10 with I = 1/12, 1/16 (exact);
+    - exact contact DSMC on alpha in {0.1, 0.5, 0.9, 1} x m/M in {0.1, 1, 10}, 8 replicas,
+      collisions per scene scaled from the measured error at 6e6 (0.08-0.19 %) to an error
+      bar of about 0.065 %; the frozen-rate variant at n L^2 = 0.1 and 10, likewise;
+    - the encounter DSMC (the exact dilute limit) at alpha = 0.5 and 0.9, M = m;
+    - MD: one precise point (alpha = 0.9, n L^2 = 3, 3e6 collisions, 10 replicas: error
+      bars ~0.14 %) and three short runs at n L^2 = 0.1 (alpha = 1 checks equipartition
+      with the walls), which see shifts of 2-4 %.
     """
     pts = [_theory(Scene(restitution=a)) for a in (0.1, 0.5, 0.9, 1.0)]
     pts += [_theory(Scene(restitution=0.9, mass_ratio=m, inertia=i)) for m in (0.1, 10.0) for i in (1 / 12, 1 / 16)]
-    for a in (0.1, 0.5, 0.9, 1.0):
-        for m in (0.1, 1.0, 10.0):
-            pts.append(Point.make("dsmc", Scene(restitution=a, mass_ratio=m), collisions=6_000_000,
-                                  replicas=8, rate="exact"))
-    for n in (0.1, 10.0):
-        pts.append(Point.make("dsmc", Scene(restitution=0.5, density=n), collisions=1_000_000, replicas=8,
-                              rate="frozen"))
-    for a, n in ((0.5, 0.1), (0.9, 0.1), (1.0, 0.1), (0.9, 3.0)):
-        pts.append(Point.make("md", Scene(restitution=a, density=n), collisions=200_000, replicas=4,
+    # millions of collisions per (alpha, m/M): (error at 6e6 / 0.065 %)^2 x 6e6, rounded up
+    exact = {(0.1, 0.1): 35, (0.1, 1.0): 20, (0.1, 10.0): 10, (0.5, 0.1): 23, (0.5, 1.0): 9,
+             (0.5, 10.0): 10, (0.9, 0.1): 28, (0.9, 1.0): 22, (0.9, 10.0): 32, (1.0, 0.1): 36,
+             (1.0, 1.0): 11, (1.0, 10.0): 50}
+    for (a, m), millions in exact.items():
+        pts.append(Point.make("dsmc", Scene(restitution=a, mass_ratio=m), collisions=millions * 1_000_000,
+                              replicas=8, rate="exact"))
+    for n, millions in ((0.1, 9), (10.0, 33)):
+        pts.append(Point.make("dsmc", Scene(restitution=0.5, density=n), collisions=millions * 1_000_000,
+                              replicas=8, rate="frozen"))
+    for a in (0.5, 0.9):
+        pts.append(Point.make("dsmc", Scene(restitution=a, density=1.0), operator="encounter",
+                              collisions=2_000_000, replicas=8))
+    pts.append(Point.make("md", Scene(restitution=0.9, density=3.0), collisions=3_000_000, replicas=10,
+                          walls="thermal"))
+    for a in (0.5, 0.9, 1.0):
+        pts.append(Point.make("md", Scene(restitution=a, density=0.1), collisions=200_000, replicas=4,
                               walls="thermal"))
     return pts
