@@ -53,3 +53,256 @@ def test_equipartition_at_alpha_1_to_a_tenth_of_a_percent():
         assert est.error < 2.5e-4
         _check_within(est.value, 1.0, est.error, what=q)   # k = 4: |gamma - 1| < 0.1 %
         assert abs(est.value - 1.0) < 1e-3
+
+
+# --- kernel pieces ------------------------------------------------------------------------
+
+def _random_encounters(rng, count, omega_scale=math.sqrt(12.0)):
+    """Needle and entering-point states: v, u ~ N(0, 1) per component, omega ~ N(0, 12)."""
+    for _ in range(count):
+        v = rng.normal(size=2)
+        u = rng.normal(size=2)
+        yield v, omega_scale * rng.normal(), u, rng.uniform(-0.5, 0.5), rng.uniform(0.0, 2.0 * math.pi)
+
+
+def test_one_implementation_of_the_contact_and_the_generator():
+    """The MD and the encounter operator call the same first-contact search, side-on-entry
+    rule and contact rule; the DSMC and the MD draw from the same generator."""
+    from needlebath import _contact, _rng
+    from needlebath.dsmc import rng as dsmc_rng
+    from needlebath.explicit_md import _implicit as KI
+    from needlebath.explicit_md import _kernel as KM
+
+    for name in ("first_contact", "entry_side", "chord_exit", "contact_impulse", "contact_lever"):
+        assert getattr(KM, name) is getattr(_contact, name)
+        assert getattr(E, name) is getattr(_contact, name)
+    assert KM.rand_u64 is _rng.next_u64 and KM.rand_open is _rng.uniform_open
+    assert KM.rand_normal is _rng.normal_box_muller is KI.rand_normal
+    assert dsmc_rng.normal is _rng.normal is E.normal and K.uniform is _rng.uniform
+
+
+@pytest.mark.parametrize("alpha", [1.0, 0.5, 0.2])
+def test_encounter_kernel_against_the_plain_two_body_reference(alpha):
+    """Same entries: the kernel's contacts (number, hops) and outgoing velocities equal the
+    plain stepping reference's (grid-scan contact search, the rule written out), over
+    encounters with up to tens of contacts at alpha = 0.2."""
+    from needlebath.dsmc import encounter_reference as R
+
+    rng = np.random.default_rng(7)
+    contacts = 0
+    for v, om, u, b, th in _random_encounters(rng, 60):
+        tal = E.new_tally()
+        out = E.encounter(v[0], v[1], om, u[0], u[1], b, th, 1.0, 1 / 12, alpha, 0.01, 10**5, tal)
+        rv, rom, ru, cont = R.encounter(v, om, u, b, th, restitution=alpha, collapse_speed=0.01, m=1.0,
+                                        inertia=1 / 12)
+        kinds = [c[2] for c in cont]
+        assert out[5] == len(cont) and tal[E.X_HOPS] == kinds.count("hop")
+        assert tal[E.X_COLL] == kinds.count("collision")
+        np.testing.assert_allclose(out[:5], [rv[0], rv[1], rom, ru[0], ru[1]], rtol=0, atol=1e-8)
+        contacts += len(cont)
+    assert contacts > 40  # the cases do collide
+
+
+def test_energy_and_momentum_conserved_in_each_encounter_at_alpha_1():
+    """alpha = 1: M v^2/2 + I omega^2/2 + m u^2/2 and M v + m u are conserved by every
+    encounter to roundoff (no v_c regularisation at alpha = 1), also with m/M = 5."""
+    rng = np.random.default_rng(8)
+    worst_e = worst_p = 0.0
+    hits = 0
+    for m, inertia in ((1.0, 1 / 12), (5.0, 1 / 16), (0.2, 1 / 12)):
+        for v, om, u, b, th in _random_encounters(rng, 2000):
+            tal = E.new_tally()
+            vx, vy, om2, ux, uy, n_contacts, _, _ = E.encounter(v[0], v[1], om, u[0], u[1], b, th, m, inertia,
+                                                                 1.0, 0.01, 10**5, tal)
+            e0 = 0.5 * (v @ v) + 0.5 * inertia * om ** 2 + 0.5 * m * (u @ u)
+            e1 = 0.5 * (vx * vx + vy * vy) + 0.5 * inertia * om2 ** 2 + 0.5 * m * (ux * ux + uy * uy)
+            worst_e = max(worst_e, abs(e1 - e0) / e0)
+            p0 = v + m * u
+            worst_p = max(worst_p, abs(vx + m * ux - p0[0]), abs(vy + m * uy - p0[1]))
+            hits += n_contacts > 0
+    assert hits > 1000
+    assert worst_e < 1e-13, worst_e
+    assert worst_p < 1e-13, worst_p
+
+
+def test_a_needle_that_cannot_turn_has_no_recollisions():
+    """omega = 0 and I = inf: the relative path of the point is a straight line reflected
+    once at the segment, so every encounter has at most one contact, omega stays 0."""
+    rng = np.random.default_rng(9)
+    tal = E.new_tally()
+    hits = 0
+    for alpha in (1.0, 0.5, 0.0):
+        for v, _, u, b, th in _random_encounters(rng, 2000):
+            out = E.encounter(v[0], v[1], 0.0, u[0], u[1], b, th, 1.0, math.inf, alpha, 0.01, 10**5, tal)
+            assert out[5] <= 1 and out[2] == 0.0
+            hits += out[5]
+    assert hits > 1500
+    assert tal[E.X_RECOLL] == 0 and tal[E.X_CONTACTS] == hits
+
+
+def test_first_contact_search_of_an_encounter_against_the_brute_force_scan():
+    """The shared search (needlebath._contact.first_contact) on encounter geometry: a point
+    entering the disk at the rim, and the same point after its first contact; against the
+    MD tests' brute-force scan (explicit_md.reference.first_contact_scan)."""
+    from needlebath._contact import CONTACT_EPS, first_contact
+    from needlebath.dsmc.encounter_reference import entry_position
+    from needlebath.explicit_md.reference import disk_window, first_contact_scan, signed_distance
+
+    rng = np.random.default_rng(10)
+    found = none = 0
+    for v, om, u, b, th in _random_encounters(rng, 150, omega_scale=6.0):
+        p = entry_position(u - v, b)
+        dv = u - v
+        t1 = disk_window(p, dv, 0.5)[1]
+        d0, _ = signed_distance(p, dv, th, om, 0.0)
+        side = 1.0 if float(d0) > 0 else -1.0
+        tk, status = first_contact(p[0], p[1], dv[0], dv[1], th, om, side, 0.0, t1, 0.5, CONTACT_EPS)
+        assert status != 2
+        tr = first_contact_scan(p, dv, th, om, side, 0.0, t1, grid=40_001)
+        if tr is None:
+            assert status == 0, f"search found a contact at {tk} that the scan does not see"
+            none += 1
+            continue
+        assert status == 1 and abs(tk - tr) < 1e-6, (tk, tr)
+        d, lam = signed_distance(p, dv, th, om, tk)
+        assert abs(float(d)) < 1e-10 and abs(float(lam)) <= 0.5 + 1e-9
+        found += 1
+    assert found > 30 and none > 30
+
+
+def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
+    """Encounter by encounter (one collision per kernel call), the kernel's thinning,
+    entries and contacts follow the plain reference drawing the same xoshiro stream:
+    same needle state, clock, time integrals and counters."""
+    from needlebath._rng import seed_states
+    from needlebath.dsmc.encounter_reference import EncounterReference
+
+    scene = Scene(0.7, density=0.5)
+    vc = 0.01
+    p = np.zeros(E.PARAM_SIZE)
+    p[K.P_N], p[K.P_M], p[K.P_I], p[K.P_ALPHA], p[K.P_T] = 0.5, 1.0, 1 / 12, 0.7, 1.0
+    p[K.P_H] = 1e300  # one time bin: the blocking grid is not exercised here
+    p[E.P_VC], p[E.P_BUDGET] = vc, 10**5
+    st = np.zeros(K.STATE_SIZE)
+    st[K.S_VX], st[K.S_VY], st[K.S_OMEGA] = 0.3, -1.1, 2.5
+    rng = seed_states(13, 1)[0].copy()
+    ref = EncounterReference(scene.density, 1.0, 1 / 12, 0.7, 1.0, vc, st[:2], st[K.S_OMEGA], rng.copy())
+    arrays = K.new_arrays(1)
+    tal = E.new_tally()
+    for _ in range(80):
+        assert E.run_chunk(st, rng, p, *arrays, tal, 1, math.inf) == 1
+        ref.next_collision()
+        np.testing.assert_allclose([st[K.S_VX], st[K.S_VY], st[K.S_OMEGA]], [*ref.v, ref.omega],
+                                   rtol=0, atol=1e-8)
+        assert abs(st[K.S_TIME] - ref.time) < 1e-9 * max(1.0, ref.time)
+        assert abs(st[K.S_THETA] - ref.theta0) < 1e-12
+    acc = arrays[0]
+    assert abs(acc[K.A_ET] - ref.sum_et) < 1e-8 * ref.sum_et and abs(acc[K.A_ER] - ref.sum_er) < 1e-8 * ref.sum_er
+    assert (tal[E.X_ENTRIES], tal[E.X_HIT], tal[E.X_COLL], tal[E.X_RECOLL], tal[E.X_HOPS], tal[E.X_CONTACTS]) == \
+        (ref.entries, 80, ref.collisions, ref.recollisions, ref.hops, ref.contacts)
+    assert ref.recollisions > 0 and ref.entries > 80  # recollisions and misses were exercised
+
+
+# --- operator-level physics -------------------------------------------------------------
+
+def test_non_turning_needle_gives_the_contact_operators_answer():
+    """I = 1e4: the needle does not turn during an encounter, so there are no
+    recollisions and the encounter operator is the contact operator; gamma_T of both
+    equals the disk-tracer value (1 + alpha) M / (2M + (1 - alpha) m) = 0.6 at alpha = 0.5,
+    M = m (PHYSICS.md, k -> 0). n L^2 = 1e-4, so that the contact operator's needle turns
+    ~70 rad between collisions (its orientation is isotropic, as the encounter's is)."""
+    scene = Scene(0.5, inertia=1e4, density=1e-4)
+    enc = dsmc.run(scene, 2 * 10**6, replicas=8, seed=3, operator="encounter", workers=2)
+    con = dsmc.run(scene, 2 * 10**6, replicas=8, seed=4, operator="contact", workers=2)
+    # (a few grazing hops remain: the needle still turns ~1e-4 rad in an encounter)
+    assert enc.recollision_fraction.value == 0.0 and enc.contacts_per_encounter.value < 1.0 + 1e-5
+    err = math.hypot(enc.gamma_T.error, con.gamma_T.error)
+    assert err < 1.5e-3
+    _check_within(enc.gamma_T.value, con.gamma_T.value, err, what="encounter vs contact")   # k = 4
+    _check_within(enc.gamma_T.value, 0.6, enc.gamma_T.error, what="encounter vs disk tracer")  # k = 4
+
+
+# --- API, inputs, bookkeeping ------------------------------------------------------------
+
+def test_result_fields_json_and_provenance():
+    from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
+
+    r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, operator="encounter", workers=1)
+    d = r.to_dict()
+    assert d["operator"] == "encounter" and d["collisions"] == 20_000 == r.cost.collisions
+    for name in ("contacts_per_encounter", "recollision_fraction", "hops_per_collision", "miss_fraction",
+                 "encounter_time", "overlap_density"):
+        assert math.isfinite(d[name]) and math.isfinite(d[name + "_err"]), name
+    assert d["collisions_per_second"] > 0 and d["capped_encounters"] == 0
+    assert d["collapse_speed"] == DEFAULT_COLLAPSE_SPEED == dict(r.provenance.parameters)["collapse_speed"]
+    assert dict(r.provenance.parameters)["operator"] == "encounter"
+    # an entry misses about a third of the time; every encounter with a contact has >= 1
+    assert 0.2 < r.miss_fraction.value < 0.6 and r.contacts_per_encounter.value >= 1.0
+    assert r.encounters > r.cost.collisions
+    c = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, workers=1)
+    assert c.to_dict()["operator"] == "contact" and type(c) is dsmc.DSMCResult
+
+
+def test_same_seed_same_result_whatever_the_workers():
+    kw = dict(replicas=3, seed=5, operator="encounter")
+    a = dsmc.run(Scene(0.3, density=0.2), 30_000, workers=1, **kw)
+    b = dsmc.run(Scene(0.3, density=0.2), 30_000, workers=2, **kw)
+    assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
+    assert a.recollision_fraction == b.recollision_fraction and a.encounters == b.encounters
+
+
+def test_the_contact_budget_caps_an_encounter_and_is_reported():
+    r = dsmc.run(Scene(0.2), 20_000, replicas=2, seed=2, operator="encounter", workers=1, contact_budget=3)
+    assert r.capped_encounters > 0
+    assert any("contact budget" in w for w in r.warnings)
+    assert r.contacts_per_encounter.value <= 3.0
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(operator="encounter", rate="frozen"), "rate='frozen'"),
+    (dict(operator="collision"), "operator must be one of"),
+    (dict(collapse_speed=0.01), "operator='encounter' only"),
+    (dict(contact_budget=10), "operator='encounter' only"),
+    (dict(operator="encounter", collapse_speed=0.0), "collapse_speed must be > 0"),
+    (dict(operator="encounter", collapse_speed=-1.0), "collapse_speed"),
+    (dict(operator="encounter", contact_budget=0), "contact_budget"),
+])
+def test_bad_options_are_refused_in_one_line(kwargs, match):
+    for call in (lambda: dsmc.run(Scene(0.5), 1000, **kwargs),
+                 lambda: dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 1.0], replicas=2, **kwargs)):
+        with pytest.raises(InputError, match=match) as info:
+            call()
+        assert "\n" not in str(info.value)
+
+
+def test_cli_encounter_json_and_frozen_refusal(capsys):
+    import json
+
+    from needlebath.validation.cli import main
+
+    assert main(["dsmc", "--operator", "encounter", "--alpha", "0.5", "--collisions", "2e4", "--replicas", "2",
+                 "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["operator"] == "encounter" and d["collisions"] == 20_000
+    for name in ("collisions_per_second", "contacts_per_encounter", "recollision_fraction", "hops_per_collision",
+                 "miss_fraction", "encounter_time", "overlap_density", "capped_encounters"):
+        assert name in d, name
+    assert main(["dsmc", "--operator", "encounter", "--collisions", "2e4", "--replicas", "2", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "encounter operator" in out and "recollision fraction" in out and "overlap density" in out
+    assert main(["dsmc", "--operator", "encounter", "--rate", "frozen", "--collisions", "1e3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "frozen" in err
+
+
+def test_relax_with_the_encounter_operator_reaches_its_stationary_state():
+    """From a hot start the ensemble relaxes to the operator's own stationary gammas (not
+    the contact operator's: at alpha = 0.5 gamma_R differs by ~8 %)."""
+    scene = Scene(0.5)
+    rel = dsmc.relax(scene, 2.0, 2.0, [0.0, 60.0], replicas=2000, seed=3, operator="encounter", workers=2)
+    st = dsmc.run(scene, 10**6, replicas=8, seed=4, operator="encounter", workers=2)
+    assert rel.operator == "encounter" and rel.to_dict()["operator"] == "encounter"
+    assert rel.gamma_T[0] == pytest.approx(2.0, rel=0.1)
+    for q in ("gamma_T", "gamma_R"):
+        value, err = getattr(rel, q)[-1], getattr(rel, q + "_err")[-1]
+        _check_within(value, getattr(st, q).value, math.hypot(err, getattr(st, q).error), what=q)  # k = 4

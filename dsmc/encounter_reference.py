@@ -1,0 +1,118 @@
+"""Plain, slow reference of the encounter operator (:mod:`needlebath.dsmc.encounter`).
+
+Nothing here is used by :func:`needlebath.dsmc.run`. It draws the same random numbers as
+the numba kernel (:class:`needlebath._rng.PyXoshiro`, the bit-identical twin of the
+kernels' generator) in the same order, but follows each encounter with the MD's plain
+two-body reference (:func:`needlebath.explicit_md.reference.two_body_encounter`: a fine
+grid scan for the first contact, independent of the Frenkel-Maguire stepping, and the
+collision rule with the collapse regularisation written out plainly). So the tests can
+hold the kernel against it encounter by encounter on the same random numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from needlebath._rng import PyXoshiro
+from needlebath.explicit_md.reference import two_body_encounter
+
+__all__ = ["entry_position", "encounter", "EncounterReference"]
+
+L = 1.0
+HALF = 0.5 * L
+
+
+def entry_position(w, b):
+    """Where a point with relative velocity ``w`` (point minus needle centre) and impact
+    parameter ``b`` enters the disk |r| <= L/2: -sqrt(R^2 - b^2) w/|w| + b e_perp,
+    e_perp = (-w_y, w_x)/|w|."""
+    w = np.asarray(w, dtype=float)
+    e = w / math.sqrt(float(w @ w))
+    s = math.sqrt(max(HALF * HALF - b * b, 0.0))
+    return -e * s + b * np.array([-e[1], e[0]])
+
+
+def encounter(v, omega, u, b, theta, *, restitution, collapse_speed, m, inertia, grid=40_001):
+    """One encounter by plain stepping. Returns (v', omega', u', contacts) with
+    ``contacts`` the list of (t, lam, kind, gout) of every contact."""
+    v = np.asarray(v, dtype=float)
+    u = np.asarray(u, dtype=float)
+    p = entry_position(u - v, b)
+    contacts, final = two_body_encounter(np.zeros(2), v, theta, omega, p, u, restitution=restitution,
+                                         collapse_speed=collapse_speed, m=m, inertia=inertia,
+                                         t_end=1e9, grid=grid)
+    return final["v"], final["omega"], final["point_v"], contacts
+
+
+class EncounterReference:
+    """The operator's stationary run, one encounter with a contact at a time.
+
+    Parameters: the scene's numbers (density n, mass ratio m, inertia I, restitution,
+    temperature T), v_c, the initial needle state and a generator state (uint64[4])
+    shared with nothing else. Attributes ``v``, ``omega``, ``time``, ``sum_et``,
+    ``sum_er`` (time integrals of M v^2/(2T) and I omega^2/(2T)), ``entries``,
+    ``collisions``, ``recollisions``, ``hops``, ``contacts``.
+    """
+
+    def __init__(self, density, mass_ratio, inertia, restitution, temperature, collapse_speed,
+                 v, omega, rng_state, grid=40_001):
+        self.n, self.m, self.inertia, self.alpha, self.temp = density, mass_ratio, inertia, restitution, temperature
+        self.vc = collapse_speed
+        self.v = np.array(v, dtype=float)
+        self.omega = float(omega)
+        self.rng = PyXoshiro(rng_state)
+        self.grid = grid
+        self.time = self.sum_et = self.sum_er = 0.0
+        self.entries = self.collisions = self.recollisions = self.hops = self.contacts = 0
+        self.theta0 = 0.0
+
+    def _candidate(self, speed, sd, mean_u):
+        """A point velocity from the mixture ~ (|v| + |u|) phi(u) (as the kernel draws it)."""
+        r = self.rng
+        if r.uniform() * (speed + mean_u) < speed:
+            ux = sd * r.normal()
+            uy = sd * r.normal()
+            return np.array([ux, uy]), math.sqrt(ux * ux + uy * uy)
+        a, c, d = r.normal(), r.normal(), r.normal()
+        s = sd * math.sqrt(a * a + c * c + d * d)
+        phi = 2.0 * math.pi * r.uniform()
+        return np.array([s * math.cos(phi), s * math.sin(phi)]), s
+
+    def next_collision(self):
+        """Advance to the end of the next encounter with at least one contact."""
+        r = self.rng
+        sd = math.sqrt(self.temp / self.m)
+        mean_u = sd * math.sqrt(0.5 * math.pi)
+        while True:
+            vx, vy = self.v
+            speed = math.sqrt(vx * vx + vy * vy)
+            rate = self.n * L * (speed + mean_u)   # the thinning bound n L (|v| + E|u|)
+            wait = 0.0
+            while True:
+                wait += r.exponential() / rate
+                u, s = self._candidate(speed, sd, mean_u)
+                w = u - self.v
+                if r.uniform() * (speed + s) < math.sqrt(w[0] ** 2 + w[1] ** 2):
+                    break
+            self.time += wait
+            self.sum_et += 0.5 * (vx * vx + vy * vy) / self.temp * wait
+            self.sum_er += 0.5 * self.inertia * self.omega ** 2 / self.temp * wait
+            theta = 2.0 * math.pi * r.uniform()
+            b = L * (r.uniform() - 0.5)
+            self.entries += 1
+            v, om, _, contacts = encounter(self.v, self.omega, u, b, theta, restitution=self.alpha,
+                                           collapse_speed=self.vc, m=self.m, inertia=self.inertia,
+                                           grid=self.grid)
+            self.v, self.omega = v, float(om)
+            self.theta0 = 2.0 * math.pi * r.uniform()
+            kinds = [c[2] for c in contacts]
+            self.contacts += len(kinds)
+            self.hops += kinds.count("hop")
+            ncoll = kinds.count("collision")
+            self.collisions += ncoll
+            # a recollision: a collision after any earlier contact of the same point
+            self.recollisions += ncoll - (1 if kinds and kinds[0] == "collision" else 0)
+            if contacts:
+                return contacts
