@@ -38,7 +38,21 @@ def _noisy(scene, seed, collisions, replicas, bias=0.0):
     return Estimate(gT + bias + err * rng.normal(), err), Estimate(gR + err * rng.normal(), err)
 
 
-def fake_dsmc(scene, seed, collisions=1000, replicas=4, rate="exact", histograms=False, **_):
+#: The stand-ins' ladder: the encounter limit differs from the contact operator by a
+#: "recollision" shift, the MD from the encounter limit by a "density" shift.
+RECOLLISION_T, RECOLLISION_R = 0.01, -0.03
+DENSITY_T = 0.02
+
+
+def fake_dsmc(scene, seed, collisions=1000, replicas=4, rate="exact", operator="contact", histograms=False, **_):
+    if operator == "encounter":
+        T, R = _noisy(scene, seed, collisions, replicas, bias=RECOLLISION_T * (1 - scene.restitution))
+        R = Estimate(R.value + RECOLLISION_R * (1 - scene.restitution), R.error)
+        return record(scene, Provenance.of("dsmc", seed, operator="encounter"), T, R,
+                      Cost(collisions=collisions, wall_seconds=collisions * 1e-6, cpu_seconds=collisions * 1e-6),
+                      operator="encounter", contacts_per_encounter=1.5, recollision_fraction=0.3 * (1 - scene.restitution),
+                      hops_per_collision=0.5, miss_fraction=0.4, encounter_time=0.3, overlap_density=2.0,
+                      capped_encounters=0)
     T, R = _noisy(scene, seed, collisions, replicas, bias=0.0 if rate == "exact" else 0.01 / scene.density ** 0.5)
     extra = {}
     if histograms:
@@ -51,10 +65,16 @@ def fake_dsmc(scene, seed, collisions=1000, replicas=4, rate="exact", histograms
                   Cost(collisions=collisions, wall_seconds=collisions * 3e-7, cpu_seconds=collisions * 3e-7), **extra)
 
 
+def fake_encounter_small_vc(scene, seed, collisions=1000, replicas=4, **_):
+    return fake_dsmc(scene, seed, collisions, replicas, operator="encounter")
+
+
 def fake_md(scene, seed, collisions=1000, replicas=4, **_):
     if scene.restitution == 0.0:
         raise RuntimeError("stall: 10^6 events without advancing time")
-    T, R = _noisy(scene, seed, collisions, replicas, bias=0.02 * scene.density)
+    T, R = _noisy(scene, seed, collisions, replicas,
+                  bias=RECOLLISION_T * (1 - scene.restitution) + DENSITY_T * scene.density)
+    R = Estimate(R.value + RECOLLISION_R * (1 - scene.restitution), R.error)
     return record(scene, Provenance.of("md", seed), T, R,
                   Cost(collisions=collisions, wall_seconds=collisions * 2e-5, cpu_seconds=collisions * 2e-5),
                   recollision_fraction=0.01 * (1 + scene.density), contact_time_fraction=0.001 * scene.density)
@@ -79,14 +99,18 @@ TINY = dataclasses.replace(
     scenes.QUICK, name="tiny", alphas=(0.5, 0.9, 1.0), mass_ratios=(0.1, 1.0, 10.0), densities=(0.1, 1.0),
     dsmc_collisions=10_000, md_collisions=1000, relax_times=5, relax_replicas=10,
     wp_dsmc=(1000, 10_000), wp_md=(1000,), wp_reference=100_000, map_alphas=(0.0, 0.9),
-    map_mass_ratios=(0.1, 1.0), map_densities=(0.1, 1.0))
+    map_mass_ratios=(0.1, 1.0), map_densities=(0.1, 1.0), enc_collisions=10_000, needle_densities=(0.1, 1.0),
+    validity_alphas=(0.5, 0.9), validity_mass_ratios=(0.1, 1.0), validity_inertias=(1 / 12, 0.25),
+    validity_collisions=10_000, wp_enc=(1000, 10_000), wp_dilute_dsmc=(1000, 10_000), wp_dilute_md=(1000,),
+    wp_enc_reference=100_000, enc_map_collisions=10_000)
 
 
 @pytest.fixture
 def fakes():
     saved, saved_reg = dict(runner._ADAPTERS), set(runner._REGISTERED)
     for name, fn, task in (("theory", fake_theory, "steady"), ("dsmc", fake_dsmc, "steady"), ("md", fake_md, "steady"),
-                           ("theory", fake_theory_relax, "relax"), ("dsmc", fake_dsmc_relax, "relax")):
+                           ("theory", fake_theory_relax, "relax"), ("dsmc", fake_dsmc_relax, "relax"),
+                           (scenes.SMALL_VC_METHOD, fake_encounter_small_vc, "steady")):
         runner.register_method(name, fn, task)
     yield
     runner._ADAPTERS.clear()

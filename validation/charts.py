@@ -17,16 +17,35 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-__all__ = ["temperatures", "residuals", "histogram", "density_breakdown", "contact_diagnostics",
-           "relaxation", "frozen_rate", "work_precision", "stability_map", "png_bytes", "new_figure",
-           "CATEGORIES"]
+__all__ = ["temperatures", "residuals", "ladder_residuals", "histogram", "density_breakdown",
+           "contact_diagnostics", "relaxation", "frozen_rate", "work_precision", "stability_map",
+           "value_map", "png_bytes", "new_figure", "CATEGORIES", "STYLE"]
 
+_CONTACT = dict(color="tab:blue", marker="o")
+_ENCOUNTER = dict(color="tab:green", marker="D")
+_MD = dict(color="tab:red", marker="^")
+#: One look per rung of the ladder (and per variant), whatever name a chart is given.
 STYLE = {
-    "theory": dict(color="black"),
-    "dsmc": dict(color="tab:blue", marker="o"),
+    "theory": dict(color="black", marker="*"),
+    "dsmc": _CONTACT, "contact DSMC": _CONTACT,
     "dsmc frozen": dict(color="tab:orange", marker="s"),
-    "md": dict(color="tab:red", marker="^"),
+    "encounter": _ENCOUNTER, "encounter DSMC": _ENCOUNTER,
+    "md": _MD, "MD": _MD,
+    # the neighbouring pairs of the ladder (residual panels)
+    "Gaussian ansatz": dict(color="tab:blue", marker="o"),
+    "recollisions": dict(color="tab:green", marker="D"),
+    "density": dict(color="tab:red", marker="^"),
 }
+
+
+def _style(label):
+    """The look of a series: its label, or the longest STYLE key the label starts with."""
+    if label in STYLE:
+        return STYLE[label]
+    for key in sorted(STYLE, key=len, reverse=True):
+        if str(label).startswith(key):
+            return STYLE[key]
+    return {"color": None, "marker": "d"}
 
 #: Stability-map categories: (code, colour, legend text).
 CATEGORIES = (
@@ -42,7 +61,7 @@ CATEGORIES = (
 
 
 def new_figure(nrows=1, ncols=1, *, height_ratios=None, size=(6.4, 4.4)):
-    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False,
+    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained",
                              gridspec_kw={"height_ratios": height_ratios} if height_ratios else None)
     return fig, axes
 
@@ -83,7 +102,7 @@ def temperatures(x, theory_curve, series, *, xlabel, xlog=False, ax=None, title=
         ax.plot(theory_curve["x"], theory_curve["gamma_T"], "-", color="black", lw=1.2, label="theory gamma_T")
         ax.plot(theory_curve["x"], theory_curve["gamma_R"], "--", color="black", lw=1.2, label="theory gamma_R")
     for label, s in series.items():
-        st = STYLE.get(label, {"color": None, "marker": "d"})
+        st = _style(label)
         xs = _arr(s["x"])
         ax.errorbar(xs, _arr(s["gamma_T"]), yerr=_arr(s["gamma_T_err"]), ls="none", marker=st.get("marker", "o"),
                     color=st["color"], ms=5, capsize=2, label=f"{label} gamma_T")
@@ -109,7 +128,7 @@ def residuals(series, *, xlabel, k=3.0, xlog=False, ax=None):
     ax.axhspan(-k, k, color="0.9", label=f"|dev| <= {k:g} error bars")
     ax.axhline(0, color="black", lw=0.8)
     for label, s in series.items():
-        st = STYLE.get(label, {"color": None, "marker": "d"})
+        st = _style(label)
         xs = _arr(s["x"])
         ax.plot(xs, _arr(s["dev_T"]), ls="none", marker=st.get("marker", "o"), color=st["color"],
                 label=f"{label} gamma_T")
@@ -155,35 +174,97 @@ def histogram(curves, *, xlabel, ax=None, log=True):
     return ax
 
 
-def density_breakdown(lines, md, *, quantity, ax=None):
-    """MD gamma against n L^2 (points) with the density-independent theory and DSMC (lines).
+def ladder_residuals(series, *, quantity, xlabel, xlog=False, ax=None, legend=True):
+    """Each rung of the ladder minus the rung before it, in % with one error bar, against x.
 
-    ``lines``: list of ``{"label", "theory", "dsmc", "dsmc_err"}`` (one per alpha);
-    ``md``: list of ``{"label", "density", "value", "err"}``. ``quantity`` is gamma_T or gamma_R.
+    ``series``: ``label -> {"x", "rel", "rel_err"}`` (percent of the lower rung's value);
+    the labels name the approximation the pair isolates (``Gaussian ansatz``,
+    ``recollisions``, ``density``). Series are nudged apart along x so their bars stay
+    readable.
     """
     ax = _ax(ax)
-    for i, (ln, pts) in enumerate(zip(lines, md)):
-        color = f"C{i}"
-        if ln.get("theory") is not None:
-            ax.axhline(ln["theory"], color=color, ls="--", lw=1, label=f"{ln['label']} theory")
-        if ln.get("dsmc") is not None:
-            ax.axhspan(ln["dsmc"] - ln["dsmc_err"], ln["dsmc"] + ln["dsmc_err"], color=color, alpha=0.25,
-                       label=f"{ln['label']} DSMC (+-1 error bar)")
-        if pts["density"]:
-            ax.errorbar(_arr(pts["density"]), _arr(pts["value"]), yerr=_arr(pts["err"]), marker="^",
-                        color=color, ls="-", lw=0.8, capsize=2, label=f"{ln['label']} MD")
+    ax.axhline(0, color="black", lw=0.8)
+    n = max(len(series), 1)
+    for i, (label, s) in enumerate(series.items()):
+        st = _style(label)
+        xs = _arr(s["x"])
+        shift = (i - (n - 1) / 2) * 0.012
+        xs = xs * (1 + 4 * shift) if xlog else xs + shift
+        ax.errorbar(xs, _arr(s["rel"]), yerr=_arr(s["rel_err"]), ls="none", marker=st.get("marker", "o"),
+                    color=st["color"], ms=4, capsize=2, label=label)
+    if xlog:
+        ax.set_xscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(f"Δ{quantity} from rung below (%)")
+    if legend:
+        ax.legend(fontsize=6.5, ncol=1, loc="best")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def density_breakdown(md, *, quantity, encounter=None, contact=None, theory=None, overlap_density=None,
+                      fit=None, ax=None, title=None, legend=True):
+    """MD gamma against n L^2 with its dilute limit, the paper's equation and the density fit.
+
+    Parameters
+    ----------
+    md : dict
+        ``{"density", "value", "err"}`` (arrays), the MD at each bath density n L^2.
+    quantity : str
+        ``gamma_T`` or ``gamma_R`` (dimensionless).
+    encounter, contact : (value, err) or None
+        The encounter DSMC (the exact dilute limit, a band of one error bar) and the contact
+        DSMC (the paper's equation, a hatched band).
+    theory : float or None
+        The Gaussian theory (dashed line).
+    overlap_density : float or None
+        The encounter solver's ``overlap_density`` (dotted vertical line): beyond it the
+        encounters overlap.
+    fit : dict or None
+        ``{"intercept", "slope", "n_max"}``: the fitted leading density correction, drawn
+        over 0 < n L^2 <= n_max.
+    """
+    ax = _ax(ax)
+    if encounter is not None:
+        v, e = encounter
+        ax.axhspan(v - e, v + e, color="tab:green", alpha=0.3, label="encounter DSMC (dilute limit) ±1 err")
+        ax.axhline(v, color="tab:green", lw=0.8)
+        ax.axhspan(v * 0.99, v * 1.01, facecolor="none", edgecolor="tab:green", ls=":", lw=0.6,
+                   label="dilute limit ±1 %")
+    if contact is not None:
+        v, e = contact
+        ax.axhspan(v - e, v + e, facecolor="tab:blue", alpha=0.25, hatch="///", edgecolor="tab:blue",
+                   label="contact DSMC (paper's equation) ±1 err")
+    if theory is not None:
+        ax.axhline(theory, color="black", ls="--", lw=1, label="theory (Gaussian ansatz)")
+    if md["density"]:
+        ax.errorbar(_arr(md["density"]), _arr(md["value"]), yerr=_arr(md["err"]), marker="^", color="tab:red",
+                    ls="none", capsize=2, label="MD at n L^2")
+    if fit is not None and fit.get("slope") is not None:
+        lo = min([d for d in md["density"] if d > 0] or [1e-3]) / 2
+        xs = np.geomspace(lo, fit["n_max"], 50)
+        ax.plot(xs, fit["intercept"] + fit["slope"] * xs, color="tab:red", lw=1, ls="-.",
+                label=f"fit: slope {fit['slope']:+.3f} ± {fit['slope_err']:.3f} per unit n L^2")
+    if overlap_density is not None and np.isfinite(overlap_density) and overlap_density > 0:
+        ax.axvline(overlap_density, color="tab:purple", ls=":", lw=1.2,
+                   label=f"overlap density {overlap_density:.3g} (encounter solver)")
     ax.set_xscale("log")
     ax.set_xlabel("bath density n L^2")
     ax.set_ylabel(f"{quantity} (dimensionless)")
-    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+    if legend:
+        ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(0.0, -0.16), ncol=3)
     ax.grid(alpha=0.3)
     return ax
 
 
 def contact_diagnostics(md, *, ax=None):
-    """MD recollision fraction and contact-time fraction against n L^2.
+    """MD recollision and contact-time fractions against n L^2, with the encounter limit.
 
-    ``md``: list of ``{"label", "density", "recollision_fraction", "contact_time_fraction"}``.
+    ``md``: list of ``{"label", "density", "recollision_fraction", "contact_time_fraction"}``
+    and optionally ``"limit_recollision_fraction"`` (the encounter DSMC's, n L^2 -> 0,
+    drawn as a horizontal line of the same colour).
     """
     ax = _ax(ax)
     drawn = False
@@ -192,15 +273,19 @@ def contact_diagnostics(md, *, ax=None):
                               ("contact_time_fraction", ":", "time in sustained contact / time")):
             vals = _arr(pts.get(key, []))
             if len(vals) and np.isfinite(vals).any():
-                ax.plot(_arr(pts["density"]), vals, ls=ls, marker="^", color=f"C{i}", label=f"{pts['label']} {name}")
+                ax.plot(_arr(pts["density"]), vals, ls=ls, marker="^", color=f"C{i}", label=f"{pts['label']} MD {name}")
                 drawn = True
+        lim = pts.get("limit_recollision_fraction")
+        if lim is not None and np.isfinite(lim):
+            ax.axhline(lim, color=f"C{i}", ls="--", lw=0.9, label=f"{pts['label']} encounter limit, recollisions")
+            drawn = True
     ax.set_xscale("log")
     ax.set_xlabel("bath density n L^2")
     ax.set_ylabel("fraction (dimensionless)")
     if not drawn:
         ax.text(0.5, 0.5, "no MD diagnostics available", ha="center", va="center", transform=ax.transAxes)
         ax.plot([], [], " ", label="(no data)")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
     return ax
 
@@ -213,8 +298,8 @@ def relaxation(curves, *, ax=None):
     ax = _ax(ax)
     seen = {}
     for label, c in curves.items():
-        method = label.split()[0]
-        st = dict(STYLE.get(method, {"color": None}))
+        method = label.split(" (")[0]
+        st = dict(_style(method))
         if seen.setdefault(method, 0):  # a further curve of one method: another marker and colour
             st["marker"] = "sdv^"[seen[method] % 4]
             st["color"] = ("tab:cyan", "tab:purple", "tab:olive")[(seen[method] - 1) % 3]
@@ -242,7 +327,7 @@ def frozen_rate(series, *, ax=None):
     ax = _ax(ax)
     ax.axhline(0, color="black", lw=0.8, label="theory")
     for label, s in series.items():
-        st = STYLE.get(label, {"color": None, "marker": "d"})
+        st = _style(label)
         n = _arr(s["density"])
         ax.errorbar(n, _arr(s["dev_T"]), yerr=_arr(s["err_T"]), marker=st["marker"], color=st["color"],
                     ls="-", lw=0.8, capsize=2, label=f"{label} gamma_T")
@@ -256,16 +341,20 @@ def frozen_rate(series, *, ax=None):
     return ax
 
 
-def work_precision(series, *, quantity, ax=None):
+def work_precision(series, *, quantity, ax=None, targets=(), unit=""):
     """|error| of gamma against CPU seconds (log-log), with the 1/sqrt(cost) slope.
 
     ``series``: ``label -> {"cpu", "abs_error", "error_bar"}``; markers are the measured
     |x - reference|, the thin line through open markers the run's own error bar.
+    ``targets``: error levels drawn as horizontal lines (e.g. 1 and 0.1 for errors in %),
+    ``unit`` the unit of the errors (``"%"`` for relative errors, empty: dimensionless).
     """
     ax = _ax(ax)
+    for level in targets:
+        ax.axhline(level, color="tab:purple", lw=1, ls="--", alpha=0.8, label=f"target {level:g}{unit}")
     longest = None
     for label, s in series.items():
-        st = STYLE.get(label, {"color": None, "marker": "d"})
+        st = _style(label)
         cpu = np.maximum(_arr(s["cpu"]), 1e-6)
         err = _arr(s["abs_error"])
         bar = _arr(s["error_bar"])
@@ -285,7 +374,7 @@ def work_precision(series, *, quantity, ax=None):
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("CPU time (s)")
-    ax.set_ylabel(f"|{quantity} - reference| (dimensionless)")
+    ax.set_ylabel(f"|{quantity} - reference| ({unit or 'dimensionless'})")
     ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     ax.grid(alpha=0.3, which="both")
     return ax
@@ -311,4 +400,57 @@ def stability_map(categories, xvalues, yvalues, *, xlabel, ylabel="restitution a
     ax.legend(handles=[Patch(facecolor=CATEGORIES[codes.index(c)][1], edgecolor="black",
                              label=CATEGORIES[codes.index(c)][2]) for c in used],
               fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return ax
+
+
+def value_map(values, xvalues, yvalues, *, xlabel, ylabel="restitution alpha", cbar_label, notes=None,
+              log=True, mark=None, mark_label=None, ax=None, vmin=None, vmax=None):
+    """A grid of measured values, shape (len(yvalues), len(xvalues)), coloured on a (log) scale.
+
+    Parameters
+    ----------
+    values : array_like
+        One number per cell (NaN: not measured, drawn white).
+    notes : list of list of str, optional
+        Text written in each cell (the value with its error, in % and in error bars).
+    mark : array_like of bool, optional
+        Cells outlined in black (e.g. where the paper's equation is within 1 % of its
+        dilute limit); ``mark_label`` names them in the legend.
+    """
+    from matplotlib.colors import LogNorm, Normalize
+    from matplotlib.patches import Rectangle
+
+    ax = _ax(ax)
+    v = np.array(values, dtype=float)
+    finite = v[np.isfinite(v) & ((v > 0) if log else np.isfinite(v))]
+    lo = vmin if vmin is not None else (float(finite.min()) if finite.size else 1e-3)
+    hi = vmax if vmax is not None else (float(finite.max()) if finite.size else 1.0)
+    if hi <= lo:
+        hi = lo * 10 if log else lo + 1
+    norm = LogNorm(lo, hi) if log else Normalize(lo, hi)
+    shown = np.where(np.isfinite(v) & ((v > 0) if log else True), v, np.nan)
+    if log:
+        shown = np.clip(shown, lo, hi)
+    cmap = plt.get_cmap("viridis").with_extremes(bad="white")
+    im = ax.imshow(np.ma.masked_invalid(shown), cmap=cmap, norm=norm, origin="lower", aspect="auto")
+    ax.figure.colorbar(im, ax=ax, label=cbar_label, fraction=0.05, pad=0.02)
+    ax.set_xticks(range(len(xvalues)), [f"{x:.3g}" for x in xvalues])
+    ax.set_yticks(range(len(yvalues)), [f"{y:g}" for y in yvalues])
+    if notes is not None:
+        for i, row in enumerate(notes):
+            for j, text in enumerate(row):
+                if text:
+                    dark = np.isfinite(shown[i, j]) and norm(shown[i, j]) < 0.55
+                    ax.text(j, i, text, ha="center", va="center", fontsize=6.5,
+                            color="white" if dark else "black")
+    handles = []
+    if mark is not None:
+        m = np.asarray(mark, dtype=bool)
+        for i, j in zip(*np.nonzero(m)):
+            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="black", lw=2.2))
+        handles.append(Patch(facecolor="none", edgecolor="black", lw=2.2, label=mark_label or "marked"))
+    handles.append(Patch(facecolor="white", edgecolor="0.5", label="white: not measured"))
+    ax.legend(handles=handles, fontsize=6.5, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=2)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     return ax
