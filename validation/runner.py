@@ -215,7 +215,7 @@ def _relax(module_name, scene, seed, gamma_T0, gamma_R0, times, replicas=None, o
         rel = module.relax(scene, gamma_T0, gamma_R0, times, replicas=int(replicas), seed=seed, workers=1)
     return _relaxation_record({"theory": "theory", "dsmc": "dsmc", "explicit_md": "md"}[module_name],
                               scene, seed, rel, time.perf_counter() - t0, time.process_time() - c0,
-                              gamma_T0=gamma_T0, gamma_R0=gamma_R0, replicas=replicas)
+                              gamma_T0=gamma_T0, gamma_R0=gamma_R0, replicas=replicas, **opts)
 
 
 def _theory_relax(scene, seed, **o):
