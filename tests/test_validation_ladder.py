@@ -1,0 +1,187 @@
+"""The ladder report's arithmetic and sections, on constructed records and stand-in methods.
+
+Known inputs, known outputs: the verdict cells of neighbouring rungs, the split of the
+theory-to-MD gap into the three approximations (with its error propagation, shared records
+included), the density-slope fit, real PNGs from the new charts, and the quick pipeline on
+stand-ins whose ladder shifts are set by hand (tests/test_validation_report.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from needlebath.validation import charts
+from needlebath.validation.suite import (K_AGREE, PAIRS, attribute, density_slope, pair_cell, run_validation,
+                                         verdict)
+
+from test_validation_report import DENSITY_T, RECOLLISION_R, RECOLLISION_T, TINY, fakes  # noqa: F401
+
+
+def _rec(gT, eT, gR, eR):
+    return {"status": "ok", "gamma_T": gT, "gamma_T_err": eT, "gamma_R": gR, "gamma_R_err": eR}
+
+
+# --- verdict columns ----------------------------------------------------------------------
+
+def test_pair_cell_reads_agree_within_k_or_the_difference():
+    lower = _rec(0.50, 0.004, 0.40, 0.0)
+    upper = _rec(0.51, 0.003, 0.40, 0.001)  # γT: +0.01 over a combined 0.005: +2.0σ, +2.00 %
+    assert pair_cell(upper, lower) == f"agree within k={K_AGREE:g}: γT +2.00% (+2.0σ), γR +0.00% (+0.0σ)"
+    far = _rec(0.51, 0.003, 0.38, 0.001)    # γR: -0.02 over 0.001: -20σ, -5.00 %
+    assert pair_cell(far, lower) == "differ: γT +2.00% (+2.0σ), γR -5.00% (-20.0σ)"
+    assert pair_cell(None, lower) == "-" and pair_cell(upper, {"status": "failed", "gamma_T": None}) == "-"
+
+
+def test_verdict_compares_neighbouring_rungs_only():
+    # each rung 2 error bars above the one below it: every pair agrees, though theory and MD
+    # are 6 error bars apart (a pair that differs by three approximations is not judged)
+    recs = {"theory": _rec(0.50, 0.0, 0.40, 0.0), "dsmc": _rec(0.502, 0.001, 0.40, 0.001),
+            "encounter": _rec(0.504, 0.0, 0.40, 0.0), "md": _rec(0.506, 0.001, 0.40, 0.001)}
+    text, worst = verdict(recs)
+    assert text.startswith("agree") and worst == pytest.approx(2.0)
+    recs["md"] = _rec(0.52, 0.001, 0.40, 0.001)                       # MD − encounter: +16σ
+    text, worst = verdict(recs)
+    assert text.startswith("differ: MD − encounter γT") and worst == pytest.approx(16.0)
+    text, _ = verdict(dict(recs, encounter=None))                     # no rung isolates MD − DSMC
+    assert "encounter missing" in text and "MD" not in text.split(";")[0]
+
+
+# --- attribution ------------------------------------------------------------------------------
+
+def test_attribution_splits_the_gap_with_known_shares_and_errors():
+    recs = {"theory": _rec(0.50, 0.0, 0.5, 0.0), "dsmc": _rec(0.51, 0.001, 0.5, 0.001),
+            "encounter": _rec(0.55, 0.002, 0.5, 0.001), "md": _rec(0.60, 0.003, 0.5, 0.001)}
+    a = attribute([recs], "gamma_T")
+    assert a["total"] == pytest.approx(0.10) and a["total_err"] == pytest.approx(0.003)
+    assert [p["approximation"] for p in a["parts"]] == [n for _, _, n in PAIRS]
+    assert [p["share"] for p in a["parts"]] == pytest.approx([0.1, 0.4, 0.5])
+    assert sum(p["diff"] for p in a["parts"]) == pytest.approx(a["total"], abs=1e-15)
+    # linear propagation, worked by hand: f1 = (D - Th)/(M - Th) has dD = 10, dM = -1, ...
+    assert [p["share_err"] for p in a["parts"]] == pytest.approx(
+        [math.sqrt(1e-4 + 9e-6), math.sqrt(4e-4 + 1e-4 + 1.44e-4), 0.025])
+    assert a["parts"][1]["err"] == pytest.approx(math.hypot(0.002, 0.001))
+
+
+def test_attribution_counts_a_shared_record_once():
+    th, d, e = _rec(0.50, 0.0, 0.5, 0.0), _rec(0.51, 0.001, 0.5, 0.001), _rec(0.55, 0.002, 0.5, 0.001)
+    scenes_ = [{"theory": th, "dsmc": d, "encounter": e, "md": _rec(0.60, 0.003, 0.5, 0.001)},
+               {"theory": th, "dsmc": d, "encounter": e, "md": _rec(0.62, 0.003, 0.5, 0.001)}]
+    a = attribute(scenes_, "gamma_T")
+    assert a["total"] == pytest.approx(0.22)
+    assert [p["share"] for p in a["parts"]] == pytest.approx([0.02 / 0.22, 0.08 / 0.22, 0.12 / 0.22])
+    # the same encounter and DSMC records in both scenes: their errors add linearly, not in quadrature
+    assert a["parts"][1]["err"] == pytest.approx(2 * math.hypot(0.002, 0.001))
+    assert a["parts"][2]["err"] == pytest.approx(math.hypot(0.003, 0.003, 2 * 0.002))
+    assert a["total_err"] == pytest.approx(math.hypot(0.003, 0.003))
+    assert attribute([dict(scenes_[0], md=None)], "gamma_T") is None
+
+
+# --- the density slope ----------------------------------------------------------------------
+
+def test_density_slope_recovers_an_exact_line_and_honours_n_max():
+    n = [0.01, 0.1, 0.3, 1.0]
+    y = [0.8 - 0.05 * x for x in n[:3]] + [0.5]          # the last point is off the line and beyond n_max
+    f = density_slope(n, y, [0.002] * 4, 0.8, 0.001, n_max=0.3)
+    assert f["slope"] == pytest.approx(-0.05) and f["intercept"] == pytest.approx(0.8)
+    assert f["chi2"] == pytest.approx(0.0, abs=1e-18) and f["dof"] == 2 and f["densities"] == n[:3]
+
+
+def test_density_slope_two_points_error_by_hand():
+    f = density_slope([0.2], [0.81], [0.004], 0.80, 0.003, n_max=1.0)
+    assert f["slope"] == pytest.approx(0.05) and f["slope_err"] == pytest.approx(math.hypot(0.003, 0.004) / 0.2)
+    assert density_slope([], [], [], 0.8, 0.001, 1.0) is None
+    assert density_slope([0.1], [0.8], [0.0], 0.8, 0.001, 1.0) is None
+
+
+def test_density_slope_error_bar_covers_the_true_slope():
+    rng = np.random.default_rng(20261215)
+    n = np.array([0.01, 0.03, 0.1, 0.3])
+    err = np.array([0.003, 0.004, 0.003, 0.005])
+    inside = []
+    for _ in range(400):
+        limit = 0.7 + 0.002 * rng.normal()
+        y = 0.7 + 0.04 * n + err * rng.normal(size=n.size)
+        f = density_slope(n, y, err, limit, 0.002, n_max=0.3)
+        inside.append(abs(f["slope"] - 0.04) <= f["slope_err"])
+    # 68.3 % of the fits within one error bar; 400 fits: binomial sd 2.3 %, k = 4
+    assert abs(np.mean(inside) - 0.683) <= 4 * 0.023
+
+
+# --- charts -----------------------------------------------------------------------------------
+
+def test_ladder_charts_write_real_pngs(tmp_path):
+    import matplotlib.image as mpimg
+
+    fig, axes = charts.new_figure(1, 2, size=(13, 5))
+    charts.density_breakdown({"density": [0.01, 0.1, 1.0], "value": [0.70, 0.71, 0.74], "err": [0.01] * 3},
+                             quantity="gamma_R", encounter=(0.70, 0.002), contact=(0.76, 0.001), theory=0.765,
+                             overlap_density=1.2, fit={"intercept": 0.70, "slope": 0.04, "slope_err": 0.01,
+                                                       "n_max": 0.3}, ax=axes[0, 0])
+    charts.value_map([[0.3, 5.0]], [0.1, 1.0], [0.9], xlabel="m/M", cbar_label="%", notes=[["a", "b"]],
+                     mark=[[True, False]], ax=axes[0, 1])
+    for name, obj in (("two.png", fig),
+                      ("res.png", charts.ladder_residuals({"density": {"x": [0.5], "rel": [1.0], "rel_err": [0.5]}},
+                                                          quantity="gamma_T", xlabel="alpha"))):
+        path = tmp_path / name
+        path.write_bytes(charts.png_bytes(obj))
+        img = mpimg.imread(path)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 300
+        assert img[..., :3].std() > 0.05  # not a blank canvas
+
+
+# --- the pipeline on stand-ins ----------------------------------------------------------------
+
+#: Stand-ins cost nothing, so their error bars can be tiny: the shifts set by hand are sharp.
+SHARP = dataclasses.replace(TINY, dsmc_collisions=10**9, md_collisions=10**9, enc_collisions=10**9,
+                            validity_collisions=10**9, md_density=0.1, densities=(0.01, 0.1, 0.3, 1.0),
+                            needle_densities=(0.01, 0.1, 0.3))
+
+
+def test_quick_pipeline_on_stand_ins_shows_the_ladder(fakes, tmp_path, monkeypatch):  # noqa: F811
+    import needlebath.validation.suite as suite
+    real = suite.available
+    monkeypatch.setattr(suite, "available", lambda m, task="steady": (False, "no stand-in") if (m, task) == ("md", "relax")
+                        else real(m, task))
+    run_validation(SHARP, tmp_path, seed=5, workers=1)
+    md = (tmp_path / "report.md").read_text()
+    for text in ("Gaussian ansatz (DSMC − theory)", "recollisions (encounter − contact DSMC)",
+                 "density (MD − encounter)", "Summary by study", "split by approximation",
+                 "The leading density correction", "Where the paper's equation holds in the dilute limit",
+                 "against the encounter limit", "The encounter solver over (alpha, m/M)", "encounter DSMC (n L^2 = 0.1)"):
+        assert text in md, text
+    for name in ("fig2.png", "density_breakdown.png", "density_diagnostics.png", "validity_mass_ratio.png",
+                 "validity_inertia.png", "work_precision_dilute.png", "map_encounter_mass_ratio.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG", name
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert not res["notes"], res["notes"]
+    # every DSMC record names its operator, the contact default included
+    ops = {r["operator"] for st in res["studies"].values() for r in st["points"] if r.get("method") == "dsmc"}
+    assert ops == {"contact", "encounter"}
+    assert all("operator" in r for st in res["studies"].values() for r in st["points"] if r.get("method") == "dsmc")
+    row = next(v for v in res["verdict"] if v["study"] == "fig2" and v["scene"].startswith("alpha=0.5,"))
+    assert row["encounter − DSMC"].startswith("differ") and row["MD − encounter"].startswith("differ")
+    assert row["DSMC − theory"].startswith("agree")
+    # fig2's gamma_T gap, summed over alpha = 0.5, 0.9, 1: recollisions 0.01 (1 - alpha) -> 0.006,
+    # density 0.02 n at n = 0.1 -> 0.006; the stand-in theory is exact: shares 0, 1/2, 1/2
+    att = res["attribution"]["fig2"]["gamma_T"]
+    shares = {p["approximation"]: p for p in att["parts"]}
+    for name, want in (("Gaussian ansatz", 0.0), ("recollisions", 0.5), ("density", 0.5)):
+        assert abs(shares[name]["share"] - want) <= 4 * shares[name]["share_err"] + 1e-3, (name, shares[name])  # k = 4
+    gR = {p["approximation"]: p for p in res["attribution"]["fig2"]["gamma_R"]["parts"]}
+    assert abs(gR["recollisions"]["share"] - 1.0) <= 4 * gR["recollisions"]["share_err"] + 1e-3
+    # the density slope: MD - encounter = 0.02 n in gamma_T, 0 in gamma_R
+    for s in res["density_slopes"]:
+        want = DENSITY_T if s["quantity"] == "gamma_T" else 0.0
+        assert abs(s["fit"]["slope"] - want) <= 4 * s["fit"]["slope_err"] + 1e-6, s  # k = 4
+    # the validity map: contact and encounter differ by 0.03 (1 - alpha) in gamma_R: never within 1 %
+    # at alpha = 0.5 (3 %), and at alpha = 0.9 by 0.3 % (0.003 / 0.95), within
+    cells = res["validity"]["mass_ratio"]["cells"]
+    assert {c["restitution"]: c["within_one_percent"] for c in cells} == {0.5: False, 0.9: True}
+    assert "alpha = 0.9" in res["validity"]["mass_ratio"]["headline"]
+    assert res["work_precision_dilute"]["least_cpu"]["1%"] is not None
+    assert RECOLLISION_T and RECOLLISION_R  # the constants the expectations above are built from
