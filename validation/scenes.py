@@ -312,9 +312,10 @@ def regress_points() -> list[Point]:
     (tests/validation/README.md lists the smallest shift each point sees):
 
     - theory on Fig. 2's alphas and on m/M = 0.1, 10 with I = 1/12, 1/16 (exact);
-    - exact contact DSMC on alpha in {0.1, 0.5, 0.9, 1} x m/M in {0.1, 1, 10}, 8 replicas,
-      collisions per scene scaled from the measured error at 6e6 (0.08-0.19 %) to an error
-      bar of about 0.065 %; the frozen-rate variant at n L^2 = 0.1 and 10, likewise;
+    - exact contact DSMC on alpha in {0.1, 0.5, 0.9, 1} x m/M in {0.1, 1, 10}, 16 replicas
+      (the replica error, not the larger of it and blocking), collisions per scene scaled
+      from the errors measured with the previous budgets to an error bar of about 0.062 %;
+      the frozen-rate variant at n L^2 = 0.1 and 10, likewise;
     - the encounter DSMC (the exact dilute limit) at alpha = 0.5 and 0.9, M = m;
     - MD: one precise point (alpha = 0.9, n L^2 = 3, 3e6 collisions, 10 replicas: error
       bars ~0.14 %) and three short runs at n L^2 = 0.1 (alpha = 1 checks equipartition
@@ -322,16 +323,16 @@ def regress_points() -> list[Point]:
     """
     pts = [_theory(Scene(restitution=a)) for a in (0.1, 0.5, 0.9, 1.0)]
     pts += [_theory(Scene(restitution=0.9, mass_ratio=m, inertia=i)) for m in (0.1, 10.0) for i in (1 / 12, 1 / 16)]
-    # millions of collisions per (alpha, m/M): (error at 6e6 / 0.065 %)^2 x 6e6, rounded up
-    exact = {(0.1, 0.1): 35, (0.1, 1.0): 20, (0.1, 10.0): 10, (0.5, 0.1): 23, (0.5, 1.0): 9,
-             (0.5, 10.0): 10, (0.9, 0.1): 28, (0.9, 1.0): 22, (0.9, 10.0): 32, (1.0, 0.1): 36,
-             (1.0, 1.0): 11, (1.0, 10.0): 50}
+    # millions of collisions per (alpha, m/M): N (error at N / 0.062 %)^2, rounded up
+    exact = {(0.1, 0.1): 53, (0.1, 1.0): 11, (0.1, 10.0): 15, (0.5, 0.1): 35, (0.5, 1.0): 10,
+             (0.5, 10.0): 21, (0.9, 0.1): 25, (0.9, 1.0): 16, (0.9, 10.0): 39, (1.0, 0.1): 20,
+             (1.0, 1.0): 11, (1.0, 10.0): 85}
     for (a, m), millions in exact.items():
         pts.append(Point.make("dsmc", Scene(restitution=a, mass_ratio=m), collisions=millions * 1_000_000,
-                              replicas=8, rate="exact"))
-    for n, millions in ((0.1, 9), (10.0, 33)):
+                              replicas=16, rate="exact"))
+    for n, millions in ((0.1, 10), (10.0, 54)):
         pts.append(Point.make("dsmc", Scene(restitution=0.5, density=n), collisions=millions * 1_000_000,
-                              replicas=8, rate="frozen"))
+                              replicas=16, rate="frozen"))
     for a in (0.5, 0.9):
         pts.append(Point.make("dsmc", Scene(restitution=a, density=1.0), operator="encounter",
                               collisions=2_000_000, replicas=8))
