@@ -134,7 +134,13 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
     real = needlebath.validation.suite.available
     monkeypatch.setattr(needlebath.validation.suite, "available", lambda m, task="steady": (False, "`explicit_md.relax` "
                         "does not exist yet") if (m, task) == ("md", "relax") else real(m, task))
+    import needlebath.validation.sweep
+    computed = []                                     # every point computation, counted
+    real_run_point = needlebath.validation.sweep.run_point
+    monkeypatch.setattr(needlebath.validation.sweep, "run_point",
+                        lambda p, *a, **k: computed.append(p) or real_run_point(p, *a, **k))
     summary = run_validation(TINY, tmp_path, seed=3, workers=1, methods=("theory", "dsmc", "md"))
+    assert len(computed) == summary["timing"]["points"] > 0
     html = (tmp_path / "report.html").read_text()
     md = (tmp_path / "report.md").read_text()
     # self-contained: embedded PNGs, no external resources
@@ -160,8 +166,10 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
     pt = res["studies"]["fig2"]["points"][0]
     for key in ("gamma_T", "gamma_T_err", "scene", "method", "seed", "version", "wall_seconds", "cpu_seconds"):
         assert key in pt
-    # rerun resumes: nothing recomputed, same verdicts
+    # rerun resumes: nothing recomputed (no computation at all), same verdicts
+    first = len(computed)
     again = run_validation(TINY, tmp_path, seed=3, workers=1)
+    assert len(computed) == first
     assert again["verdict"] == res["verdict"]
 
 

@@ -189,16 +189,31 @@ def test_cli_sweep_json_and_resume(tmp_path, capsys):
 
 
 def sleepy(scene, seed, **_):
+    import os
     import time
+    with open(os.environ["NB_SLEEPY_PID"], "w") as fh:  # the point's own process
+        fh.write(str(os.getpid()))
     time.sleep(30)
+    open(os.environ["NB_SLEEPY_PID"] + ".done", "w").close()  # only if it was waited for
 
 
-def test_time_limit_kills_a_point_and_calls_it_slow():
-    import time
+def _alive(pid):
+    from pathlib import Path
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+def test_time_limit_kills_a_point_and_calls_it_slow(tmp_path, monkeypatch):
+    import os
+    pid_file = tmp_path / "pid"
+    monkeypatch.setenv("NB_SLEEPY_PID", str(pid_file))
     runner.register_method("sleepy", sleepy)
-    t0 = time.perf_counter()
     rec = run_point(Point.make("sleepy", Scene(0.5), time_limit=0.5), 0)
-    assert time.perf_counter() - t0 < 10
+    child = int(pid_file.read_text())
+    assert child != os.getpid() and not _alive(child)   # the point ran in a child that was killed,
+    assert not (tmp_path / "pid.done").exists()          # not waited for
     assert rec["status"] == "failed" and rec["failure"] == "slow" and "time limit" in rec["message"]
     ok = run_point(Point.make("fake", Scene(0.5), collisions=400, replicas=4, time_limit=20), 0)
     plain = run_point(Point.make("fake", Scene(0.5), collisions=400, replicas=4), 0)
@@ -222,12 +237,16 @@ def test_input_error_of_a_point_stops_the_sweep_in_one_line():
 
 
 def slow_fake(scene, seed, **kw):
+    import os
     import time
+    marks = os.environ.get("NB_STARTED")
+    if marks:  # one file per point started, from whichever worker process
+        open(os.path.join(marks, str(seed)), "w").close()
     time.sleep(0.15)
     return fake(scene, seed, **kw)
 
 
-def test_interrupted_pool_sweep_keeps_finished_points_and_does_not_wait(tmp_path):
+def test_interrupted_pool_sweep_keeps_finished_points_and_does_not_wait(tmp_path, monkeypatch):
     """An exception while collecting (here from on_record, as Ctrl-C would) cancels the rest."""
     import time
     runner.register_method("slow_fake", slow_fake)
@@ -240,10 +259,16 @@ def test_interrupted_pool_sweep_keeps_finished_points_and_does_not_wait(tmp_path
         if len(seen) == 2:
             raise KeyboardInterrupt
 
-    t0 = time.perf_counter()
+    started = tmp_path / "started"
+    started.mkdir()
+    monkeypatch.setenv("NB_STARTED", str(started))
     with pytest.raises(KeyboardInterrupt):
         run_points(pts, 1, workers=2, results=f, on_record=stop_after_two)
-    assert time.perf_counter() - t0 < 12 * 0.15 / 2 + 1.0    # did not wait for the whole grid
+    n = len(list(started.iterdir()))
+    # 2 finished, at most 2 running and 2 more begun before the workers were terminated
+    assert 2 <= n <= 6 < len(pts)                             # the rest of the grid never started
+    time.sleep(0.5)
+    assert len(list(started.iterdir())) == n                  # no worker is left to start one
     assert len(load_results(f)) == 2                          # the finished points were kept
     resumed = run_points(pts, 1, results=f)
     assert _values(resumed) == _values(run_points(pts, 1))
