@@ -282,3 +282,22 @@ def test_resume_accept_filter_recomputes_rejected_records(tmp_path):
     again = run_points(pts, 1, results=f, on_record=new.append, accept=lambda r: r["scene"]["restitution"] != 0.2)
     assert len(new) == 2 and all(r["scene"]["restitution"] == 0.2 for r in new)
     assert _values(again) == _values(run_points(pts, 1))
+
+
+def test_cli_sweep_operator_reaches_the_dsmc_and_the_key(capsys):
+    from needlebath.validation.cli import main
+    base = ["sweep", "--method", "dsmc", "--alpha", "0.5", "--density", "0.1", "--collisions", "2000",
+            "--replicas", "2", "--json", "--quiet"]
+    keys = {}
+    for op in ("contact", "encounter", None):
+        assert main(base + (["--operator", op] if op else [])) == 0
+        (rec,) = json.loads(capsys.readouterr().out)["points"]
+        assert rec["status"] == "ok"
+        assert rec["parameters"].get("operator", "contact") == (op or "contact")
+        keys[op] = rec["point"]
+    assert keys["contact"] == keys[None] and '"operator"' not in keys[None]   # the default keeps old keys
+    assert '"operator":"encounter"' in keys["encounter"]
+    for method in ("md", "theory"):
+        assert main(["sweep", "--method", method, "--alpha", "0.5", "--operator", "encounter"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--operator" in err[0]
