@@ -41,48 +41,54 @@ class Progress:
 
     def __init__(self, label: str, *, total: int | None = None, unit: str = "it", quiet: bool = False,
                  stream=None, delay: float = 0.5):
-        stream = stream or sys.stderr
+        self.stream = stream or sys.stderr
         try:
-            tty = stream.isatty()
+            tty = self.stream.isatty()
         except (AttributeError, ValueError):  # a closed or unusual stream
             tty = False
         self.enabled = tty and not quiet
-        size = None  # tqdm follows the terminal's size, but draws nothing in a pty of size 0 x 0
-        if self.enabled:
-            try:
-                if 0 in os.get_terminal_size(stream.fileno()):
-                    size = (80, 24)
-            except (AttributeError, OSError, ValueError):
-                size = (80, 24)
-        self._scale = total
+        self.label, self.total, self.unit, self.delay = label, total, unit, delay
+        self.bar = None  # made at the first report, once its total is known
         self._lock = threading.Lock()  # the MD reports from its worker threads
-        self.bar = tqdm(total=total if total is not None else 100, desc=label, file=stream,
-                        unit=unit if total is not None else "%", unit_scale=total is not None,
-                        disable=not self.enabled, delay=delay, dynamic_ncols=size is None, ncols=size and size[0], nrows=size and size[1], leave=True,
-                        bar_format=None if total is not None else
-                        "{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
+
+    def _make(self, total: int, unit: str, initial: int = 0, scale: bool = False):
+        size = None  # tqdm follows the terminal's size, but draws nothing in a pty of size 0 x 0
+        try:
+            if 0 in os.get_terminal_size(self.stream.fileno()):
+                size = (80, 24)
+        except (AttributeError, OSError, ValueError):
+            size = (80, 24)
+        self.bar = tqdm(total=total, initial=initial, desc=self.label, file=self.stream, unit=unit,
+                        unit_scale=scale, delay=self.delay, leave=True, dynamic_ncols=size is None,
+                        ncols=size and size[0], nrows=size and size[1])
 
     def __call__(self, fraction: float) -> None:
+        """The fraction done, 0..1 (of the collisions ``total``, or shown as a percentage)."""
         if not self.enabled:
             return
         f = min(max(float(fraction), 0.0), 1.0)
         with self._lock:
+            if self.bar is None:
+                if self.total is None:
+                    self._make(100, "%")
+                else:
+                    self._make(self.total, self.unit, scale=True)
             self.bar.update(round(f * self.bar.total) - self.bar.n)
 
     def points(self, done: int, total: int) -> None:
-        """``done`` of ``total`` points finished (points read back from a file count as done)."""
+        """``done`` of ``total`` points finished (points read back from a file count as done,
+        but not in the rate, hence in the time left)."""
         if not self.enabled:
             return
         with self._lock:
-            if self.bar.unit != "pt":  # first call: points already done do not count in the rate
-                self.bar.reset(total=total)
-                self.bar.unit, self.bar.unit_scale, self.bar.bar_format = "pt", False, None
-                self.bar.initial = self.bar.n = self.bar.last_print_n = done
+            if self.bar is None:
+                self._make(total, "pt", initial=done)
             self.bar.total = total
             self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
 
     def __enter__(self):
         return self
