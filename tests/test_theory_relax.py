@@ -74,20 +74,65 @@ def test_relax_reaches_solve(scene):
     assert rel.gamma_R[-1] == pytest.approx(r.gamma_R, rel=1e-8)
 
 
-def test_relax_matches_tight_radau_reference():
-    """LSODA at rtol 1e-11 against an explicit Runge-Kutta (DOP853) at rtol 1e-13 along
-    the curve (a different method family; this scene is not stiff)."""
+def collision_integral_rates(scene, gamma_T, gamma_R, nodes=None):
+    """d gamma_T/dt, d gamma_R/dt (T = 1, time in L sqrt(M/T)) by quadrature over the
+    needle of the collision integral itself, sharing no code with ``theory``:
+    d<E>/dt = n int dlambda E[|g| Delta E], with the Gaussian ansatz (v_n, omega, Y
+    independent normals), g = v_n - Y + lambda omega ~ N(0, s^2), J = -c g with
+    c = (1 + alpha)/(1/m + 1/M + lambda^2/I), Delta E_T = J v_n + J^2/(2M),
+    Delta E_R = lambda J omega + lambda^2 J^2/(2I); the Gaussian moments
+    E[|g| g X] = Cov(X, g) E|g|^3 / s^2 and E|g|^3 = 2 sqrt(2/pi) s^3. The integrand is
+    smooth in lambda: 60-node Gauss-Legendre (checked against adaptive quad below), or
+    scipy's quad when ``nodes`` is "quad"."""
+    assert scene.temperature == 1.0
+    M, m, inertia, n, alpha = 1.0, scene.mass_ratio, scene.inertia, scene.density, scene.restitution
+    k3 = 2.0 * math.sqrt(2.0 / math.pi)
+
+    def parts(lam):
+        s2 = gamma_T / M + 1.0 / m + lam * lam * gamma_R / inertia
+        s = np.sqrt(s2)
+        c = (1 + alpha) / (1 / m + 1 / M + lam * lam / inertia)
+        e_t = -c * (gamma_T / M) * k3 * s + c * c / (2 * M) * k3 * s ** 3
+        e_r = -c * lam * lam * (gamma_R / inertia) * k3 * s + c * c * lam * lam / (2 * inertia) * k3 * s ** 3
+        return e_t, e_r
+
+    if nodes == "quad":
+        opts = dict(epsabs=0.0, epsrel=1e-13, limit=200)
+        dET = n * quad(lambda x: parts(x)[0], -0.5, 0.5, **opts)[0]
+        dER = n * quad(lambda x: parts(x)[1], -0.5, 0.5, **opts)[0]
+    else:
+        x, w = _GL
+        e_t, e_r = parts(0.5 * x)  # lambda on [-L/2, L/2]
+        dET, dER = n * 0.5 * np.dot(w, e_t), n * 0.5 * np.dot(w, e_r)
+    return float(dET), float(2.0 * dER)  # <E_T> = gamma_T T, <E_R> = gamma_R T / 2
+
+
+_GL = np.polynomial.legendre.leggauss(60)
+
+
+def test_relax_matches_independent_radau_integration():
+    """theory.relax (LSODA at rtol 1e-11 on ``rates``, closed-form integrals) against an
+    independent formulation integrated by a different method: the collision integral by
+    adaptive quadrature over the needle (``collision_integral_rates``), Radau (implicit,
+    order 5) at rtol 1e-12, along the whole curve, to 1e-9."""
     scene = Scene(0.3, 2.0, 1 / 16, density=2.0)
-    times = np.linspace(0, 10, 41)
+    times = np.linspace(0, 10, 21)
     rel = relax(scene, 2.0, 0.05, times)
 
     def rhs(_t, y):
-        return np.array(rates(scene, y[0], y[1]), dtype=float)
+        return np.array(collision_integral_rates(scene, max(y[0], 0.0), max(y[1], 0.0)))
 
-    ref = solve_ivp(rhs, (0, 10), [2.0, 0.05], method="DOP853", t_eval=times, rtol=1e-13, atol=1e-15)
+    ref = solve_ivp(rhs, (0, 10), [2.0, 0.05], method="Radau", t_eval=times, rtol=1e-12, atol=1e-14)
+    assert ref.success
     np.testing.assert_allclose(rel.gamma_T, ref.y[0], rtol=1e-9)
     np.testing.assert_allclose(rel.gamma_R, ref.y[1], rtol=1e-9)
     assert rel.gamma_T_err is None
+    # the two formulations agree pointwise too, far from the stationary state, and the
+    # Gauss-Legendre rule equals adaptive quadrature
+    for g in [(2.0, 0.05), (0.3, 1.7), (1.0, 1.0)]:
+        np.testing.assert_allclose(rates(scene, *g), collision_integral_rates(scene, *g), rtol=1e-10)
+        np.testing.assert_allclose(collision_integral_rates(scene, *g, nodes="quad"),
+                                   collision_integral_rates(scene, *g), rtol=1e-12)
 
 
 def test_density_only_sets_the_time_scale():
