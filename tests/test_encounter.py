@@ -306,3 +306,32 @@ def test_relax_with_the_encounter_operator_reaches_its_stationary_state():
     for q in ("gamma_T", "gamma_R"):
         value, err = getattr(rel, q)[-1], getattr(rel, q + "_err")[-1]
         _check_within(value, getattr(st, q).value, math.hypot(err, getattr(st, q).error), what=q)  # k = 4
+
+
+# --- the MD converges to the encounter limit ----------------------------------------------
+
+def _md_vs_encounter(alpha, density, md_collisions, enc_collisions, seed):
+    from needlebath import explicit_md
+
+    scene = Scene(alpha, density=density)
+    md = explicit_md.run(scene, md_collisions, replicas=16, seed=seed, workers=2)
+    enc = dsmc.run(scene, enc_collisions, replicas=16, seed=seed + 1, operator="encounter", workers=2)
+    out = {}
+    for q in ("gamma_T", "gamma_R"):
+        a, b = getattr(md, q), getattr(enc, q)
+        out[q] = (a.value - b.value, math.hypot(a.error, b.error), b.value)
+    return out, md, enc
+
+
+def test_md_at_low_density_agrees_with_the_encounter_limit():
+    """alpha = 0.5, M = m, n L^2 = 0.03 (the dilute MD; the contact operator is ~8 % off in
+    gamma_R here): MD and encounter agree within k = 4 combined error bars of at most
+    0.3 % (so a 1 % departure is >= 3.3 sigma), and to better than 1 %. About 1 CPU minute."""
+    out, md, enc = _md_vs_encounter(0.5, 0.03, 2 * 10**6, 6 * 10**6, seed=31)
+    for q, (diff, err, ref) in out.items():
+        assert err < 3e-3 * ref, f"{q}: combined error {err / ref:.2%} too large for a 1 % test"
+        assert abs(diff) <= K_SIGMA * err, f"{q}: MD - encounter = {diff:+.5f} = {diff / err:+.1f} sigma (k = 4)"
+        assert abs(diff) < 0.01 * ref
+    # the MD's counters have the encounter's meaning (same definitions): within 2 %
+    assert md.recollision_fraction.value == pytest.approx(enc.recollision_fraction.value, rel=0.02)
+    assert md.hops_per_collision.value == pytest.approx(enc.hops_per_collision.value, rel=0.05)
