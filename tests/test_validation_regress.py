@@ -88,3 +88,105 @@ def test_stored_baseline_keys_and_seeds_are_stable():
     for p, r in zip(points, records):
         if r["method"] != "theory":                # the theory records no seed
             assert point_seed(seed, p) == r["seed"], p.describe()
+
+
+# ---- the stored baseline through a test hook: replayed adapters, planted shifts ----------
+STORED = __import__("pathlib").Path(__file__).parent / "validation" / "regress_baseline.json"
+
+
+def _replay(monkeypatch, shift=None, fail=None):
+    """Replace the real adapters by a replay of the stored baseline's records (no
+    recomputation), optionally with ``shift(record) -> {quantity: factor}`` applied to the
+    replayed values or ``fail(record) -> exception`` raised instead. This is the test hook
+    of the physics: what the re-run returns, whatever the method computed."""
+    from needlebath.validation import runner
+    from needlebath.validation.runner import Point, point_key
+
+    _, _, records = load_baseline(STORED)
+    by_key = {r["point"]: r for r in records}
+
+    def adapter(method):
+        def replayed(scene, seed, **opts):
+            key = point_key(Point.make(method, scene, **opts))
+            rec = {k: v for k, v in by_key[key].items() if k not in ("point", "root_seed", "options")}
+            if fail is not None and fail(rec) is not None:
+                raise fail(rec)
+            for q, factor in (shift(rec) if shift else {}).items():
+                rec[q] = rec[q] * factor
+            return rec
+        return replayed
+
+    for method in ("theory", "dsmc", "md"):
+        monkeypatch.setitem(runner._ADAPTERS, (method, "steady"), adapter(method))
+    return records
+
+
+def _contact_dsmc(rec):
+    return rec["method"] == "dsmc" and (rec.get("parameters") or {}).get("operator", "contact") == "contact"
+
+
+def test_replayed_baseline_is_bit_identical(monkeypatch, capsys):
+    records = _replay(monkeypatch)
+    ok, rows, info = regress(STORED)
+    assert ok and info["identical"] == len(rows) == 2 * len(records)
+    assert all(r["message"] == "bit-identical" for r in rows)
+    assert main(["regress", "--baseline", str(STORED)]) == 0
+    assert f"{len(rows)} of {len(rows)} bit-identical" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("quantity", ["gamma_T", "gamma_R"])
+def test_planted_shift_of_half_a_percent_in_the_dsmc_fails(monkeypatch, quantity):
+    """+0.5 % in one gamma of every contact-DSMC point (exact and frozen rate): every one of
+    those rows fails at 4 combined error bars, the others stay bit-identical."""
+    records = _replay(monkeypatch, shift=lambda r: {quantity: 1.005} if _contact_dsmc(r) else {})
+    ok, rows, info = regress(STORED, sigma=4)
+    n = sum(_contact_dsmc(r) for r in records)
+    assert n >= 14
+    bad = [r for r in rows if not r["passed"]]
+    assert len(bad) == n and all(r["quantity"] == quantity for r in bad)
+    assert min(abs(r["deviation"]) for r in bad) > 4  # k = 4
+    assert info["identical"] == len(rows) - n
+    assert not ok
+
+
+@pytest.mark.parametrize("quantity", ["gamma_T", "gamma_R"])
+def test_planted_shift_of_one_percent_in_the_md_fails(monkeypatch, quantity):
+    """-1 % in one gamma of every MD point: at least the precise MD point (alpha 0.9,
+    n L^2 = 3) fails at 4 combined error bars."""
+    _replay(monkeypatch, shift=lambda r: {quantity: 0.99} if r["method"] == "md" else {})
+    ok, rows, _ = regress(STORED, sigma=4)
+    bad = [r for r in rows if not r["passed"]]
+    assert not ok and bad and all("md" in r["point"] and r["quantity"] == quantity for r in bad)
+    assert any("nL2=3" in r["point"] for r in bad), [r["point"] for r in bad]
+
+
+def test_shift_within_the_error_bars_passes_and_is_not_called_identical(monkeypatch):
+    _replay(monkeypatch, shift=lambda r: ({"gamma_T": 1 + r["gamma_T_err"] / r["gamma_T"]}
+                                          if r["method"] == "dsmc" else {}))
+    ok, rows, info = regress(STORED, sigma=4)
+    assert ok and 0 < info["identical"] < len(rows)
+    moved = [r for r in rows if not r["identical"]]
+    assert all(0.5 < abs(r["deviation"]) < 1.0 for r in moved)  # one own error bar: 1/sqrt 2 combined
+
+
+def test_error_and_failed_points_fail_the_regression_and_are_listed(monkeypatch, capsys, tmp_path):
+    """An exception in our code (status "error") and a physical failure (status "failed",
+    a stall) each fail the regression; both are listed, errors apart from failures."""
+    def fail(rec):
+        if rec["method"] == "md" and rec["scene"]["restitution"] == 0.5:
+            return TypeError("unsupported operand type(s)")  # a bug
+        if rec["method"] == "md" and rec["scene"]["restitution"] == 1.0:
+            return RuntimeError("MD event budget exceeded: a stall")  # physics
+        return None
+
+    _replay(monkeypatch, fail=fail)
+    ok, rows, info = regress(STORED)
+    assert not ok
+    assert len(info["error_points"]) == 1 and len(info["failed_points"]) == 1
+    junit = tmp_path / "j.xml"
+    assert main(["regress", "--baseline", str(STORED), "--junit", str(junit)]) != 0
+    out = capsys.readouterr().out
+    assert "raised an error in the code" in out and "failed (physical failure)" in out
+    assert sum(line.startswith("ERR") for line in out.splitlines()) == 2
+    suite = ET.parse(junit).getroot().find("testsuite")
+    assert suite.get("errors") == "2" and suite.get("failures") == "2"
