@@ -12,11 +12,12 @@ from needlebath.dsmc.rng import seed_states
 from needlebath import InputError, Scene
 from needlebath.theory import solve
 
-# Reference for Scene(0.5) (alpha = 0.5, m/M = 1, I = 1/12, n L^2 = 1, T = 1): dsmc.run(Scene(0.5),
+# REGRESSION VALUE, produced by the DSMC itself (not an independent reference), for
+# Scene(0.5) (alpha = 0.5, m/M = 1, I = 1/12, n L^2 = 1, T = 1): dsmc.run(Scene(0.5),
 # 80_000_000, replicas=16, seed=20261213, workers=1), needlebath 0.1.0 (working tree of
 # 2026-12-13 with the error-bar and burn-in fixes); 16 replicas, replica and blocking errors
 # agree within 6 %. (The Gaussian theory gives 0.518954 and 0.480019: the documented few 0.1 %.)
-REF = {"gamma_T": (0.5180736888234939, 0.00011124346521318607),
+REGRESSION_REF = {"gamma_T": (0.5180736888234939, 0.00011124346521318607),
        "gamma_R": (0.4800192963867892, 9.695726813111127e-05)}
 
 
@@ -32,7 +33,7 @@ def test_error_bars_with_four_replicas_cover():
         r = dsmc.run(Scene(0.5), 100_000, replicas=4, seed=seed)
         for q in ("gamma_T", "gamma_R"):
             est = getattr(r, q)
-            ref, ref_err = REF[q]
+            ref, ref_err = REGRESSION_REF[q]
             methods.add(r.error_bars[q]["method"])
             if abs(est.value - ref) > 3 * math.hypot(est.error, ref_err):  # k = 3
                 outside += 1
@@ -41,6 +42,30 @@ def test_error_bars_with_four_replicas_cover():
     assert outside <= 4  # binomial tolerance above
     assert outside_replica_only > outside  # the test sees the under-coverage it guards against
     assert "blocking" in methods  # the max() did act
+
+
+def test_regression_reference_is_within_the_documented_deviation_of_theory():
+    """The independent check of REGRESSION_REF: within the few 0.1 % (0.3 %) by which the
+    exact Boltzmann equation departs from the Gaussian theory at M = m (PHYSICS.md)."""
+    th = solve(Scene(0.5))
+    for q in ("gamma_T", "gamma_R"):
+        assert abs(REGRESSION_REF[q][0] / getattr(th, q) - 1) <= 0.003
+
+
+@pytest.mark.parametrize("start", [(3.0, 0.1), (0.05, 2.0)])
+def test_stationary_result_does_not_depend_on_the_start(start):
+    """Started far from the stationary state (hot and not turning; cold and spinning) with
+    the automatic burn-in, the run agrees with the regression reference (started at the
+    theory's state) within k = 4 combined error bars (~0.1 %). Measured: -2.2 and +0.2
+    sigma from (3, 0.1), +0.9 and -0.2 from (0.05, 2)."""
+    r = dsmc.run(Scene(0.5), 4_000_000, replicas=16, seed=31, start=start)
+    assert r.burn_in["start"] == list(start) and r.burn_in["start_rule"] == "given"
+    assert r.burn_in["rule"] != "given"  # the automatic burn-in
+    for q in ("gamma_T", "gamma_R"):
+        est = getattr(r, q)
+        ref, ref_err = REGRESSION_REF[q]
+        assert abs(est.value - ref) <= 4 * math.hypot(est.error, ref_err)  # k = 4
+        assert est.error < 0.0015
 
 
 def test_error_bar_record_and_disagreement_warning():

@@ -82,29 +82,43 @@ def test_frozen_rate_is_biased_in_a_density_dependent_way():
     assert dict(low.provenance.parameters)["rate"] == "frozen"
 
 
-# Measured deviations DSMC - theory (Gaussian ansatz): 2e8 collisions, 16 replicas, seed 11,
+# REGRESSION VALUES, produced by the DSMC itself (not an independent reference): the
+# deviations DSMC - theory (Gaussian ansatz) with 2e8 collisions, 16 replicas, seed 11,
 # rate exact, density 1, workers 2, needlebath 0.1.0, i.e.
 #   dsmc.run(Scene(alpha, m, I), 200_000_000, replicas=16, seed=11) - theory.solve(...)
 # (value, one standard error). Relative: -0.19 % / -0.02 % at M = m; -1.14 % / -0.59 % for the
 # light needle m/M = 5 (PHYSICS.md: "a few 0.1 % at M = m, about 1 % for m/M = 5").
-MEASURED_DEVIATION = {
+REGRESSION_DEVIATION = {
     # (alpha, m/M, I): (gamma_T dev, err, gamma_R dev, err)
     (0.5, 1.0, 1 / 12): (-0.000989, 0.000086, -0.000088, 0.000086),
     (0.5, 5.0, 1 / 12): (-0.002738, 0.000029, -0.001261, 0.000031),
 }
 
 
-@pytest.mark.parametrize("key", sorted(MEASURED_DEVIATION))
+#: The independent bound (PHYSICS.md, Piasecki & Viot): the exact Boltzmann equation departs
+#: from the Gaussian theory by a few 0.1 % at M = m and about 1 % for the light needle.
+DOCUMENTED_DEVIATION = {1.0: 0.003, 5.0: 0.012}
+
+
+@pytest.mark.parametrize("key", sorted(REGRESSION_DEVIATION))
 def test_deviation_from_theory_is_the_documented_one(key):
     alpha, m, inertia = key
     scene = Scene(alpha, mass_ratio=m, inertia=inertia)
     th = theory.solve(scene)
     r = dsmc.run(scene, 8_000_000, replicas=8, seed=12, workers=2)
-    dev_t, err_t, dev_r, err_r = MEASURED_DEVIATION[key]
+    # regression: the deviation the DSMC itself measured with 25 x the statistics
+    dev_t, err_t, dev_r, err_r = REGRESSION_DEVIATION[key]
     assert abs((r.gamma_T.value - th.gamma_T) - dev_t) <= 4 * math.hypot(r.gamma_T.error, err_t)  # k = 4
     assert abs((r.gamma_R.value - th.gamma_R) - dev_r) <= 4 * math.hypot(r.gamma_R.error, err_r)  # k = 4
-    # the paper's claim: within 1 % of the theory at M = m; about 1 % for light needles
-    assert abs(r.gamma_T.value / th.gamma_T - 1) < 0.015
+    # independent: within the documented deviation from the theory plus k = 4 error bars
+    # (0.3 % at M = m: a 1 % error of the DSMC fails; 1.2 % at m/M = 5), and the light
+    # needle's deviation is really there (> 0.5 %, measured 1.14 %)
+    bound = DOCUMENTED_DEVIATION[m]
+    for q in ("gamma_T", "gamma_R"):
+        est, ref = getattr(r, q), getattr(th, q)
+        assert abs(est.value / ref - 1) <= bound + 4 * est.error / ref  # k = 4
+    if m == 5.0:
+        assert r.gamma_T.value / th.gamma_T - 1 < -0.005
 
 
 def test_collision_frequency_matches_the_gaussian_formula():
