@@ -81,6 +81,20 @@ def test_attribution_counts_a_shared_record_once():
     assert attribute([dict(scenes_[0], md=None)], "gamma_T") is None
 
 
+def test_aligned_attribution_adds_gaps_of_both_signs():
+    up = {"theory": _rec(0.50, 0.0, 0.5, 0.0), "dsmc": _rec(0.51, 0.001, 0.5, 0.001),
+          "encounter": _rec(0.55, 0.002, 0.5, 0.001), "md": _rec(0.60, 0.003, 0.5, 0.001)}
+    down = {"theory": _rec(0.50, 0.0, 0.5, 0.0), "dsmc": _rec(0.49, 0.001, 0.5, 0.001),
+            "encounter": _rec(0.45, 0.002, 0.5, 0.001), "md": _rec(0.40, 0.003, 0.5, 0.001)}
+    none = {r: _rec(0.5, 0.001 if r != "theory" else 0.0, 0.5, 0.0) for r in up}   # no gap: left out
+    plain = attribute([up, down], "gamma_T")
+    assert plain["total"] == pytest.approx(0.0, abs=1e-15)              # the plain sum cancels
+    a = attribute([up, down, none], "gamma_T", align=True)
+    assert a["scenes"] == 2 and a["total"] == pytest.approx(0.20) and a["total_rel"] == pytest.approx(0.20)
+    assert [p["share"] for p in a["parts"]] == pytest.approx([0.1, 0.4, 0.5])
+    assert attribute([none], "gamma_T", align=True) is None
+
+
 # --- the density slope ----------------------------------------------------------------------
 
 def test_density_slope_recovers_an_exact_line_and_honours_n_max():

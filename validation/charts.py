@@ -196,7 +196,7 @@ def ladder_residuals(series, *, quantity, xlabel, xlog=False, ax=None, legend=Tr
         ax.set_xscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(f"Δ{quantity} from rung below (%)")
-    if legend:
+    if legend and series:
         ax.legend(fontsize=6.5, ncol=1, loc="best")
     ax.grid(alpha=0.3)
     return ax
@@ -244,10 +244,12 @@ def density_breakdown(md, *, quantity, encounter=None, contact=None, theory=None
         lo = min([d for d in md["density"] if d > 0] or [1e-3]) / 2
         xs = np.geomspace(lo, fit["n_max"], 50)
         ax.plot(xs, fit["intercept"] + fit["slope"] * xs, color="tab:red", lw=1, ls="-.",
-                label=f"fit: slope {fit['slope']:+.3f} ± {fit['slope_err']:.3f} per unit n L^2")
+                label=f"fit of the leading density correction, n L^2 <= {fit['n_max']:g}")
+        ax.text(0.02, 0.03, f"slope {fit['slope']:+.4f} ± {fit['slope_err']:.4f} per unit n L^2",
+                transform=ax.transAxes, fontsize=7, color="tab:red", ha="left", va="bottom")
     if overlap_density is not None and np.isfinite(overlap_density) and overlap_density > 0:
         ax.axvline(overlap_density, color="tab:purple", ls=":", lw=1.2,
-                   label=f"overlap density {overlap_density:.3g} (encounter solver)")
+                   label="overlap density of the encounter solver")
     ax.set_xscale("log")
     ax.set_xlabel("bath density n L^2")
     ax.set_ylabel(f"{quantity} (dimensionless)")

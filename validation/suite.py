@@ -148,7 +148,7 @@ def verdict(recs: dict, k: float = K_AGREE):
     return "differ: " + "; ".join(p[1] for p in bad[:2]) + (f" (+{len(bad) - 2} more)" if len(bad) > 2 else "") + tail, worst[0]
 
 
-def attribute(scene_recs: list, quantity: str) -> dict | None:
+def attribute(scene_recs: list, quantity: str, *, align: bool = False, k: float = K_AGREE) -> dict | None:
     """Split the theory-to-MD gap of one or more scenes into the three approximations.
 
     Parameters
@@ -159,6 +159,11 @@ def attribute(scene_recs: list, quantity: str) -> dict | None:
         one random variable: the error propagation accounts for the correlation.
     quantity : str
         ``gamma_T`` or ``gamma_R``.
+    align : bool
+        For a summary over scenes: keep only the scenes whose own gap MD − theory exceeds
+        ``k`` error bars, and count each scene's differences with the sign of its gap, so
+        that gaps of opposite signs add up instead of cancelling (``total`` is then the sum
+        of the |gaps|; the shares still add up to 1).
 
     Returns
     -------
@@ -181,23 +186,33 @@ def attribute(scene_recs: list, quantity: str) -> dict | None:
             errors.append(float(rec.get(f"{quantity}_err") or 0.0))
         return index[id(rec)]
 
-    rows = []
+    rows, signs = [], []
     for recs in scene_recs:
         if not all(_ok(recs.get(r)) for r in RUNGS):
             return None
+        if align:
+            gap = recs["md"][quantity] - recs["theory"][quantity]
+            gap_err = math.hypot(recs["md"].get(f"{quantity}_err") or 0.0, recs["theory"].get(f"{quantity}_err") or 0.0)
+            if not abs(gap) > k * gap_err:
+                continue
+            signs.append(math.copysign(1.0, gap))
+        else:
+            signs.append(1.0)
         rows.append([idx(recs[r]) for r in RUNGS])
+    if not rows:
+        return None
     x, s = np.array(values), np.array(errors)
     n = len(x)
-    # gradients of the summed differences d_i = sum_s (x[rung i+1] - x[rung i]) and of the total
+    # gradients of the summed differences d_i = sum_s sign_s (x[rung i+1] - x[rung i]) and of the total
     grad_d = np.zeros((3, n))
     grad_t = np.zeros(n)
     ref = 0.0
-    for row in rows:
+    for row, sign in zip(rows, signs):
         for i in range(3):
-            grad_d[i, row[i + 1]] += 1.0
-            grad_d[i, row[i]] -= 1.0
-        grad_t[row[3]] += 1.0
-        grad_t[row[0]] -= 1.0
+            grad_d[i, row[i + 1]] += sign
+            grad_d[i, row[i]] -= sign
+        grad_t[row[3]] += sign
+        grad_t[row[0]] -= sign
         ref += x[row[0]]
     d = grad_d @ x
     total = float(grad_t @ x)
@@ -211,15 +226,20 @@ def attribute(scene_recs: list, quantity: str) -> dict | None:
             share = share_err = math.nan
         parts.append({"approximation": name, "pair": PAIR_KEY[name], "diff": float(d[i]),
                       "err": float(np.sqrt(np.sum((grad_d[i] * s) ** 2))), "share": share, "share_err": share_err})
-    return {"quantity": quantity, "scenes": len(rows), "total": total, "total_err": total_err,
+    return {"quantity": quantity, "scenes": len(rows), "aligned": align, "total": total, "total_err": total_err,
             "total_rel": total / ref if ref else math.nan, "total_sigma": total / total_err if total_err > 0 else math.inf,
             "parts": parts}
 
 
-def _attribution_text(att, k=K_AGREE) -> str:
+def _attribution_text(att, k=K_AGREE, of=None) -> str:
     """'MD − theory −7.0% (−14σ): Gaussian ansatz 3 ± 2 %, recollisions 60 ± 5 %, density 37 ± 6 %'."""
     if att is None:
-        return "-"
+        return "-" if of is None else f"no scene with |MD − theory| beyond k={k:g}"
+    if att["aligned"]:
+        head = (f"mean |MD − theory| {100 * att['total_rel']:.2f}% over {att['scenes']} of {of} scenes with a gap "
+                f"beyond k={k:g}")
+        return head + ": " + ", ".join(f"{p['approximation']} {100 * p['share']:.0f} ± {100 * p['share_err']:.0f} %"
+                                       for p in att["parts"])
     head = f"MD − theory {100 * att['total_rel']:+.2f}% ({att['total_sigma']:+.1f}σ)"
     if not abs(att["total_sigma"]) > k:
         return head + f": within k={k:g}, nothing to attribute"
@@ -635,7 +655,7 @@ def _density_study(st, by_key):
                 encounter=(e[q], e.get(f"{q}_err") or 0.0) if _ok(e) else None,
                 contact=(d[q], d.get(f"{q}_err") or 0.0) if _ok(d) else None,
                 theory=t[q] if _ok(t) else None, overlap_density=overlap, fit=fit, ax=axes[i, j],
-                title=f"{label}, I = 1/12: {q}", legend=i == len(configs) - 1)
+                title=f"{label}, I = 1/12: {q}", legend=False)
         diag_curves.append({"label": label, "density": [n for n, _ in good],
                             "recollision_fraction": [_diag(r, "recollision_fraction") for _, r in good],
                             "contact_time_fraction": [_diag(r, "contact_time_fraction") for _, r in good],
@@ -649,6 +669,11 @@ def _density_study(st, by_key):
             diag_rows.append([label, f"{n:g} (MD)", _num(_diag(r, "recollision_fraction")),
                               _num(_diag(r, "hops_per_collision")), _num(_diag(r, "contact_time_fraction")),
                               "-", "-", "-", "-", "-"])
+    handles, labels = {}, []
+    for ax in axes.flat:  # one legend for the figure: every item any panel drew
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=4, fontsize=8)
     figs = [Figure("density_breakdown.png", charts.png_bytes(fig),
                    "MD (triangles) against its dilute limit, the encounter DSMC (green band, one error bar; dotted: "
                    "±1 %), and the paper's equation, the contact DSMC (hatched blue band), with the theory dashed. "
@@ -944,9 +969,24 @@ def _wp_dilute_study(st, by_key):
         floor = ", ".join(f"{name} {100 * last[q]['rel_bias']:+.2f} ± {100 * last[q]['rel_bias_err']:.2f} %"
                           for q, name in _Q)
         text.append(f"{RUNG_LABEL[r]} ({last['cpu_seconds']:.3g} CPU s per run): mean error {floor}.")
+    extrapolated = {}
+    for target in winners:
+        best = None
+        for r, es in agg.items():
+            last = es[-1]
+            bar = max(last[q]["rel_error_bar"] for q, _ in _Q)
+            floor = max(abs(last[q]["rel_bias"]) - 2 * last[q]["rel_bias_err"] for q, _ in _Q)
+            if bar > 0 and floor < target:  # no bias floor above the target at 2 error bars
+                cpu = last["cpu_seconds"] * (bar / target) ** 2
+                if best is None or cpu < best[1]:
+                    best = (r, cpu)
+        extrapolated[target] = best
     for target, w in winners.items():
+        x = extrapolated[target]
+        guess = ("" if x is None else f" Extrapolated from the largest runs' error bars (∝ CPU^-1/2, no bias floor "
+                 f"above {100 * target:g} % at 2 error bars): {RUNG_LABEL[x[0]]}, about {x[1]:.2g} CPU s per run.")
         text.append(f"Reaches {100 * target:g} % (RMS over runs, γT and γR) for the least CPU: "
-                    + ("no method at this budget." if w is None else
+                    + (f"no method at this budget.{guess}" if w is None else
                        f"{RUNG_LABEL[w['rung']]}" + (f" at {w['collisions']:.0e} collisions" if w["collisions"] else "")
                        + f", {w['cpu_seconds']:.3g} CPU s per run."))
     figs = [Figure("work_precision_dilute.png", charts.png_bytes(fig),
@@ -964,7 +1004,9 @@ def _wp_dilute_study(st, by_key):
                "levels": [e for es in agg.values() for e in es],
                "least_cpu": {f"{100 * t:g}%": (None if w is None else {"rung": w["rung"], "collisions": w["collisions"],
                                                                        "cpu_seconds": w["cpu_seconds"]})
-                             for t, w in winners.items()}}
+                             for t, w in winners.items()},
+               "extrapolated_cpu_seconds": {f"{100 * t:g}%": (None if x is None else {"rung": x[0], "cpu_seconds": x[1]})
+                                            for t, x in extrapolated.items()}}
     return figs, table, numbers, text
 
 
@@ -1040,10 +1082,10 @@ def _validity_study(st, by_key):
             w = max(cmp.values(), key=lambda x: abs(x[3]))
             worst[i, j] = 100 * abs(w[3])
             rel_err = max(x[1] / abs(e[q]) for q, x in cmp.items())
-            resolved = rel_err <= ONE_PERCENT / 2
+            resolved = rel_err <= ONE_PERCENT
             within[i, j] = resolved and all(abs(x[3]) <= ONE_PERCENT for x in cmp.values())
             qn = "γT" if w is cmp["gamma_T"] else "γR"
-            notes[i][j] = f"{qn} {100 * w[3]:+.2g}%\n{abs(w[2]):.1f}σ" + ("" if resolved else "\n(err > 0.5 %)")
+            notes[i][j] = f"{qn} {100 * w[3]:+.2g}%\n{abs(w[2]):.1f}σ" + ("" if resolved else "\n(err > 1 %)")
             cell = {"restitution": a, axis: v, "within_one_percent": bool(within[i, j]), "resolved": resolved,
                     "recollision_fraction": _diag(e, "recollision_fraction")}
             for q, _ in _Q:
@@ -1053,7 +1095,7 @@ def _validity_study(st, by_key):
             rows.append([f"{a:g}", f"{v:.4g}"] + [f"{100 * cmp[q][3]:+.2f} ± {100 * cmp[q][1] / abs(e[q]):.2f}% "
                                                     f"({cmp[q][2]:+.1f}σ)" for q, _ in _Q]
                         + [_num(_diag(e, "recollision_fraction")),
-                           "yes" if within[i, j] else ("no" if resolved else "unresolved (error > 0.5 %)")])
+                           "yes" if within[i, j] else ("no" if resolved else "unresolved (error > 1 %)")])
     name = "m/M" if axis == "mass_ratio" else "I/(M L^2)"
     ax = charts.value_map(worst, values, alphas, xlabel=f"{'mass ratio m/M' if axis == 'mass_ratio' else 'inertia I/(M L^2)'}",
                           cbar_label="|contact − encounter| / encounter, worst of γT, γR (%)", notes=notes,
@@ -1063,7 +1105,7 @@ def _validity_study(st, by_key):
     fig = Figure(f"{st.name}.png", charts.png_bytes(ax),
                  f"Contact DSMC (the paper's equation) against encounter DSMC (its exact dilute limit) over (alpha, "
                  f"{name}); each cell: the worse of γT and γR in % and in combined error bars; outlined: both within "
-                 f"1 % with a relative error below 0.5 %. The difference is the single-contact collision's error (recollisions, chatter, sliding "
+                 f"1 % with an error bar of at most 1 %. The difference is the single-contact collision's error (recollisions, chatter, sliding "
                  f"with the same point); the encounter solver's recollision fraction is in the table.")
     table = Table(["alpha", name, "contact − encounter γT", "contact − encounter γR", "recollision fraction (encounter)",
                    "within 1 %"], rows, "Contact DSMC against encounter DSMC, relative to the encounter value")
@@ -1168,15 +1210,10 @@ def _study_summary(rows):
             cells.append(f"{a} of {n}" if n else "-")
         numbers[study] = {"pairs_within_k": {n: list(c) for n, c in counts.items()}}
         for q, qname in _Q:
-            att = attribute([r["recs"] for r in sr], q)
+            complete = [r["recs"] for r in sr if all(_ok(r["recs"].get(x)) for x in RUNGS)]
+            att = attribute(complete, q, align=True)
             numbers[study][q] = att
-            if att is None:
-                cells.append("-")
-                continue
-            signs = {math.copysign(1, a["total"]) for a in (attribute([r["recs"]], q) for r in sr)
-                     if a is not None and abs(a["total_sigma"]) > K_AGREE}
-            mixed = " (gaps of both signs: the sum partly cancels)" if len(signs) > 1 else ""
-            cells.append(_attribution_text(att) + mixed)
+            cells.append(_attribution_text(att, of=len(complete)) if complete else "-")
         table.append(cells)
     return table, numbers
 
@@ -1287,9 +1324,10 @@ def analyse(all_studies, by_key, *, budget, seed, missing, out_dir, cost=None) -
         tables=[Table(["study", "scenes"] + [f"{PAIR_TITLE[n]}: within k={K_AGREE:g}" for _, _, n in PAIRS]
                       + ["γT: MD − theory, split by approximation", "γR: MD − theory, split by approximation"],
                       summary_rows,
-                      "Summary by study. The split: each approximation's share of the summed theory-to-MD gap "
-                      "(% of it, with error bars from every record's error, shared records counted once); the "
-                      "three shares add up to 100 %"),
+                      "Summary by study. The split: over the scenes whose gap MD − theory exceeds k error bars, "
+                      "each approximation's share of the summed gap, each scene counted with the sign of its own "
+                      "gap (% of it, error bars from every record's error, shared records counted once); the three "
+                      "shares add up to 100 %"),
                 Table(["study"] + VERDICT_TITLES, [[r["study"]] + r["cells"] for r in rows], "Every scene")])
     if missing:
         by = {}
