@@ -6,6 +6,13 @@ times are drawn by thinning (Lewis-Shedler) against a bound constant over the fl
 ``rate="frozen"`` keeps the paper's approximation (Viot & Talbot 2004, Sec. Simulation)
 for comparison. See :func:`run` and :func:`relax`.
 
+Two collision operators, two rungs of the validation ladder (issue 9):
+``operator="contact"`` (default, rung 2) is the paper's Boltzmann equation, one contact
+with a fresh thermal point per collision; ``operator="encounter"`` (rung 3,
+:mod:`needlebath.dsmc.encounter`) is its exact dilute limit, the whole two-body encounter
+with a point entering the needle's disk, recollisions, chatter and sliding included. The
+explicit MD at density n (rung 4) differs from rung 3 only by many-body effects.
+
 Example::
 
     >>> from needlebath import dsmc
@@ -14,6 +21,8 @@ Example::
     >>> r.gamma_T, r.gamma_R                      # Estimate(value, error), time averages
     >>> r.autocorrelation_time["gamma_T"]         # tau in L sqrt(M/T) and in collisions
     >>> dsmc.relax(Scene(0.5, density=0.05), 2.0, 0.3, [0, 10, 20], replicas=2000)  # + cost, seed
+    >>> e = dsmc.run(Scene(0.5), 10**6, replicas=8, operator="encounter")  # the dilute limit
+    >>> e.gamma_R, e.recollision_fraction, e.overlap_density
 
 Notes on the physics measured with it (see the tests): n L^2 sets the number of collisions
 per rotation of the needle (nu sqrt(I/T) ~ 0.3 n L^2 at I = 1/12, M = m), so in the DSMC
@@ -26,8 +35,8 @@ shifts of the exact stationary gammas between n = 0.01, 1 and 100 are below ~0.1
 biased by +13 % (n = 0.01) to -6 % (n = 100) in gamma_T at alpha = 0.5, M = m.
 """
 
-from needlebath.dsmc.solver import (RATES, AutocorrelationTime, DSMCRelaxation, DSMCResult, burn_in_plan, relax,
-                         run, time_scales)
+from needlebath.dsmc.solver import (OPERATORS, RATES, AutocorrelationTime, DSMCRelaxation, DSMCResult,
+                                    EncounterResult, burn_in_plan, relax, run, time_scales)
 
-__all__ = ["run", "relax", "DSMCResult", "DSMCRelaxation", "AutocorrelationTime", "RATES", "time_scales",
-           "burn_in_plan"]
+__all__ = ["run", "relax", "DSMCResult", "EncounterResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
+           "OPERATORS", "time_scales", "burn_in_plan"]

@@ -1,4 +1,7 @@
-"""numba kernels of the DSMC of the homogeneous Boltzmann equation for one needle.
+"""numba kernels of the DSMC of the homogeneous Boltzmann equation for one needle: the
+contact operator, rung 2 of the validation ladder (the paper's equation, exactly). It leaves
+out, compared with rung 3 (:mod:`needlebath.dsmc.encounter`, the exact dilute limit), the
+recollisions, chatter and sliding of the needle with the same point.
 
 Private: the public entry points are :func:`dsmc.run` and :func:`dsmc.relax`, which
 validate their inputs. Each kernel has a plain-Python twin in :mod:`dsmc.reference`.

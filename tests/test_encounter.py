@@ -335,3 +335,37 @@ def test_md_at_low_density_agrees_with_the_encounter_limit():
     # the MD's counters have the encounter's meaning (same definitions): within 2 %
     assert md.recollision_fraction.value == pytest.approx(enc.recollision_fraction.value, rel=0.02)
     assert md.hops_per_collision.value == pytest.approx(enc.hops_per_collision.value, rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("alpha", [0.5, 0.9])
+def test_slow_md_at_n_003_agrees_with_the_encounter_limit(alpha):
+    """M = m, n L^2 = 0.03: MD and encounter within k = 4 (MD 3e6 collisions)."""
+    out, md, enc = _md_vs_encounter(alpha, 0.03, 3 * 10**6, 2 * 10**7, seed=51)
+    for q, (diff, err, ref) in out.items():
+        assert err < 2.5e-3 * ref
+        assert abs(diff) <= K_SIGMA * err, f"{q}: MD - encounter = {diff:+.5f} = {diff / err:+.1f} sigma (k = 4)"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("alpha, q, densities", [(0.5, "gamma_R", (1.0, 0.3, 0.03)),
+                                                 (0.9, "gamma_T", (1.0, 0.03))])
+def test_slow_md_departure_from_the_encounter_limit_shrinks_with_density(alpha, q, densities):
+    """M = m: the MD departs from the dilute limit by many error bars at n L^2 = 1
+    (depletion, a cold neighbourhood, overlapping encounters; measured -6 % in gamma_R at
+    alpha = 0.5, -1.1 % in gamma_T at alpha = 0.9), by less at each lower density, and
+    agrees within k = 4 at 0.03."""
+    from needlebath import explicit_md
+
+    enc = dsmc.run(Scene(alpha), 2 * 10**7, replicas=16, seed=61, operator="encounter", workers=2)
+    dev = {}
+    for n in densities:
+        md = explicit_md.run(Scene(alpha, density=n), 1_500_000, replicas=16, seed=62, workers=2)
+        a, b = getattr(md, q), getattr(enc, q)
+        dev[n] = (a.value - b.value, math.hypot(a.error, b.error))
+    assert abs(dev[1.0][0]) > K_SIGMA * dev[1.0][1], dev          # a real departure at n L^2 = 1
+    for hi, lo in zip(densities, densities[1:]):
+        # shrinks by more than k = 4 combined error bars of the two differences
+        assert abs(dev[lo][0]) < abs(dev[hi][0]) - K_SIGMA * math.hypot(dev[lo][1], dev[hi][1]) or \
+            (lo == 0.03 and abs(dev[lo][0]) < abs(dev[hi][0])), dev
+    assert abs(dev[0.03][0]) <= K_SIGMA * dev[0.03][1], dev       # k = 4
