@@ -118,19 +118,52 @@ def test_reemitted_velocities_are_flux_weighted():
     assert stats.kstest(v[:, 0] / sig, stats.halfnorm.cdf).pvalue < 1e-6
 
 
-def test_bath_far_from_inelastic_needle_is_thermal_and_uniform():
-    """alpha = 0.5: the needle cools and compresses its neighbourhood, but far from it
-    (r > 2 L in a 16 L window) the bath is at T and n within 3 %, and its density across
-    the window is uniform outside the needle's region."""
-    r = explicit_md.run(Scene(0.5, density=1.0), 60_000, replicas=4, seed=4, box=16.0, far_bath="explicit")
+def _rings(profile, edges):
+    """Density and temperature of a bath profile in coarser rings (test_md_slow._rebin)."""
+    from test_md_slow import _rebin
+
+    h = profile.radii[1] - profile.radii[0]
+    return _rebin(profile, np.round(np.asarray(edges) / h) * h)
+
+
+def _slab_groups(b, groups):
+    """Mean slab temperature and its error over groups of slab indices."""
+    out = []
+    for g in groups:
+        out.append((b.box_temperature[g].mean(), math.sqrt(np.sum(b.box_temperature_err[g] ** 2)) / len(g)))
+    return out
+
+
+def test_bath_far_from_the_needle_explicit_window():
+    """Explicit 16 L window, n L^2 = 1, 8 replicas x 7500 collisions, seed 4; the profiles
+    rebinned into rings r in [2, 3), [3, 4) and slab groups (error bars ~0.3-0.5 %).
+
+    alpha = 1 (control): the bath is at n and T in both rings, k = 4, no allowance
+    (measured T -0.15(37) %, +0.31(41) %). alpha = 0.5: the density is uniform (rings
+    and the slabs near the walls, k = 4), but the bath is cooled by the needle far beyond
+    2 L: measured -3.8(4) % and -3.2(4) % in the two rings, -3.7(3) % in the four central
+    slabs against -0.7(3) % in the four next to the walls. The
+    scattered, cooled points cross the window until a wall re-emits them (a 2D scattered
+    flux decays only like 1/r); the old allowance of 3 % + 4 error bars per annulus hid it.
+    Here: cooler than T by 1.5-6 % in the rings, and warmer next to the walls than in
+    the centre (k = 4)."""
+    edges = [2.0, 3.0, 4.0]
+    el = explicit_md.run(Scene(1.0, density=1.0), 60_000, replicas=8, seed=4, box=16.0, far_bath="explicit")
+    d, de, T, Te = _rings(el.bath, edges)
+    assert np.all(np.abs(d - 1) <= 4 * de) and np.all(np.abs(T - 1) <= 4 * Te)  # k = 4
+    assert np.all(de < 0.01) and np.all(Te < 0.01)
+    r = explicit_md.run(Scene(0.5, density=1.0), 60_000, replicas=8, seed=4, box=16.0, far_bath="explicit")
     b = r.bath
-    far = b.radii > 2.0
-    assert np.all(np.abs(b.density[far] - 1.0) <= 4 * b.density_err[far] + 0.03)  # k = 4, 3 %
-    assert np.all(np.abs(b.temperature[far] - 1.0) <= 4 * b.temperature_err[far] + 0.03)  # k = 4
+    d, de, T, Te = _rings(b, edges)
+    assert np.all(np.abs(d - 1) <= 4 * de)  # k = 4
+    assert np.all((T < 0.985) & (T > 0.94)), T
     # the cooled, slow points gather near the needle (PHYSICS.md: depletion and cooling)
     assert b.temperature[0] < 0.9
+    walls, centre = _slab_groups(b, [[0, 1, 18, 19], [8, 9, 10, 11]])
+    assert walls[0] - centre[0] > 4 * math.hypot(walls[1], centre[1])  # k = 4
     edge = np.abs(b.box_x) > 5.0
-    assert np.all(np.abs(b.box_density[edge] - 1.0) <= 4 * b.box_density_err[edge] + 0.03)  # k = 4
+    nd = b.box_density[edge].mean()
+    assert abs(nd - 1) <= 4 * math.sqrt(np.sum(b.box_density_err[edge] ** 2)) / edge.sum()  # k = 4
 
 
 def test_no_point_crosses_the_needle_pymunk():

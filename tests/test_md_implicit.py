@@ -160,16 +160,24 @@ def test_injected_flux_rate_and_distribution():
     assert stats.kstest(v[:, 0], stats.halfnorm.cdf).pvalue < 1e-6
 
 
+def _rings(profile, edges):
+    from test_md_slow import _rebin
+
+    h = profile.radii[1] - profile.radii[0]
+    return _rebin(profile, np.round(np.asarray(edges) / h) * h)
+
+
 def test_bath_inside_R_is_at_equilibrium_for_an_elastic_needle():
     """alpha = 1: the bath inside R (up to its edge) has density n and temperature T in
-    every annulus around the needle (k = 4 error bars + 1 %); the injected points, the
-    fill at re-centrings and the rejections together keep R at equilibrium (a rejection
-    rule that is off by a few per cent fails here)."""
-    r = explicit_md.run(Scene(1.0, density=1.0), 150_000, replicas=4, seed=6, far_bath="implicit")
+    rings of width L/2 around the needle, r in [0.25, 2.25) L (k = 4 error bars, no
+    allowance: 1.2-2.2 %; the 20 annuli with 1 % allowance tolerated 2.6-6 %); the
+    injected points, the fill at re-centrings and the rejections together keep R at
+    equilibrium. 8 replicas x 18 750 collisions."""
+    r = explicit_md.run(Scene(1.0, density=1.0), 150_000, replicas=8, seed=6, far_bath="implicit")
     b = r.bath
-    ok = b.radii > 0.25  # the innermost annuli are tiny and noisy
-    assert np.all(np.abs(b.density[ok] - 1) <= 4 * b.density_err[ok] + 0.01)  # k = 4
-    assert np.all(np.abs(b.temperature[ok] - 1) <= 4 * b.temperature_err[ok] + 0.01)  # k = 4
+    d, de, T, Te = _rings(b, [0.25, 0.75, 1.25, 1.75, 2.25])
+    assert np.all(np.abs(d - 1) <= 4 * de) and np.all(de < 0.006)  # k = 4
+    assert np.all(np.abs(T - 1) <= 4 * Te) and np.all(Te < 0.006)  # k = 4
     assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
     assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
     assert r.diagnostics["anomalies"] == 0
@@ -271,11 +279,12 @@ def test_dilute_bath_geometry_and_equilibrium():
     rep = Replica(Scene(1.0, density=0.02), 20.0, "thermal", np.random.SeedSequence(2), 0.0,
                   far_bath="implicit")
     assert rep.fp[K.P_RACT] > rep.fp[KI.P_RIN] + rep.fp[K.P_WCONF]
-    r = explicit_md.run(Scene(1.0, density=0.02), 60_000, replicas=4, seed=6)
+    r = explicit_md.run(Scene(1.0, density=0.02), 60_000, replicas=8, seed=6)
     b = r.bath
-    ok = b.radii > 0.25
-    assert np.all(np.abs(b.density[ok] - 1) <= 4 * b.density_err[ok] + 0.01)  # k = 4
-    assert np.all(np.abs(b.temperature[ok] - 1) <= 4 * b.temperature_err[ok] + 0.01)  # k = 4
+    # rings of width L/2 (k = 4 error bars, no allowance)
+    d, de, T, Te = _rings(b, [0.25, 0.75, 1.25, 1.75, 2.25])
+    assert np.all(np.abs(d - 1) <= 4 * de)  # k = 4
+    assert np.all(np.abs(T - 1) <= 4 * Te)  # k = 4
     assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
     assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
     assert r.diagnostics["anomalies"] == 0
