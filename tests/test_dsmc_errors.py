@@ -218,18 +218,26 @@ def test_temperature_only_scales_velocities_bit_exactly():
 
 
 def test_fully_inelastic_needle_matches_theory():
-    # alpha = 0: gamma = 1/2 (2 M/(2 M + m)) limits do not apply at M = m; compare with the
-    # Gaussian theory within the documented few 0.1 % deviation plus k = 4 error bars
+    """alpha = 0 at M = m: the Gaussian theory within 0.5 % (the documented few 0.1 %;
+    measured -0.09(19) % and -0.42(17) %) plus k = 4 error bars (the old allowance was
+    1 % + 4 sigma). And the disk-tracer limit at alpha = 0 for a needle that cannot turn
+    (I = 1e6, k -> 0): the normal velocity is the 1D tracer's, variance
+    (1+alpha) M / (2M + (1-alpha) m) = 1/3 (Martin & Piasecki), read from the grid-time
+    histogram (the axial component of a needle that does not turn never relaxes, which is
+    why gamma_T at I = 1e3 carried a ~6 % error bar here): k = 4 error bars, 0.36 %
+    (measured -0.15(9) %)."""
     scene = Scene(0.0)
     r = dsmc.run(scene, 1_600_000, replicas=8, seed=9, workers=2)
     th = solve(scene)
     for q in ("gamma_T", "gamma_R"):
         est = getattr(r, q)
-        assert abs(est.value - getattr(th, q)) <= 4 * est.error + 0.01 * getattr(th, q)  # k = 4 + 1 %
-    # and the disk-tracer limit at alpha = 0 for a needle that cannot turn (k -> 0)
-    disk = dsmc.run(Scene(0.0, inertia=1e3), 800_000, replicas=4, seed=10, workers=2, burn_in=2000.0)
+        assert abs(est.value - getattr(th, q)) <= 4 * est.error + 0.005 * getattr(th, q)  # k = 4 + 0.5 %
+    disk = dsmc.run(Scene(0.0, inertia=1e6), 2_000_000, replicas=8, seed=10, workers=2,
+                    histograms=True, burn_in=30.0)
     expect = 1.0 / (2.0 + 1.0)  # (1+alpha) M / (2M + (1-alpha) m), Martin & Piasecki
-    assert abs(disk.gamma_T.value - expect) <= 4 * disk.gamma_T.error + 2e-3  # k = 4
+    var = disk.histograms["v_normal"].variance  # M = T = 1: the variance is gamma
+    assert abs(var.value - expect) <= 4 * var.error  # k = 4
+    assert var.error < 0.002 * expect
 
 
 def test_progress_advances_per_chunk_and_counts_burn_in(monkeypatch):

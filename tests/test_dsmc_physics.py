@@ -26,14 +26,25 @@ def test_elastic_needle_is_at_bath_temperature():
 
 
 def test_light_bath_gives_half_one_plus_alpha():
-    # m/M -> 0: gamma_T = gamma_R = (1 + alpha)/2 (paper eq 18); at m/M = 1e-3 the theory
-    # differs from the limit by < 1e-3
+    """m/M -> 0: gamma_T = gamma_R = (1 + alpha)/2 (paper eq 18), where the Gaussian
+    ansatz becomes exact. At m/M = 1e-3 the correlation time (~ M/m collisions) leaves
+    error bars of ~0.9 % with 1e7 collisions (k = 4: 3.5-4 %); at m/M = 1e-2 they are
+    0.27 % (k = 4: 1.1 %), and the O(m/M) correction (-0.6 %, -0.8 %) is resolved, so
+    the DSMC is held to the theory there (whose limit is eq 18: test_theory_solve), and
+    to the limit itself within the theory's correction (measured -0.15 and +0.02 %
+    from the theory)."""
     alpha = 0.4
-    r = dsmc.run(Scene(alpha, mass_ratio=1e-3), 10_000_000, replicas=8, seed=3, workers=2)
-    assert _close(r.gamma_T, (1 + alpha) / 2, 4)  # k = 4
-    assert _close(r.gamma_R, (1 + alpha) / 2, 4)  # k = 4
+    scene = Scene(alpha, mass_ratio=1e-2)
+    r = dsmc.run(scene, 10_000_000, replicas=8, seed=3, workers=2)
+    th = theory.solve(scene)
+    assert _close(r.gamma_T, th.gamma_T, 4)  # k = 4
+    assert _close(r.gamma_R, th.gamma_R, 4)  # k = 4
+    for q in ("gamma_T", "gamma_R"):
+        est = getattr(r, q)
+        assert est.error < 0.003 * est.value  # the test has teeth
+        assert abs(est.value - (1 + alpha) / 2) <= abs(getattr(th, q) - (1 + alpha) / 2) + 4 * est.error  # k = 4
     # correlation time ~ M/m collisions: the error bar must show it
-    assert r.autocorrelation_time["gamma_T"].collisions > 50
+    assert r.autocorrelation_time["gamma_T"].collisions > 10
 
 
 def test_non_rotating_needle_is_a_disk_tracer():
@@ -53,18 +64,28 @@ def test_non_rotating_needle_is_a_disk_tracer():
 
 
 def test_exact_method_does_not_depend_on_density():
-    # in the exact Boltzmann equation the density mostly sets the time scale; n = 0.1 and
-    # n = 10 agree within error bars at the 0.2 % level (see also the slow test below)
+    """In the exact Boltzmann equation the density only sets the time scale: n = 0.1 and
+    n = 10 (3 x the collisions: the axial correlation time grows with n) agree with each
+    other and with the regression reference at n = 1 (test_dsmc_errors.REGRESSION_REF,
+    8e7 collisions) within k = 4 error bars: 0.36 % at n = 0.1, 0.5 % at n = 10 (the
+    old pairwise comparison at 4e6 each allowed 0.9 %). See also the slow test below."""
+    from test_dsmc_errors import REGRESSION_REF
+
     a = dsmc.run(Scene(0.5, density=0.1), 4_000_000, replicas=8, seed=5, workers=2)
-    b = dsmc.run(Scene(0.5, density=10.0), 4_000_000, replicas=8, seed=6, workers=2)
+    b = dsmc.run(Scene(0.5, density=10.0), 12_000_000, replicas=8, seed=6, workers=2)
     for q in ("gamma_T", "gamma_R"):
         x, y = getattr(a, q), getattr(b, q)
         assert abs(x.deviation(y)) <= 4  # k = 4
+        ref, ref_err = REGRESSION_REF[q]
+        for est in (x, y):
+            assert _close(est, ref, 4, ref_err)  # k = 4
+            assert est.error < 0.0015 * ref
     # at large density the axial velocity relaxes only by rotation: in collisions, its
     # correlation time grows with n and the error bar with it
     assert b.autocorrelation_time["gamma_T"].collisions > 3 * a.autocorrelation_time["gamma_T"].collisions
-    # (blocking error: less noisy than the spread of 8 replica means)
-    assert b.autocorrelation_time["gamma_T"].error_blocking > 1.5 * a.autocorrelation_time["gamma_T"].error_blocking
+    # (blocking error: less noisy than the spread of 8 replica means; per collision, b ran 3 x longer)
+    assert (b.autocorrelation_time["gamma_T"].error_blocking * math.sqrt(3)
+            > 1.5 * a.autocorrelation_time["gamma_T"].error_blocking)
 
 
 def test_frozen_rate_is_biased_in_a_density_dependent_way():
