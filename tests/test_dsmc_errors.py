@@ -104,8 +104,11 @@ def test_burn_in_uses_the_slowest_mode_and_starts_stationary():
     assert end.gamma_T[-1] == pytest.approx(th.gamma_T, rel=1e-2)
     # and so has the DSMC ensemble itself (the old burn-in, 10/nu_T, left gamma_T = 0.62
     # against 0.096); the DSMC sits within ~1 % of the theory for light needles
-    ens = dsmc.relax(scene, 1.0, 1.0, [plan["time"]], replicas=200, seed=3)
-    assert abs(ens.gamma_T[0] - th.gamma_T) <= 4 * ens.gamma_T_err[0] + 0.02 * th.gamma_T  # k = 4
+    # (10 000 replicas: error bar 1 %; measured with 20 000: -0.5(7) % from the theory; the
+    # 1 % allowance is the documented deviation of light needles from the Gaussian theory)
+    ens = dsmc.relax(scene, 1.0, 1.0, [plan["time"]], replicas=10_000, seed=3)
+    assert ens.gamma_T_err[0] < 0.012 * th.gamma_T
+    assert abs(ens.gamma_T[0] - th.gamma_T) <= 4 * ens.gamma_T_err[0] + 0.01 * th.gamma_T  # k = 4
     r = dsmc.run(scene, 40_000, replicas=2, seed=1)
     assert r.burn_in["start"] == [th.gamma_T, th.gamma_R]
     assert r.burn_in["total_collisions"] >= 2 * solver.MIN_BURN_IN_COLLISIONS * 0.9
@@ -223,9 +226,9 @@ def test_fully_inelastic_needle_matches_theory():
     1 % + 4 sigma). And the disk-tracer limit at alpha = 0 for a needle that cannot turn
     (I = 1e6, k -> 0): the normal velocity is the 1D tracer's, variance
     (1+alpha) M / (2M + (1-alpha) m) = 1/3 (Martin & Piasecki), read from the grid-time
-    histogram (the axial component of a needle that does not turn never relaxes, which is
-    why gamma_T at I = 1e3 carried a ~6 % error bar here): k = 4 error bars, 0.36 %
-    (measured -0.15(9) %)."""
+    histogram (the axial component of a needle that does not turn relaxes only through
+    rotation, so gamma_T at I = 1e3 had a large error bar: k = 4 came to ~26 %, issue 10):
+    k = 4 error bars, 0.36 % (measured -0.15(9) %)."""
     scene = Scene(0.0)
     r = dsmc.run(scene, 1_600_000, replicas=8, seed=9, workers=2)
     th = solve(scene)

@@ -264,15 +264,33 @@ def test_heavy_needle_agrees_with_boltzmann():
     assert r.diagnostics["anomalies"] == 0
 
 
-def test_relaxation_from_a_hot_needle():
-    """alpha = 1: a needle started at gamma = 3 relaxes to 1; t = 0 holds the initial draws."""
-    times = [0.0, 30.0, 40.0]
-    r = explicit_md.relax(Scene(1.0, density=1.0), 3.0, 3.0, times, replicas=48, seed=6)
-    assert abs(r.gamma_T[0] - 3.0) <= 4 * r.gamma_T_err[0]  # k = 4
-    assert abs(r.gamma_R[0] - 3.0) <= 4 * r.gamma_R_err[0]  # k = 4
+def test_relaxation_agrees_with_the_dilute_encounter_limit():
+    """alpha = 0.5, M = m, n L^2 = 0.1, a hot needle (gamma = 2, 2): the MD ensemble
+    (20 000 replicas) follows the encounter-operator DSMC (the exact dilute limit, 50 000
+    replicas) at t = 5, 15, 40 within k = 4 combined error bars (3.5-3.7 % for gamma_T,
+    5.3-5.7 % for gamma_R; the old test, alpha = 1 with 48 replicas, allowed 54 % and
+    106 %). Measured: within 1.7 error bars. The contact-operator DSMC (the paper's
+    Boltzmann equation, no recollisions) is the negative control: its gamma_R is 11.4 %
+    and 9.9 % lower at t = 5, 15 (8.1 and 6.6 combined error bars)."""
+    from needlebath import dsmc
+
+    scene = Scene(0.5, density=0.1)
+    times = [0.0, 5.0, 15.0, 40.0]
+    r = explicit_md.relax(scene, 2.0, 2.0, times, replicas=20_000, seed=6)
+    enc = dsmc.relax(scene, 2.0, 2.0, times, replicas=50_000, seed=6, operator="encounter")
+    con = dsmc.relax(scene, 2.0, 2.0, times, replicas=50_000, seed=6)
+    for k in range(1, 4):
+        assert abs(r.gamma_T[k] - enc.gamma_T[k]) <= 4 * math.hypot(r.gamma_T_err[k], enc.gamma_T_err[k])  # k = 4
+        assert abs(r.gamma_R[k] - enc.gamma_R[k]) <= 4 * math.hypot(r.gamma_R_err[k], enc.gamma_R_err[k])  # k = 4
+        assert r.gamma_T_err[k] < 0.01 * r.gamma_T[k] and r.gamma_R_err[k] < 0.015 * r.gamma_R[k]
     for k in (1, 2):
-        assert abs(r.gamma_T[k] - 1.0) <= 4 * r.gamma_T_err[k]  # k = 4
-        assert abs(r.gamma_R[k] - 1.0) <= 4 * r.gamma_R_err[k]  # k = 4
+        assert r.gamma_R[k] - con.gamma_R[k] > 4 * math.hypot(r.gamma_R_err[k], con.gamma_R_err[k])  # k = 4
+    # t = 0 holds the initial draws
+    assert abs(r.gamma_T[0] - 2.0) <= 4 * r.gamma_T_err[0]  # k = 4
+    assert abs(r.gamma_R[0] - 2.0) <= 4 * r.gamma_R_err[0]  # k = 4
+
+
+def test_relax_inputs_and_workers():
     a = explicit_md.relax(Scene(0.7, density=0.5), 1.0, 1.0, [0.0, 2.0], replicas=4, seed=1, workers=1)
     b = explicit_md.relax(Scene(0.7, density=0.5), 1.0, 1.0, [0.0, 2.0], replicas=4, seed=1, workers=2)
     np.testing.assert_array_equal(a.gamma_T, b.gamma_T)
