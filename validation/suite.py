@@ -953,7 +953,8 @@ def _wp_dilute_study(st, by_key):
                             textcoords="offset points", fontsize=7, color="tab:purple",
                             arrowprops=dict(arrowstyle="->", color="tab:purple", lw=0.6))
         ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
-        ax.set_title(f"{q}: error against the encounter limit (n L^2 = {st.meta['density']:g}, alpha = 0.5, M = m)",
+        ax.set_title(f"{q}: error against the encounter limit (n L^2 = {st.meta['density']:g}, "
+                     f"alpha = {st.meta['restitution']:g}, M = m)",
                      fontsize=9)
     rows, text = [], []
     for r, es in agg.items():
