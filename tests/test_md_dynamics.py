@@ -243,24 +243,27 @@ def test_result_record():
     assert abs(h.variance.value * Scene(0.5).inertia - r.gamma_R.value) < 0.05
 
 
-def test_heavy_needle_agrees_with_boltzmann():
-    """m/M = 0.01 in a dilute bath: recollisions are rare and the MD agrees with the
-    Boltzmann equation (DSMC if available, else the Gaussian theory, whose deviation
-    from the exact Boltzmann equation is < 1 % here)."""
+def test_heavy_needle_agrees_with_the_dilute_encounter_limit():
+    """m/M = 0.01, I = 1/12 in a dilute bath (n L^2 = 0.1). A light point on the leading
+    face of the turning needle is struck again (~5 % of the collisions), which the
+    paper's Boltzmann equation (contact DSMC) omits and the dilute limit of the MD, the
+    encounter operator, keeps. The MD (4e5 collisions, error bars ~1.2 %) agrees with the
+    encounter DSMC within k = 4 combined error bars (~5 %; the old comparison with the
+    contact DSMC at 8e4 collisions allowed ~15 %), and so do their recollision fractions;
+    the contact DSMC's gamma_R is higher than the encounter's (measured +5.1 %, 6.3
+    combined error bars: the deficit tests/test_md_slow.py measures for the MD)."""
+    from needlebath import dsmc
+
     s = Scene(0.5, mass_ratio=0.01, density=0.1)
-    r = explicit_md.run(s, 80_000, replicas=8, seed=2)
-    try:
-        from needlebath import dsmc
-        ref = dsmc.run(s, 400_000, replicas=8, seed=2)
-        refT, refR = ref.gamma_T, ref.gamma_R
-    except ImportError:  # pragma: no cover - dsmc not installed
-        from needlebath import theory
-        t = theory.solve(s)
-        refT, refR = explicit_md.md.Estimate(t.gamma_T, 0.0), explicit_md.md.Estimate(t.gamma_R, 0.0)
-    assert abs(r.gamma_T.deviation(refT)) <= 4  # k = 4
-    assert abs(r.gamma_R.deviation(refR)) <= 4  # k = 4
-    assert r.gamma_T.error < 0.03 and r.gamma_R.error < 0.04
-    assert r.recollision_fraction.value < 0.1
+    r = explicit_md.run(s, 400_000, replicas=8, seed=2)
+    enc = dsmc.run(s, 2_000_000, replicas=8, seed=2, operator="encounter")
+    con = dsmc.run(s, 2_000_000, replicas=8, seed=2)
+    assert abs(r.gamma_T.deviation(enc.gamma_T)) <= 4  # k = 4
+    assert abs(r.gamma_R.deviation(enc.gamma_R)) <= 4  # k = 4
+    assert r.gamma_T.error < 0.015 * r.gamma_T.value and r.gamma_R.error < 0.015 * r.gamma_R.value
+    assert abs(r.recollision_fraction.deviation(enc.recollision_fraction)) <= 4  # k = 4
+    assert 0.03 < r.recollision_fraction.value < 0.08
+    assert con.gamma_R.deviation(enc.gamma_R) > 4  # k = 4: the contact operator rotates hotter
     assert r.diagnostics["anomalies"] == 0
 
 
