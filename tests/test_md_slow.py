@@ -44,7 +44,7 @@ def test_heavy_slowly_turning_needle_agrees_with_dsmc_long():
     (0.44 %) and the MD agrees with the exact Boltzmann equation (DSMC). Measured with 4e6
     collisions, 16 replicas, seed 4, 20 L window: gamma_T -0.0, gamma_R -0.2 standard
     errors."""
-    dsmc = pytest.importorskip("dsmc")
+    dsmc = pytest.importorskip("needlebath.dsmc")
     s = Scene(0.5, mass_ratio=0.01, inertia=1.0, density=0.1)
     r = explicit_md.run(s, 4_000_000, replicas=16, seed=4)
     ref = dsmc.run(s, 16_000_000, replicas=16, seed=4)
@@ -64,7 +64,7 @@ def test_heavy_needle_leading_face_recollisions(mass_ratio, recollisions):
     the hard needle, not an error of the MD. Measured with 4e6 collisions, 16 replicas,
     seed 4, 20 L window: gamma_R -5.0 % (-14.6 standard errors) at m/M = 0.01, -3.1 %
     (-3.8) at 0.003; gamma_T -2.3 and +0.2 standard errors."""
-    dsmc = pytest.importorskip("dsmc")
+    dsmc = pytest.importorskip("needlebath.dsmc")
     s = Scene(0.5, mass_ratio=mass_ratio, density=0.1)
     r = explicit_md.run(s, 4_000_000, replicas=16, seed=4)
     ref = dsmc.run(s, 16_000_000, replicas=16, seed=4)
