@@ -158,10 +158,11 @@ def curves(recs: list[dict], x: str, ys: list[str], *, by: list[str] | None = No
     names = set(present) | set(ALIASES)
     groupable = set(present) | set(_GROUPING) | {k for r in recs for k in (r.get("options") or {})}
     bad = [f for f in [x, *ys] if f not in names]
-    bad += [f for f in (by or []) if f not in groupable and f not in ALIASES]
-    if bad:
-        raise InputError(f"no field {', '.join(repr(b) for b in bad)} in the points; fields present: "
-                         f"{', '.join(present)}")
+    bad_by = [f for f in (by or []) if f not in groupable and f not in ALIASES]
+    if bad or bad_by:
+        extra = sorted(groupable - set(present))
+        raise InputError(f"no field {', '.join(repr(b) for b in bad + bad_by)} in the points; fields present: "
+                         f"{', '.join(present)}" + (f"; and for --by: {', '.join(extra)}" if bad_by else ""))
     xk = ALIASES.get(x, x)
     if by is None:
         candidates = list(_GROUPING) + sorted({k for r in recs for k in (r.get("options") or {})})
