@@ -50,9 +50,20 @@ at alpha = 1 (tests/test_encounter.py):
    times the wait): the encounter's own duration is then missing from the clock (gamma_T
    about 1.5 % above 1 at alpha = 1, n L^2 = 1). Here theta is redrawn uniform.
 
+Planted in a scratch copy, each trap fails the equipartition test: trap 2 gives
+gamma_T = 1.0160(7) at n L^2 = 1 (22 sigma), trap 1 gamma_R = 0.6847(9), gamma_T =
+0.9950(10) (4e6 collisions, 16 replicas).
+
 Sustained contact uses the MD's regularisation: for alpha < 1 no contact leaves the pair
 separating slower than v_c (``collapse_speed``, the MD's default); the bouncing then ends
 in elastic hops of normal speed v_c that converge to frictionless sliding as v_c -> 0.
+Measured (M = m, I = 1/12, 4e6 collisions, 16 replicas): from v_c = 0.04 to 0.0025,
+gamma_T and gamma_R move by less than 2 error bars (0.15 %) at alpha = 0.5 and 0.2, while
+the hops per collision grow like 1/v_c (alpha = 0.5: 0.99 to 12.0; alpha = 0.2: 3.4 to
+40) and the cost per collision 5.4 x and 9.6 x. No exact sliding phase is built: with the
+v_c bias below the error bars, integrating the bead-on-a-rotating-rod phase would save at
+most the hops' share of the cost (at alpha = 0.5 the default v_c = 0.01 costs 1.9 x
+v_c = 0.04), for a second, harder-to-test code path.
 Each encounter has a budget of contacts; one that reaches it is ended there (the point is
 released where it is), counted in ``capped_encounters`` and reported.
 
