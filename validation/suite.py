@@ -1174,12 +1174,6 @@ def _encounter_map_study(st, by_key):
     return fig, table
 
 
-def _row_identity(row, pair_hi, pair_lo):
-    """Identity of a verdict row's pair: Boltzmann-only pairs are density independent."""
-    recs = row["recs"]
-    return (row["study"], id(recs.get(pair_hi)), id(recs.get(pair_lo)))
-
-
 def _pair_counts(rows):
     """Per pair: (scenes within k, scenes judged), each distinct pair of records counted once."""
     out = {}
@@ -1210,7 +1204,7 @@ def _study_summary(rows):
             a, n = counts[name]
             cells.append(f"{a} of {n}" if n else "-")
         numbers[study] = {"pairs_within_k": {n: list(c) for n, c in counts.items()}}
-        for q, qname in _Q:
+        for q, _ in _Q:
             complete = [r["recs"] for r in sr if all(_ok(r["recs"].get(x)) for x in RUNGS)]
             att = attribute(complete, q, align=True)
             numbers[study][q] = att
