@@ -53,6 +53,7 @@ import dataclasses
 import math
 import threading
 import time
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -562,7 +563,7 @@ def _nan_stats(x, sq):
 
 def _stats(values: np.ndarray) -> Estimate:
     v = np.asarray(values, dtype=float)
-    return Estimate(float(v.mean()), float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0)
+    return Estimate(float(v.mean()), float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.nan)
 
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int = 1,
@@ -689,9 +690,13 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
             outs = list(pool.map(one, range(replicas)))
     wall = time.perf_counter() - t0
     reps = [o[0] for o in outs]
-    return _collect(scene, reps, seed=seed, box=box, walls=walls, far_bath=far_bath, vc=vc, burn_in=burn_in,
-                    histograms=histograms, bath=bath, replicas=replicas, collisions=collisions,
-                    cost_wall=wall, cost_cpu=sum(o[2] for o in outs), compile_seconds=compile_seconds)
+    with warnings.catch_warnings():
+        if replicas == 1:  # the spreads of the profiles and histograms over one replica are NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+        return _collect(scene, reps, seed=seed, box=box, walls=walls, far_bath=far_bath, vc=vc,
+                        burn_in=burn_in, histograms=histograms, bath=bath, replicas=replicas,
+                        collisions=collisions, cost_wall=wall, cost_cpu=sum(o[2] for o in outs),
+                        compile_seconds=compile_seconds)
 
 
 _WARM = False
