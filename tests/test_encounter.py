@@ -369,3 +369,18 @@ def test_slow_md_departure_from_the_encounter_limit_shrinks_with_density(alpha, 
         assert abs(dev[lo][0]) < abs(dev[hi][0]) - K_SIGMA * math.hypot(dev[lo][1], dev[hi][1]) or \
             (lo == 0.03 and abs(dev[lo][0]) < abs(dev[hi][0])), dev
     assert abs(dev[0.03][0]) <= K_SIGMA * dev[0.03][1], dev       # k = 4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("alpha", [0.5, 0.2])
+def test_slow_collapse_speed_has_no_effect_from_0_04_to_0_0025(alpha):
+    """The v_c regularisation's bias is below the error bars (measured < 0.15 %), while
+    the hops of sustained contacts grow like 1/v_c (they converge to sliding)."""
+    runs = {vc: dsmc.run(Scene(alpha), 4 * 10**6, replicas=16, seed=71, operator="encounter", workers=2,
+                         collapse_speed=vc) for vc in (0.04, 0.0025)}
+    a, b = runs[0.04], runs[0.0025]
+    for q in ("gamma_T", "gamma_R"):
+        x, y = getattr(a, q), getattr(b, q)
+        _check_within(x.value, y.value, math.hypot(x.error, y.error), what=q)   # k = 4
+    assert b.hops_per_collision.value > 8 * a.hops_per_collision.value
+    assert a.capped_encounters == b.capped_encounters == 0
