@@ -38,13 +38,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=str, default=None)
     args = ap.parse_args(argv)
 
-    import warnings
-
     from needlebath import Scene, dsmc, explicit_md
     from needlebath.result import VERSION
-
-    # one replica each: no replica spread, and numpy warns about the empty variance
-    warnings.simplefilter("ignore", RuntimeWarning)
 
     scene = Scene(0.9, mass_ratio=1.0, inertia=1 / 12, density=0.1)
     load0 = os.getloadavg()
