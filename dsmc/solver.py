@@ -25,7 +25,7 @@ from needlebath.dsmc import encounter as E
 from needlebath.dsmc import kernel as K
 from needlebath.dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
 from needlebath._rng import PyXoshiro, seed_states
-from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, jsonable, record
+from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance, jsonable, record
 from needlebath.scene import InputError, Scene, check_number, check_times
 
 __all__ = ["run", "relax", "DSMCResult", "EncounterResult", "DSMCRelaxation", "AutocorrelationTime",
@@ -870,29 +870,17 @@ def _histograms(scene, outs, counts):
 # --- relaxation ----------------------------------------------------------------------
 
 @dataclasses.dataclass(frozen=True)
-class DSMCRelaxation(Relaxation):
-    """A :class:`needlebath.result.Relaxation` (``times``, ``gamma_T``, ``gamma_R`` and their
-    errors) with what it cost and where it came from."""
+class DSMCRelaxation(EnsembleRelaxation):
+    """A :class:`needlebath.result.EnsembleRelaxation` (``times``, ``gamma_T``, ``gamma_R``,
+    their errors, scene, replicas, cost, provenance) with the DSMC's rate and operator."""
 
-    scene: Scene | None = None
-    replicas: int = 0
     rate: str = "exact"
     operator: str = "contact"
-    cost: Cost = Cost()
     provenance: Provenance = Provenance.of("dsmc")
 
     def to_dict(self) -> dict:
-        """JSON record: the arrays, scene, seed, version, cost and parameters."""
-        c = self.cost
-        return jsonable({"method": "dsmc", "task": "relax", "operator": self.operator,
-                         "scene": self.scene.to_dict(),
-                         "times": self.times, "gamma_T": self.gamma_T, "gamma_R": self.gamma_R,
-                         "gamma_T_err": self.gamma_T_err, "gamma_R_err": self.gamma_R_err,
-                         "collisions": c.collisions, "candidates": c.candidates,
-                         "wall_seconds": c.wall_seconds, "cpu_seconds": c.cpu_seconds,
-                         "compile_seconds": c.compile_seconds, "seed": self.provenance.seed,
-                         "version": self.provenance.version,
-                         "parameters": dict(self.provenance.parameters)})
+        """JSON record: the arrays, scene, seed, version, cost, parameters and operator."""
+        return {**super().to_dict(), "operator": self.operator}
 
 
 #: Replicas per relax task (the unit of work of a thread, and of the ensemble sums).
@@ -921,7 +909,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     Returns
     -------
     DSMCRelaxation
-        A needlebath.result.Relaxation: ensemble means of M v^2/(2T) and I omega^2/T at
+        A needlebath.result.EnsembleRelaxation: ensemble means of M v^2/(2T) and I omega^2/T at
         ``times`` with standard errors (std over replicas / sqrt(replicas); NaN for one
         replica), plus ``cost`` and ``provenance`` (seed, version, parameters). Memory is
         O(workers x len(times)): the ensemble is summed batch by batch, in batch order

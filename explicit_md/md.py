@@ -58,7 +58,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
+from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance, record
 from needlebath.scene import InputError, Scene, check_number, check_times
 
 from needlebath.dsmc.analysis import blocking, blocking_plateau
@@ -924,7 +924,7 @@ def _error_bar(name, values, blk):
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
           workers: int = 1, box: float | None = None, walls: str = "thermal",
           collapse_speed: float = DEFAULT_COLLAPSE_SPEED, progress=None,
-          far_bath: str | None = None) -> Relaxation:
+          far_bath: str | None = None) -> EnsembleRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) of a needle started from Maxwellians at
     (gamma_T0, gamma_R0) in an equilibrium bath (no burn-in).
 
@@ -942,8 +942,10 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
 
     Returns
     -------
-    needlebath.result.Relaxation
-        Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors.
+    needlebath.result.EnsembleRelaxation
+        Ensemble means of M v^2/(2T) and I omega^2/T at ``times`` with standard errors,
+        the scene, the ensemble size, the cost (needle collisions and events over the
+        ensemble) and the provenance (seed, version, parameters).
     """
     _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed,
                                                   min_replicas=2)
@@ -951,12 +953,16 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     g0 = [check_number(name, g, low=0.0, high=1e6) for name, g in (("gamma_T0", gamma_T0),
                                                                    ("gamma_R0", gamma_R0))]
     t = check_times(times)
+    t_compile = time.perf_counter()
     _warm_up()
+    compile_seconds = time.perf_counter() - t_compile
+    t0, c0 = time.perf_counter(), time.process_time()
     T = scene.temperature
     tu = math.sqrt(1.0 / T)  # L sqrt(M/T)
     seeds = np.random.SeedSequence(seed).spawn(replicas)
     eT = np.zeros((replicas, t.size))
     eR = np.zeros((replicas, t.size))
+    work = np.zeros((replicas, 2))  # needle collisions, events
     lock = threading.Lock()
     done = [0]
 
@@ -972,6 +978,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
             fs = rep.fs
             eT[i, k] = 0.5 * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) / T
             eR[i, k] = scene.inertia * fs[K.S_OM] ** 2 / T
+        work[i] = rep.acc[K.A_COLL], rep.acc[K.A_EVENTS]
         if progress is not None:
             with lock:
                 done[0] += 1
@@ -984,4 +991,10 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         with ThreadPoolExecutor(max_workers=min(workers, replicas)) as pool:
             list(pool.map(one, range(replicas)))
     sq = math.sqrt(replicas)
-    return Relaxation(t, eT.mean(0), eR.mean(0), eT.std(0, ddof=1) / sq, eR.std(0, ddof=1) / sq)
+    cost = Cost(collisions=int(work[:, 0].sum()), candidates=int(work[:, 1].sum()),
+                wall_seconds=time.perf_counter() - t0, compile_seconds=compile_seconds,
+                cpu_seconds=time.process_time() - c0)
+    prov = Provenance.of("md", seed, task="relax", replicas=replicas, gamma_T0=g0[0], gamma_R0=g0[1],
+                         box=box, walls=walls, collapse_speed=vc, far_bath=far_bath)
+    return EnsembleRelaxation(t, eT.mean(0), eR.mean(0), eT.std(0, ddof=1) / sq, eR.std(0, ddof=1) / sq,
+                              scene=scene, replicas=replicas, cost=cost, provenance=prov)

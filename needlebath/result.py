@@ -16,7 +16,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["Estimate", "Cost", "Provenance", "Histogram", "Relaxation", "VERSION", "record", "jsonable"]
+__all__ = ["Estimate", "Cost", "Provenance", "Histogram", "Relaxation", "EnsembleRelaxation", "VERSION",
+           "record", "jsonable"]
 
 
 def _version() -> str:
@@ -141,6 +142,32 @@ def jsonable(x: Any) -> Any:
         x = float(x)
         return x if math.isfinite(x) else None  # JSON has no NaN/inf
     return x
+
+
+@dataclasses.dataclass(frozen=True)
+class EnsembleRelaxation(Relaxation):
+    """A :class:`Relaxation` of a simulated ensemble (DSMC or MD) with the scene, the
+    ensemble size, what it cost and where it came from."""
+
+    scene: Any = None
+    """The :class:`needlebath.Scene`."""
+    replicas: int = 0
+    """Ensemble size."""
+    cost: Cost = Cost()
+    """Collisions, candidates (or events) and seconds, over the whole ensemble."""
+    provenance: Provenance = Provenance("")
+    """Method, root seed, version and parameters (``task="relax"``, gamma_T0, gamma_R0, ...)."""
+
+    def to_dict(self) -> dict:
+        """JSON record: the arrays, scene, seed, version, cost and parameters."""
+        c = self.cost
+        return jsonable({"method": self.provenance.method, "task": "relax", "scene": self.scene.to_dict(),
+                         "times": self.times, "gamma_T": self.gamma_T, "gamma_R": self.gamma_R,
+                         "gamma_T_err": self.gamma_T_err, "gamma_R_err": self.gamma_R_err,
+                         "replicas": self.replicas, "collisions": c.collisions, "candidates": c.candidates,
+                         "wall_seconds": c.wall_seconds, "cpu_seconds": c.cpu_seconds,
+                         "compile_seconds": c.compile_seconds, "seed": self.provenance.seed,
+                         "version": self.provenance.version, "parameters": dict(self.provenance.parameters)})
 
 
 def record(scene, provenance: Provenance, gamma_T: Estimate, gamma_R: Estimate,

@@ -358,3 +358,18 @@ def test_temperature_only_sets_the_velocity_scale():
     assert abs(a.gamma_R.deviation(b.gamma_R)) <= 4  # k = 4
     assert abs(a.diagnostics["collisions_per_unit_time"] * 2 - b.diagnostics["collisions_per_unit_time"]) \
         < 0.05 * b.diagnostics["collisions_per_unit_time"]  # rate ~ sqrt(T): 5 %
+
+
+def test_relax_records_its_cost_and_provenance():
+    """explicit_md.relax tells what it simulated (collisions, events, seconds) and where it
+    came from (seed, version, parameters), as every result must."""
+    scene = Scene(0.5, density=0.5)
+    rel = explicit_md.relax(scene, 2.0, 0.5, [0.0, 0.5, 1.0], replicas=4, seed=7)
+    assert rel.replicas == 4 and rel.scene == scene
+    assert rel.cost.collisions > 0 and rel.cost.candidates > rel.cost.collisions
+    assert rel.cost.wall_seconds > 0 and rel.provenance.seed == 7
+    d = rel.to_dict()
+    assert d["method"] == "md" and d["task"] == "relax" and d["collisions"] == rel.cost.collisions
+    assert d["parameters"]["gamma_T0"] == 2.0 and d["parameters"]["far_bath"] == "implicit"
+    again = explicit_md.relax(scene, 2.0, 0.5, [0.0, 0.5, 1.0], replicas=4, seed=7, workers=2)
+    assert np.array_equal(again.gamma_T, rel.gamma_T) and again.cost.collisions == rel.cost.collisions

@@ -79,8 +79,9 @@ def test_relax_adapter_runs_and_records_its_fields(method, scene, opts):
         assert rec["seed"] == point_seed(4, point) and rec["parameters"]["replicas"] == opts["replicas"]
         assert all(e > 0 for e in rec["gamma_T_err"][1:])
         assert rec["cpu_seconds"] > 0
-    if method == "dsmc":  # explicit_md.relax returns a bare Relaxation: no collision count to record
-        assert rec["collisions"] > 0
+    if method != "theory":  # both ensembles record what they simulated
+        assert rec["collisions"] > 0 and rec["candidates"] >= rec["collisions"]
+    if method == "dsmc":
         assert rec["parameters"]["operator"] == opts.get("operator", "contact")
 
 
