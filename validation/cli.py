@@ -44,7 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="needlebath",
         description="Temperatures of an inelastic needle in a thermal point bath: "
-                    "Gaussian-ansatz theory, exact DSMC and event-driven MD, cross-checked.",
+                    "a ladder of Gaussian-ansatz theory, exact DSMC of the paper's Boltzmann equation, "
+                    "its exact dilute limit (the encounter operator) and event-driven MD.",
     )
     from needlebath.result import VERSION
     parser.add_argument("--version", action="version", version=f"needlebath {VERSION}")

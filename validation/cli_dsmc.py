@@ -11,7 +11,7 @@ MAX_RUN_REPLICAS = 10_000
 
 def add_parser(subparsers):
     p = subparsers.add_parser(
-        "dsmc", help="exact DSMC of the homogeneous Boltzmann equation (time averages, error bars)",
+        "dsmc", help="exact DSMC of the kinetic equation, contact (the paper's) or encounter (its dilute limit) operator",
         description="Exact DSMC (thinning) of one needle in a Maxwellian point bath: time-averaged "
                     "gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T with replica error bars.")
     add_scene_arguments(p)
