@@ -25,7 +25,7 @@ from needlebath.dsmc import encounter as E
 from needlebath.dsmc import kernel as K
 from needlebath.dsmc.analysis import blocking_from_levels, blocking_plateau, replica_estimate
 from needlebath._rng import PyXoshiro, seed_states
-from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance, jsonable, record
+from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance, record
 from needlebath.scene import InputError, Scene, check_number, check_times
 
 __all__ = ["run", "relax", "DSMCResult", "EncounterResult", "DSMCRelaxation", "AutocorrelationTime",

@@ -56,14 +56,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from needlebath._rng import normal_box_muller as rand_normal
 from needlebath._rng import uniform_open as rand_open
 
 from . import _kernel as K
 from ._kernel import (ACT, CONT, EV_CONTACT, EV_DEACT, EV_ENTER, EV_EXIT, EV_RESCAN, EV_WAKE,
-                      EV_WALL, EVT, HIT, IND, INF, PT, PTC, PTW, PVX, PVY, PX, PY, SIDE, _jit,
+                      EV_WALL, EVT, IND, INF, PT, PTC, PTW, PVX, PVY, PX, PY, SIDE, _jit,
                       heap_update)
 
 # extra point int: KIND (free 0, inner 1, escapee 2); extra point float: PTE, the time at

@@ -28,10 +28,9 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
-from needlebath._contact import (MAXIT, chord_exit, contact_impulse, contact_lever, entry_side,
+from needlebath._contact import (chord_exit, contact_impulse, contact_lever, entry_side,
                                  first_contact)
 from needlebath._numba import jit
 from needlebath._rng import next_u64, normal_box_muller, uniform_open
@@ -775,7 +774,6 @@ def init_state(fs, fp, ip, fpt, ipt, hkey, hid, hpos, alist, apos, nact_arr, rng
     fs[S_TN] = 0.0
     fs[S_T] = 0.0
     fs[S_ORIGIN] = 0.0
-    v = math.sqrt(fs[S_VX] ** 2 + fs[S_VY] ** 2)
     fs[S_CAP] = fp[P_CAP0] * math.sqrt(T)
     fs[S_EXC] = 0.0
     fs[S_TSAMP] = 0.0

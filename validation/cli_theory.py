@@ -108,7 +108,7 @@ def _run_relax(args, scenes) -> int:
             t_max *= 2.0
     else:
         t_max = check_number("--t-max", args.t_max, low=0.0, high=1e6 * tau_slow, high_open=False,
-                             unit=f"L sqrt(M/T); at most 1e6 slowest relaxation times")
+                             unit="L sqrt(M/T); at most 1e6 slowest relaxation times")
     times = np.linspace(0.0, t_max, args.points)
     rel = relax(scene, g_T0, g_R0, times)
     if args.json:

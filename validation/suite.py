@@ -669,7 +669,7 @@ def _density_study(st, by_key):
             diag_rows.append([label, f"{n:g} (MD)", _num(_diag(r, "recollision_fraction")),
                               _num(_diag(r, "hops_per_collision")), _num(_diag(r, "contact_time_fraction")),
                               "-", "-", "-", "-", "-"])
-    handles, labels = {}, []
+    handles = {}
     for ax in axes.flat:  # one legend for the figure: every item any panel drew
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
