@@ -312,9 +312,24 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
         cut = time + wait > max_time
         if cut:
             wait = max_time - time
-        s_et, s_er, s_et2, s_er2, s_time = K.record_flight(vx, vy, omega, wait, inertia, inv_temp, h,
-                                                           s_et, s_er, s_et2, s_er2, s_time, state,
-                                                           params, counts, blocks, hist, hmom)
+        # the time integrals exactly as dsmc.kernel.run_chunk accumulates a flight, written
+        # out in both loops: one inline helper returning the five sums made the contact
+        # kernel 25 % slower (8.2 -> 6.3 Mcoll/s on one core, measured in one run)
+        e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
+        e_r = 0.5 * inertia * omega * omega * inv_temp
+        s_et += e_t * wait
+        s_er += e_r * wait
+        s_et2 += e_t * e_t * wait
+        s_er2 += e_r * e_r * wait
+        s_time += wait
+        fill = state[K.S_BINFILL] + wait
+        if fill < h:
+            state[K.S_BINFILL] = fill
+            state[K.S_BINT] += e_t * wait
+            state[K.S_BINR] += e_r * wait
+        else:
+            K._add_flight(e_t, e_r, wait, state[K.S_THETA0], vx, vy, omega, state, params,
+                          counts, blocks, hist, hmom)
         if cut:
             time = max_time
             state[K.S_THETA0] = np.fmod(state[K.S_THETA0] + omega * wait, _TWO_PI)

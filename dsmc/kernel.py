@@ -325,35 +325,6 @@ def _add_flight(e_t, e_r, duration, theta0, vx, vy, omega, state, params, counts
 
 # --- kernels -------------------------------------------------------------------------
 
-@_jit(inline="always")
-def record_flight(vx, vy, omega, flight, inertia, inv_temp, h, s_et, s_er, s_et2, s_er2, s_time, state,
-                  params, counts, blocks, hist, hmom):
-    """Add one free flight of duration ``flight`` (constant energies E_T = M v^2/2 and
-    E_R = I omega^2/2, in units of T) to the time integrals of the time averages and of
-    their squares, and to the uniform time grid (bins for blocking, histogram samples).
-
-    The time integrals stay in the caller's locals (returned updated): time averages are
-    sum E dt / sum dt over flights (PHYSICS.md: averages at collisions are biased). Shared
-    by the contact kernel (a flight between collisions) and the encounter kernel (a wait
-    between encounters)."""
-    e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
-    e_r = 0.5 * inertia * omega * omega * inv_temp
-    s_et += e_t * flight
-    s_er += e_r * flight
-    s_et2 += e_t * e_t * flight
-    s_er2 += e_r * e_r * flight
-    s_time += flight
-    fill = state[S_BINFILL] + flight
-    if fill < h:  # the flight ends inside the current bin (the usual case)
-        state[S_BINFILL] = fill
-        state[S_BINT] += e_t * flight
-        state[S_BINR] += e_r * flight
-    else:
-        _add_flight(e_t, e_r, flight, state[S_THETA0], vx, vy, omega, state, params,
-                    counts, blocks, hist, hmom)
-    return s_et, s_er, s_et2, s_er2, s_time
-
-
 @_jit()
 def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collisions, max_time, frozen):
     """Run collisions until ``max_collisions`` more are accepted or the time reaches
@@ -409,9 +380,21 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
             theta = theta_start + omega * flight
             if abs(theta) > THETA_WRAP:
                 theta = np.fmod(theta, _TWO_PI)
-        s_et, s_er, s_et2, s_er2, s_time = record_flight(vx, vy, omega, flight, inertia, inv_temp, h,
-                                                         s_et, s_er, s_et2, s_er2, s_time, state,
-                                                         params, counts, blocks, hist, hmom)
+        e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
+        e_r = 0.5 * inertia * omega * omega * inv_temp
+        s_et += e_t * flight
+        s_er += e_r * flight
+        s_et2 += e_t * e_t * flight
+        s_er2 += e_r * e_r * flight
+        s_time += flight
+        fill = state[S_BINFILL] + flight
+        if fill < h:  # the flight ends inside the current bin (the usual case)
+            state[S_BINFILL] = fill
+            state[S_BINT] += e_t * flight
+            state[S_BINR] += e_r * flight
+        else:
+            _add_flight(e_t, e_r, flight, state[S_THETA0], vx, vy, omega, state, params,
+                        counts, blocks, hist, hmom)
         if cut:
             time = max_time
             state[S_THETA0] = theta
