@@ -402,11 +402,28 @@ def _params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, 
     return p
 
 
+#: Words of padding on each side of the arrays that a replica's kernel writes at every
+#: flight (its generator state and its needle state): a cache line, so that two threads
+#: never write the same line. Rows of one (replicas, 4) state array share lines, and that
+#: false sharing made two workers slower than one (1e7 collisions, 2 replicas: 2.0-2.3 s
+#: wall and 3.5-4.3 CPU s against 1.2-1.3 s on one worker, measured in one run).
+_PAD_WORDS = 8
+
+
+def _private(a):
+    """A copy of the 1-D array ``a`` in a buffer of its own, a cache line of padding on
+    each side (see ``_PAD_WORDS``)."""
+    buf = np.zeros(a.size + 2 * _PAD_WORDS, dtype=a.dtype)
+    out = buf[_PAD_WORDS:_PAD_WORDS + a.size]
+    out[:] = a
+    return out
+
+
 def _initial_state(rng_state, scene, gamma_T, gamma_R):
     """Maxwellian needle at (gamma_T, gamma_R), uniform orientation, drawn from the
     replica's own stream (advances ``rng_state`` in place)."""
     py = PyXoshiro(rng_state)
-    st = np.zeros(K.STATE_SIZE)
+    st = _private(np.zeros(K.STATE_SIZE))
     sv = math.sqrt(gamma_T * scene.temperature / K.M)
     st[K.S_VX] = sv * py.normal()
     st[K.S_VY] = sv * py.normal()
@@ -659,7 +676,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     tick = (lambda: progress(sum(done) / total)) if (progress is not None and sequential) else None
 
     def task(i):
-        return _run_replica(states[i], scene, params, frozen, per[i], burn_time, burn_each, g0,
+        return _run_replica(_private(states[i]), scene, params, frozen, per[i], burn_time, burn_each, g0,
                             done, i, stop, tick, operator)
 
     t0 = _time.perf_counter()
@@ -945,12 +962,13 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         for i in batches[b]:
             if stop.is_set():
                 raise _Stopped
-            st = _initial_state(states[i], scene, *g0)
+            rng = _private(states[i])
+            st = _initial_state(rng, scene, *g0)
             if operator == "encounter":
-                c, nc = E.relax_replica(st, states[i], params, t_abs, sums[0], sums[1], sums[2], sums[3],
+                c, nc = E.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3],
                                         E.new_tally())
             else:
-                c, nc = K.relax_replica(st, states[i], params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
+                c, nc = K.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
             if c < 0:
                 raise KernelError(f"DSMC relax stopped in replica {i}: a free flight could not be drawn "
                                   f"(non-finite state or runaway thinning) for n L^2 = {scene.density:.3g}, "
