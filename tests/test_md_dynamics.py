@@ -373,3 +373,29 @@ def test_relax_records_its_cost_and_provenance():
     assert d["parameters"]["gamma_T0"] == 2.0 and d["parameters"]["far_bath"] == "implicit"
     again = explicit_md.relax(scene, 2.0, 0.5, [0.0, 0.5, 1.0], replicas=4, seed=7, workers=2)
     assert np.array_equal(again.gamma_T, rel.gamma_T) and again.cost.collisions == rel.cost.collisions
+
+
+def test_cooled_wake_falls_off_like_one_over_r():
+    """Away from an inelastic needle the bath is cooled by the points the needle has
+    scattered: in two dimensions their outgoing flux spreads over a circle, so their share
+    of the bath, and the temperature deficit 1 - T(r)/T, fall off like 1/r, and r (1 - T)
+    is constant. Implicit bath, alpha = 0.5, n L^2 = 1, 32 L window, 2e5 collisions over
+    8 replicas, seed 3: r (1 - T) = 0.092(2), 0.096(4), 0.092(5), 0.099(6) L in the rings
+    centred at 0.75, 1.25, 1.75, 2.25 L (a 1/r^2 law would fall threefold). Each ring is
+    held to the weighted mean at k = 4, and the deficit at 2.25 L must be there (k = 4);
+    at alpha = 1 the bath is at T (test_bath_far_from_the_needle_explicit_window)."""
+    r = explicit_md.run(Scene(0.5, density=1.0), 200_000, replicas=8, seed=3, workers=2, box=32.0)
+    rad = np.asarray(r.bath.radii)
+    T, Te = np.asarray(r.bath.temperature), np.asarray(r.bath.temperature_err)
+    prod, err = [], []
+    for lo in (0.5, 1.0, 1.5, 2.0):
+        m = (rad >= lo) & (rad < lo + 0.5)
+        w = 1.0 / Te[m] ** 2
+        t_ring, e_ring = float(np.sum(T[m] * w) / w.sum()), float(1.0 / math.sqrt(w.sum()))
+        prod.append((1.0 - t_ring) * (lo + 0.25))
+        err.append(e_ring * (lo + 0.25))
+    prod, err = np.array(prod), np.array(err)
+    w = 1.0 / err ** 2
+    mean = float(np.sum(prod * w) / w.sum())
+    assert np.all(np.abs(prod - mean) <= 4 * np.hypot(err, 1.0 / math.sqrt(w.sum()))), (prod, err)  # k = 4
+    assert prod[-1] > 4 * err[-1]  # the wake is there at 2.25 L (k = 4)
