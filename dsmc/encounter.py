@@ -268,6 +268,16 @@ def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, tally
     return vx, vy, om, contacts
 
 
+@jit(inline="always")
+def _constants(params):
+    """The scene's constants as the kernels use them: n L^2, m/M, I/(M L^2), alpha, v_c,
+    the contact budget, the bath's thermal speed sd = sqrt(T/m), 1/T and E|u| = sd sqrt(pi/2)."""
+    m = params[K.P_M]
+    sd = math.sqrt(params[K.P_T] / m)
+    return (params[K.P_N], m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]), sd,
+            1.0 / params[K.P_T], sd * _SQRT_HALF_PI)
+
+
 @jit()
 def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_collisions, max_time):
     """Run encounters until ``max_collisions`` more have at least one contact, or the time
@@ -282,15 +292,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     dilute limit is independent of v and omega) and turns at omega during the wait.
     On a non-finite state or a runaway wait, counts[C_ERROR] is set and the kernel returns.
     """
-    n = params[K.P_N]
-    m = params[K.P_M]
-    inertia = params[K.P_I]
-    alpha = params[K.P_ALPHA]
-    vc = params[P_VC]
-    budget = int(params[P_BUDGET])
-    sd = math.sqrt(params[K.P_T] / m)
-    inv_temp = 1.0 / params[K.P_T]
-    mean_u = sd * _SQRT_HALF_PI
+    n, m, inertia, alpha, vc, budget, sd, inv_temp, mean_u = _constants(params)
     h = params[K.P_H]
     vx = state[K.S_VX]
     vy = state[K.S_VY]
@@ -362,15 +364,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     at t is the one after every encounter before t). Returns (collisions, candidates), the
     collisions being encounters with a contact; collisions = -1 when a wait could not be
     drawn."""
-    n = params[K.P_N]
-    m = params[K.P_M]
-    inertia = params[K.P_I]
-    alpha = params[K.P_ALPHA]
-    vc = params[P_VC]
-    budget = int(params[P_BUDGET])
-    sd = math.sqrt(params[K.P_T] / m)
-    inv_temp = 1.0 / params[K.P_T]
-    mean_u = sd * _SQRT_HALF_PI
+    n, m, inertia, alpha, vc, budget, sd, inv_temp, mean_u = _constants(params)
     vx = state[K.S_VX]
     vy = state[K.S_VY]
     omega = state[K.S_OMEGA]
