@@ -50,7 +50,8 @@ def yardstick(path, scene, collisions):
 def cold_compile_seconds():
     """First-call cost in a fresh process with an empty numba cache."""
     with tempfile.TemporaryDirectory() as tmp:
-        code = ("import time, dsmc; from needlebath.scene import Scene; t = time.perf_counter(); "
+        code = ("import time; from needlebath import dsmc; from needlebath.scene import Scene; "
+                "t = time.perf_counter(); "
                 "r = dsmc.run(Scene(0.5), 1000, replicas=1); print(r.cost.compile_seconds)")
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp, PYTHONPATH=str(ROOT))
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)

@@ -116,14 +116,19 @@ def test_density_slope_error_bar_covers_the_true_slope():
     rng = np.random.default_rng(20261215)
     n = np.array([0.01, 0.03, 0.1, 0.3])
     err = np.array([0.003, 0.004, 0.003, 0.005])
-    inside = []
+    inside, z = [], []
     for _ in range(400):
         limit = 0.7 + 0.002 * rng.normal()
         y = 0.7 + 0.04 * n + err * rng.normal(size=n.size)
         f = density_slope(n, y, err, limit, 0.002, n_max=0.3)
         inside.append(abs(f["slope"] - 0.04) <= f["slope_err"])
+        z.append(f["intercept_minus_limit"])
     # 68.3 % of the fits within one error bar; 400 fits: binomial sd 2.3 %, k = 4
     assert abs(np.mean(inside) - 0.683) <= 4 * 0.023
+    # the MD extrapolates to the limit here, so (y0 - limit) in its own error bars is N(0, 1):
+    # sd of the sample sd over 400 fits ~ 1/sqrt(800) = 0.035, k = 4 (dividing by the
+    # intercept's error alone, which ignores that the limit is a fitted point, gave sd 0.43)
+    assert abs(np.std(z) - 1.0) <= 4 * 0.035
 
 
 # --- charts -----------------------------------------------------------------------------------

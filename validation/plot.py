@@ -171,7 +171,8 @@ def curves(recs: list[dict], x: str, ys: list[str], *, by: list[str] | None = No
     groups: dict[tuple, list[dict]] = {}
     for r in recs:
         groups.setdefault(tuple(json.dumps(value(r, f), sort_keys=True) for f in by), []).append(r)
-    if ax is None:
+    own_figure = ax is None
+    if own_figure:
         _, ax = plt.subplots(figsize=(6.4, 4.4))
     markers = "osD^vP*X"
     drawn = 0
@@ -195,6 +196,8 @@ def curves(recs: list[dict], x: str, ys: list[str], *, by: list[str] | None = No
                         ms=4, lw=1.1, capsize=2.5, mfc=color if yi == 0 else "white", label=label)
             drawn += 1
     if not drawn:
+        if own_figure:
+            plt.close(ax.figure)  # nothing to show: do not leave an empty figure open
         raise InputError(f"no point has finite values of {x} and {', '.join(ys)}")
     if xscale == "log" or (xscale == "auto" and is_geometric(xs_all)):
         ax.set_xscale("log")

@@ -24,6 +24,7 @@ import dataclasses
 
 import numpy as np
 
+from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
 from needlebath.scene import Scene
 from needlebath.validation.runner import Point
 
@@ -164,7 +165,7 @@ def _enc(scene, b: Budget, collisions=None, **kw):
 #: encounter map compares the two to show where v_c matters (a method name of its own,
 #: registered by :mod:`validation.suite`, since points carry no v_c option).
 SMALL_VC_METHOD = "dsmc_encounter_small_vc"
-SMALL_COLLAPSE_SPEED = 0.0025
+SMALL_COLLAPSE_SPEED = DEFAULT_COLLAPSE_SPEED / 4
 
 
 def rung(point: Point) -> str:

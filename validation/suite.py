@@ -258,7 +258,9 @@ def density_slope(densities, values, errors, limit: float, limit_err: float, n_m
     -------
     dict or None
         ``slope`` c (per unit n L^2) and ``slope_err``, ``intercept`` y0 and
-        ``intercept_err``, ``intercept_minus_limit`` (in error bars of the intercept),
+        ``intercept_err``, ``intercept_minus_limit`` (y0 - limit in error bars of that
+        difference: the limit is one of the fitted points, Cov(y0, limit) = Var(y0), so
+        Var(y0 - limit) = limit_err^2 - Var(y0)),
         ``chi2``, ``dof``, the ``densities`` used and ``n_max``. None with fewer than one MD
         density, or a zero error bar.
     """
@@ -275,7 +277,7 @@ def density_slope(densities, values, errors, limit: float, limit_err: float, n_m
     return {"slope": float(beta[1]), "slope_err": float(math.sqrt(cov[1, 1])), "intercept": float(beta[0]),
             "intercept_err": float(math.sqrt(cov[0, 0])), "chi2": chi2, "dof": len(n) - 2,
             "densities": [float(v) for v in n[1:]], "n_max": float(n_max),
-            "intercept_minus_limit": float((beta[0] - limit) / math.sqrt(cov[0, 0]))}
+            "intercept_minus_limit": float((beta[0] - limit) / math.sqrt(max(limit_err ** 2 - cov[0, 0], 1e-300)))}
 
 
 # --- the encounter solver at a smaller collapse speed v_c ----------------------------------
@@ -314,31 +316,32 @@ def _warm_up(rungs, log):
     """Compile the numba kernels in this process before forking workers (they inherit them)."""
     import warnings
     out = {}
-    for method in rungs:
-        t0 = time.perf_counter()
-        try:
-            warnings.simplefilter("ignore", RuntimeWarning)  # tiny warm-up runs have tiny statistics
-            if method == "dsmc":
-                from needlebath import dsmc
-                dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1)
-                dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, histograms=True)
-                dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, rate="frozen")
-                dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)
-            elif method == "encounter":
-                from needlebath import dsmc
-                dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, operator="encounter")
-                dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0, operator="encounter")
-            elif method == "md":
-                from needlebath import explicit_md
-                explicit_md.run(Scene(0.5, density=0.1), 100, replicas=2, seed=0, workers=1)
-                if hasattr(explicit_md, "relax"):
-                    explicit_md.relax(Scene(0.5, density=0.1), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)
-            elif method == "theory":
-                from needlebath import theory
-                theory.solve(Scene(0.5))
-        except Exception as exc:  # the real points will record the failure
-            log(f"warm-up of {method} failed: {type(exc).__name__}: {exc}")
-        out[method] = time.perf_counter() - t0
+    with warnings.catch_warnings():  # tiny warm-up runs have tiny statistics: quiet here only
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for method in rungs:
+            t0 = time.perf_counter()
+            try:
+                if method == "dsmc":
+                    from needlebath import dsmc
+                    dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1)
+                    dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, histograms=True)
+                    dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, rate="frozen")
+                    dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)
+                elif method == "encounter":
+                    from needlebath import dsmc
+                    dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, operator="encounter")
+                    dsmc.relax(Scene(0.5), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0, operator="encounter")
+                elif method == "md":
+                    from needlebath import explicit_md
+                    explicit_md.run(Scene(0.5, density=0.1), 100, replicas=2, seed=0, workers=1)
+                    if hasattr(explicit_md, "relax"):
+                        explicit_md.relax(Scene(0.5, density=0.1), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)
+                elif method == "theory":
+                    from needlebath import theory
+                    theory.solve(Scene(0.5))
+            except Exception as exc:  # the real points will record the failure
+                log(f"warm-up of {method} failed: {type(exc).__name__}: {exc}")
+            out[method] = time.perf_counter() - t0
     return out
 
 
