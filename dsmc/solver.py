@@ -205,14 +205,17 @@ class EncounterResult(DSMCResult):
     L E|u - v| averaged over the stationary state): by Little's law the disk holds on
     average n c tau_e points in encounter, one at n = n*. Independent of the scene's n;
     the dilute limit needs n << n* (PHYSICS.md: encounters overlap when n L E|u - v| tau_e
-    is no longer small). Computed per replica as n T_run / (sum of encounter durations)."""
+    is no longer small). Pooled over replicas: n sum(T_run) / sum(encounter durations)
+    (the replicas' ratios weighted by their summed durations), its error from the
+    replicas' spread."""
     capped_encounters: int = 0
     """Encounters ended at the contact budget (all replicas, burn-in excluded)."""
     diagnostics: dict = dataclasses.field(default_factory=dict)
     """``suspended_searches`` (first-contact searches resumed after MAXIT steps),
     ``not_approaching_contacts``, ``anomalies`` (contacts off the segment: 0),
     ``encounter_time_hit`` (mean duration of the encounters with a contact, L sqrt(M/T)),
-    ``burn_in_capped_encounters``."""
+    ``burn_in_capped_encounters``, ``simulated_time`` (production time summed over the
+    replicas, L sqrt(M/T))."""
 
     def _extra_fields(self) -> dict:
         out = {"collapse_speed": self.collapse_speed, "contact_budget": self.contact_budget,
@@ -802,7 +805,7 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
         "hops_per_collision": ratio(tal[:, E.X_HOPS], coll),
         "miss_fraction": ratio(entries - hit, entries),
         "encounter_time": ratio(tal[:, E.X_DURATION] / time_unit, entries),
-        "overlap_density": replica_estimate(overlap, entries),
+        "overlap_density": replica_estimate(overlap, tal[:, E.X_DURATION]),
         "capped_encounters": capped,
         "diagnostics": {
             "suspended_searches": int(tal[:, E.X_RESCAN].sum()),

@@ -239,6 +239,9 @@ def test_result_fields_json_and_provenance():
     # an entry misses about a third of the time; every encounter with a contact has >= 1
     assert 0.2 < r.miss_fraction.value < 0.6 and r.contacts_per_encounter.value >= 1.0
     assert r.encounters > r.cost.collisions
+    # Little's law, pooled over replicas: n* = n T_run / (entries tau_e), from the other fields
+    pooled = r.scene.density * r.diagnostics["simulated_time"] / (r.encounters * r.encounter_time.value)
+    assert r.overlap_density.value == pytest.approx(pooled, rel=1e-12)
     c = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, workers=1)
     assert c.to_dict()["operator"] == "contact" and type(c) is dsmc.DSMCResult
 
