@@ -193,10 +193,6 @@ def _relaxation_record(method, scene, seed, relaxation, wall, cpu, **opts):
            "wall_seconds": wall, "cpu_seconds": cpu, "parameters": opts}
     from needlebath.result import VERSION
     out["version"] = VERSION
-    cost = getattr(relaxation, "cost", None)  # stochastic methods record what they simulated
-    if cost is not None:
-        out["collisions"] = cost.collisions
-        out["candidates"] = cost.candidates
     return jsonable(out)
 
 
@@ -207,14 +203,13 @@ def _relax(module_name, scene, seed, gamma_T0, gamma_R0, times, replicas=None, o
     if module_name == "theory":
         rel = module.relax(scene, gamma_T0, gamma_R0, times)
         seed = None
-    elif module_name == "dsmc":
-        rel = module.relax(scene, gamma_T0, gamma_R0, times, replicas=int(replicas), seed=seed, workers=1,
-                           operator=operator)
-        opts["operator"] = operator
-    else:
-        rel = module.relax(scene, gamma_T0, gamma_R0, times, replicas=int(replicas), seed=seed, workers=1)
-    return _relaxation_record({"theory": "theory", "dsmc": "dsmc", "explicit_md": "md"}[module_name],
-                              scene, seed, rel, time.perf_counter() - t0, time.process_time() - c0,
+    else:  # the ensembles' own record (EnsembleRelaxation.to_dict): cost, seed, provenance
+        extra = {"operator": operator} if module_name == "dsmc" else {}
+        rel = module.relax(scene, gamma_T0, gamma_R0, times, replicas=int(replicas), seed=seed, workers=1, **extra)
+        rec = rel.to_dict()
+        rec["parameters"].update(opts)
+        return rec
+    return _relaxation_record("theory", scene, seed, rel, time.perf_counter() - t0, time.process_time() - c0,
                               gamma_T0=gamma_T0, gamma_R0=gamma_R0, replicas=replicas, **opts)
 
 
