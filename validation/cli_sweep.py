@@ -9,6 +9,8 @@ from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputEr
 
 
 def add_parser(subparsers):
+    from needlebath.dsmc.solver import OPERATORS, RATES  # the choices are the solver's own
+
     p = subparsers.add_parser(
         "sweep", help="run one method over a grid of scenes (process pool or dask cluster, resumable)",
         description="Run one method over the outer product of the --alpha, --mass-ratio, --inertia and "
@@ -30,10 +32,10 @@ def add_parser(subparsers):
     p.add_argument("--resume", metavar="FILE", default=None,
                    help="JSON Lines results file: finished points are appended as they complete and "
                         "skipped when the sweep is run again (default: none, nothing is kept)")
-    p.add_argument("--rate", default="exact", choices=("exact", "frozen"),
+    p.add_argument("--rate", default="exact", choices=RATES,
                    help="dsmc collision rate: exact (thinning) or the paper's frozen-rate approximation "
                         "(default exact)")
-    p.add_argument("--operator", default=None, choices=("contact", "encounter"),
+    p.add_argument("--operator", default=None, choices=OPERATORS,
                    help="dsmc collision operator: contact (the paper's equation) or encounter (its dilute "
                         "limit); dsmc only (default contact)")
     p.add_argument("--walls", default="thermal", choices=("thermal", "specular"), help="md walls (default thermal)")

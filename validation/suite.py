@@ -287,10 +287,8 @@ def _encounter_small_vc(scene, seed, collisions=10**5, replicas=4, **_):
     check of where the collapse regularisation matters); a method of its own, since the
     sweep's points carry no v_c option."""
     from needlebath import dsmc
-    rec = dsmc.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1, operator="encounter",
-                   collapse_speed=scenes.SMALL_COLLAPSE_SPEED).to_dict()
-    rec["operator"] = "encounter"
-    return rec
+    return dsmc.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1, operator="encounter",
+                    collapse_speed=scenes.SMALL_COLLAPSE_SPEED).to_dict()
 
 
 register_method(scenes.SMALL_VC_METHOD, _encounter_small_vc)
@@ -298,18 +296,6 @@ register_method(scenes.SMALL_VC_METHOD, _encounter_small_vc)
 
 # --- the run ------------------------------------------------------------------------------
 
-def _encounter_available(task: str) -> tuple[bool, str]:
-    """Whether ``dsmc`` has the encounter operator (the dilute-limit rung) yet, and why not."""
-    ok, why = available("dsmc", task)
-    if not ok or why == "registered":  # a registered stand-in takes every operator
-        return ok, why
-    try:
-        from needlebath.dsmc import solver
-    except Exception as exc:  # pragma: no cover - dsmc imported fine above
-        return False, f"{type(exc).__name__}: {exc}"
-    if "encounter" not in getattr(solver, "OPERATORS", ("contact",)):
-        return False, "`dsmc.run(..., operator='encounter')` does not exist yet"
-    return True, "ok"
 
 
 def _warm_up(rungs, log):
@@ -386,7 +372,7 @@ def run_validation(budget: scenes.Budget, out_dir, *, seed: int = 0, workers: in
             if method not in methods:
                 status[(r, task)] = (False, "excluded by the caller")
             elif r == "encounter":
-                status[(r, task)] = _encounter_available(task)
+                status[(r, task)] = available("dsmc", task)  # the encounter rung is the dsmc's operator
             else:
                 status[(r, task)] = available(method, task)
     points, seen, missing = [], set(), []
