@@ -43,7 +43,7 @@ from needlebath.validation import charts, scenes
 from needlebath.validation.report import Figure, Section, Table, write_report
 from needlebath.validation.runner import available, point_key, register_method
 from needlebath.validation.scenes import rung
-from needlebath.validation.sweep import run_points
+from needlebath.validation.sweep import output_lock, run_points
 
 __all__ = ["run_validation", "analyse", "K_AGREE", "compare", "verdict", "pair_cell", "attribute",
            "density_slope", "RUNGS", "PAIRS"]
@@ -394,13 +394,14 @@ def run_validation(budget: scenes.Budget, out_dir, *, seed: int = 0, workers: in
     compile_seconds = _warm_up(used, log) if not scheduler else {}
     t_warm = time.perf_counter() - t0
     results_file = out / "points.jsonl"
-    if not resume and results_file.exists():
-        results_file.unlink()
-    t0 = time.perf_counter()
-    # points of another needlebath version are recomputed, never mixed into this report
-    records = run_points(points, seed, workers=workers, scheduler=scheduler, results=results_file,
-                         progress=progress, accept=lambda rec: rec.get("version") == VERSION)
-    t_points = time.perf_counter() - t0
+    with output_lock(results_file, "validate --out"):  # re-entrant: the CLI may hold it already
+        if not resume and results_file.exists():
+            results_file.unlink()  # only once no other writer can be appending to it
+        t0 = time.perf_counter()
+        # points of another needlebath version are recomputed, never mixed into this report
+        records = run_points(points, seed, workers=workers, scheduler=scheduler, results=results_file,
+                             progress=progress, accept=lambda rec: rec.get("version") == VERSION)
+        t_points = time.perf_counter() - t0
     by_key = {point_key(p): r for p, r in zip(points, records)}
     t0 = time.perf_counter()
     cpu_by_rung = {}
