@@ -819,28 +819,45 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
 
 
 def _error_bar(name, rep, auto, replicas):
-    """The reported error bar of one quantity, which estimate it is, and warnings.
+    """The reported error bar of one quantity (:func:`choose_error_bar` with the replica
+    estimate ``rep`` and the blocking analysis ``auto``)."""
+    return choose_error_bar(name, rep.value, rep.error, auto.error_blocking, auto.degrees_of_freedom,
+                            auto.converged, replicas)
 
-    R >= FEW_REPLICAS: the replica standard error (R - 1 degrees of freedom). R = 1: the
-    pooled blocking error. 1 < R < FEW_REPLICAS: the larger of the two (the replica error
+
+def choose_error_bar(name, value, err_r, err_b, dof_b, converged, replicas):
+    """The reported error bar of one quantity, which estimate it is, and warnings; the one
+    rule of the DSMC and the MD.
+
+    R >= FEW_REPLICAS: the replica standard error ``err_r`` (R - 1 degrees of freedom).
+    R = 1: the pooled blocking error ``err_b`` (``dof_b`` degrees of freedom; NaN when the
+    blocking found none). 1 < R < FEW_REPLICAS: the larger of the two (the replica error
     with R - 1 <= 8 degrees of freedom is itself uncertain by ~1/sqrt(2 (R - 1)), 35 % at
-    R = 4, and under-covers; the blocking error pools many blocks)."""
-    err_r, err_b = rep.error, auto.error_blocking
+    R = 4, and under-covers; the blocking error pools many blocks).
+
+    Returns
+    -------
+    (Estimate(value, error), info, warnings)
+        ``info``: method, degrees_of_freedom, replica_error, blocking_error, their ratio and
+        whether the blocking converged.
+    """
     finite_b = math.isfinite(err_b) and err_b > 0
-    if replicas == 1 or (replicas < FEW_REPLICAS and finite_b and err_b > err_r):
-        method, err, dof = "blocking", err_b, auto.degrees_of_freedom
+    if (replicas == 1 and finite_b) or (replicas < FEW_REPLICAS and finite_b and err_b > err_r):
+        method, err, dof = "blocking", err_b, dof_b
+    elif replicas == 1:
+        method, err, dof = "blocking", math.nan, 0
     else:
         method, err, dof = "replicas", err_r, replicas - 1
     ratio = err_r / err_b if (finite_b and math.isfinite(err_r)) else math.nan
     warnings = []
-    if math.isfinite(ratio) and not 1.0 / ERROR_DISAGREEMENT <= ratio <= ERROR_DISAGREEMENT:
+    if math.isfinite(ratio) and ratio > 0 and not 1.0 / ERROR_DISAGREEMENT <= ratio <= ERROR_DISAGREEMENT:
         warnings.append(f"{name}: replica and blocking errors differ by a factor {max(ratio, 1 / ratio):.2g} "
                         f"({err_r:.3g} vs {err_b:.3g}): the run may be too short for its correlation time")
-    if method == "blocking" and not auto.converged:
+    if method == "blocking" and not converged:
         warnings.append(f"{name}: the blocking analysis found no plateau: the error bar is a lower bound")
     info = {"method": method, "degrees_of_freedom": int(dof), "replica_error": err_r,
-            "blocking_error": err_b, "ratio": ratio}
-    return Estimate(rep.value, float(err)), info, warnings
+            "blocking_error": err_b, "ratio": ratio, "converged": bool(converged)}
+    return Estimate(value, float(err)), info, warnings
 
 
 def check_gamma(name, x):

@@ -23,7 +23,7 @@ depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal wa
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
 free flights (PHYSICS.md: averages at collisions are biased). Error bars follow the
 DSMC's rule (``dsmc.solver``): the standard error over independent replicas with at
-least :data:`FEW_REPLICAS` replicas; with fewer, the larger of it and the pooled
+least :data:`needlebath.dsmc.solver.FEW_REPLICAS` replicas; with fewer, the larger of it and the pooled
 Flyvbjerg-Petersen blocking error of each replica's own time series (one replica: the
 blocking error alone). The series is :data:`SNAPSHOTS` consecutive stretches of equal
 numbers of collisions per replica; the time average is a ratio (integral of v^2 over
@@ -62,7 +62,7 @@ from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Pro
 from needlebath.scene import InputError, Scene, check_number, check_times
 
 from needlebath.dsmc.analysis import blocking, blocking_plateau
-from needlebath.dsmc.solver import ERROR_DISAGREEMENT, FEW_REPLICAS
+from needlebath.dsmc.solver import choose_error_bar
 
 from . import _implicit as KI
 from . import _kernel as K
@@ -582,7 +582,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     replicas : int
         Independent replicas (>= 1). Replica i uses
         ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``. Error bars: the replica
-        standard error with >= :data:`FEW_REPLICAS` replicas; with fewer, the larger of
+        standard error with >= :data:`needlebath.dsmc.solver.FEW_REPLICAS` replicas; with fewer, the larger of
         it and the pooled blocking error (one replica: blocking alone; ``error_bars``
         says which, ``warnings`` when the two disagree or blocking found no plateau).
     seed : int
@@ -885,15 +885,11 @@ def _blocking_error(snapshots, num, den, scale):
 
 
 def _error_bar(name, values, blk):
-    """Reported estimate of one quantity and its error bar: the DSMC's rule
-    (``dsmc.solver._error_bar``). R >= FEW_REPLICAS: the replica standard error (R - 1
-    degrees of freedom). R = 1: the pooled blocking error. 1 < R < FEW_REPLICAS: the
-    larger of the two (the replica error with R - 1 <= 8 degrees of freedom is itself
-    uncertain by ~1/sqrt(2 (R - 1)) and under-covers). The value is the plain mean over
+    """Reported estimate of one quantity and its error bar, by the DSMC's rule
+    (:func:`needlebath.dsmc.solver.choose_error_bar`). The value is the plain mean over
     replicas, whose pooled blocking variance is sum(err_r^2) / R^2."""
     v = np.asarray(values, dtype=float)
     R = v.size
-    value = float(v.mean())
     err_r = float(v.std(ddof=1) / math.sqrt(R)) if R > 1 else math.nan
     errs = [b[0] for b in blk]
     if blk and all(math.isfinite(e) for e in errs):
@@ -902,23 +898,7 @@ def _error_bar(name, values, blk):
         conv = all(b[2] for b in blk)
     else:
         err_b, dof_b, conv = math.nan, 0, False
-    finite_b = math.isfinite(err_b) and err_b > 0
-    if (R == 1 and finite_b) or (R < FEW_REPLICAS and finite_b and err_b > err_r):
-        method, err, dof = "blocking", err_b, dof_b
-    elif R == 1:
-        method, err, dof = "blocking", math.nan, 0
-    else:
-        method, err, dof = "replicas", err_r, R - 1
-    ratio = err_r / err_b if (finite_b and math.isfinite(err_r) and err_b > 0) else math.nan
-    warnings = []
-    if math.isfinite(ratio) and ratio > 0 and not 1.0 / ERROR_DISAGREEMENT <= ratio <= ERROR_DISAGREEMENT:
-        warnings.append(f"{name}: replica and blocking errors differ by a factor {max(ratio, 1 / ratio):.2g} "
-                        f"({err_r:.3g} vs {err_b:.3g}): the run may be too short for its correlation time")
-    if method == "blocking" and not conv:
-        warnings.append(f"{name}: the blocking analysis found no plateau: the error bar is a lower bound")
-    info = {"method": method, "degrees_of_freedom": int(dof), "replica_error": err_r,
-            "blocking_error": err_b, "ratio": ratio, "converged": bool(conv)}
-    return Estimate(value, float(err)), info, warnings
+    return choose_error_bar(name, float(v.mean()), err_r, err_b, dof_b, conv, R)
 
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
