@@ -96,7 +96,8 @@ class Cost:
     compile_seconds: float = 0.0
     """Seconds spent compiling (or loading cached) kernels for this call."""
     cpu_seconds: float = 0.0
-    """CPU seconds summed over workers (equals wall_seconds on one worker)."""
+    """CPU seconds summed over workers, burn-in included and compilation excluded (equals
+    wall_seconds on one worker)."""
 
     @property
     def collisions_per_second(self) -> float:

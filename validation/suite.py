@@ -1148,7 +1148,7 @@ def _encounter_map_study(st, by_key):
             rows.append([f"{a:g}", f"{m:g}", f"{us:.3g}", _num(cpe), _num(_diag(r, "recollision_fraction")),
                          _num(_diag(r, "hops_per_collision")), _num(_diag(r, "miss_fraction")),
                          _num(_diag(r, "encounter_time")), f"{cap:g}", vc_cell])
-    ax = charts.value_map(cost, values, alphas, xlabel="mass ratio m/M", cbar_label="CPU microseconds per encounter",
+    ax = charts.value_map(cost, values, alphas, xlabel="mass ratio m/M", cbar_label="CPU microseconds per encounter (burn-in included)",
                           notes=notes, mark=matters,
                           mark_label=f"v_c matters: v_c/4 moves γT or γR beyond k = {K_AGREE:g} error bars")
     ax.set_title("The encounter solver over (alpha, m/M): cost, contacts, capped encounters, v_c", fontsize=9)
