@@ -38,7 +38,7 @@ def main(argv=None) -> int:
     import numpy as np
 
     from needlebath.explicit_md import _kernel as K
-    from needlebath.explicit_md import md
+    from needlebath.explicit_md import solver as md
     from needlebath.result import VERSION
     from needlebath.scene import Scene
     t_import = time.perf_counter() - t0

@@ -30,7 +30,11 @@ import math
 from needlebath._numba import jit
 
 __all__ = ["first_contact", "entry_side", "chord_exit", "contact_lever", "contact_impulse",
-           "MAXIT", "CONTACT_EPS"]
+           "MAXIT", "CONTACT_EPS", "DEFAULT_COLLAPSE_SPEED"]
+
+#: Default collapse speed v_c of the regularisation of inelastic collapse, units of
+#: sqrt(T/M): no contact leaves the pair separating slower than v_c when alpha < 1.
+DEFAULT_COLLAPSE_SPEED = 1e-2
 
 #: Frenkel-Maguire steps before a search is suspended (the caller resumes it from there).
 MAXIT = 20000

@@ -190,7 +190,7 @@ def _encounter_replica(alpha, m, inertia, vc, theta, omega, x2, v2=(0.0, 0.0)):
     """A replica with one point, inside the needle's disk, on the side it is on; the needle
     at the origin at rest translationally, turning at omega; specular walls 10 L away."""
     from needlebath import Scene
-    from needlebath.explicit_md.md import Replica
+    from needlebath.explicit_md import Replica
 
     rep = Replica(Scene(alpha, mass_ratio=m, inertia=inertia, density=1 / 400), 20.0, "specular",
                   np.random.SeedSequence(0), vc, bath=False, n_points=1, far_bath="explicit")
@@ -254,7 +254,7 @@ def test_a_recollision_needs_a_previous_hit_since_the_wall():
     contact is a fresh collision. Two encounters of one point, with a specular wall hit
     between them (the point is sent back by the wall): two collisions, no recollision."""
     from needlebath import Scene
-    from needlebath.explicit_md.md import Replica
+    from needlebath.explicit_md import Replica
 
     rep = Replica(Scene(1.0, mass_ratio=1e-3, inertia=1.0, density=1 / 36), 6.0, "specular",
                   np.random.SeedSequence(0), 0.0, bath=False, n_points=1, far_bath="explicit")
@@ -286,7 +286,7 @@ def test_contact_rule_v_c_branch():
         (1.0, 0.5, 0.5, False), (0.0, 5.0, 1.0, False), (0.0, 1.0, 1.0, True),
     ]
     from needlebath import Scene
-    from needlebath.explicit_md.md import Replica
+    from needlebath.explicit_md import Replica
 
     for alpha, gin, gout, hop in cases:
         rep = Replica(Scene(alpha, mass_ratio=0.7, inertia=0.1, density=0.2), 5.0, "thermal",

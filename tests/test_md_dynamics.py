@@ -9,7 +9,7 @@ from scipy import stats
 
 from needlebath import explicit_md
 from needlebath.explicit_md import _kernel as K
-from needlebath.explicit_md.md import Replica
+from needlebath.explicit_md import Replica
 from needlebath.scene import Scene
 
 

@@ -11,8 +11,8 @@ from scipy import stats
 from needlebath import explicit_md
 from needlebath.explicit_md import _implicit as KI
 from needlebath.explicit_md import _kernel as K
-from needlebath.explicit_md import md
-from needlebath.explicit_md.md import Replica
+from needlebath.explicit_md import plan as md
+from needlebath.explicit_md import Replica
 from needlebath.scene import InputError, Scene
 
 FREE, INNER, ESC = 0, 1, 2

@@ -11,7 +11,7 @@ MIN_REPLICAS = 1
 
 def add_parser(subparsers):
     # the defaults the help states are the package's own constants, so that they cannot drift
-    from needlebath.explicit_md import md
+    from needlebath.explicit_md import plan as md
 
     p = subparsers.add_parser(
         "md", help="event-driven MD: hard needle among explicit bath points with thermal walls",

@@ -1,0 +1,148 @@
+"""What the MD needs from a scene before it runs: the window, the far-bath geometry, the
+burn-in, and the checks of its inputs (all lengths in units of L)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from needlebath._contact import DEFAULT_COLLAPSE_SPEED
+from needlebath.scene import InputError, Scene, check_number
+
+__all__ = ["DEFAULT_BOX", "MIN_BOX", "DEFAULT_COLLAPSE_SPEED", "DEFAULT_FAR_BATH", "FAR_BATHS", "default_burn_in"]
+
+#: Default side of the bath window in units of L. Points leaving the needle are
+#: thermalised at the window's walls, so the window must hold the scattered points that
+#: the needle can still catch up with: at alpha = 0.5, M = m, n L^2 = 1 (implicit bath,
+#: 2e6 collisions, 8 replicas) the recollision fraction is 47.46(4) % in 10 L, 47.65(6) % in
+#: 20 L and 47.78(5) % in 40 L (gamma_R 0.4199(7), 0.4182(8), 0.4170(6)); an earlier build
+#: gave 47.50(4), 47.74(5), 47.75(2) %. tests/test_md_slow.py checks 20 L against 40 L.
+#: The implicit bath costs about the same per collision in any window.
+DEFAULT_BOX = 20.0
+#: Smallest window side accepted (the needle must stay B/4 - L/2 >= 0.75 L from the walls).
+MIN_BOX = 5.0
+#: Largest number of bath points per replica.
+MAX_POINTS = 5_000_000
+#: Radius of the active zone around the needle centre, and the wake-up radius (units of L).
+R_ACTIVE = 2.0
+R_WAKE = 1.25
+#: Needle speed cap assumed by the wake-up times, in units of the needle's measured
+#: rms speed per component. The needle may exceed it: its excess displacement is
+#: integrated exactly and all points are re-planned before it uses up the slack
+#: R_WAKE - L/2 - 0.05 (so no point is ever inside the needle's disk unexamined).
+#: A low cap means few wake-ups but frequent O(N) re-plans: low for small windows.
+NEEDLE_SPEED_CAP = 1.5
+NEEDLE_SPEED_CAP_LARGE = 2.5  # windows with more than 1000 points
+#: Histogram ranges (in sqrt(T/M) for velocities, sqrt(T/I) for omega) and bins.
+HIST_RANGE = 6.0
+HIST_BINS = 60
+#: Radial bins of the bath profile, out to B/4 (annuli entirely inside the window).
+BATH_BINS = 20
+BOX_BINS = 20
+#: Stretches of equal numbers of collisions per replica whose integrals are kept for the
+#: blocking error (the accumulators are read between kernel calls: same trajectory, bit
+#: for bit, whatever the number). 2048 stretches leave >= 32 blocks up to blocks of 64.
+SNAPSHOTS = 2048
+#: Re-emitted velocities kept per replica for the statistical test of the walls.
+REEMIT_KEEP = 4000
+#: Far-bath modes: "explicit" simulates every point of the window; "implicit" only the
+#: points inside the disk R around the centre and the escapees (explicit_md._implicit).
+FAR_BATHS = ("implicit", "explicit")
+#: Default far-bath mode (thermal walls; specular walls run "explicit"). The implicit
+#: mode costs about the same per collision in any window, and less than the explicit one
+#: already in a 10 L window (benchmarks/bench_md.py).
+DEFAULT_FAR_BATH = "implicit"
+#: Implicit far bath: radius W_c of the needle's confinement disk and radius R_in of the
+#: explicit region R for n L^2 >= DILUTE (W_c + L/2 = 1.2 L < R_in: the needle's disk stays
+#: in R; R_in + W_c = 1.92 L < R_ACTIVE: every point in R is active). Small is fast: the
+#: events per collision grow with R_in, re-centrings with 1/W_c (_implicit_geometry).
+CONFINE_IMPLICIT = 0.7
+R_INNER = 1.22
+#: Below this density the confinement radius grows like n^(-1/2) (see _implicit_geometry).
+DILUTE = 0.1
+#: Outer radius of the implicit mode's bath profile (units of L; at most B/4).
+PROFILE_RANGE = 2.5
+
+
+def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_speed, min_replicas=1):
+    if not isinstance(scene, Scene):
+        raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
+    for name, value, low, high in (("collisions", collisions, 1, 10**12),
+                                   ("replicas", replicas, min_replicas, 100_000),
+                                   ("workers", workers, 1, 1024)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            if isinstance(value, float) and math.isfinite(value) and value == int(value):
+                value = int(value)
+            else:
+                raise InputError(f"{name} must be a whole number, got {value!r}")
+        if not low <= value <= high:
+            raise InputError(f"{name} must be in [{low}, {high:g}], got {value}")
+    if walls not in ("thermal", "specular"):
+        raise InputError(f"walls must be 'thermal' or 'specular', got {walls!r}")
+    box = DEFAULT_BOX if box is None else check_number("box (units of L)", box, low=MIN_BOX,
+                                                        low_open=False, high=1e4)
+    npts = scene.density * box * box
+    if npts > MAX_POINTS:
+        raise InputError(f"density x box^2 = {npts:.3g} bath points per replica is more than "
+                         f"{MAX_POINTS:g}; use a smaller box or density")
+    if npts < 0.5:
+        raise InputError(f"density x box^2 = {npts:.3g}: the window holds no bath point; "
+                         f"use a larger box or density")
+    vc = check_number("collapse_speed", collapse_speed, low=0.0, high=1.0, low_open=False)
+    if vc == 0.0 and scene.restitution < 1.0:
+        raise InputError("collapse_speed must be > 0 when restitution < 1: without it an "
+                         "inelastic collapse on the needle's leading face would stall the run")
+    return int(collisions), int(replicas), int(workers), box, vc
+
+
+def default_burn_in(scene: Scene, box: float) -> int:
+    """Needle collisions discarded per replica.
+
+    Long enough for (a) the needle's energy to relax, ~ (M+m)^2/(2 m M) collisions per
+    e-fold (ten e-folds), and (b) the bath in the window to be renewed by the walls
+    (three crossings of the box at the thermal speed, converted to collisions with the
+    Boltzmann rate n L sqrt(2T/pi) sqrt(1/m + 1/M)).
+    """
+    m = scene.mass_ratio
+    relax = 10.0 * (1.0 + m) ** 2 / (2.0 * m)
+    rate = scene.density * math.sqrt(2.0 * scene.temperature / math.pi) * math.sqrt(1.0 / m + 1.0)
+    crossing = 3.0 * box / math.sqrt(scene.temperature / m) * rate
+    return int(max(500.0, relax, crossing))
+
+
+def _implicit_geometry(density, box):
+    """(W_c, R_in) of the implicit far bath: the radius of the needle's confinement disk
+    and of the explicit region R. W_c = CONFINE_IMPLICIT for n L^2 >= DILUTE and grows like
+    n^(-1/2) below: the needle flies farther between collisions in a dilute bath, and a
+    re-centring costs about as much as an event (at n L^2 = 0.01: 2.2 L, 25 instead of 81
+    re-centrings per collision, half the cost). R_in - W_c = R_INNER - CONFINE_IMPLICIT
+    (0.52 L: the needle's disk stays in R) and R lies inside the window."""
+    w = CONFINE_IMPLICIT * math.sqrt(max(1.0, DILUTE / density))
+    w = min(w, 0.5 * box - (R_INNER - CONFINE_IMPLICIT))
+    return w, w + (R_INNER - CONFINE_IMPLICIT)
+
+
+def _profile_range(box, implicit):
+    """Outer radius of the bath profile: B/4 (annuli inside the window), and in the implicit
+    mode at most :data:`PROFILE_RANGE` (the part of an annulus outside R is integrated by
+    Monte Carlo, at a cost that grows with its area)."""
+    return min(0.25 * box, PROFILE_RANGE) if implicit else 0.25 * box
+
+
+def _check_far_bath(far_bath, walls, box):
+    if far_bath is None:
+        if DEFAULT_FAR_BATH == "implicit" and walls == "thermal" and box >= 2 * R_INNER:
+            return "implicit"
+        return "explicit"
+    if far_bath not in FAR_BATHS:
+        raise InputError(f"far_bath must be 'implicit' or 'explicit', got {far_bath!r}")
+    if far_bath == "implicit":
+        if walls != "thermal":
+            raise InputError("far_bath='implicit' needs thermal walls; use far_bath='explicit' "
+                             "with specular walls")
+        if box < 2 * R_INNER:
+            raise InputError(f"far_bath='implicit' needs box >= {2 * R_INNER:g} L (the window must "
+                             f"contain the explicit disk of radius {R_INNER:g} L), got {box:g}")
+    return far_bath
+

@@ -1,0 +1,71 @@
+"""The limits every method and the command line hold inputs to, and the checks that hold them.
+
+A limit is defined here once: the methods' public functions check their arguments with
+these functions, and the command line imports the same numbers for its own messages.
+Each check raises :class:`needlebath.InputError` with one readable line.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from numbers import Integral, Real
+
+from needlebath.scene import InputError, check_number
+
+__all__ = ["MAX_COLLISIONS", "MAX_REPLICAS", "MAX_WORKERS", "MAX_TIMES", "MAX_GAMMA", "MAX_GRID",
+           "check_count", "check_seed", "check_workers", "check_gamma", "check_progress"]
+
+#: Largest collision count of one call (beyond it a run would take days).
+MAX_COLLISIONS = 10**12
+#: Largest ensemble of one call.
+MAX_REPLICAS = 100_000
+#: Largest number of worker threads or processes.
+MAX_WORKERS = 1024
+#: Largest number of output times of a relaxation.
+MAX_TIMES = 1_000_000
+#: Largest starting temperature ratio gamma_T0 or gamma_R0 of a relaxation.
+MAX_GAMMA = 1e6
+#: Largest number of points of a command-line grid.
+MAX_GRID = 100_000
+
+
+def check_count(name: str, value, low: int, high: int) -> int:
+    """``value`` as an int in [low, high] (a float of a whole value is accepted), or InputError."""
+    if isinstance(value, bool) or not isinstance(value, (Integral, Real)):
+        raise InputError(f"{name} must be a whole number, got {value!r}")
+    if not isinstance(value, Integral) and (not math.isfinite(value) or value != int(value)):
+        raise InputError(f"{name} must be a whole number, got {value!r}")
+    x = int(value)
+    if not low <= x <= high:
+        raise InputError(f"{name} must be in [{low}, {high:.3g}], got {x}")
+    return x
+
+
+def check_seed(seed) -> int:
+    """A root seed: a non-negative integer."""
+    if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def check_workers(workers) -> int:
+    """Worker count in [1, MAX_WORKERS]; None means every core this process may use."""
+    if workers is None:
+        try:
+            workers = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            workers = os.cpu_count() or 1
+    return check_count("workers", workers, 1, MAX_WORKERS)
+
+
+def check_gamma(name: str, value) -> float:
+    """A starting temperature ratio in [0, MAX_GAMMA] (0: a needle at rest, or not turning)."""
+    return check_number(name, value, low=0.0, high=MAX_GAMMA, low_open=False, high_open=False)
+
+
+def check_progress(progress):
+    """None or a callable taking the fraction done."""
+    if progress is not None and not callable(progress):
+        raise InputError("progress must be a callable taking the fraction done, or None")
+    return progress
