@@ -86,7 +86,7 @@ from needlebath._contact import (CONTACT_EPS, chord_exit, contact_impulse, conta
                                  first_contact)
 from needlebath._numba import jit
 from needlebath._rng import exponential, normal, uniform
-from needlebath.dsmc import kernel as K
+from needlebath.dsmc import contact as K
 
 __all__ = ["run_chunk", "relax_replica", "encounter", "new_tally", "PARAM_SIZE", "DEFAULT_CONTACT_BUDGET"]
 

@@ -1,7 +1,7 @@
 """Plain-Python reference of the DSMC of one needle (slow; for tests only).
 
 Written from PHYSICS.md ("DSMC of the homogeneous Boltzmann equation") independently of
-:mod:`dsmc.kernel`: numpy's random Generator (not the kernel's xoshiro, ziggurat or
+:mod:`needlebath.dsmc.contact`: numpy's random Generator (not the kernel's xoshiro, ziggurat or
 sincos), the simplest exact bound and plain rejection. The kernel is held to it
 statistically (``tests/test_dsmc_reference.py``), never step by step.
 

@@ -23,7 +23,7 @@ depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal wa
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
 free flights (PHYSICS.md: averages at collisions are biased). Error bars follow the
 DSMC's rule (``dsmc.solver``): the standard error over independent replicas with at
-least :data:`needlebath.dsmc.solver.FEW_REPLICAS` replicas; with fewer, the larger of it and the pooled
+least :data:`needlebath.stats.FEW_REPLICAS` replicas; with fewer, the larger of it and the pooled
 Flyvbjerg-Petersen blocking error of each replica's own time series (one replica: the
 blocking error alone). The series is :data:`SNAPSHOTS` consecutive stretches of equal
 numbers of collisions per replica; the time average is a ratio (integral of v^2 over
@@ -60,8 +60,7 @@ import numpy as np
 from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance
 from needlebath.scene import InputError, Scene, check_number, check_times
 
-from needlebath.dsmc.analysis import blocking, blocking_plateau
-from needlebath.dsmc.solver import choose_error_bar
+from needlebath.stats import blocking, blocking_plateau, choose_error_bar
 
 from . import _implicit as KI
 from . import _kernel as K
@@ -100,7 +99,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     replicas : int
         Independent replicas (>= 1). Replica i uses
         ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``. Error bars: the replica
-        standard error with >= :data:`needlebath.dsmc.solver.FEW_REPLICAS` replicas; with fewer, the larger of
+        standard error with >= :data:`needlebath.stats.FEW_REPLICAS` replicas; with fewer, the larger of
         it and the pooled blocking error (one replica: blocking alone; ``error_bars``
         says which, ``warnings`` when the two disagree or blocking found no plateau).
     seed : int
@@ -387,7 +386,7 @@ def _blocking_error(snapshots, num, den, scale):
 
 def _error_bar(name, values, blk):
     """Reported estimate of one quantity and its error bar, by the DSMC's rule
-    (:func:`needlebath.dsmc.solver.choose_error_bar`). The value is the plain mean over
+    (:func:`needlebath.stats.choose_error_bar`). The value is the plain mean over
     replicas, whose pooled blocking variance is sum(err_r^2) / R^2."""
     v = np.asarray(values, dtype=float)
     R = v.size

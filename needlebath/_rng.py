@@ -3,7 +3,7 @@ its seeding, ziggurat normal and exponential variates, the Box-Muller normal of 
 and the same generator in plain Python.
 
 Shared by the DSMC (:mod:`needlebath.dsmc`, both collision operators) and the explicit MD
-(:mod:`needlebath.explicit_md`); ``needlebath.dsmc.rng`` re-exports it.
+(:mod:`needlebath.explicit_md`).
 
 Why our own generator: the numba kernels run without the GIL inside threads, and each
 replica must draw its own reproducible stream. Replica i is seeded from the 256-bit state

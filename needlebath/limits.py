@@ -14,7 +14,7 @@ from numbers import Integral, Real
 from needlebath.scene import InputError, check_number
 
 __all__ = ["MAX_COLLISIONS", "MAX_REPLICAS", "MAX_WORKERS", "MAX_TIMES", "MAX_GAMMA", "MAX_GRID",
-           "check_count", "check_seed", "check_workers", "check_gamma", "check_progress"]
+           "check_count", "check_seed", "check_workers", "check_start", "check_progress"]
 
 #: Largest collision count of one call (beyond it a run would take days).
 MAX_COLLISIONS = 10**12
@@ -59,9 +59,11 @@ def check_workers(workers) -> int:
     return check_count("workers", workers, 1, MAX_WORKERS)
 
 
-def check_gamma(name: str, value) -> float:
-    """A starting temperature ratio in [0, MAX_GAMMA] (0: a needle at rest, or not turning)."""
-    return check_number(name, value, low=0.0, high=MAX_GAMMA, low_open=False, high_open=False)
+def check_start(gamma_T0, gamma_R0, names=("gamma_T0", "gamma_R0")) -> tuple[float, float]:
+    """The starting temperature ratios of a relaxation: gamma_T0 in (0, MAX_GAMMA] and
+    gamma_R0 in [0, MAX_GAMMA] (a needle that does not turn yet is a valid start)."""
+    return (check_number(names[0], gamma_T0, low=0.0, high=MAX_GAMMA, high_open=False),
+            check_number(names[1], gamma_R0, low=0.0, high=MAX_GAMMA, low_open=False, high_open=False))
 
 
 def check_progress(progress):

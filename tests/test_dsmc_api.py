@@ -15,7 +15,7 @@ import pytest
 
 from needlebath import dsmc
 from needlebath import theory
-from needlebath.dsmc import solver
+from needlebath.dsmc import replica
 from needlebath.scene import InputError, Scene
 from needlebath.validation.cli import main
 
@@ -36,7 +36,7 @@ def test_same_seed_same_numbers_whatever_the_workers(monkeypatch):
         for k in ("v_normal", "v_axial", "omega"):
             assert np.array_equal(runs[0].histograms[k].density, r.histograms[k].density)
     # chunking of the kernel calls does not change a single number either
-    monkeypatch.setattr(solver, "CHUNK", 1000)
+    monkeypatch.setattr(replica, "CHUNK", 1000)
     _same(runs[0], dsmc.run(scene, 90_001, replicas=5, seed=17, workers=2, histograms=True))
     # and a different seed does
     other = dsmc.run(scene, 90_001, replicas=5, seed=18)

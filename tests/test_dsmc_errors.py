@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from needlebath import dsmc
-from needlebath.dsmc import kernel as K
-from needlebath.dsmc import solver
-from needlebath.dsmc.rng import seed_states
+from needlebath.dsmc import contact as K
+from needlebath.dsmc import plan as dsmc_plan, replica
+from needlebath._rng import seed_states
 from needlebath import InputError, Scene
 from needlebath.theory import solve
 
@@ -111,7 +111,7 @@ def test_burn_in_uses_the_slowest_mode_and_starts_stationary():
     assert abs(ens.gamma_T[0] - th.gamma_T) <= 4 * ens.gamma_T_err[0] + 0.01 * th.gamma_T  # k = 4
     r = dsmc.run(scene, 40_000, replicas=2, seed=1)
     assert r.burn_in["start"] == [th.gamma_T, th.gamma_R]
-    assert r.burn_in["total_collisions"] >= 2 * solver.MIN_BURN_IN_COLLISIONS * 0.9
+    assert r.burn_in["total_collisions"] >= 2 * dsmc_plan.MIN_BURN_IN_COLLISIONS * 0.9
 
 
 @pytest.mark.parametrize("scene, why", [
@@ -137,7 +137,7 @@ def test_burn_in_ends_exactly_at_burn_time():
     # the kernel cuts the straddling flight: time and accumulated time end at max_time
     st, rng = np.zeros(K.STATE_SIZE), seed_states(4, 1)[0].copy()
     st[K.S_VX], st[K.S_OMEGA] = 0.7, 2.0
-    p = solver._params(Scene(0.5), "exact", 1e30, False)
+    p = replica.kernel_params(Scene(0.5), "exact", 1e30, False)
     arrays = K.new_arrays(1)
     K.run_chunk(st, rng, p, *arrays, 10**6, 37.25, None)
     assert st[K.S_TIME] == 37.25 and arrays[0][K.A_TIME] == pytest.approx(37.25, rel=1e-13)
@@ -148,7 +148,7 @@ def test_tiny_density_kernel_terminates_with_theta_reduced():
     # each candidate turns the needle by ~1e16 rad: theta must stay small and finite
     st, rng = np.zeros(K.STATE_SIZE), seed_states(5, 1)[0].copy()
     st[K.S_VX], st[K.S_OMEGA] = 0.5, 3.0
-    p = solver._params(Scene(0.5, density=1e-16), "exact", 1e300, False)
+    p = replica.kernel_params(Scene(0.5, density=1e-16), "exact", 1e300, False)
     arrays = K.new_arrays(1)
     assert K.run_chunk(st, rng, p, *arrays, 200, math.inf, None) == 200
     assert abs(st[K.S_THETA]) <= 2 * math.pi and arrays[1][K.C_ERROR] == 0
@@ -158,7 +158,7 @@ def test_tiny_density_kernel_terminates_with_theta_reduced():
 def test_nan_state_stops_the_kernel_with_a_flag(frozen):
     st, rng = np.zeros(K.STATE_SIZE), seed_states(6, 1)[0].copy()
     st[K.S_VX] = math.nan
-    p = solver._params(Scene(0.5), "exact", 1.0, False)
+    p = replica.kernel_params(Scene(0.5), "exact", 1.0, False)
     arrays = K.new_arrays(1)
     assert K.run_chunk(st, rng, p, *arrays, 100, math.inf, frozen) == 0
     assert arrays[1][K.C_ERROR] == K.ERR_NONFINITE
@@ -167,14 +167,14 @@ def test_nan_state_stops_the_kernel_with_a_flag(frozen):
 
 
 def test_nan_state_gives_a_clear_error_from_run_and_relax(monkeypatch):
-    real = solver._initial_state
+    real = replica.initial_state
 
     def broken(*a):
         st = real(*a)
         st[K.S_OMEGA] = math.nan
         return st
 
-    monkeypatch.setattr(solver, "_initial_state", broken)
+    monkeypatch.setattr(replica, "initial_state", broken)
     with pytest.raises(InputError, match="non-finite"):
         dsmc.run(Scene(0.5), 1000, replicas=2)
     with pytest.raises(InputError, match="could not be drawn"):
@@ -244,7 +244,7 @@ def test_fully_inelastic_needle_matches_theory():
 
 
 def test_progress_advances_per_chunk_and_counts_burn_in(monkeypatch):
-    monkeypatch.setattr(solver, "CHUNK", 5000)
+    monkeypatch.setattr(replica, "CHUNK", 5000)
     seen = []
     r = dsmc.run(Scene(0.5), 30_000, replicas=1, seed=1, workers=1, progress=seen.append)
     assert len(seen) >= 6 and seen == sorted(seen) and seen[-1] == 1.0

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from needlebath.dsmc import kernel as K
-from needlebath.dsmc.analysis import blocking, blocking_from_levels
+from needlebath.dsmc import contact as K
+from needlebath.stats import blocking, blocking_from_levels
 from needlebath.dsmc.reference import collision, flux_integral, simulate
-from needlebath.dsmc.rng import seed_states
+from needlebath._rng import seed_states
 from needlebath.scene import Scene
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from needlebath.dsmc.rng import PyXoshiro, exponential, next_u64, normal, seed_states, uniform
+from needlebath._rng import PyXoshiro, exponential, next_u64, normal, seed_states, uniform
 
 
 @numba.njit

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from needlebath.dsmc import kernel as K
-from needlebath.dsmc.rng import seed_states
+from needlebath.dsmc import contact as K
+from needlebath._rng import seed_states
 
 
 @numba.njit

@@ -13,8 +13,8 @@ import pytest
 
 from needlebath import InputError, Scene, dsmc
 from needlebath.dsmc import encounter as E
-from needlebath.dsmc import kernel as K
-from needlebath.dsmc.solver import EncounterResult
+from needlebath.dsmc import contact as K
+from needlebath.dsmc import EncounterResult
 
 K_SIGMA = 4.0
 
@@ -69,7 +69,6 @@ def test_one_implementation_of_the_contact_and_the_generator():
     """The MD and the encounter operator call the same first-contact search, side-on-entry
     rule and contact rule; the DSMC and the MD draw from the same generator."""
     from needlebath import _contact, _rng
-    from needlebath.dsmc import rng as dsmc_rng
     from needlebath.explicit_md import _implicit as KI
     from needlebath.explicit_md import _kernel as KM
 
@@ -78,7 +77,7 @@ def test_one_implementation_of_the_contact_and_the_generator():
         assert getattr(E, name) is getattr(_contact, name)
     assert KM.rand_u64 is _rng.next_u64 and KM.rand_open is _rng.uniform_open
     assert KM.rand_normal is _rng.normal_box_muller is KI.rand_normal
-    assert dsmc_rng.normal is _rng.normal is E.normal and K.uniform is _rng.uniform
+    assert _rng.normal is E.normal and K.uniform is _rng.uniform
 
 
 @pytest.mark.parametrize("alpha", [1.0, 0.5, 0.2])
@@ -173,7 +172,11 @@ def test_first_contact_search_of_an_encounter_against_the_brute_force_scan():
 def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
     """Encounter by encounter (one collision per kernel call), the kernel's thinning,
     entries and contacts follow the plain reference drawing the same xoshiro stream:
-    same needle state, clock, time integrals and counters."""
+    same needle state, clock, time integrals, counters and generator state.
+
+    The needle's path is chaotic: a difference of one rounding error in a contact time
+    grows by a CPU-dependent factor along it. So each step starts the reference from the
+    kernel's state, and the tolerances bound what one encounter amplifies."""
     from needlebath._rng import seed_states
     from needlebath.dsmc.encounter_reference import EncounterReference
 
@@ -189,6 +192,7 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
     ref = EncounterReference(scene.density, 1.0, 1 / 12, 0.7, 1.0, vc, st[:2], st[K.S_OMEGA], rng.copy())
     arrays = K.new_arrays(1)
     tal = E.new_tally()
+    acc = arrays[0]
     for _ in range(80):
         assert E.run_chunk(st, rng, p, *arrays, tal, 1, math.inf) == 1
         ref.next_collision()
@@ -196,8 +200,11 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
                                    rtol=0, atol=1e-8)
         assert abs(st[K.S_TIME] - ref.time) < 1e-9 * max(1.0, ref.time)
         assert abs(st[K.S_THETA] - ref.theta0) < 1e-12
-    acc = arrays[0]
-    assert abs(acc[K.A_ET] - ref.sum_et) < 1e-8 * ref.sum_et and abs(acc[K.A_ER] - ref.sum_er) < 1e-8 * ref.sum_er
+        assert abs(acc[K.A_ET] - ref.sum_et) < 1e-8 * ref.sum_et and abs(acc[K.A_ER] - ref.sum_er) < 1e-8 * ref.sum_er
+        assert [int(w) for w in rng] == ref.rng.s  # the same random numbers were drawn
+        # restart the reference from the kernel's state: no difference is carried on
+        ref.v, ref.omega = np.array([st[K.S_VX], st[K.S_VY]]), float(st[K.S_OMEGA])
+        ref.time, ref.sum_et, ref.sum_er = float(st[K.S_TIME]), float(acc[K.A_ET]), float(acc[K.A_ER])
     assert (tal[E.X_ENTRIES], tal[E.X_HIT], tal[E.X_COLL], tal[E.X_RECOLL], tal[E.X_HOPS], tal[E.X_CONTACTS]) == \
         (ref.entries, 80, ref.collisions, ref.recollisions, ref.hops, ref.contacts)
     assert ref.recollisions > 0 and ref.entries > 80  # recollisions and misses were exercised

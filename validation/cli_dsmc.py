@@ -27,7 +27,7 @@ def add_parser(subparsers):
     p.add_argument("--rate", choices=("exact", "frozen"), default="exact",
                    help="exact: thinning of the exact rate; frozen: the paper's frozen-rate approximation "
                         "(default exact)")
-    from needlebath.dsmc import encounter, solver  # the help states the solver's own constants
+    from needlebath.dsmc import encounter, plan, solver  # the help states the solver's own constants
     from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
     p.add_argument("--operator", choices=solver.OPERATORS, default="contact",
                    help="collision operator: contact (default; the paper's Boltzmann equation, one contact "
@@ -41,8 +41,8 @@ def add_parser(subparsers):
                                       f"{encounter.DEFAULT_CONTACT_BUDGET:g}; capped encounters are counted)")
     p.add_argument("--burn-in", type=number, default=None,
                    help="simulated time discarded per replica, in L sqrt(M/T) (default: "
-                        f"{solver.BURN_IN_RELAXATION_TIMES:g} slowest relaxation times of the Gaussian "
-                        f"theory, at least {solver.MIN_BURN_IN_COLLISIONS} collisions)")
+                        f"{plan.BURN_IN_RELAXATION_TIMES:g} slowest relaxation times of the Gaussian "
+                        f"theory, at least {plan.MIN_BURN_IN_COLLISIONS} collisions)")
     p.add_argument("--histograms", action="store_true",
                    help="also sample the v.u_perp, v.u and omega distributions")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -1,10 +1,11 @@
-"""numba kernels of the DSMC of the homogeneous Boltzmann equation for one needle: the
-contact operator, rung 2 of the validation ladder (the paper's equation, exactly). It leaves
-out, compared with rung 3 (:mod:`needlebath.dsmc.encounter`, the exact dilute limit), the
-recollisions, chatter and sliding of the needle with the same point.
+"""Rung 2 of the ladder, the contact operator: numba kernels of the DSMC of the paper's
+homogeneous Boltzmann equation for one needle, solved exactly. Each collision is one
+contact with a fresh thermal point, which is then forgotten; rung 3
+(:mod:`needlebath.dsmc.encounter`, the exact dilute limit) drops that approximation.
 
-Private: the public entry points are :func:`dsmc.run` and :func:`dsmc.relax`, which
-validate their inputs. Each kernel has a plain-Python twin in :mod:`dsmc.reference`.
+Private: the public entry points are :func:`needlebath.dsmc.run` and
+:func:`needlebath.dsmc.relax`, which validate their inputs. The kernels are held to the
+plain reference :mod:`needlebath.reference.dsmc` statistically.
 
 The needle's state is its velocity v = (vx, vy), angular velocity omega and orientation
 theta (axis u = (cos theta, sin theta), normal u_perp = (-sin theta, cos theta)). Reduced
@@ -55,9 +56,7 @@ import numpy as np
 
 from needlebath._numba import jit
 from needlebath._rng import exponential, normal, uniform, uniform_open
-
-M = 1.0
-L = 1.0
+from needlebath.scene import L, M
 
 # state: float64 array
 S_VX, S_VY, S_OMEGA, S_THETA, S_THETA0, S_TIME, S_BINFILL, S_BINT, S_BINR = range(9)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from needlebath.dsmc.analysis import ar1_tau, blocking, blocking_plateau, replica_estimate, sokal_tau
+from needlebath.stats import ar1_tau, blocking, blocking_plateau, replica_estimate, sokal_tau
 
 
 def _ar1(phi, n, seed):

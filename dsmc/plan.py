@@ -1,0 +1,141 @@
+"""What a DSMC run needs from a scene before it starts: the time scales of the Gaussian
+energy balance (from :mod:`needlebath.theory`), the start and the burn-in of a replica,
+and whether the run is feasible at all."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from needlebath.scene import L, M, InputError, Scene
+
+__all__ = ["time_scales", "burn_in_plan", "check_feasible", "BURN_IN_RELAXATION_TIMES",
+           "MIN_BURN_IN_COLLISIONS", "MAX_BURN_IN_COLLISIONS", "MAX_TURN_PER_FLIGHT"]
+
+#: Largest burn-in accepted, in collisions per replica (~1 min of one core).
+MAX_BURN_IN_COLLISIONS = 10**9
+#: Fewest collisions of a default burn-in (per replica).
+MIN_BURN_IN_COLLISIONS = 1000
+#: Largest mean turn of the needle between two collisions, in radians: beyond it the
+#: orientation at a collision is lost to rounding (theta = omega t, relative error 1e-16).
+MAX_TURN_PER_FLIGHT = 1e10
+#: Burn-in in units of the slowest relaxation time.
+BURN_IN_RELAXATION_TIMES = 10.0  # (the start is the stationary Gaussian state: ample)
+
+
+def _gauss_legendre_01(f, n=48):
+    x, w = np.polynomial.legendre.leggauss(n)
+    x = 0.5 * (x + 1.0)
+    return float(np.sum(0.5 * w * f(x)))
+
+
+def time_scales(scene: Scene, gamma_T: float = 1.0, gamma_R: float = 1.0) -> dict:
+    """Mean collision frequency and energy relaxation rates of the Gaussian energy balance.
+
+    With s0^2 = T (M + m gamma_T)/(m M), D0 = 1/m + 1/M, k = L^2/(4 I D0) and a from eq (16):
+    nu = n L sqrt(2/pi) s0 J1, J1 = int_0^1 sqrt(1 + a k x^2) dx (collisions per unit time);
+    nu_T = n L 2 sqrt(2/pi) (1+alpha) s0 I1 / (M D0) and
+    nu_R = 2 n L (L^2/4) 2 sqrt(2/pi) (1+alpha) s0 I3 / (I D0) (the loss rates of the energy
+    balance, theory.relaxation); rotation_time = sqrt(I / (gamma_R T)) (the axial velocity
+    only relaxes by rotation). Rates per absolute reduced time unit (M = L = 1); they are
+    per L sqrt(M/T) when T = 1.
+    """
+    n, m, inertia, alpha, temp = scene.density, scene.mass_ratio, scene.inertia, scene.alpha, scene.temperature
+    mM = 1.0
+    d0 = 1.0 / m + 1.0 / mM
+    k = scene.k
+    a = gamma_R * (mM + m) / (mM + m * gamma_T)
+    s0 = math.sqrt(temp * (mM + m * gamma_T) / (m * mM))
+    c = 2.0 * math.sqrt(2.0 / math.pi) * (1.0 + alpha) * s0 / d0
+    i1 = _gauss_legendre_01(lambda x: np.sqrt(1 + a * k * x * x) / (1 + k * x * x))
+    i3 = _gauss_legendre_01(lambda x: x * x * np.sqrt(1 + a * k * x * x) / (1 + k * x * x))
+    j1 = _gauss_legendre_01(lambda x: np.sqrt(1 + a * k * x * x))
+    return {
+        "collision_frequency": n * L * math.sqrt(2.0 / math.pi) * s0 * j1,
+        "nu_T": n * L * c * i1 / mM,
+        "nu_R": 2.0 * n * L * (L ** 2 / 4.0) * c * i3 / inertia,
+        "rotation_time": math.sqrt(inertia / (gamma_R * temp)),
+    }
+
+
+def burn_in_plan(scene: Scene, operator: str = "contact") -> dict:
+    """Default start and burn-in of a replica, from the Gaussian theory.
+
+    With ``operator="encounter"`` the rotation time is not a relaxation time (the
+    orientation is uniform at every encounter, so the axial velocity does not wait for the
+    needle to turn): the relaxation time is the energy time alone, and the start and rates
+    are those of the contact theory (the encounter's own stationary state differs by up to
+    tens of per cent at small alpha; ten relaxation times absorb it).
+
+    The start is the Maxwellian at the theory's stationary (gamma_T, gamma_R), so only the
+    small non-Gaussian deviation has to relax. The relaxation time is the larger of the
+    slowest decay time of the linearised energy balance (1/|slowest eigenvalue| of the
+    Jacobian of ``theory.relaxation.rates`` at the stationary point; the loss rates alone
+    are not decay times: for alpha = 0.9, m/M = 100 the slowest mode is 15 x slower than
+    the loss rate of gamma_T) and the rotation time sqrt(I/(gamma_R T)) (the axial velocity
+    only relaxes as the needle turns). The burn-in is BURN_IN_RELAXATION_TIMES of it, and
+    at least MIN_BURN_IN_COLLISIONS collisions. Where the theory is outside its validated
+    range (k > theory.gaussian.K_MAX) the start is the bath temperature and the energy time
+    is 10 x the slowest decay time at the bath temperature (cruder; ``source`` says so).
+
+    Returns a dict: ``start`` (gamma_T0, gamma_R0), ``relaxation_time``, ``energy_time``,
+    ``rotation_time`` and ``time`` (burn-in), all in absolute time units (M = L = 1), the
+    collision frequency ``nu`` there, the estimated burn-in ``collisions`` per replica and
+    ``source``.
+    """
+    from needlebath.theory.gaussian import solve
+    from needlebath.theory.relaxation import relaxation_times
+
+    time_unit = math.sqrt(M / scene.temperature) * L
+    try:
+        st = solve(scene)
+        start = (st.gamma_T, st.gamma_R)
+        energy = relaxation_times(scene)[0] * time_unit
+        source = "theory: slowest eigenvalue of the linearised energy balance"
+    except InputError:
+        # k > K_MAX: no validated stationary state. The slowest decay time at the bath
+        # temperature underestimates the one near the stationary state (by ~8 x at
+        # I/(ML^2) = 1e-7..1e-10, M = m, where both can be computed): take 10 x it
+        start = (1.0, 1.0)
+        sc = time_scales(scene)
+        energy = max(1.0 / min(sc["nu_T"], sc["nu_R"]),
+                     10.0 * relaxation_times(scene, 1.0, 1.0)[0] * time_unit)
+        source = ("10 x the slowest decay time of the linearised energy balance at the bath "
+                  "temperature (the theory is outside its validated k range)")
+    scales = time_scales(scene, *start)
+    rotation = scales["rotation_time"]
+    tau = energy if operator == "encounter" else max(energy, rotation)
+    nu = scales["collision_frequency"]
+    burn = max(BURN_IN_RELAXATION_TIMES * tau, MIN_BURN_IN_COLLISIONS / nu)
+    return {"start": start, "relaxation_time": tau, "energy_time": energy, "rotation_time": rotation,
+            "time": burn, "nu": nu, "collisions": burn * nu, "source": source}
+
+
+def check_feasible(scene, plan, burn_time, operator="contact"):
+    """InputError when a replica's burn-in would be absurdly long, or (contact operator) the
+    needle turns so far between collisions that its orientation is lost to rounding (the
+    encounter operator draws a fresh orientation at each encounter)."""
+    nu = plan["nu"]
+    turn = 1.0 / (plan["rotation_time"] * nu)  # radians per mean free flight
+    if operator == "contact" and not turn <= MAX_TURN_PER_FLIGHT:
+        raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} rad "
+                         f"between collisions (more than {MAX_TURN_PER_FLIGHT:.0e}), so its orientation at "
+                         "a collision is lost to rounding")
+    coll = burn_time * nu
+    if not coll <= MAX_BURN_IN_COLLISIONS:
+        if plan["energy_time"] >= plan["rotation_time"] or operator == "encounter":
+            if scene.mass_ratio < 1e-2:
+                why = (f"a bath point changes the needle's energy by a fraction ~ m/M = "
+                       f"{scene.mass_ratio:.3g} per collision")
+            elif scene.inertia > 1e2:
+                why = f"the needle barely turns (I/(ML^2) = {scene.inertia:.3g})"
+            else:
+                why = "the slowest energy mode relaxes over that many collisions"
+        else:
+            why = (f"the axial velocity relaxes only by rotation, one turn per ~{plan['rotation_time'] * nu:.2g} "
+                   f"collisions (n L^2 = {scene.density:.3g}, I/(ML^2) = {scene.inertia:.3g})")
+        raise InputError(f"burn-in would need {coll:.2g} collisions per replica (limit "
+                         f"{MAX_BURN_IN_COLLISIONS:.0e}): {why}")
+    return coll
+

@@ -1,0 +1,204 @@
+"""One DSMC replica: its kernel parameters, its starting state drawn from its own stream, and
+its run in chunks (burn-in, then measurement), or its contribution to an ensemble relaxation.
+Either collision operator: the contact kernels (:mod:`needlebath.dsmc.contact`) or the
+encounter kernels (:mod:`needlebath.dsmc.encounter`)."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time as _time
+
+import numpy as np
+
+from needlebath._rng import PyXoshiro, seed_states
+from needlebath.dsmc import contact as K
+from needlebath.dsmc import encounter as E
+from needlebath.scene import M, InputError, Scene
+
+__all__ = ["kernel_params", "frozen_arg", "private", "initial_state", "warm", "run_replica", "relax_replicas", "KernelError",
+           "CHUNK", "HIST_BINS", "HIST_SPAN"]
+
+#: Collisions per kernel call: bounds the time between progress reports.
+CHUNK = 1 << 20
+#: Histogram bins and half-widths (in units of sqrt(T/M) for velocities, sqrt(T/I) for omega).
+HIST_BINS = 120
+HIST_SPAN = 6.0
+
+_compiled = set()
+_compile_lock = threading.Lock()
+
+
+def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0):
+    """The kernels' parameter array (``contact.P_*``, and ``encounter.P_*`` for the encounter
+    operator): the scene, the blocking grid's bin width ``h`` (absolute time units), whether
+    histograms are sampled and their spans, v_c (units of sqrt(T/M)) and the contact budget."""
+    p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
+    if operator == "encounter":
+        p[E.P_VC] = collapse_speed * math.sqrt(scene.temperature / M)  # as the MD's fp[P_VC]
+        p[E.P_BUDGET] = budget
+    p[K.P_N] = scene.density
+    p[K.P_M] = scene.mass_ratio
+    p[K.P_I] = scene.inertia
+    p[K.P_ALPHA] = scene.alpha
+    p[K.P_T] = scene.temperature
+    p[K.P_H] = h
+    p[K.P_FROZEN] = 1.0 if rate == "frozen" else 0.0
+    p[K.P_HIST] = 1.0 if histograms else 0.0
+    p[K.P_VMAX] = HIST_SPAN * math.sqrt(scene.temperature / M)
+    p[K.P_WMAX] = HIST_SPAN * math.sqrt(scene.temperature / scene.inertia)
+    return p
+
+
+#: Words of padding on each side of the arrays that a replica's kernel writes at every
+#: flight (its generator state and its needle state): a cache line, so that two threads
+#: never write the same line. Rows of one (replicas, 4) state array share lines, and that
+#: false sharing made two workers slower than one (1e7 collisions, 2 replicas: 2.0-2.3 s
+#: wall and 3.5-4.3 CPU s against 1.2-1.3 s on one worker, measured in one run).
+_PAD_WORDS = 8
+
+
+def private(a):
+    """A copy of the 1-D array ``a`` in a buffer of its own, a cache line of padding on
+    each side (see ``_PAD_WORDS``)."""
+    buf = np.zeros(a.size + 2 * _PAD_WORDS, dtype=a.dtype)
+    out = buf[_PAD_WORDS:_PAD_WORDS + a.size]
+    out[:] = a
+    return out
+
+
+def initial_state(rng_state, scene, gamma_T, gamma_R):
+    """Maxwellian needle at (gamma_T, gamma_R), uniform orientation, drawn from the
+    replica's own stream (advances ``rng_state`` in place)."""
+    py = PyXoshiro(rng_state)
+    st = private(np.zeros(K.STATE_SIZE))
+    sv = math.sqrt(gamma_T * scene.temperature / M)
+    st[K.S_VX] = sv * py.normal()
+    st[K.S_VY] = sv * py.normal()
+    st[K.S_OMEGA] = math.sqrt(gamma_R * scene.temperature / scene.inertia) * py.normal()
+    st[K.S_THETA] = 2.0 * math.pi * py.uniform()
+    st[K.S_THETA0] = st[K.S_THETA]
+    rng_state[:4] = np.array(py.s, dtype=np.uint64)
+    return st
+
+
+def frozen_arg(rate):
+    """The kernels' compile-time switch: None for the exact thinning, 1 for the frozen rate."""
+    return None if rate == "exact" else 1
+
+
+def warm(rate, relax=False, operator="contact") -> float:
+    """Compile (or load from the cache) the kernel for ``rate`` and ``operator``; seconds it took."""
+    key = (rate, relax, operator)
+    with _compile_lock:
+        if key in _compiled:
+            return 0.0
+        t0 = _time.perf_counter()
+        scene = Scene(0.5)
+        rng = seed_states(0, 1)[0].copy()
+        st = initial_state(rng, scene, 1.0, 1.0)
+        p = kernel_params(scene, rate, 1.0, True, operator, 0.01, 10)
+        if operator == "encounter":
+            if relax:
+                out = np.zeros((4, 1))
+                E.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], E.new_tally())
+            else:
+                E.run_chunk(st, rng, p, *K.new_arrays(4), E.new_tally(), 1, math.inf)
+        elif relax:
+            out = np.zeros((4, 1))
+            K.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], frozen_arg(rate))
+        else:
+            K.run_chunk(st, rng, p, *K.new_arrays(4), 1, math.inf, frozen_arg(rate))
+        _compiled.add(key)
+        return _time.perf_counter() - t0
+
+
+class KernelError(InputError):
+    """The kernel could not draw a flight (non-finite state, runaway thinning)."""
+
+
+def _kernel_check(counts, scene, index, phase):
+    code = int(counts[K.C_ERROR])
+    if code == 0:
+        return
+    what = ("the needle's state became non-finite (NaN or inf)" if code == K.ERR_NONFINITE else
+            f"a free flight needed more than {K.MAX_CANDIDATES:.0e} thinning candidates")
+    raise KernelError(f"DSMC stopped in replica {index} ({phase}): {what}; the scene (n L^2 = "
+                      f"{scene.density:.3g}, m/M = {scene.mass_ratio:.3g}, I/(ML^2) = {scene.inertia:.3g}, "
+                      f"T = {scene.temperature:.3g}) is outside what the kernel can represent")
+
+
+
+def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_expected, start, index, tracker,
+                operator="contact"):
+    """Burn-in to exactly ``burn_time``, then ``collisions`` collisions, in chunks.
+
+    Returns (accumulators, burn-in collisions, CPU seconds, burn-in capped encounters);
+    with the encounter operator the accumulators end with the encounter tallies
+    (``encounter.X_*``). Chunks bound the time between two reports to ``tracker`` (slot
+    ``index``: burn-in collisions, up to ``burn_expected``, plus measured ones), where the
+    replica also learns that the run was stopped."""
+    t_cpu = _time.thread_time()
+    st = initial_state(rng_state, scene, *start)
+    nbins = HIST_BINS if params[K.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
+    encounter = operator == "encounter"
+
+    def fresh():
+        return K.new_arrays(nbins) + ((E.new_tally(),) if encounter else ())
+
+    def step(arrays, chunk, max_time):
+        if encounter:
+            E.run_chunk(st, rng_state, params, *arrays, chunk, max_time)
+        else:
+            K.run_chunk(st, rng_state, params, *arrays, chunk, max_time, frozen)
+
+    arrays = fresh()
+    # burn-in: the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
+    while st[K.S_TIME] < burn_time:
+        tracker.check()
+        step(arrays, CHUNK, burn_time)
+        _kernel_check(arrays[1], scene, index, "burn-in")
+        tracker.update(index, min(int(arrays[1][K.C_COLL]), burn_expected))
+    burn_collisions = int(arrays[1][K.C_COLL])
+    burn_capped = int(arrays[5][E.X_CAPPED]) if encounter else 0
+    burn_expected = tracker.done[index]
+    st[K.S_TIME] = 0.0
+    st[K.S_BINFILL] = st[K.S_BINT] = st[K.S_BINR] = 0.0
+    st[K.S_THETA0] = st[K.S_THETA]
+    arrays = fresh()
+    left = collisions
+    while left > 0:
+        tracker.check()
+        chunk = min(CHUNK, left)
+        step(arrays, chunk, math.inf)
+        _kernel_check(arrays[1], scene, index, "measurement")
+        left -= chunk
+        tracker.update(index, burn_expected + collisions - left)
+    return arrays, burn_collisions, _time.thread_time() - t_cpu, burn_capped
+
+
+def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operator, tracker, slot):
+    """Add one batch of replicas of an ensemble relaxation to fresh ensemble sums.
+
+    Replica i starts from the Maxwellian at ``start`` drawn from ``states[i]`` and adds
+    E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 at the sorted times ``t_abs`` (absolute units).
+    Returns (sums of shape (4, len(t_abs)), collisions, candidates).
+    """
+    sums = np.zeros((4, t_abs.size))
+    coll = cand = 0
+    for i in indices:
+        tracker.check()
+        rng = private(states[i])
+        st = initial_state(rng, scene, *start)
+        if operator == "encounter":
+            c, nc = E.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], E.new_tally())
+        else:
+            c, nc = K.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
+        if c < 0:
+            raise KernelError(f"DSMC relax stopped in replica {i}: a free flight could not be drawn "
+                              f"(non-finite state or runaway thinning) for n L^2 = {scene.density:.3g}, "
+                              f"m/M = {scene.mass_ratio:.3g}, I/(ML^2) = {scene.inertia:.3g}")
+        coll += c
+        cand += nc
+    tracker.update(slot, len(indices))
+    return sums, coll, cand

@@ -1,0 +1,183 @@
+"""The DSMC's result types: stationary temperatures of either collision operator, their
+autocorrelation times, and ensemble relaxations."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from needlebath.result import Cost, EnsembleRelaxation, Estimate, Provenance, record
+from needlebath.scene import Scene
+
+__all__ = ["AutocorrelationTime", "DSMCResult", "EncounterResult", "DSMCRelaxation"]
+
+
+@dataclasses.dataclass(frozen=True)
+class AutocorrelationTime:
+    """Integrated autocorrelation time of one time-averaged quantity."""
+
+    time: float
+    """tau = int_0^inf rho(t) dt, in units of L sqrt(M/T) (Var(mean) = 2 tau Var(x) / T_run)."""
+    collisions: float
+    """The same in mean numbers of collisions."""
+    independent_samples: float
+    """Total simulated time over 2 tau: how many independent samples the run held."""
+    error_blocking: float
+    """Standard error of the time average from blocking (all replicas pooled)."""
+    converged: bool
+    """False when a replica was too short for its blocking plateau (tau underestimated)."""
+    degrees_of_freedom: int = 0
+    """Of the pooled blocking error: sum over replicas of (blocks at the plateau - 1)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DSMCResult:
+    """Stationary temperature ratios of the needle from the DSMC.
+
+    gamma_T = <M v^2>/(2T) and gamma_R = <I omega^2>/T are time averages (sum E dt / sum dt
+    over free flights), pooled over independent replicas; their error bars are the standard
+    errors of the replica means (weighted by each replica's simulated time), or, with fewer
+    than 10 replicas, the larger of that and the pooled blocking error (``error_bars``
+    says which, with its degrees of freedom).
+    """
+
+    scene: Scene
+    gamma_T: Estimate
+    gamma_R: Estimate
+    cost: Cost
+    provenance: Provenance
+    autocorrelation_time: dict
+    """``{"gamma_T": AutocorrelationTime, "gamma_R": AutocorrelationTime}``."""
+    burn_in: dict
+    """Burn-in per replica: ``time`` (L sqrt(M/T)), ``collisions`` (mean per replica),
+    ``total_collisions`` (all replicas; not in ``cost.collisions``), ``expected_collisions``
+    (the up-front estimate), ``relaxation_time`` and how it was chosen (``rule``,
+    ``relaxation_time_source``), ``start`` gammas and ``start_rule``."""
+    histograms: dict | None
+    """``{"v_normal", "v_axial", "omega"}`` -> Histogram, or None."""
+    replicas: int
+    rate: str
+    workers: int
+    replica_gamma_T: np.ndarray
+    """Per-replica time averages of gamma_T, shape (replicas,)."""
+    replica_gamma_R: np.ndarray
+    collision_frequency: Estimate
+    """Collisions per unit time (L sqrt(M/T)) per needle: compare ``theory.collision_frequency``."""
+    error_bars: dict = dataclasses.field(default_factory=dict)
+    """Per quantity: ``method`` ("replicas" or "blocking": which error is reported),
+    ``degrees_of_freedom`` of it, ``replica_error``, ``blocking_error`` and their ``ratio``."""
+    warnings: tuple = ()
+    """Readable warnings about the error bars (disagreeing estimates, unconverged blocking)."""
+    operator: str = "contact"
+    """Collision operator: ``contact`` (the paper's equation) or ``encounter`` (its dilute limit)."""
+
+    @property
+    def cost_burn_in_collisions(self) -> int:
+        """Collisions spent in burn-in, all replicas (not in ``cost.collisions``)."""
+        return int(self.burn_in.get("total_collisions", 0))
+
+    @property
+    def slowest_autocorrelation_time(self) -> AutocorrelationTime:
+        return max(self.autocorrelation_time.values(), key=lambda a: a.time)
+
+    def to_dict(self) -> dict:
+        extra = {
+            "autocorrelation_time": {k: dataclasses.asdict(v) for k, v in self.autocorrelation_time.items()},
+            "burn_in": self.burn_in,
+            "replicas": self.replicas,
+            "rate": self.rate,
+            "workers": self.workers,
+            "collision_frequency": self.collision_frequency,
+            "error_bars": self.error_bars,
+            "warnings": list(self.warnings),
+            "burn_in_collisions": self.cost_burn_in_collisions,
+            "operator": self.operator,
+        }
+        extra.update(self._extra_fields())
+        if self.histograms is not None:
+            extra["histograms"] = self.histograms
+        return record(self.scene, self.provenance, self.gamma_T, self.gamma_R, self.cost, **extra)
+
+    def _extra_fields(self) -> dict:
+        return {}
+
+
+@dataclasses.dataclass(frozen=True)
+class EncounterResult(DSMCResult):
+    """A :class:`DSMCResult` of the encounter operator (``operator="encounter"``), the exact
+    dilute limit of the explicit bath (:mod:`needlebath.dsmc.encounter`).
+
+    An *encounter* is the entry of a fresh point into the disk of radius L/2 around the
+    needle centre, followed to its exit; ``cost.collisions`` (the ``collisions`` argument
+    of :func:`run`) counts the encounters with at least one contact, and
+    ``cost.collisions_per_second`` is per wall second. Per-replica ratios are pooled with
+    :func:`needlebath.dsmc.analysis.replica_estimate` (error bar: the replica standard
+    error; NaN with one replica). The contact counters follow the MD's definitions
+    (``explicit_md._kernel._collide``): a *hop* is a contact raised to v_c that arrived
+    slower than 2 v_c; every other contact is a *collision*, and a *recollision* when the
+    point already touched the needle.
+    """
+
+    collapse_speed: float = 0.0
+    """v_c of the collapse regularisation, units of sqrt(T/M) (the MD's ``collapse_speed``)."""
+    contact_budget: int = 0
+    """Contacts allowed in one encounter."""
+    encounters: int = 0
+    """Entries into the disk (after burn-in, all replicas), with or without a contact."""
+    contacts_per_encounter: Estimate = Estimate(math.nan, math.nan)
+    """Contacts (hops included) per encounter with at least one contact (per collision)."""
+    contacts_per_entry: Estimate = Estimate(math.nan, math.nan)
+    """Contacts (hops included) per entry."""
+    recollision_fraction: Estimate = Estimate(math.nan, math.nan)
+    """Recollisions / collisions, hops excluded from both (the MD's ``recollision_fraction``)."""
+    hops_per_collision: Estimate = Estimate(math.nan, math.nan)
+    """Hops of sustained contacts / collisions (the MD's ``hops_per_collision``)."""
+    miss_fraction: Estimate = Estimate(math.nan, math.nan)
+    """Fraction of the entries with no contact."""
+    encounter_time: Estimate = Estimate(math.nan, math.nan)
+    """Mean duration tau_e of an encounter (entry to exit of the disk, over all entries), in
+    L sqrt(M/T). It takes no time on the operator's clock."""
+    overlap_density: Estimate = Estimate(math.nan, math.nan)
+    """n* L^2 = 1 / (c tau_e), where c = entries per unit time per unit density (c =
+    L E|u - v| averaged over the stationary state): by Little's law the disk holds on
+    average n c tau_e points in encounter, one at n = n*. Independent of the scene's n;
+    the dilute limit needs n << n* (PHYSICS.md: encounters overlap when n L E|u - v| tau_e
+    is no longer small). Pooled over replicas: n sum(T_run) / sum(encounter durations)
+    (the replicas' ratios weighted by their summed durations), its error from the
+    replicas' spread."""
+    capped_encounters: int = 0
+    """Encounters ended at the contact budget (all replicas, burn-in excluded)."""
+    diagnostics: dict = dataclasses.field(default_factory=dict)
+    """``suspended_searches`` (first-contact searches resumed after MAXIT steps),
+    ``not_approaching_contacts``, ``anomalies`` (contacts off the segment: 0),
+    ``encounter_time_hit`` (mean duration of the encounters with a contact, L sqrt(M/T)),
+    ``burn_in_capped_encounters``, ``simulated_time`` (production time summed over the
+    replicas, L sqrt(M/T))."""
+
+    def _extra_fields(self) -> dict:
+        out = {"collapse_speed": self.collapse_speed, "contact_budget": self.contact_budget,
+               "encounters": self.encounters, "capped_encounters": self.capped_encounters,
+               "diagnostics": self.diagnostics}
+        for name in ("contacts_per_encounter", "contacts_per_entry", "recollision_fraction",
+                     "hops_per_collision", "miss_fraction", "encounter_time", "overlap_density"):
+            est = getattr(self, name)
+            out[name] = est.value
+            out[name + "_err"] = est.error
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class DSMCRelaxation(EnsembleRelaxation):
+    """A :class:`needlebath.result.EnsembleRelaxation` (``times``, ``gamma_T``, ``gamma_R``,
+    their errors, scene, replicas, cost, provenance) with the DSMC's rate and operator."""
+
+    rate: str = "exact"
+    operator: str = "contact"
+    provenance: Provenance = Provenance.of("dsmc")
+
+    def to_dict(self) -> dict:
+        """JSON record: the arrays, scene, seed, version, cost, parameters and operator."""
+        return {**super().to_dict(), "operator": self.operator}
+
