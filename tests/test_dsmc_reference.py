@@ -1,4 +1,4 @@
-"""The numba kernel against the independent plain-Python reference (``dsmc.reference``:
+"""The numba kernel against the independent plain-Python reference (``needlebath.reference.dsmc``:
 numpy's generator, the constant bound B, plain rejection), held to it statistically; the
 kernel's time-grid bookkeeping (blocking bins, relaxation samples) against its own
 trajectory, rebuilt in numpy."""
@@ -11,7 +11,7 @@ from scipy import stats
 
 from needlebath.dsmc import contact as K
 from needlebath.stats import blocking, blocking_from_levels
-from needlebath.dsmc.reference import collision, flux_integral, simulate
+from needlebath.reference.dsmc import collision, flux_integral, simulate
 from needlebath._rng import seed_states
 from needlebath.scene import Scene
 

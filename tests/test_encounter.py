@@ -85,7 +85,7 @@ def test_encounter_kernel_against_the_plain_two_body_reference(alpha):
     """Same entries: the kernel's contacts (number, hops) and outgoing velocities equal the
     plain stepping reference's (grid-scan contact search, the rule written out), over
     encounters with up to tens of contacts at alpha = 0.2."""
-    from needlebath.dsmc import encounter_reference as R
+    from needlebath.reference import encounter as R
 
     rng = np.random.default_rng(7)
     contacts = 0
@@ -144,8 +144,8 @@ def test_first_contact_search_of_an_encounter_against_the_brute_force_scan():
     entering the disk at the rim, and the same point after its first contact; against the
     MD tests' brute-force scan (explicit_md.reference.first_contact_scan)."""
     from needlebath._contact import CONTACT_EPS, first_contact
-    from needlebath.dsmc.encounter_reference import entry_position
-    from needlebath.explicit_md.reference import disk_window, first_contact_scan, signed_distance
+    from needlebath.reference.encounter import entry_position
+    from needlebath.reference.contact import disk_window, first_contact_scan, signed_distance
 
     rng = np.random.default_rng(10)
     found = none = 0
@@ -178,7 +178,7 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
     grows by a CPU-dependent factor along it. So each step starts the reference from the
     kernel's state, and the tolerances bound what one encounter amplifies."""
     from needlebath._rng import seed_states
-    from needlebath.dsmc.encounter_reference import EncounterReference
+    from needlebath.reference.encounter import EncounterReference
 
     scene = Scene(0.7, density=0.5)
     vc = 0.01

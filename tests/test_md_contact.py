@@ -8,7 +8,7 @@ import pymunk
 import pytest
 
 from needlebath.explicit_md import _kernel as K
-from needlebath.explicit_md.reference import collide, disk_window, first_contact_scan, signed_distance
+from needlebath.reference.contact import collide, disk_window, first_contact_scan, signed_distance
 
 HALF = 0.5
 EPS = 1e-12
@@ -222,10 +222,10 @@ def test_counters_on_a_swept_point(alpha, m, vc, sequence):
     """A point at rest at r = 0.1 L, 0.4 rad ahead of a needle turning at omega = 3: the
     face strikes it, and (r < 0.2 L) catches it again on its way out. The kernel's
     collision, recollision and hop counters, the contact time and the final velocities
-    equal those of the plain two-body stepping of ``explicit_md.reference`` (independent
+    equal those of the plain two-body stepping of ``needlebath.reference.contact`` (independent
     search and rule). The sequences (collisions, hops) are written next to each case.
     Every collision after the first is a recollision (the point never reaches a wall)."""
-    from needlebath.explicit_md.reference import two_body_encounter
+    from needlebath.reference.contact import two_body_encounter
 
     x2 = (0.1 * math.cos(0.4), 0.1 * math.sin(0.4))
     rep = _encounter_replica(alpha, m, 1 / 12, vc, 0.0, 3.0, x2)

@@ -43,7 +43,7 @@ def test_collision_rule_matches_reference_and_conserves():
     about the origin I omega + M x x v + m x_p x v_p (the impulse acts at the contact); the
     relative normal velocity reverses to -alpha g, and the kinetic energy drops by exactly
     (1 - alpha^2) g^2 / (2 (1/m + 1/M + lam^2/I)) (zero at alpha = 1)."""
-    from needlebath.explicit_md.reference import collide
+    from needlebath.reference.contact import collide
 
     rng = np.random.default_rng(5)
     for _ in range(200):

@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-__all__ = ["collision", "simulate", "flux_integral"]
+from needlebath.scene import M
 
-M = 1.0  # needle mass (reduced units)
+__all__ = ["collision", "simulate", "flux_integral"]
 
 
 @functools.lru_cache(maxsize=1024)  # a pure function of floats; the tests reuse start states

@@ -1,7 +1,7 @@
-"""Slow, plain reference implementations that the tests hold the numba kernels against.
-
-Nothing here is used by :func:`explicit_md.run`.
-"""
+"""Plain reference of the two-body needle-point motion, written from PHYSICS.md apart from
+:mod:`needlebath._contact`: the signed distance, a brute-force first-contact scan, the
+collision rule with the collapse regularisation, and a whole two-body encounter. The MD's
+event kernel and the encounter operator are held to it."""
 
 from __future__ import annotations
 

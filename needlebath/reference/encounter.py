@@ -3,7 +3,7 @@
 Nothing here is used by :func:`needlebath.dsmc.run`. It draws the same random numbers as
 the numba kernel (:class:`needlebath._rng.PyXoshiro`, the bit-identical twin of the
 kernels' generator) in the same order, but follows each encounter with the MD's plain
-two-body reference (:func:`needlebath.explicit_md.reference.two_body_encounter`: a fine
+two-body reference (:func:`needlebath.reference.contact.two_body_encounter`: a fine
 grid scan for the first contact, independent of the Frenkel-Maguire stepping, and the
 collision rule with the collapse regularisation written out plainly). So the tests can
 hold the kernel against it encounter by encounter on the same random numbers.
@@ -16,11 +16,11 @@ import math
 import numpy as np
 
 from needlebath._rng import PyXoshiro
-from needlebath.explicit_md.reference import two_body_encounter
+from needlebath.reference.contact import two_body_encounter
+from needlebath.scene import L
 
 __all__ = ["entry_position", "encounter", "EncounterReference"]
 
-L = 1.0
 HALF = 0.5 * L
 
 
