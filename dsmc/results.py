@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from needlebath.result import Cost, EnsembleRelaxation, Estimate, Provenance, record
+from needlebath.result import Cost, EnsembleRelaxation, Estimate, Provenance, SteadyResult
 from needlebath.scene import Scene
 
 __all__ = ["AutocorrelationTime", "DSMCResult", "EncounterResult", "DSMCRelaxation"]
@@ -33,7 +33,7 @@ class AutocorrelationTime:
 
 
 @dataclasses.dataclass(frozen=True)
-class DSMCResult:
+class DSMCResult(SteadyResult):
     """Stationary temperature ratios of the needle from the DSMC.
 
     gamma_T = <M v^2>/(2T) and gamma_R = <I omega^2>/T are time averages (sum E dt / sum dt
@@ -73,35 +73,13 @@ class DSMCResult:
     operator: str = "contact"
     """Collision operator: ``contact`` (the paper's equation) or ``encounter`` (its dilute limit)."""
 
+    record_omit = ("replica_gamma_T", "replica_gamma_R")
+    record_extra = ("burn_in_collisions",)
+
     @property
-    def cost_burn_in_collisions(self) -> int:
+    def burn_in_collisions(self) -> int:
         """Collisions spent in burn-in, all replicas (not in ``cost.collisions``)."""
         return int(self.burn_in.get("total_collisions", 0))
-
-    @property
-    def slowest_autocorrelation_time(self) -> AutocorrelationTime:
-        return max(self.autocorrelation_time.values(), key=lambda a: a.time)
-
-    def to_dict(self) -> dict:
-        extra = {
-            "autocorrelation_time": {k: dataclasses.asdict(v) for k, v in self.autocorrelation_time.items()},
-            "burn_in": self.burn_in,
-            "replicas": self.replicas,
-            "rate": self.rate,
-            "workers": self.workers,
-            "collision_frequency": self.collision_frequency,
-            "error_bars": self.error_bars,
-            "warnings": list(self.warnings),
-            "burn_in_collisions": self.cost_burn_in_collisions,
-            "operator": self.operator,
-        }
-        extra.update(self._extra_fields())
-        if self.histograms is not None:
-            extra["histograms"] = self.histograms
-        return record(self.scene, self.provenance, self.gamma_T, self.gamma_R, self.cost, **extra)
-
-    def _extra_fields(self) -> dict:
-        return {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,17 +134,6 @@ class EncounterResult(DSMCResult):
     ``burn_in_capped_encounters``, ``simulated_time`` (production time summed over the
     replicas, L sqrt(M/T))."""
 
-    def _extra_fields(self) -> dict:
-        out = {"collapse_speed": self.collapse_speed, "contact_budget": self.contact_budget,
-               "encounters": self.encounters, "capped_encounters": self.capped_encounters,
-               "diagnostics": self.diagnostics}
-        for name in ("contacts_per_encounter", "contacts_per_entry", "recollision_fraction",
-                     "hops_per_collision", "miss_fraction", "encounter_time", "overlap_density"):
-            est = getattr(self, name)
-            out[name] = est.value
-            out[name + "_err"] = est.error
-        return out
-
 
 @dataclasses.dataclass(frozen=True)
 class DSMCRelaxation(EnsembleRelaxation):
@@ -176,8 +143,3 @@ class DSMCRelaxation(EnsembleRelaxation):
     rate: str = "exact"
     operator: str = "contact"
     provenance: Provenance = Provenance.of("dsmc")
-
-    def to_dict(self) -> dict:
-        """JSON record: the arrays, scene, seed, version, cost, parameters and operator."""
-        return {**super().to_dict(), "operator": self.operator}
-

@@ -24,10 +24,10 @@ from needlebath.dsmc import plan as P
 from needlebath.dsmc import replica as R
 from needlebath.dsmc.results import AutocorrelationTime, DSMCRelaxation, DSMCResult, EncounterResult
 from needlebath.limits import (MAX_COLLISIONS, MAX_REPLICAS, check_count, check_progress, check_seed,
-                               check_start, check_workers)
+                               check_start, check_times, check_workers)
 from needlebath.parallel import Tracker, replica_map
 from needlebath.result import Cost, Estimate, Provenance
-from needlebath.scene import L, M, InputError, Scene, check_number, check_times
+from needlebath.scene import L, M, InputError, Scene, check_number
 from needlebath.stats import blocking_from_levels, blocking_plateau, choose_error_bar, histogram, replica_estimate
 
 __all__ = ["run", "relax", "RATES", "OPERATORS", "MAX_CONTACT_BUDGET", "MAX_RUN_REPLICAS"]

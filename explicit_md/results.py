@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from needlebath.result import Cost, Estimate, Provenance, record
+from needlebath.result import Cost, Estimate, Provenance, SteadyResult
 from needlebath.scene import Scene
 
 __all__ = ["MDResult", "BathProfile"]
@@ -39,7 +39,7 @@ class BathProfile:
 
 
 @dataclasses.dataclass(frozen=True)
-class MDResult:
+class MDResult(SteadyResult):
     """Result of :func:`run` (time averages over all replicas after burn-in)."""
 
     scene: Scene
@@ -88,24 +88,4 @@ class MDResult:
     warnings: tuple = ()
     """Readable warnings about the error bars (disagreeing estimates, unconverged blocking)."""
 
-    def to_dict(self) -> dict:
-        bath = None
-        if self.bath is not None:
-            bath = {"radii": self.bath.radii, "density": self.bath.density,
-                    "density_err": self.bath.density_err, "temperature": self.bath.temperature,
-                    "temperature_err": self.bath.temperature_err}
-        return record(
-            self.scene, self.provenance, self.gamma_T, self.gamma_R, self.cost,
-            box=self.box, walls=self.walls, far_bath=self.far_bath, burn_in=self.burn_in,
-            collapse_speed=self.collapse_speed,
-            recollision_fraction=self.recollision_fraction.value,
-            recollision_fraction_err=self.recollision_fraction.error,
-            contact_time_fraction=self.contact_time_fraction.value,
-            contact_time_fraction_err=self.contact_time_fraction.error,
-            hops_per_collision=self.hops_per_collision.value,
-            gamma_normal=self.gamma_normal.value, gamma_normal_err=self.gamma_normal.error,
-            gamma_axial=self.gamma_axial.value, gamma_axial_err=self.gamma_axial.error,
-            bath=bath, diagnostics=self.diagnostics,
-            histograms=self.histograms, error_bars=self.error_bars, warnings=list(self.warnings),
-        )
-
+    record_omit = ("reemitted", "replica_gamma_T", "replica_gamma_R")

@@ -58,7 +58,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance
-from needlebath.scene import InputError, Scene, check_number, check_times
+from needlebath.limits import check_times
+from needlebath.scene import InputError, Scene, check_number
 
 from needlebath.stats import blocking, blocking_plateau, choose_error_bar
 

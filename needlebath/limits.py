@@ -11,10 +11,12 @@ import math
 import os
 from numbers import Integral, Real
 
+import numpy as np
+
 from needlebath.scene import InputError, check_number
 
 __all__ = ["MAX_COLLISIONS", "MAX_REPLICAS", "MAX_WORKERS", "MAX_TIMES", "MAX_GAMMA", "MAX_GRID",
-           "check_count", "check_seed", "check_workers", "check_start", "check_progress"]
+           "check_count", "check_seed", "check_workers", "check_start", "check_times", "check_progress"]
 
 #: Largest collision count of one call (beyond it a run would take days).
 MAX_COLLISIONS = 10**12
@@ -71,3 +73,23 @@ def check_progress(progress):
     if progress is not None and not callable(progress):
         raise InputError("progress must be a callable taking the fraction done, or None")
     return progress
+
+
+def check_times(times, *, max_size=MAX_TIMES):
+    """A time grid (a number or a 1-D array) as a 1-D float array: finite, >= 0, non-decreasing,
+    1 to ``max_size`` values.
+
+    Raises :class:`InputError` otherwise.
+    """
+    try:
+        t = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("times must be an array of numbers") from None
+    if t.ndim > 1:
+        raise InputError(f"times must be a 1-D array of numbers, got shape {t.shape}")
+    t = t.ravel()
+    if t.size == 0 or t.size > max_size:
+        raise InputError(f"times must hold 1 to {max_size:.0e} values, got {t.size}")
+    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
+        raise InputError("times must be finite, >= 0 and non-decreasing")
+    return t

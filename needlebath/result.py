@@ -1,10 +1,14 @@
-"""Value types shared by the methods' results: estimates, cost, provenance.
+"""The result protocol shared by every method: estimates, cost, provenance, and the one
+flat JSON record they all turn into.
 
-Every method's result is a frozen dataclass holding :class:`Estimate` values, a
-:class:`Cost` and a :class:`Provenance`, and turns itself into one flat JSON record with
-:func:`record`, so that `dsmc`, `md`, `sweep` and the validation report all speak the
-same keys: ``gamma_T``, ``gamma_T_err``, ``gamma_R``, ``gamma_R_err``, ``collisions``,
-``wall_seconds``, ``collisions_per_second``, ``scene``, ``seed``, ``version``, ...
+A steady result is a frozen dataclass with ``scene``, ``gamma_T``, ``gamma_R``, ``cost``
+and ``provenance`` that derives from :class:`SteadyResult`; a relaxation is a
+:class:`Relaxation`. Both turn themselves into one flat JSON record with ``to_dict()``
+(:func:`record`), so that `theory`, `dsmc`, `md`, `sweep` and the validation report all
+speak the same keys: ``method``, ``scene``, ``gamma_T``, ``gamma_T_err``, ``gamma_R``,
+``gamma_R_err``, the cost (``collisions``, ``wall_seconds``, ``collisions_per_second``,
+...), ``seed``, ``version``, ``parameters``, then every other field of the result, each
+:class:`Estimate` ``x`` as ``x`` and ``x_err``.
 """
 
 from __future__ import annotations
@@ -12,12 +16,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from importlib import metadata
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-__all__ = ["Estimate", "Cost", "Provenance", "Histogram", "Relaxation", "EnsembleRelaxation", "VERSION",
-           "record", "jsonable"]
+__all__ = ["Estimate", "Cost", "Provenance", "Histogram", "SteadyResult", "Relaxation", "EnsembleRelaxation",
+           "VERSION", "record", "jsonable"]
 
 
 def _version() -> str:
@@ -65,22 +69,6 @@ class Histogram(NamedTuple):
     velocity component, gamma_R T/I for omega): the Gaussian to compare is N(0, variance)."""
     excess_kurtosis: Estimate
     """<x^4>/<x^2>^2 - 3 (0 for a Gaussian)."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Relaxation:
-    """gamma_T(t), gamma_R(t) on a time grid (time in units of L sqrt(M/T))."""
-
-    times: np.ndarray
-    """Times, shape (n,)."""
-    gamma_T: np.ndarray
-    """Translational temperature ratio at ``times``, shape (n,)."""
-    gamma_R: np.ndarray
-    """Rotational temperature ratio at ``times``, shape (n,)."""
-    gamma_T_err: np.ndarray | None = None
-    """Standard error of gamma_T (None for the deterministic theory)."""
-    gamma_R_err: np.ndarray | None = None
-    """Standard error of gamma_R (None for the deterministic theory)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,55 +133,115 @@ def jsonable(x: Any) -> Any:
     return x
 
 
-@dataclasses.dataclass(frozen=True)
-class EnsembleRelaxation(Relaxation):
-    """A :class:`Relaxation` of a simulated ensemble (DSMC or MD) with the scene, the
-    ensemble size, what it cost and where it came from."""
+def _head(scene, provenance: Provenance, cost: Cost | None, task: str | None = None) -> dict:
+    """The keys every record starts with: method, (task,) scene; cost, seed, version and
+    parameters come after the gammas (see :func:`record`)."""
+    out = {"method": provenance.method}
+    if task is not None:
+        out["task"] = task
+    out["scene"] = scene.to_dict() if scene is not None else None
+    return out
 
+
+def _tail(provenance: Provenance, cost: Cost | None) -> dict:
+    cost = cost or Cost()
+    return {"collisions": cost.collisions, "candidates": cost.candidates, "wall_seconds": cost.wall_seconds,
+            "cpu_seconds": cost.cpu_seconds, "compile_seconds": cost.compile_seconds,
+            "collisions_per_second": cost.collisions_per_second, "seed": provenance.seed,
+            "version": provenance.version, "parameters": dict(provenance.parameters)}
+
+
+def _flat(name: str, value, out: dict) -> None:
+    """Write one field into a record: an Estimate as ``name`` and ``name_err``."""
+    if isinstance(value, Estimate):
+        out[name] = value.value
+        out[name + "_err"] = value.error
+    else:
+        out[name] = value
+
+
+class SteadyResult:
+    """Mixin of the steady results of every method: the generic flat record.
+
+    The record holds the head (method, scene), gamma_T and gamma_R with their errors, the
+    cost, seed, version and parameters, then every other dataclass field of the result in
+    the order declared (an :class:`Estimate` as ``x`` and ``x_err``), except those named
+    in ``record_omit`` (per-replica arrays kept in Python only), then the properties named
+    in ``record_extra``.
+    """
+
+    record_omit: ClassVar[tuple] = ()
+    record_extra: ClassVar[tuple] = ()
+    _core: ClassVar[frozenset] = frozenset({"scene", "gamma_T", "gamma_R", "cost", "provenance"})
+
+    def to_dict(self) -> dict:
+        """The flat JSON record of the result (the keys of ``--json``)."""
+        out = _head(self.scene, self.provenance, self.cost)
+        for q in ("gamma_T", "gamma_R"):
+            v = getattr(self, q)
+            out[q], out[q + "_err"] = (v.value, v.error) if isinstance(v, Estimate) else (v, 0.0)
+        out.update(_tail(self.provenance, self.cost))
+        for f in dataclasses.fields(self):
+            if f.name not in self._core and f.name not in self.record_omit:
+                _flat(f.name, getattr(self, f.name), out)
+        for name in self.record_extra:
+            _flat(name, getattr(self, name), out)
+        return jsonable(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class Relaxation:
+    """gamma_T(t), gamma_R(t) on a time grid (time in units of L sqrt(M/T)), with the scene,
+    what it cost and where it came from."""
+
+    times: np.ndarray
+    """Times, shape (n,)."""
+    gamma_T: np.ndarray
+    """Translational temperature ratio at ``times``, shape (n,)."""
+    gamma_R: np.ndarray
+    """Rotational temperature ratio at ``times``, shape (n,)."""
+    gamma_T_err: np.ndarray | None = None
+    """Standard error of gamma_T (None for the deterministic theory)."""
+    gamma_R_err: np.ndarray | None = None
+    """Standard error of gamma_R (None for the deterministic theory)."""
     scene: Any = None
     """The :class:`needlebath.Scene`."""
-    replicas: int = 0
-    """Ensemble size."""
     cost: Cost = Cost()
     """Collisions, candidates (or events) and seconds, over the whole ensemble."""
     provenance: Provenance = Provenance("")
-    """Method, root seed, version and parameters (``task="relax"``, gamma_T0, gamma_R0, ...)."""
+    """Method, root seed, version and parameters (gamma_T0, gamma_R0, ...)."""
+
+    record_omit: ClassVar[tuple] = ()
 
     def to_dict(self) -> dict:
-        """JSON record: the arrays, scene, seed, version, cost and parameters."""
-        c = self.cost
-        return jsonable({"method": self.provenance.method, "task": "relax", "scene": self.scene.to_dict(),
-                         "times": self.times, "gamma_T": self.gamma_T, "gamma_R": self.gamma_R,
-                         "gamma_T_err": self.gamma_T_err, "gamma_R_err": self.gamma_R_err,
-                         "replicas": self.replicas, "collisions": c.collisions, "candidates": c.candidates,
-                         "wall_seconds": c.wall_seconds, "cpu_seconds": c.cpu_seconds,
-                         "compile_seconds": c.compile_seconds, "seed": self.provenance.seed,
-                         "version": self.provenance.version, "parameters": dict(self.provenance.parameters)})
+        """The flat JSON record: head (method, ``task: relax``, scene), the arrays, the cost,
+        seed, version, parameters and the other fields of the relaxation."""
+        out = _head(self.scene, self.provenance, self.cost, task="relax")
+        for name in ("times", "gamma_T", "gamma_R", "gamma_T_err", "gamma_R_err"):
+            out[name] = getattr(self, name)
+        out.update(_tail(self.provenance, self.cost))
+        skip = {"times", "gamma_T", "gamma_R", "gamma_T_err", "gamma_R_err", "scene", "cost", "provenance"}
+        for f in dataclasses.fields(self):
+            if f.name not in skip and f.name not in self.record_omit:
+                _flat(f.name, getattr(self, f.name), out)
+        return jsonable(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnsembleRelaxation(Relaxation):
+    """A :class:`Relaxation` of a simulated ensemble (DSMC or MD): also its size."""
+
+    replicas: int = 0
+    """Ensemble size."""
 
 
 def record(scene, provenance: Provenance, gamma_T: Estimate, gamma_R: Estimate,
            cost: Cost | None = None, **extra) -> dict:
-    """The flat JSON record shared by every method (the keys of ``--json``).
-
-    ``extra`` adds method-specific entries (autocorrelation times, diagnostics, ...).
-    """
-    cost = cost or Cost()
-    out = {
-        "method": provenance.method,
-        "scene": scene.to_dict(),
-        "gamma_T": gamma_T.value,
-        "gamma_T_err": gamma_T.error,
-        "gamma_R": gamma_R.value,
-        "gamma_R_err": gamma_R.error,
-        "collisions": cost.collisions,
-        "candidates": cost.candidates,
-        "wall_seconds": cost.wall_seconds,
-        "cpu_seconds": cost.cpu_seconds,
-        "compile_seconds": cost.compile_seconds,
-        "collisions_per_second": cost.collisions_per_second,
-        "seed": provenance.seed,
-        "version": provenance.version,
-        "parameters": dict(provenance.parameters),
-    }
+    """The flat JSON record of a steady result built by hand (a failed point of a sweep,
+    a stand-in method of the tests): the keys of :class:`SteadyResult` records."""
+    out = _head(scene, provenance, cost)
+    out.update({"gamma_T": gamma_T.value, "gamma_T_err": gamma_T.error,
+                "gamma_R": gamma_R.value, "gamma_R_err": gamma_R.error})
+    out.update(_tail(provenance, cost))
     out.update(extra)
     return jsonable(out)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-__all__ = ["InputError", "Scene", "check_number", "check_times"]
+__all__ = ["InputError", "Scene", "check_number", "M", "L"]
 
 #: Needle mass, length (reduced units).
 M = 1.0
@@ -46,24 +46,6 @@ def check_number(name, value, *, low=None, high=None, low_open=True, high_open=T
     if high is not None and (x > high or (high_open and x == high)):
         raise InputError(f"{what} must be in {rng}, got {x:g}")
     return x
-
-
-def check_times(times, *, max_size=1_000_000):
-    """A time grid as a 1-D float array: finite, >= 0, non-decreasing, 1 to ``max_size`` values.
-
-    Raises :class:`InputError` otherwise.
-    """
-    import numpy as np
-
-    try:
-        t = np.asarray(times, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError("times must be an array of numbers") from None
-    if t.size == 0 or t.size > max_size:
-        raise InputError(f"times must hold 1 to {max_size:.0e} values, got {t.size}")
-    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
-        raise InputError("times must be finite, >= 0 and non-decreasing")
-    return t
 
 
 @dataclass(frozen=True)

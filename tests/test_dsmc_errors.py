@@ -128,7 +128,7 @@ def test_absurd_burn_in_or_tiny_density_is_refused(scene, why):
 def test_given_burn_in_is_counted_and_checked():
     r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=3, burn_in=50.0)
     assert r.burn_in["time"] == 50.0 and r.burn_in["rule"] == "given"
-    assert r.cost.collisions == 20_000 and r.cost_burn_in_collisions > 0
+    assert r.cost.collisions == 20_000 and r.burn_in_collisions > 0
     with pytest.raises(InputError, match="burn-in would need"):
         dsmc.run(Scene(0.5), 1000, replicas=1, burn_in=1e12)
 

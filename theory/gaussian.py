@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from needlebath.theory.integrals import integrals
-from needlebath.result import Cost, Estimate, Provenance, record
+from needlebath.result import Cost, Provenance, SteadyResult
 from needlebath.scene import L, M, InputError, Scene, check_number
 
 __all__ = ["TheoryResult", "solve", "solve_grid", "k_of", "gammas_from_ab",
@@ -81,7 +81,7 @@ def _eq15(a, beta, k):
 
 
 @dataclasses.dataclass(frozen=True)
-class TheoryResult:
+class TheoryResult(SteadyResult):
     """Stationary temperature ratios of the Gaussian theory for one scene.
 
     Exact (to ~1e-13 relative) solution of eqs (14)-(17); the error bars are 0.
@@ -112,12 +112,6 @@ class TheoryResult:
         if self.collision_frequency is None:  # frozen: set once, through object.__setattr__
             object.__setattr__(self, "collision_frequency",
                                collision_frequency(self.scene, self.gamma_T, self.gamma_R))
-
-    def to_dict(self) -> dict:
-        """The flat JSON record (:func:`needlebath.result.record`) plus a, b, k and nu."""
-        return record(self.scene, self.provenance, Estimate(self.gamma_T, 0.0),
-                      Estimate(self.gamma_R, 0.0), self.cost, a=self.a, b=self.b, k=self.k,
-                      collision_frequency=self.collision_frequency)
 
 
 def solve(scene: Scene) -> TheoryResult:

@@ -27,13 +27,16 @@ Times are in units of L sqrt(M/T), the bath density n = scene.density.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from needlebath.theory.gaussian import check_k, k_of, solve
 from needlebath.theory.integrals import integrals
-from needlebath.result import Relaxation
-from needlebath.scene import L, M, InputError, Scene, check_number
+from needlebath.limits import check_start, check_times
+from needlebath.result import Cost, Provenance, Relaxation
+from needlebath.scene import L, M, InputError, Scene
 
 __all__ = ["relax", "rates", "relaxation_times", "jacobian"]
 
@@ -55,7 +58,7 @@ def _balance(scene: Scene, gamma_T, gamma_R):
     alpha, m, inertia = scene.restitution, scene.mass_ratio, scene.inertia
     n, T = scene.density, scene.temperature
     D0 = 1.0 / m + 1.0 / M
-    k = L * L * m * M / (4.0 * inertia * (m + M))
+    k = k_of(m, inertia)
     mt = M + m * gamma_T
     a = gamma_R * (M + m) / mt  # eq (16)
     s0 = np.sqrt(T * mt / (m * M))
@@ -120,8 +123,6 @@ def relaxation_times(scene: Scene, gamma_T=None, gamma_R=None):
     rate of gamma_T at the stationary state suggests (tau_slow = 20.6 vs 1/loss_T = 1.37).
     """
     if gamma_T is None or gamma_R is None:
-        from needlebath.theory.gaussian import solve
-
         st = solve(scene)
         gamma_T = st.gamma_T if gamma_T is None else gamma_T
         gamma_R = st.gamma_R if gamma_R is None else gamma_R
@@ -151,7 +152,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
     Returns
     -------
     Relaxation
-        gamma_T(t), gamma_R(t) at ``times`` (error arrays None: deterministic).
+        gamma_T(t), gamma_R(t) at ``times`` (error arrays None: deterministic), the scene,
+        the cost (seconds) and the provenance (the start and the ODE tolerances).
 
     Notes
     -----
@@ -161,21 +163,9 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
     """
     if not isinstance(scene, Scene):
         raise InputError(f"relax needs a Scene, got {type(scene).__name__}")
-    # beyond 1e6 bath temperatures the rates overflow nothing but mean nothing either
-    g_T0 = check_number("gamma_T0", gamma_T0, low=0.0, high=1e6, high_open=False)
-    g_R0 = check_number("gamma_R0", gamma_R0, low=0.0, high=1e6, low_open=False, high_open=False)
-    try:
-        t = np.asarray(times, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError("times must be a 1-D array of numbers") from None
-    if t.ndim != 1 or t.size == 0:
-        raise InputError(f"times must be a non-empty 1-D array, got shape {t.shape}")
-    if t.size > 10**7:
-        raise InputError(f"too many output times ({t.size}, max 1e7)")
-    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
-        raise InputError("times must be finite, >= 0 and non-decreasing")
-    from needlebath.theory.gaussian import check_k
-
+    t0, c0 = time.perf_counter(), time.process_time()
+    g_T0, g_R0 = check_start(gamma_T0, gamma_R0)
+    t = check_times(times)
     check_k(scene.mass_ratio, scene.inertia)
     if t[-1] > 0.0:
         # far beyond the relaxation the solution is the stationary state; LSODA asked for
@@ -204,4 +194,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times) -> Relaxation:
             raise RuntimeError(f"relaxation ODE failed: {sol.message}")
         out_T[later] = sol.y[0][inverse]
         out_R[later] = sol.y[1][inverse]
-    return Relaxation(times=t.copy(), gamma_T=out_T, gamma_R=out_R)
+    cost = Cost(wall_seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
+    return Relaxation(times=t.copy(), gamma_T=out_T, gamma_R=out_R, scene=scene, cost=cost,
+                      provenance=Provenance.of("theory", None, gamma_T0=g_T0, gamma_R0=g_R0, ode="LSODA",
+                                               rtol=RTOL, atol=ATOL))

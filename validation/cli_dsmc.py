@@ -94,7 +94,7 @@ def _print_text(r):
               f"{a.independent_samples:.3g} independent samples{note}")
     b = r.burn_in
     print(f"  burn-in per replica: {b['time']:.3g} L sqrt(M/T) ({b['collisions']:.0f} collisions, "
-          f"{r.cost_burn_in_collisions:.4g} in all), from gamma = ({b['start'][0]:.4g}, {b['start'][1]:.4g})")
+          f"{r.burn_in_collisions:.4g} in all), from gamma = ({b['start'][0]:.4g}, {b['start'][1]:.4g})")
     if op == "encounter":
         print(f"  encounter operator (dilute limit), v_c = {r.collapse_speed:g} sqrt(T/M), "
               f"contact budget {r.contact_budget}: {r.encounters:.4g} entries into the disk")
