@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from needlebath.scene import L, M, InputError, Scene
 
 __all__ = ["time_scales", "burn_in_plan", "check_feasible", "BURN_IN_RELAXATION_TIMES",
@@ -24,38 +22,26 @@ MAX_TURN_PER_FLIGHT = 1e10
 BURN_IN_RELAXATION_TIMES = 10.0  # (the start is the stationary Gaussian state: ample)
 
 
-def _gauss_legendre_01(f, n=48):
-    x, w = np.polynomial.legendre.leggauss(n)
-    x = 0.5 * (x + 1.0)
-    return float(np.sum(0.5 * w * f(x)))
-
-
 def time_scales(scene: Scene, gamma_T: float = 1.0, gamma_R: float = 1.0) -> dict:
-    """Mean collision frequency and energy relaxation rates of the Gaussian energy balance.
+    """Mean collision frequency and energy loss rates of the Gaussian energy balance at
+    (gamma_T, gamma_R), from the theory (:func:`needlebath.theory.collision_rate`,
+    :func:`needlebath.theory.energy_balance`), and the rotation time.
 
-    With s0^2 = T (M + m gamma_T)/(m M), D0 = 1/m + 1/M, k = L^2/(4 I D0) and a from eq (16):
-    nu = n L sqrt(2/pi) s0 J1, J1 = int_0^1 sqrt(1 + a k x^2) dx (collisions per unit time);
-    nu_T = n L 2 sqrt(2/pi) (1+alpha) s0 I1 / (M D0) and
-    nu_R = 2 n L (L^2/4) 2 sqrt(2/pi) (1+alpha) s0 I3 / (I D0) (the loss rates of the energy
-    balance, theory.relaxation); rotation_time = sqrt(I / (gamma_R T)) (the axial velocity
-    only relaxes by rotation). Rates per absolute reduced time unit (M = L = 1); they are
-    per L sqrt(M/T) when T = 1.
+    ``collision_frequency`` nu = n L sqrt(2/pi) s0 J1 (collisions per unit time), ``nu_T``
+    and ``nu_R`` the loss rates of the two energies, ``rotation_time`` sqrt(I/(gamma_R T))
+    (the axial velocity only relaxes as the needle turns; inf when gamma_R = 0). Rates per
+    absolute reduced time unit (M = L = 1), i.e. per L sqrt(M/T) divided by L sqrt(M/T).
     """
-    n, m, inertia, alpha, temp = scene.density, scene.mass_ratio, scene.inertia, scene.alpha, scene.temperature
-    mM = 1.0
-    d0 = 1.0 / m + 1.0 / mM
-    k = scene.k
-    a = gamma_R * (mM + m) / (mM + m * gamma_T)
-    s0 = math.sqrt(temp * (mM + m * gamma_T) / (m * mM))
-    c = 2.0 * math.sqrt(2.0 / math.pi) * (1.0 + alpha) * s0 / d0
-    i1 = _gauss_legendre_01(lambda x: np.sqrt(1 + a * k * x * x) / (1 + k * x * x))
-    i3 = _gauss_legendre_01(lambda x: x * x * np.sqrt(1 + a * k * x * x) / (1 + k * x * x))
-    j1 = _gauss_legendre_01(lambda x: np.sqrt(1 + a * k * x * x))
+    from needlebath.theory.gaussian import collision_rate
+    from needlebath.theory.relaxation import energy_balance
+
+    time_unit = L * math.sqrt(M / scene.temperature)
+    _, loss_T, _, loss_R = energy_balance(scene, gamma_T, gamma_R)
     return {
-        "collision_frequency": n * L * math.sqrt(2.0 / math.pi) * s0 * j1,
-        "nu_T": n * L * c * i1 / mM,
-        "nu_R": 2.0 * n * L * (L ** 2 / 4.0) * c * i3 / inertia,
-        "rotation_time": math.sqrt(inertia / (gamma_R * temp)),
+        "collision_frequency": float(collision_rate(scene, gamma_T, gamma_R)) / time_unit,
+        "nu_T": float(loss_T) / time_unit,
+        "nu_R": float(loss_R) / time_unit,
+        "rotation_time": math.sqrt(scene.inertia / (gamma_R * scene.temperature)) if gamma_R > 0 else math.inf,
     }
 
 

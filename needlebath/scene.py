@@ -14,11 +14,23 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-__all__ = ["InputError", "Scene", "check_number", "M", "L"]
+import numpy as np
+
+__all__ = ["InputError", "Scene", "check_number", "k_of", "M", "L"]
 
 #: Needle mass, length (reduced units).
 M = 1.0
 L = 1.0
+
+
+def k_of(mass_ratio, inertia):
+    """The paper's k = L^2 / (4 I (1/m + 1/M)) (after eq 15), vectorised; the one
+    definition of k (the theory's integrals depend on the scene through it alone).
+
+    Written as L^2 m M / (4 I (m + M)) so that it has no 1/m overflow for tiny m.
+    """
+    m = np.asarray(mass_ratio, dtype=float)
+    return L * L * m * M / (4.0 * np.asarray(inertia, dtype=float) * (m + M))
 
 
 class InputError(ValueError):
@@ -98,14 +110,9 @@ class Scene:
         return self.restitution
 
     @property
-    def m(self) -> float:
-        """Bath point mass in units of the needle mass."""
-        return self.mass_ratio
-
-    @property
     def k(self) -> float:
-        """The paper's k = L^2 / (4 I (1/m + 1/M)) (dimensionless)."""
-        return L * L / (4.0 * self.inertia * (1.0 / self.mass_ratio + 1.0 / M))
+        """The paper's k = L^2 / (4 I (1/m + 1/M)) (dimensionless, :func:`k_of`)."""
+        return float(k_of(self.mass_ratio, self.inertia))
 
     def to_dict(self) -> dict:
         """Plain dict of the scene's fields (JSON-ready)."""

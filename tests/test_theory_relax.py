@@ -8,7 +8,7 @@ from scipy.integrate import quad, solve_ivp
 
 from needlebath import InputError, Scene
 from needlebath.theory import collision_frequency, relax, solve
-from needlebath.theory.relaxation import jacobian, rates, relaxation_times
+from needlebath.theory.relaxation import energy_balance, jacobian, rates, relaxation_times
 
 SCENES = [Scene(0.5, 1.0, 1 / 12), Scene(0.2, 1e-4, 1 / 12), Scene(0.9, 1e3, 1e-4),
           Scene(0.0, 1e-6, 1e-4), Scene(0.5, 1e6, 1e3, density=3.0), Scene(0.7, 0.3, 2.0, temperature=2.5)]
@@ -220,7 +220,7 @@ def test_relaxation_times_are_the_decay_of_the_integrated_odes(scene):
     assert measured == pytest.approx(slow, rel=2e-2)  # fast mode gone: exp(-8 slow/fast) tiny
     # the loss rate of gamma_T alone is not the decay time for a light needle
     if scene.mass_ratio == 100.0:
-        gain_T, loss_T, _, _ = __import__("needlebath.theory.relaxation", fromlist=["_balance"])._balance(
+        gain_T, loss_T, _, _ = energy_balance(
             scene, st.gamma_T, st.gamma_R)
         assert slow * float(loss_T) > 10.0
 

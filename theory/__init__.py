@@ -6,7 +6,8 @@ approximation, the Gaussian velocity distribution; the exact DSMC (rung 2) drops
 
 Public API: ``solve(scene)``, ``solve_grid(restitution, mass_ratio, inertia)``,
 ``relax(scene, gamma_T0, gamma_R0, times)``, ``collision_frequency(scene, gamma_T,
-gamma_R)``, ``relaxation_times(scene, ...)``, and
+gamma_R)``, ``relaxation_times(scene, ...)``, ``energy_balance(scene, gamma_T, gamma_R)``
+(the gain and loss rates of the energy balance), ``k_of(mass_ratio, inertia)``, and
 ``theory.integrals.integrals(a, k)`` (J1, I1..I4). The solver modules pull in
 scipy.optimize / scipy.integrate (~0.4 s), so they are imported on first use (PEP 562)
 and ``import needlebath.theory`` (hence ``needlebath --help``) stays fast. The scene and
@@ -22,6 +23,8 @@ _LAZY = {
     "collision_frequency": "needlebath.theory.gaussian",
     "relax": "needlebath.theory.relaxation",
     "relaxation_times": "needlebath.theory.relaxation",
+    "energy_balance": "needlebath.theory.relaxation",
+    "k_of": "needlebath.theory.gaussian",
     # the integrals live in theory.integrals (a package attribute of the same name would
     # be shadowed by the submodule once it is imported): from needlebath.theory.integrals import integrals
 }

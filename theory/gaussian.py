@@ -28,24 +28,15 @@ from scipy.optimize import brentq
 
 from needlebath.theory.integrals import integrals
 from needlebath.result import Cost, Provenance, SteadyResult
-from needlebath.scene import L, M, InputError, Scene, check_number
+from needlebath.scene import L, M, InputError, Scene, check_number, k_of
 
 __all__ = ["TheoryResult", "solve", "solve_grid", "k_of", "gammas_from_ab",
-           "collision_frequency", "check_k", "K_MAX"]
+           "collision_frequency", "collision_rate", "check_k", "K_MAX"]
 
 #: Largest k for which the integrals and the uniqueness of the root of eq (15) are tested
 #: (tests/test_theory_integrals.py, tests/test_theory_solve.py). k -> 0 is the disk limit
 #: and works down to k = 0.
 K_MAX = 1e7
-
-
-def k_of(mass_ratio, inertia):
-    """The paper's k = L^2 / (4 I (1/m + 1/M)) (after eq 15), vectorised.
-
-    Written as L^2 m M / (4 I (m + M)) so that it has no 1/m overflow for tiny m.
-    """
-    m = np.asarray(mass_ratio, dtype=float)
-    return L * L * m * M / (4.0 * np.asarray(inertia, dtype=float) * (m + M))
 
 
 def check_k(mass_ratio, inertia):
@@ -282,10 +273,16 @@ def collision_frequency(scene: Scene, gamma_T: float, gamma_R: float) -> float:
         raise InputError(f"collision_frequency needs a Scene, got {type(scene).__name__}")
     gamma_T = check_number("gamma_T", gamma_T, low=0.0)
     gamma_R = check_number("gamma_R", gamma_R, low=0.0, low_open=False)
+    check_k(scene.mass_ratio, scene.inertia)
+    return float(collision_rate(scene, gamma_T, gamma_R))
+
+
+def collision_rate(scene: Scene, gamma_T, gamma_R):
+    """:func:`collision_frequency` vectorised over the gammas, with no range check on k."""
     m, T = scene.mass_ratio, scene.temperature
     a = gamma_R * (M + m) / (M + m * gamma_T)
-    k = float(check_k(m, scene.inertia))
-    return float(_nu(scene.density, T, m, k, a, gamma_T, integrals(a, k).J1))
+    k = k_of(m, scene.inertia)
+    return _nu(scene.density, T, m, k, a, gamma_T, integrals(a, k).J1)
 
 
 def _nu(n, T, m, k, a, gamma_T, J1):

@@ -38,7 +38,7 @@ from needlebath.limits import check_start, check_times
 from needlebath.result import Cost, Provenance, Relaxation
 from needlebath.scene import L, M, InputError, Scene
 
-__all__ = ["relax", "rates", "relaxation_times", "jacobian"]
+__all__ = ["relax", "rates", "energy_balance", "relaxation_times", "jacobian"]
 
 #: Latest output time accepted, in slowest decay times (the state is stationary long before).
 MAX_RELAXATION_TIMES = 1e6
@@ -47,11 +47,14 @@ RTOL = 1e-11
 ATOL = 1e-13
 
 
-def _balance(scene: Scene, gamma_T, gamma_R):
-    """Gain and loss terms of the two energy balances, in reduced time units.
+def energy_balance(scene: Scene, gamma_T, gamma_R):
+    """Gain and loss terms of the two energy balances (module docstring), per unit time
+    L sqrt(M/T), vectorised; valid for any k (no range check).
 
     Returns (gain_T, loss_T, gain_R, loss_R) with d gamma_T/dt = gain_T - loss_T gamma_T
-    and d gamma_R/dt = gain_R - loss_R gamma_R.
+    and d gamma_R/dt = gain_R - loss_R gamma_R. The loss rates are the rates at which the
+    needle's energies relax at fixed gains; they are not decay times (see
+    :func:`relaxation_times`).
     """
     gamma_T = np.asarray(gamma_T, dtype=float)
     gamma_R = np.asarray(gamma_R, dtype=float)
@@ -88,7 +91,7 @@ def rates(scene: Scene, gamma_T, gamma_R):
     (numpy.ndarray, numpy.ndarray)
         Time derivatives, time in units of L sqrt(M/T).
     """
-    gain_T, loss_T, gain_R, loss_R = _balance(scene, gamma_T, gamma_R)
+    gain_T, loss_T, gain_R, loss_R = energy_balance(scene, gamma_T, gamma_R)
     return gain_T - loss_T * gamma_T, gain_R - loss_R * gamma_R
 
 
