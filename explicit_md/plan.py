@@ -14,11 +14,8 @@ __all__ = ["DEFAULT_BOX", "MIN_BOX", "DEFAULT_COLLAPSE_SPEED", "DEFAULT_FAR_BATH
 
 #: Default side of the bath window in units of L. Points leaving the needle are
 #: thermalised at the window's walls, so the window must hold the scattered points that
-#: the needle can still catch up with: at alpha = 0.5, M = m, n L^2 = 1 (implicit bath,
-#: 2e6 collisions, 8 replicas) the recollision fraction is 47.46(4) % in 10 L, 47.65(6) % in
-#: 20 L and 47.78(5) % in 40 L (gamma_R 0.4199(7), 0.4182(8), 0.4170(6)); an earlier build
-#: gave 47.50(4), 47.74(5), 47.75(2) %. tests/test_md_slow.py checks 20 L against 40 L.
-#: The implicit bath costs about the same per collision in any window.
+#: the needle can still catch up with (tests/test_md_slow.py holds 20 L against 40 L; the
+#: recollision fraction and gamma_R move by a few 0.1 % from 10 L to 40 L, README).
 DEFAULT_BOX = 20.0
 #: Smallest window side accepted (the needle must stay B/4 - L/2 >= 0.75 L from the walls).
 MIN_BOX = 5.0
