@@ -1,7 +1,7 @@
-"""``python -m needlebath``: the command line."""
+"""``python -m needlebath``: the command line (:mod:`needlebath.cli`)."""
 
 import sys
 
-from needlebath.validation.cli import main
+from needlebath.cli import main
 
 sys.exit(main())

@@ -5,7 +5,7 @@ import argparse
 import numpy as np
 import pytest
 
-from needlebath.validation.cli_common import count, grid, number
+from needlebath.cli.args import count, grid, number
 
 
 def test_number_accepts_fractions_and_rejects_nan():

@@ -19,13 +19,15 @@ from pathlib import Path
 
 import pytest
 
-from needlebath.validation.cli import SUBCOMMANDS, build_parser
-from needlebath.validation.cli_common import number
+from needlebath.cli import SUBCOMMANDS, build_parser
+from needlebath.cli.args import number
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Options whose value is not a default to state (flags, or required).
 FLAG_ACTIONS = (argparse._StoreTrueAction, argparse._StoreConstAction, argparse._HelpAction,
                 argparse._VersionAction)
+#: Options of --relax alone: a steady run does not record them (the relax tests check them).
+RELAX_OPTIONS = {"--gamma-T0", "--gamma-R0", "--t-max", "--points"}
 
 
 def _cli(*args, timeout=180):
@@ -110,7 +112,7 @@ def test_md_help_defaults_are_what_a_run_uses():
     assert run.returncode == 0, run.stderr
     rec = json.loads(run.stdout)
     # md does not record --workers (threads; the result does not depend on them)
-    checked = _check_run("md", help_text, rec, overridden={"--collisions"}, special={"--workers"})
+    checked = _check_run("md", help_text, rec, overridden={"--collisions"}, special={"--workers"} | RELAX_OPTIONS)
     assert {"--alpha", "--box", "--far-bath", "--collapse-speed", "--walls", "--replicas"} <= checked
     assert stated_default(help_options(help_text)["--workers"]) == "1"
     assert stated_default(help_options(help_text)["--collisions"]) == "1e6"
@@ -124,7 +126,7 @@ def test_dsmc_help_defaults_are_what_a_run_uses():
     rec = json.loads(run.stdout)
     opts = help_options(help_text)
     # resolved inside the package, stated in words: checked against the record below
-    special = {"--workers", "--burn-in", "--collapse-speed", "--contact-budget"}
+    special = {"--workers", "--burn-in", "--collapse-speed", "--contact-budget"} | RELAX_OPTIONS
     checked = _check_run("dsmc", help_text, rec, overridden={"--collisions"}, special=special)
     assert {"--alpha", "--rate", "--replicas", "--seed"} <= checked
     assert stated_default(opts["--workers"]) == "all cores"
@@ -144,6 +146,23 @@ def test_theory_relax_help_defaults_are_what_a_run_uses():
     rec["gamma_T0"], rec["gamma_R0"]  # recorded at the top level
     checked = _check_run("theory", help_text, rec, overridden={"--points"}, special={"--t-max"})
     assert {"--alpha", "--mass-ratio", "--inertia", "--density", "--gamma-T0", "--gamma-R0"} <= checked
+
+
+@pytest.mark.parametrize("command,extra", [("dsmc", ["--density", "0.2"]), ("md", ["--density", "0.2"])])
+def test_relax_help_defaults_are_what_a_relaxation_uses(command, extra):
+    """dsmc --relax and md --relax: the initial state and the ensemble size the help states
+    are those the relaxation records (its provenance parameters)."""
+    help_text = _cli(command, "--help").stdout
+    opts = help_options(help_text)
+    run = _cli(command, "--relax", "--points", "3", "--t-max", "0.5", "--json", *extra)
+    assert run.returncode == 0, run.stderr
+    rec = json.loads(run.stdout)
+    assert rec["task"] == "relax" and rec["method"] == command and len(rec["times"]) == 3
+    for opt in ("--gamma-T0", "--gamma-R0"):
+        assert _same(stated_default(opts[opt]), _record_value(rec, opt)), (opt, opts[opt])
+    m = re.search(r"with --relax the ensemble, default (\d+)", opts["--replicas"])
+    assert m and int(m.group(1)) == rec["replicas"] == rec["parameters"]["replicas"], opts["--replicas"]
+    assert stated_default(opts["--points"]) == "101" and _subparser(command).get_default("points") == 101
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)

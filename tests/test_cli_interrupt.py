@@ -50,7 +50,7 @@ DRIVER = textwrap.dedent('''
         runner.register_method(m, slow_relax, "relax")
     suite._warm_up = lambda methods, log: {}   # nothing to compile for the stand-ins
 
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     sys.exit(main(sys.argv[1:]))
 ''')
 

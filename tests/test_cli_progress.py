@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from needlebath.validation.progress import Progress
+from needlebath.cli.progress import Progress
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -17,7 +17,7 @@ from needlebath import dsmc
 from needlebath import theory
 from needlebath.dsmc import solver
 from needlebath.scene import InputError, Scene
-from needlebath.validation.cli import main
+from needlebath.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

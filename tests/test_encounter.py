@@ -281,7 +281,7 @@ def test_bad_options_are_refused_in_one_line(kwargs, match):
 def test_cli_encounter_json_and_frozen_refusal(capsys):
     import json
 
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
 
     assert main(["dsmc", "--operator", "encounter", "--alpha", "0.5", "--collisions", "2e4", "--replicas", "2",
                  "--json", "--quiet"]) == 0

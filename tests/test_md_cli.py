@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from needlebath.validation.cli import main
+from needlebath.cli import main
 
 
 def test_md_json(capsys):

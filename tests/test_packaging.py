@@ -24,7 +24,7 @@ def test_no_top_level_method_package(name, tmp_path):
 
 def test_methods_under_needlebath_and_data_model_at_root(tmp_path):
     code = ("import needlebath, needlebath.theory, needlebath.dsmc, needlebath.explicit_md, "
-            "needlebath.validation.cli\n"
+            "needlebath.cli\n"
             "from needlebath import Scene, InputError, Estimate, VERSION\n"
             "from needlebath.scene import Scene as S2\n"
             "from needlebath.result import Estimate as E2\n"

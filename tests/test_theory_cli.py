@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from needlebath.validation.cli import main
+from needlebath.cli import main
 
 # brute-force reference values of tests/test_theory_solve.py (paper's scene, alpha = 0.5,
 # M = m, I = 1/12), not recomputed here

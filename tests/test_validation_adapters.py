@@ -133,7 +133,7 @@ def _bug_at_high_alpha(scene, seed, **kw):
 
 
 def test_sweep_exits_1_on_an_error_and_lists_it_but_not_on_a_failure(swapped_dsmc, capsys):
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     swapped_dsmc(_bug_at_high_alpha)
     base = ["sweep", "--method", "dsmc", "--collisions", "400", "--replicas", "2", "--json", "--alpha"]
     assert main(base + ["0.1,0.5"]) == 0          # a collapse is data
@@ -148,7 +148,7 @@ def test_sweep_exits_1_on_an_error_and_lists_it_but_not_on_a_failure(swapped_dsm
 
 def test_validate_exits_1_and_lists_error_points(monkeypatch, tmp_path, capsys):
     from needlebath.validation import suite
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     bad = {"method": "md", "task": "steady", "status": "error", "failure": "error", "point": "k1",
            "message": "IndexError: index 3 is out of bounds", "scene": Scene(0.5).to_dict()}
     good = dict(bad, status="ok", point="k2", message=None)
@@ -168,7 +168,7 @@ def _dsmc_stand_in(scene, seed, **kw):
 
 
 def test_regress_exits_1_when_a_point_now_errs(swapped_dsmc, tmp_path, capsys):
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     from needlebath.validation.regress import write_baseline
     swapped_dsmc(_dsmc_stand_in)
     base = tmp_path / "b.json"

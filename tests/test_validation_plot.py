@@ -9,7 +9,7 @@ import pytest
 
 from needlebath.scene import InputError
 from needlebath.validation import plot, runner
-from needlebath.validation.cli import main
+from needlebath.cli import main
 from needlebath.validation.sweep import grid_points, run_points
 from test_validation_sweep import fake
 

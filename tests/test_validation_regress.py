@@ -10,7 +10,7 @@ import pytest
 
 from test_validation_report import fakes  # noqa: F401 - fixture: stand-in methods
 from needlebath.scene import InputError
-from needlebath.validation.cli import main
+from needlebath.cli import main
 from needlebath.validation.regress import load_baseline, regress
 
 

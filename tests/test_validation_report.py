@@ -174,7 +174,7 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
 
 
 def test_validate_cli_bad_input_is_one_line(tmp_path, capsys):
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     f = tmp_path / "file"
     f.write_text("x")
     assert main(["validate", "--quick", "--out", str(f)]) == 2

@@ -163,7 +163,7 @@ def test_cli_bad_input_is_one_line(args):
 
 def test_cli_sweep_json_and_resume(tmp_path, capsys):
     from test_validation_report import fake_dsmc
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     saved = dict(runner._ADAPTERS), set(runner._REGISTERED)
     runner.register_method("dsmc", fake_dsmc)
     try:
@@ -285,7 +285,7 @@ def test_resume_accept_filter_recomputes_rejected_records(tmp_path):
 
 
 def test_cli_sweep_operator_reaches_the_dsmc_and_the_key(capsys):
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     base = ["sweep", "--method", "dsmc", "--alpha", "0.5", "--density", "0.1", "--collisions", "2000",
             "--replicas", "2", "--json", "--quiet"]
     keys = {}

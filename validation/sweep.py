@@ -242,7 +242,7 @@ def load_results(path) -> dict[str, dict]:
 def _report(progress, done: int, total: int) -> None:
     if progress is None:
         return
-    if hasattr(progress, "points"):  # validation.progress.Progress: counts points
+    if hasattr(progress, "points"):  # needlebath.cli.progress.Progress: counts points
         progress.points(done, total)
     else:
         progress(done / total if total else 1.0)
@@ -266,7 +266,7 @@ def run_points(points: list[Point], seed: int, *, workers: int = 1, scheduler: s
         (and flushed) as they finish. Held under :func:`output_lock` while the points run.
     progress : callable, optional
         Called with the fraction of points done; an object with a ``points(done, total)``
-        method (:class:`validation.progress.Progress`) is given counts instead.
+        method (:class:`needlebath.cli.progress.Progress`) is given counts instead.
     pool : Executor, optional
         Use this executor instead of making one.
     on_record : callable, optional

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from needlebath.validation.cli_common import MAX_WORKERS, InputError, count, number
+from needlebath.cli.args import InputError, add_workers_argument, number
 
 
 def add_parser(subparsers):
@@ -19,14 +19,13 @@ def add_parser(subparsers):
                    help="threshold in combined error bars (default 4)")
     p.add_argument("--junit", metavar="FILE", default=None, help="also write JUnit XML for CI systems (default: none)")
     p.add_argument("--verbose", action="store_true", help="print every quantity, not only those that moved")
-    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
-                   help="local worker processes (default 1)")
+    add_workers_argument(p, 1, "local worker processes (default 1)")
     p.set_defaults(run=run)
     return p
 
 
 def run(args) -> int:
-    from needlebath.validation.progress import Progress
+    from needlebath.cli.progress import Progress
     from needlebath.validation.regress import format_table, junit_xml, regress
 
     if args.junit and not Path(args.junit).resolve().parent.is_dir():

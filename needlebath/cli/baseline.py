@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from needlebath.validation.cli_common import MAX_WORKERS, add_quiet_argument, count
+from needlebath.cli.args import add_quiet_argument, add_seed_argument, add_workers_argument
 
 
 def add_parser(subparsers):
@@ -15,9 +15,8 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true", default=True,
                    help="the quick regression set (the only set; accepted for clarity)")
     p.add_argument("--out", required=True, metavar="FILE", help="baseline file to write (JSON)")
-    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
-    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
-                   help="local worker processes (default 1)")
+    add_seed_argument(p, help="root seed (default 0)")
+    add_workers_argument(p, 1, "local worker processes (default 1)")
     add_quiet_argument(p)
     p.set_defaults(run=run)
     return p
@@ -27,7 +26,7 @@ def run(args) -> int:
     import contextlib
     from pathlib import Path
 
-    from needlebath.validation.progress import Progress
+    from needlebath.cli.progress import Progress
     from needlebath.validation.regress import write_baseline
     from needlebath.validation.scenes import regress_points
     from needlebath.validation.sweep import output_lock
@@ -45,6 +44,6 @@ def run(args) -> int:
 
 
 def resume_hint(args) -> str:
-    """The interrupted-run line's advice (validation.cli)."""
+    """The interrupted-run line's advice (needlebath.cli)."""
     return (f"{args.out} was not written (a baseline is written whole, at the end); "
             "run the same command again")

@@ -1,6 +1,6 @@
 """The ``needlebath`` command: parses arguments and calls the packages, nothing more.
 
-Each subcommand lives in its own module ``validation/cli_<name>.py`` that defines
+Each subcommand lives in its own module ``needlebath/cli/<name>.py`` that defines
 ``add_parser(subparsers)`` (registering its arguments and ``set_defaults(run=...)``) and a
 ``run(args) -> int``. Bad input anywhere ends in one line on stderr and exit status 2.
 
@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"needlebath {VERSION}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     for name in SUBCOMMANDS:
-        module = importlib.import_module(f"needlebath.validation.cli_{name}")
+        module = importlib.import_module(f"needlebath.cli.{name}")
         module.add_parser(sub)
     return parser
 
@@ -86,7 +86,3 @@ def main(argv=None) -> int:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
     return int(status or 0)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

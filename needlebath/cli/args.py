@@ -1,22 +1,23 @@
-"""Argument types and helpers shared by the subcommands (parsing only, no physics)."""
+"""Argument types and the options several subcommands share (parsing only, no physics).
+
+The limits are :mod:`needlebath.limits`' own numbers, so a value refused here is the one the
+package would refuse, with a message in the command line's words.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import sys
 from fractions import Fraction
 
 import numpy as np
 
+from needlebath.limits import MAX_COLLISIONS, MAX_GRID, MAX_WORKERS
 from needlebath.scene import InputError, Scene
 
-#: Largest collision count accepted on the command line ("absurd sizes" are refused).
-MAX_COLLISIONS = 10**12
-#: Largest number of replicas or workers accepted on the command line.
-MAX_REPLICAS = 100_000
-MAX_WORKERS = 1024
+#: Largest root seed (numpy.random.SeedSequence takes any non-negative integer; 63 bits
+#: keep it a JSON integer that every reader parses exactly).
+MAX_SEED = 2**63 - 1
 
 
 def number(text: str) -> float:
@@ -46,16 +47,16 @@ def grid(text: str) -> np.ndarray:
             raise argparse.ArgumentTypeError(f"a grid is start:stop:count[:log], got {text!r}")
         start, stop = number(parts[0]), number(parts[1])
         try:
-            count = int(parts[2])
+            n = int(parts[2])
         except ValueError:
             raise argparse.ArgumentTypeError(f"grid count must be an integer, got {parts[2]!r}") from None
-        if not 1 <= count <= 100_000:
-            raise argparse.ArgumentTypeError(f"grid count must be in [1, 100000], got {count}")
+        if not 1 <= n <= MAX_GRID:
+            raise argparse.ArgumentTypeError(f"grid count must be in [1, {MAX_GRID}], got {n}")
         if spacing == "log":
             if start <= 0 or stop <= 0:
                 raise argparse.ArgumentTypeError("a log grid needs positive ends")
-            return np.geomspace(start, stop, count)
-        return np.linspace(start, stop, count)
+            return np.geomspace(start, stop, n)
+        return np.linspace(start, stop, n)
     return np.array([number(p) for p in t.split(",") if p.strip()] or [number(t)])
 
 
@@ -97,6 +98,42 @@ def add_scene_arguments(parser, *, density=True, grids=False, density_default=1.
                             help=f"bath density n L^2 (default {density_default:g})")
 
 
+def add_seed_argument(parser, help="root seed of numpy.random.SeedSequence (default 0)"):
+    """--seed: the root seed every replica's and every point's stream derives from."""
+    parser.add_argument("--seed", type=count("seed", 0, MAX_SEED), default=0, help=help)
+
+
+def add_workers_argument(parser, default, help):
+    """--workers in [1, MAX_WORKERS]."""
+    parser.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=default, help=help)
+
+
+def add_relax_arguments(parser, *, points_default=101):
+    """--relax and its initial state and time grid (the options of ``theory --relax``).
+
+    The times are ``--points`` equally spaced values from 0 to ``--t-max`` in L sqrt(M/T).
+    """
+    from needlebath.limits import MAX_TIMES
+    parser.add_argument("--relax", action="store_true",
+                        help="the relaxation gamma_T(t), gamma_R(t) from --gamma-T0, --gamma-R0 instead of the "
+                             "stationary state (one scene)")
+    parser.add_argument("--gamma-T0", type=number, default=None, help="initial gamma_T for --relax (default 1)")
+    parser.add_argument("--gamma-R0", type=number, default=None, help="initial gamma_R for --relax (default 1)")
+    parser.add_argument("--t-max", type=number, default=None,
+                        help="last time for --relax in L sqrt(M/T) (default: 10 slowest decay times of the "
+                             "linearised balance of the theory, longer if needed for the theory to reach the "
+                             "stationary state within 1e-4)")
+    parser.add_argument("--points", type=count("points", 2, MAX_TIMES), default=points_default,
+                        help=f"number of output times for --relax, including t = 0 (default {points_default})")
+
+
+def refuse_relax_options(args):
+    """InputError when an option of --relax is given without it."""
+    for flag, value in (("--gamma-T0", args.gamma_T0), ("--gamma-R0", args.gamma_R0), ("--t-max", args.t_max)):
+        if value is not None:
+            raise InputError(f"{flag} only applies with --relax")
+
+
 def add_quiet_argument(parser):
     """--quiet: no progress bar (there is none anyway when stderr is not a terminal)."""
     parser.add_argument("--quiet", "-q", action="store_true",
@@ -109,11 +146,6 @@ def scene_from_args(args) -> Scene:
                  density=getattr(args, "density", 1.0))
 
 
-def print_json(obj) -> None:
-    from needlebath.result import jsonable
-    json.dump(jsonable(obj), sys.stdout, indent=2, allow_nan=False)
-    sys.stdout.write("\n")
-
-
-__all__ = ["number", "grid", "count", "add_scene_arguments", "add_quiet_argument", "scene_from_args", "print_json",
-           "InputError", "MAX_COLLISIONS", "MAX_REPLICAS", "MAX_WORKERS"]
+__all__ = ["number", "grid", "count", "add_scene_arguments", "add_seed_argument", "add_workers_argument",
+           "add_relax_arguments", "refuse_relax_options", "add_quiet_argument", "scene_from_args", "InputError",
+           "MAX_SEED"]

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import sys
 
-from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, InputError, add_quiet_argument,
-                                              add_scene_arguments, count, print_json)
+from needlebath.cli.args import (InputError, add_quiet_argument, add_scene_arguments, add_seed_argument,
+                                 add_workers_argument, count)
+from needlebath.cli.output import print_json
+from needlebath.limits import MAX_REPLICAS
 
 
 def add_parser(subparsers):
@@ -23,9 +25,8 @@ def add_parser(subparsers):
                    help="collisions per point, total over replicas (dsmc, md; default 1e5)")
     p.add_argument("--replicas", type=count("replicas", 1, MAX_REPLICAS), default=4,
                    help="independent replicas per point (error bars; default 4)")
-    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
-    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
-                   help="local worker processes (default 1: run in this process)")
+    add_seed_argument(p, help="root seed (default 0)")
+    add_workers_argument(p, 1, "local worker processes (default 1: run in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="address of a dask distributed scheduler (e.g. tcp://host:8786) to run the points on "
                         "(default: none, local processes)")
@@ -54,7 +55,7 @@ def _fmt(value, err=None):
 
 
 def run(args) -> int:
-    from needlebath.validation.progress import Progress
+    from needlebath.cli.progress import Progress
     from needlebath.validation.runner import available
     from needlebath.validation.sweep import grid_points, run_points
 
@@ -102,7 +103,7 @@ def run(args) -> int:
 
 
 def resume_hint(args) -> str:
-    """The interrupted-run line's advice (validation.cli)."""
+    """The interrupted-run line's advice (needlebath.cli)."""
     if args.resume:
         return f"finished points are in {args.resume}; run the same command again to compute the rest"
     return "no results were kept (give --resume FILE to keep finished points)"

@@ -5,7 +5,8 @@ from __future__ import annotations
 import os
 import sys
 
-from needlebath.validation.cli_common import MAX_WORKERS, add_quiet_argument, count
+from needlebath.cli.args import add_quiet_argument, add_seed_argument, add_workers_argument
+from needlebath.limits import MAX_WORKERS
 
 
 def add_parser(subparsers):
@@ -22,9 +23,8 @@ def add_parser(subparsers):
     size.add_argument("--full", action="store_const", dest="budget", const="full",
                       help="the paper's 10^7 collisions per DSMC point (hours on one machine)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
-    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
-    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=None,
-                   help="local worker processes (default: number of CPUs)")
+    add_seed_argument(p, help="root seed (default 0)")
+    add_workers_argument(p, None, "local worker processes (default: number of CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="address of a dask distributed scheduler to run the points on "
                         "(default: none, local processes)")
@@ -39,7 +39,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from needlebath.validation import scenes
-    from needlebath.validation.progress import Progress
+    from needlebath.cli.progress import Progress
     from needlebath.validation.suite import run_validation
     from needlebath.validation.sweep import output_lock
 
@@ -80,6 +80,6 @@ def run(args) -> int:
 
 
 def resume_hint(args) -> str:
-    """The interrupted-run line's advice (validation.cli)."""
+    """The interrupted-run line's advice (needlebath.cli)."""
     again = "the same command without --fresh" if args.fresh else "the same command"
     return f"finished points are in {args.out}/points.jsonl; run {again} again to compute the rest"

@@ -1,9 +1,12 @@
-"""``needlebath md``: event-driven MD of the needle in an explicit bath (parsing only)."""
+"""``needlebath md``: event-driven MD of the needle in an explicit bath (parse, call, print)."""
 
 from __future__ import annotations
 
-from needlebath.validation.cli_common import (MAX_REPLICAS, MAX_WORKERS, add_quiet_argument, add_scene_arguments,
-                                              count, number, print_json, scene_from_args)
+from needlebath.cli.args import (add_quiet_argument, add_relax_arguments, add_scene_arguments,
+                                 add_seed_argument, add_workers_argument, count, number, refuse_relax_options,
+                                 scene_from_args)
+from needlebath.cli.output import print_json, scene_text
+from needlebath.limits import MAX_REPLICAS
 
 #: Fewest replicas: one replica gets the blocking error bar of its time series (explicit_md.run).
 MIN_REPLICAS = 1
@@ -11,26 +14,30 @@ MIN_REPLICAS = 1
 
 def add_parser(subparsers):
     # the defaults the help states are the package's own constants, so that they cannot drift
+    from needlebath.cli.relaxation import replicas_default
     from needlebath.explicit_md import plan as md
+    from needlebath.explicit_md import relax
 
     p = subparsers.add_parser(
         "md", help="event-driven MD: hard needle among explicit bath points with thermal walls",
         description="Event-driven molecular dynamics of one hard needle among non-interacting "
                     "bath points in a window with thermal walls that follows the needle. "
                     "Prints gamma_T, gamma_R with error bars from independent replicas, and the "
-                    "diagnostics that explain departures from the Boltzmann equation.")
+                    "diagnostics that explain departures from the Boltzmann equation; with --relax the "
+                    "ensemble's relaxation gamma_T(t), gamma_R(t) from an initial state in an "
+                    "equilibrium bath (time in units of L sqrt(M/T)).")
     add_scene_arguments(p)
     p.add_argument("--box", type=number, default=None,
                    help=f"side of the bath window in units of L (default {md.DEFAULT_BOX:g}, at least "
                         f"{md.MIN_BOX:g})")
     p.add_argument("--collisions", type=count("collisions"), default=10**6,
-                   help="needle collisions after burn-in, total over replicas (default 1e6)")
-    p.add_argument("--replicas", type=count("replicas", MIN_REPLICAS, MAX_REPLICAS), default=4,
+                   help="needle collisions after burn-in, total over replicas (default 1e6; not with --relax)")
+    p.add_argument("--replicas", type=count("replicas", MIN_REPLICAS, MAX_REPLICAS), default=None,
                    help="independent replicas (default 4; one replica gets a blocking error bar from its "
-                        "time series, fewer than 10 the larger of the replica and blocking errors)")
-    p.add_argument("--seed", type=count("seed", 0, 2**63 - 1), default=0, help="root seed (default 0)")
-    p.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=1,
-                   help="threads running replicas (default 1; the result does not depend on it)")
+                        "time series, fewer than 10 the larger of the replica and blocking errors; with "
+                        f"--relax the ensemble, default {replicas_default(relax)}, at least 2)")
+    add_seed_argument(p, help="root seed (default 0)")
+    add_workers_argument(p, 1, "threads running replicas (default 1; the result does not depend on it)")
     p.add_argument("--walls", choices=("thermal", "specular"), default="thermal",
                    help="thermal (flux-weighted re-emission) or specular walls (default thermal)")
     other = [f for f in md.FAR_BATHS if f != md.DEFAULT_FAR_BATH][0]
@@ -42,24 +49,35 @@ def add_parser(subparsers):
     p.add_argument("--collapse-speed", type=number, default=None,
                    help="regularisation speed v_c of inelastic collapse in sqrt(T/M) "
                         f"(default {md.DEFAULT_COLLAPSE_SPEED:g})")
+    add_relax_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON record")
     add_quiet_argument(p)
     p.set_defaults(run=run)
     return p
 
 
-def run(args) -> int:
-    from needlebath import explicit_md
-    from needlebath.validation.progress import Progress
-
-    scene = scene_from_args(args)
-    kwargs = {}
+def _bath_options(args) -> dict:
+    """The options of explicit_md.run and explicit_md.relax alike (None: the package's default)."""
+    kwargs = dict(seed=args.seed, workers=args.workers, box=args.box, walls=args.walls, far_bath=args.far_bath)
     if args.collapse_speed is not None:
         kwargs["collapse_speed"] = args.collapse_speed
+    if args.replicas is not None:
+        kwargs["replicas"] = args.replicas
+    return kwargs
+
+
+def run(args) -> int:
+    from needlebath import explicit_md
+    from needlebath.cli.progress import Progress
+
+    scene = scene_from_args(args)
+    if args.relax:
+        return _run_relax(args, scene)
+    refuse_relax_options(args)
+    kwargs = _bath_options(args)
+    kwargs.setdefault("replicas", 4)
     with Progress("md", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
-        result = explicit_md.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
-                                 workers=args.workers, box=args.box, walls=args.walls,
-                                 far_bath=args.far_bath, progress=bar, **kwargs)
+        result = explicit_md.run(scene, args.collisions, progress=bar, **kwargs)
     if args.json:
         d = result.to_dict()
         d.pop("histograms", None)
@@ -87,4 +105,26 @@ def run(args) -> int:
                  f"burn-in {r.burn_in} per replica, {r.provenance.parameters and dict(r.provenance.parameters)['replicas']} replicas, "
                  f"seed {r.provenance.seed}, needlebath {r.provenance.version}")
     print("\n".join(lines))
+    return 0
+
+
+def _run_relax(args, scene) -> int:
+    from needlebath import explicit_md
+    from needlebath.cli import relaxation
+    from needlebath.cli.progress import Progress
+
+    g_T0, g_R0 = relaxation.initial_state(args)
+    times, _ = relaxation.time_grid(args, scene, g_T0, g_R0)
+    with Progress("md --relax", unit="replicas", quiet=args.quiet) as bar:
+        rel = explicit_md.relax(scene, g_T0, g_R0, times, progress=bar, **_bath_options(args))
+    if args.json:
+        print_json(rel.to_dict())
+        return 0
+    c, p = rel.cost, dict(rel.provenance.parameters)
+    print(f"relaxation of the MD (box {p.get('box'):g} L, {p.get('walls')} walls, far bath {p.get('far_bath')}, "
+          f"v_c = {p.get('collapse_speed'):g}) of a needle: {scene_text(scene)}")
+    print(f"from gamma_T0 = {g_T0:g}, gamma_R0 = {g_R0:g} in an equilibrium bath; {rel.replicas} replicas, "
+          f"{c.collisions:.4g} collisions, {c.wall_seconds:.2f} s, seed {rel.provenance.seed}; time in units of "
+          f"L sqrt(M/T), error bars: one standard error of the ensemble mean")
+    relaxation.print_table(rel)
     return 0

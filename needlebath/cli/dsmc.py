@@ -2,33 +2,36 @@
 
 from __future__ import annotations
 
-from needlebath.validation.cli_common import (MAX_WORKERS, add_quiet_argument, add_scene_arguments, count,
-                                              number, print_json, scene_from_args)
-
-#: dsmc.run keeps a blocking accumulator per replica: at most 1e4 replicas (dsmc.solver).
-MAX_RUN_REPLICAS = 10_000
+from needlebath.cli.args import (InputError, add_quiet_argument, add_relax_arguments, add_scene_arguments,
+                                 add_seed_argument, add_workers_argument, count, number, refuse_relax_options,
+                                 scene_from_args)
+from needlebath.cli.output import print_json, scene_text, value_error
 
 
 def add_parser(subparsers):
+    from needlebath.cli.relaxation import replicas_default
+    # the help states the solver's own constants, so that they cannot drift
+    from needlebath.dsmc import encounter, relax, solver
+    from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
+
     p = subparsers.add_parser(
         "dsmc", help="exact DSMC of the kinetic equation, contact (the paper's) or encounter (its dilute limit) operator",
         description="Exact DSMC (thinning) of one needle in a Maxwellian point bath: time-averaged "
-                    "gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T with replica error bars.")
+                    "gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T with replica error bars, or with --relax "
+                    "the ensemble's relaxation gamma_T(t), gamma_R(t) from an initial state (time in units of "
+                    "L sqrt(M/T)).")
     add_scene_arguments(p)
     p.add_argument("--collisions", type=count("collisions"), default=10**7,
-                   help="total collisions over all replicas after burn-in (default 1e7)")
-    p.add_argument("--replicas", type=count("replicas", high=MAX_RUN_REPLICAS), default=4,
-                   help="independent replicas (default 4; with fewer than 10 the error bar is the larger "
-                        "of the replica and the pooled blocking error)")
-    p.add_argument("--seed", type=count("seed", low=0, high=2**63 - 1), default=0,
-                   help="root seed of numpy.random.SeedSequence (default 0)")
-    p.add_argument("--workers", type=count("workers", high=MAX_WORKERS), default=None,
-                   help="threads (default: all cores); results do not depend on it")
-    p.add_argument("--rate", choices=("exact", "frozen"), default="exact",
+                   help="total collisions over all replicas after burn-in (default 1e7; not with --relax)")
+    p.add_argument("--replicas", type=count("replicas", high=solver.MAX_REPLICAS), default=None,
+                   help=f"independent replicas (default 4, at most {solver.MAX_RUN_REPLICAS}; with fewer than 10 "
+                        "the error bar is the larger of the replica and the pooled blocking error; with --relax "
+                        f"the ensemble, default {replicas_default(relax)})")
+    add_seed_argument(p)
+    add_workers_argument(p, None, "threads (default: all cores); results do not depend on it")
+    p.add_argument("--rate", choices=solver.RATES, default="exact",
                    help="exact: thinning of the exact rate; frozen: the paper's frozen-rate approximation "
                         "(default exact)")
-    from needlebath.dsmc import encounter, solver  # the help states the solver's own constants
-    from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
     p.add_argument("--operator", choices=solver.OPERATORS, default="contact",
                    help="collision operator: contact (default; the paper's Boltzmann equation, one contact "
                         "per collision) or encounter (its exact dilute limit: every contact of the two-body "
@@ -42,9 +45,10 @@ def add_parser(subparsers):
     p.add_argument("--burn-in", type=number, default=None,
                    help="simulated time discarded per replica, in L sqrt(M/T) (default: "
                         f"{solver.BURN_IN_RELAXATION_TIMES:g} slowest relaxation times of the Gaussian "
-                        f"theory, at least {solver.MIN_BURN_IN_COLLISIONS} collisions)")
+                        f"theory, at least {solver.MIN_BURN_IN_COLLISIONS} collisions; not with --relax)")
     p.add_argument("--histograms", action="store_true",
-                   help="also sample the v.u_perp, v.u and omega distributions")
+                   help="also sample the v.u_perp, v.u and omega distributions (not with --relax)")
+    add_relax_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_quiet_argument(p)
     p.set_defaults(run=run)
@@ -52,14 +56,19 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from needlebath import dsmc
-    from needlebath.validation.progress import Progress
+    from needlebath.cli.progress import Progress
 
     scene = scene_from_args(args)
+    encounter = dict(operator=args.operator, collapse_speed=args.collapse_speed,
+                     contact_budget=args.contact_budget)
+    if args.relax:
+        return _run_relax(args, scene, encounter)
+    refuse_relax_options(args)
+    replicas = 4 if args.replicas is None else args.replicas
     with Progress("dsmc", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
-        result = dsmc.run(scene, args.collisions, replicas=args.replicas, seed=args.seed,
+        result = dsmc.run(scene, args.collisions, replicas=replicas, seed=args.seed,
                           workers=args.workers, rate=args.rate, histograms=args.histograms,
-                          progress=bar, burn_in=args.burn_in, operator=args.operator,
-                          collapse_speed=args.collapse_speed, contact_budget=args.contact_budget)
+                          progress=bar, burn_in=args.burn_in, **encounter)
     if args.json:
         print_json(result.to_dict())
         return 0
@@ -67,15 +76,28 @@ def run(args) -> int:
     return 0
 
 
-def _fmt(est, digits=5, why="n/a (one replica)"):
-    """value +- error with enough digits to show the error's two leading figures."""
-    import math
+def _run_relax(args, scene, encounter) -> int:
+    from needlebath import dsmc
+    from needlebath.cli import relaxation
 
-    if not math.isfinite(est.error):
-        return f"{est.value:.{digits}f} +- {why}"
-    if est.error > 0:
-        digits = max(digits, min(15, 1 - math.floor(math.log10(est.error))))
-    return f"{est.value:.{digits}f} +- {est.error:.{digits}f}"
+    for flag, given in (("--burn-in", args.burn_in is not None), ("--histograms", args.histograms)):
+        if given:
+            raise InputError(f"{flag} does not apply with --relax (the ensemble starts from --gamma-T0, --gamma-R0)")
+    g_T0, g_R0 = relaxation.initial_state(args)
+    times, _ = relaxation.time_grid(args, scene, g_T0, g_R0)
+    kwargs = {} if args.replicas is None else {"replicas": args.replicas}
+    rel = dsmc.relax(scene, g_T0, g_R0, times, seed=args.seed, workers=args.workers, rate=args.rate,
+                     **encounter, **kwargs)
+    if args.json:
+        print_json(rel.to_dict())
+        return 0
+    c = rel.cost
+    print(f"relaxation of the DSMC ({rel.operator} operator, {rel.rate} rate) of a needle: {scene_text(scene)}")
+    print(f"from gamma_T0 = {g_T0:g}, gamma_R0 = {g_R0:g}; {rel.replicas} replicas, {c.collisions:.4g} collisions, "
+          f"{c.wall_seconds:.2f} s, seed {rel.provenance.seed}; time in units of L sqrt(M/T), error bars: "
+          f"one standard error of the ensemble mean")
+    relaxation.print_table(rel)
+    return 0
 
 
 def _print_text(r):
@@ -86,8 +108,8 @@ def _print_text(r):
     for q, label in (("gamma_T", "<M v^2>/(2T) "), ("gamma_R", "<I omega^2>/T")):
         info = r.error_bars.get(q, {})
         how = (f"  ({info['method']} error, {info['degrees_of_freedom']} dof)" if info else "")
-        print(f"  {q} = {label} = {_fmt(getattr(r, q))}{how}")
-    print(f"  collision frequency     = {_fmt(r.collision_frequency, 4)} per L sqrt(M/T)")
+        print(f"  {q} = {label} = {value_error(getattr(r, q))}{how}")
+    print(f"  collision frequency     = {value_error(r.collision_frequency, 4)} per L sqrt(M/T)")
     for name, a in r.autocorrelation_time.items():
         note = "" if a.converged else "  (run too short for its correlation time: lower bound)"
         print(f"  autocorrelation time of {name}: {a.time:.3g} L sqrt(M/T) = {a.collisions:.3g} collisions, "
@@ -104,11 +126,12 @@ def _print_text(r):
                                   ("miss_fraction", "miss fraction (entries with no contact)", ""),
                                   ("encounter_time", "encounter time", " L sqrt(M/T)"),
                                   ("overlap_density", "overlap density n L^2", "")):
-            print(f"  {label:40s} = {_fmt(getattr(r, name), 4)}{unit}")
+            print(f"  {label:40s} = {value_error(getattr(r, name), 4)}{unit}")
         print(f"  capped encounters                        = {r.capped_encounters}")
     if r.histograms:
         for name, h in r.histograms.items():
-            print(f"  {name:8s}: variance {_fmt(h.variance, 4)}, excess kurtosis {_fmt(h.excess_kurtosis, 3)}")
+            print(f"  {name:8s}: variance {value_error(h.variance, 4)}, excess kurtosis "
+                  f"{value_error(h.excess_kurtosis, 3)}")
     for w in r.warnings:
         print(f"  warning: {w}")
     print(f"  {c.collisions:.4g} collisions ({c.candidates / max(c.collisions, 1):.2f} candidates each), "

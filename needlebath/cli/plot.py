@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from needlebath.validation.cli_common import InputError
+from needlebath.cli.args import InputError
 
 
 def _names(text: str) -> list[str]:

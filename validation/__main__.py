@@ -1,5 +1,0 @@
-import sys
-
-from needlebath.validation.cli import main
-
-sys.exit(main())
