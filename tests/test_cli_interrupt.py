@@ -25,7 +25,8 @@ DRIVER = textwrap.dedent('''
     import math, os, sys, time
     import numpy as np
     from needlebath.result import Cost, Estimate, Provenance, record
-    from needlebath.validation import runner, suite
+    from needlebath.validation import points as runner
+    from needlebath.validation import suite
 
     SLEEP = float(os.environ.get("NB_SLEEP", "0.2"))
     LONG_FROM = float(os.environ.get("NB_LONG_FROM", "2"))   # points from this alpha on take 120 s
@@ -43,7 +44,7 @@ DRIVER = textwrap.dedent('''
         from needlebath.result import Relaxation
         t = np.asarray(times)
         rel = Relaxation(t, 0.5 + 0 * t, 0.5 + 0 * t, 0.01 + 0 * t, 0.01 + 0 * t)
-        return runner._relaxation_record("stand-in", scene, seed, rel, SLEEP, SLEEP)
+        return runner.relaxation_record("stand-in", scene, seed, rel, SLEEP, SLEEP)
 
     for m in ("theory", "dsmc", "md"):
         runner.register_method(m, slow)
@@ -184,6 +185,7 @@ def test_second_writer_is_refused_and_a_killed_writer_leaves_no_stale_lock(drive
     rc, out, err = _finish(third)
     assert rc == 0, err                    # the lock died with its holder
     assert _lines(f) == 40 and n < 40
+    assert not Path(f"{f}.lock").exists()  # and its file went with the last holder
 
 
 def test_validate_sigterm_leaves_no_worker_and_second_out_is_refused(driver, tmp_path):
@@ -204,7 +206,8 @@ def test_validate_sigterm_leaves_no_worker_and_second_out_is_refused(driver, tmp
     assert "Traceback" not in err
     _assert_no_orphans(children)
     assert all(json.loads(x) for x in points.read_text().splitlines())  # whole lines only
-    from needlebath.validation.sweep import output_lock
+    assert not (out_dir / "points.jsonl.lock").exists()   # released, and its file removed
+    from needlebath.validation.executors import output_lock
     with output_lock(points):              # free again
         pass
 
@@ -223,4 +226,4 @@ def test_baseline_second_writer_refused_and_sigterm_stops(tmp_path):
     assert rc == 143
     line = err.strip().splitlines()[-1]
     assert "interrupted by SIGTERM" in line and "run the same command again" in line and "Traceback" not in err
-    assert not base.exists()
+    assert not base.exists() and not lock.exists()

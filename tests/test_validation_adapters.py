@@ -1,4 +1,4 @@
-"""The real method adapters of validation/runner.py, once each on a tiny budget; failures
+"""The real method adapters of validation/points.py, once each on a tiny budget; failures
 against errors.
 
 ``record["status"]`` is ``"ok"``, ``"failed"`` (a physical failure: stall, collapse, no
@@ -15,8 +15,9 @@ import pytest
 
 from needlebath.result import VERSION
 from needlebath.scene import Scene
-from needlebath.validation import runner
-from needlebath.validation.runner import STATUSES, Point, point_key, point_seed, run_point
+from needlebath.validation import points as runner
+from needlebath.validation.executors import STATUSES, run_point
+from needlebath.validation.points import Point, point_key, point_seed
 
 TIMES = (0.0, 0.5, 1.0)
 
@@ -117,10 +118,9 @@ def test_a_method_returning_nan_is_an_error():
 
 @pytest.fixture
 def swapped_dsmc():
-    saved, saved_reg = dict(runner._ADAPTERS), set(runner._REGISTERED)
+    saved = dict(runner._ADAPTERS)
     yield lambda fn: runner.register_method("dsmc", fn)
     runner._ADAPTERS.clear(); runner._ADAPTERS.update(saved)
-    runner._REGISTERED.clear(); runner._REGISTERED.update(saved_reg)
 
 
 def _bug_at_high_alpha(scene, seed, **kw):

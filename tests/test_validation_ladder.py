@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from needlebath.validation import charts
-from needlebath.validation.suite import (K_AGREE, PAIRS, attribute, density_slope, pair_cell, run_validation,
-                                         verdict)
+from needlebath.validation.ladder import K_AGREE, PAIRS, attribute, density_slope, pair_cell, verdict
+from needlebath.validation.suite import run_validation
 
 from test_validation_report import DENSITY_T, RECOLLISION_R, RECOLLISION_T, TINY, fakes  # noqa: F401
 
@@ -161,12 +161,8 @@ SHARP = dataclasses.replace(TINY, dsmc_collisions=10**9, md_collisions=10**9, en
                             needle_densities=(0.01, 0.1, 0.3))
 
 
-def test_quick_pipeline_on_stand_ins_shows_the_ladder(fakes, tmp_path, monkeypatch):  # noqa: F811
-    import needlebath.validation.suite as suite
-    real = suite.available
-    monkeypatch.setattr(suite, "available", lambda m, task="steady": (False, "no stand-in") if (m, task) == ("md", "relax")
-                        else real(m, task))
-    run_validation(SHARP, tmp_path, seed=5, workers=1)
+def test_quick_pipeline_on_stand_ins_shows_the_ladder(fakes, tmp_path):  # noqa: F811
+    run_validation(SHARP, tmp_path, seed=5, workers=1, leave_out=[("md", "relax")])  # no stand-in for it
     md = (tmp_path / "report.md").read_text()
     for text in ("Gaussian ansatz (DSMC − theory)", "recollisions (encounter − contact DSMC)",
                  "density (MD − encounter)", "Summary by study", "split by approximation",

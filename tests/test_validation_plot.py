@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from needlebath.scene import InputError
-from needlebath.validation import plot, runner
+from needlebath.validation import plot
+from needlebath.validation import points as runner
 from needlebath.cli import main
-from needlebath.validation.sweep import grid_points, run_points
+from needlebath.validation.executors import run_points
+from needlebath.validation.points import grid_points
 from test_validation_sweep import fake
 
 runner.register_method("fake", fake)

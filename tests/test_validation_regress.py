@@ -81,7 +81,7 @@ def test_stored_baseline_keys_and_seeds_are_stable():
     change silently: resumed sweeps and CI baselines depend on them."""
     from pathlib import Path
 
-    from needlebath.validation.runner import point_seed
+    from needlebath.validation.points import point_seed
     path = Path(__file__).parent / "validation" / "regress_baseline.json"
     seed, points, records = load_baseline(path)   # also checks each stored key against its point
     assert seed == 2026 and len(points) == len(records) >= 20
@@ -99,8 +99,8 @@ def _replay(monkeypatch, shift=None, fail=None):
     recomputation), optionally with ``shift(record) -> {quantity: factor}`` applied to the
     replayed values or ``fail(record) -> exception`` raised instead. This is the test hook
     of the physics: what the re-run returns, whatever the method computed."""
-    from needlebath.validation import runner
-    from needlebath.validation.runner import Point, point_key
+    from needlebath.validation import points as runner
+    from needlebath.validation.points import Point, point_key
 
     _, _, records = load_baseline(STORED)
     by_key = {r["point"]: r for r in records}

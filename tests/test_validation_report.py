@@ -17,8 +17,10 @@ import numpy as np
 import pytest
 
 from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
-from needlebath.validation import runner, scenes
-from needlebath.validation.suite import K_AGREE, run_validation, verdict
+from needlebath.validation import budget
+from needlebath.validation import points as runner
+from needlebath.validation.ladder import K_AGREE, verdict
+from needlebath.validation.suite import run_validation
 
 
 def _gauss(scene):
@@ -65,10 +67,6 @@ def fake_dsmc(scene, seed, collisions=1000, replicas=4, rate="exact", operator="
                   Cost(collisions=collisions, wall_seconds=collisions * 3e-7, cpu_seconds=collisions * 3e-7), **extra)
 
 
-def fake_encounter_small_vc(scene, seed, collisions=1000, replicas=4, **_):
-    return fake_dsmc(scene, seed, collisions, replicas, operator="encounter")
-
-
 def fake_md(scene, seed, collisions=1000, replicas=4, **_):
     if scene.restitution == 0.0:
         raise RuntimeError("stall: 10^6 events without advancing time")
@@ -88,15 +86,15 @@ def _relax(scene, gT0, gR0, times, err):
 
 
 def fake_theory_relax(scene, seed, gamma_T0, gamma_R0, times, **_):
-    return runner._relaxation_record("theory", scene, None, _relax(scene, gamma_T0, gamma_R0, times, None), 0.0, 0.0)
+    return runner.relaxation_record("theory", scene, None, _relax(scene, gamma_T0, gamma_R0, times, None), 0.0, 0.0)
 
 
 def fake_dsmc_relax(scene, seed, gamma_T0, gamma_R0, times, replicas=10, **_):
-    return runner._relaxation_record("dsmc", scene, seed, _relax(scene, gamma_T0, gamma_R0, times, 0.01), 0.1, 0.1)
+    return runner.relaxation_record("dsmc", scene, seed, _relax(scene, gamma_T0, gamma_R0, times, 0.01), 0.1, 0.1)
 
 
 TINY = dataclasses.replace(
-    scenes.QUICK, name="tiny", alphas=(0.5, 0.9, 1.0), mass_ratios=(0.1, 1.0, 10.0), densities=(0.1, 1.0),
+    budget.QUICK, name="tiny", alphas=(0.5, 0.9, 1.0), mass_ratios=(0.1, 1.0, 10.0), densities=(0.1, 1.0),
     dsmc_collisions=10_000, md_collisions=1000, relax_times=5, relax_replicas=10,
     wp_dsmc=(1000, 10_000), wp_md=(1000,), wp_reference=100_000, map_alphas=(0.0, 0.9),
     map_mass_ratios=(0.1, 1.0), map_densities=(0.1, 1.0), enc_collisions=10_000, needle_densities=(0.1, 1.0),
@@ -107,16 +105,13 @@ TINY = dataclasses.replace(
 
 @pytest.fixture
 def fakes():
-    saved, saved_reg = dict(runner._ADAPTERS), set(runner._REGISTERED)
+    saved = dict(runner._ADAPTERS)
     for name, fn, task in (("theory", fake_theory, "steady"), ("dsmc", fake_dsmc, "steady"), ("md", fake_md, "steady"),
-                           ("theory", fake_theory_relax, "relax"), ("dsmc", fake_dsmc_relax, "relax"),
-                           (scenes.SMALL_VC_METHOD, fake_encounter_small_vc, "steady")):
+                           ("theory", fake_theory_relax, "relax"), ("dsmc", fake_dsmc_relax, "relax")):
         runner.register_method(name, fn, task)
     yield
     runner._ADAPTERS.clear()
     runner._ADAPTERS.update(saved)
-    runner._REGISTERED.clear()
-    runner._REGISTERED.update(saved_reg)
 
 
 def test_verdict_states_k_and_the_difference():
@@ -130,17 +125,14 @@ def test_verdict_states_k_and_the_difference():
 
 
 def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
-    import needlebath.validation.suite
-    real = needlebath.validation.suite.available
-    monkeypatch.setattr(needlebath.validation.suite, "available", lambda m, task="steady": (False, "`explicit_md.relax` "
-                        "does not exist yet") if (m, task) == ("md", "relax") else real(m, task))
-    import needlebath.validation.sweep
+    import needlebath.validation.executors
     computed = []                                     # every point computation, counted
-    real_run_point = needlebath.validation.sweep.run_point
-    monkeypatch.setattr(needlebath.validation.sweep, "run_point",
+    real_run_point = needlebath.validation.executors.run_point
+    monkeypatch.setattr(needlebath.validation.executors, "run_point",
                         lambda p, *a, **k: computed.append(p) or real_run_point(p, *a, **k))
-    summary = run_validation(TINY, tmp_path, seed=3, workers=1, methods=("theory", "dsmc", "md"))
+    summary = run_validation(TINY, tmp_path, seed=3, workers=1, leave_out=[("md", "relax")])
     assert len(computed) == summary["timing"]["points"] > 0
+    assert not (tmp_path / "points.jsonl.lock").exists()   # the writer's lock file goes with it
     html = (tmp_path / "report.html").read_text()
     md = (tmp_path / "report.md").read_text()
     # self-contained: embedded PNGs, no external resources
@@ -158,7 +150,7 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
     # the stand-in MD drifts by 0.02 n; at n = 1 with 1000 collisions (err ~0.016) ... and stalls at alpha=0
     cats = res["studies"]["map_md_density"]["categories"]
     assert cats[0] == ["stall", "stall"]
-    # the md relaxation is made unavailable: the report says so instead of inventing it
+    # the md relaxation is left out: the report says so instead of inventing it
     assert any(m["method"] == "md" and m["task"] == "relax" for m in res["missing"])
     assert "Missing: md (relax)" in md
     for v in res["verdict"]:
@@ -168,7 +160,7 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
         assert key in pt
     # rerun resumes: nothing recomputed (no computation at all), same verdicts
     first = len(computed)
-    again = run_validation(TINY, tmp_path, seed=3, workers=1)
+    again = run_validation(TINY, tmp_path, seed=3, workers=1, leave_out=[("md", "relax")])
     assert len(computed) == first
     assert again["verdict"] == res["verdict"]
 

@@ -16,9 +16,9 @@ import pytest
 
 from needlebath.result import Cost, Estimate, Provenance, record
 from needlebath.scene import InputError, Scene
-from needlebath.validation import runner
-from needlebath.validation.runner import Point, point_key, point_seed, run_point
-from needlebath.validation.sweep import grid_points, load_results, run_points
+from needlebath.validation import points as runner
+from needlebath.validation.executors import load_results, run_point, run_points
+from needlebath.validation.points import Point, grid_points, point_key, point_seed
 
 CALLS = []
 
@@ -94,7 +94,7 @@ def test_dask_local_cluster_gives_the_same_numbers():
 
 def test_unreachable_scheduler_is_one_line_input_error():
     with pytest.raises(InputError, match="cannot reach the dask scheduler"):
-        from needlebath.validation.sweep import executor
+        from needlebath.validation.executors import executor
         with executor(scheduler="tcp://127.0.0.1:9", timeout=1):
             pass
 
@@ -164,7 +164,7 @@ def test_cli_bad_input_is_one_line(args):
 def test_cli_sweep_json_and_resume(tmp_path, capsys):
     from test_validation_report import fake_dsmc
     from needlebath.cli import main
-    saved = dict(runner._ADAPTERS), set(runner._REGISTERED)
+    saved = dict(runner._ADAPTERS)
     runner.register_method("dsmc", fake_dsmc)
     try:
         f = tmp_path / "s.jsonl"
@@ -184,8 +184,7 @@ def test_cli_sweep_json_and_resume(tmp_path, capsys):
         assert "gamma_T" in capsys.readouterr().out
         assert main(["sweep", "--method", "dsmc", "--alpha", "0.5", "--collisions", "3", "--replicas", "4"]) == 2
     finally:
-        runner._ADAPTERS.clear(); runner._ADAPTERS.update(saved[0])
-        runner._REGISTERED.clear(); runner._REGISTERED.update(saved[1])
+        runner._ADAPTERS.clear(); runner._ADAPTERS.update(saved)
 
 
 def sleepy(scene, seed, **_):
@@ -301,3 +300,55 @@ def test_cli_sweep_operator_reaches_the_dsmc_and_the_key(capsys):
         assert main(["sweep", "--method", method, "--alpha", "0.5", "--operator", "encounter"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "--operator" in err[0]
+
+
+def test_output_lock_refuses_a_second_holder_and_leaves_no_file(tmp_path):
+    import fcntl
+
+    from needlebath.scene import InputError
+    from needlebath.validation.executors import output_lock
+    target = tmp_path / "points.jsonl"
+    lock = tmp_path / "points.jsonl.lock"
+    with output_lock(target):
+        assert lock.read_text().strip() == str(__import__("os").getpid())
+        with output_lock(target):      # re-entrant in the holding process
+            pass
+        assert lock.exists()
+    assert not lock.exists()           # removed on release
+    lock.write_text("12345\n")         # a crashed holder's file: no flock on it
+    with output_lock(target):
+        pass
+    assert not lock.exists()
+    other = open(lock, "a+")           # another process's lock (flock belongs to the open file)
+    fcntl.flock(other.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    other.write("4242\n")
+    other.flush()
+    with pytest.raises(InputError, match=r"another needlebath process \(pid 4242\)"):
+        with output_lock(target, what="the sweep"):
+            pass
+    other.close()
+
+
+def test_output_lock_does_not_take_a_file_its_holder_removed(tmp_path, monkeypatch):
+    """A process that opened the lock file just before its holder removed it must not lock
+    the removed file (two writers would then both hold "the" lock): it opens the path again."""
+    import builtins
+    import os
+
+    from needlebath.validation import executors
+    target = tmp_path / "points.jsonl"
+    lock = tmp_path / "points.jsonl.lock"
+    real_open, opened = builtins.open, []
+
+    def open_then_lose_the_race(path, *args, **kwargs):
+        fh = real_open(path, *args, **kwargs)
+        if str(path) == str(lock) and not opened:  # the first holder releases right after our open
+            os.unlink(lock)
+        opened.append(os.fstat(fh.fileno()).st_ino)
+        return fh
+
+    monkeypatch.setattr(builtins, "open", open_then_lose_the_race)
+    with executors.output_lock(target):
+        assert len(opened) == 2 and lock.exists()
+        assert os.stat(lock).st_ino == opened[1]
+    assert not lock.exists()

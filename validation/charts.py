@@ -56,7 +56,7 @@ CATEGORIES = (
     ("collapse", "#984ea3", "fails: inelastic collapse"),
     ("no root", "#a65628", "fails: no root (the equation has no solution found)"),
     ("error", "#999999", "fails: other error"),
-    ("missing", "#ffffff", "not run (method not available)"),
+    ("missing", "#ffffff", "not run (left out, or no record)"),
 )
 
 

@@ -22,47 +22,73 @@ from xml.sax.saxutils import escape, quoteattr
 
 from needlebath.result import VERSION, jsonable
 from needlebath.scene import InputError, Scene
-from needlebath.validation.runner import Point, available, point_key
-from needlebath.validation.sweep import run_points
+from needlebath.validation.budget import theory_point
+from needlebath.validation.executors import run_points
+from needlebath.validation.points import Point, method_function, point_key
 
-__all__ = ["write_baseline", "load_baseline", "regress", "format_table", "junit_xml", "FORMAT"]
+__all__ = ["regress_points", "write_baseline", "load_baseline", "regress", "format_table", "junit_xml", "FORMAT"]
 
 FORMAT = "needlebath-baseline/1"
 #: Relative tolerance for quantities without an error bar (the deterministic theory).
 EXACT_RTOL = 1e-9
 
 
-def write_baseline(points: list[Point], path, *, seed: int = 0, workers: int = 1, progress=None,
-                   skip_unavailable: bool = True) -> dict:
-    """Run ``points`` and write them as a baseline file; returns the baseline dict.
+def regress_points() -> list[Point]:
+    """The CI regression set (about two minutes on one core, compilation included).
 
-    Points of a method whose package is not available are left out and listed under
-    ``"skipped"``.
+    The budgets are chosen so that ``regress`` (4 combined error bars) sees a shift of
+    0.5 % in any contact-DSMC gamma and of 1 % in the precise MD point's gammas
+    (tests/validation/README.md lists the smallest shift each point sees):
+
+    - theory on Fig. 2's alphas and on m/M = 0.1, 10 with I = 1/12, 1/16 (exact);
+    - exact contact DSMC on alpha in {0.1, 0.5, 0.9, 1} x m/M in {0.1, 1, 10}, 16 replicas
+      (the replica error, not the larger of it and blocking), collisions per scene scaled
+      from the errors measured with the previous budgets to an error bar of about 0.062 %;
+      the frozen-rate variant at n L^2 = 0.1 and 10, likewise;
+    - the encounter DSMC (the exact dilute limit) at alpha = 0.5 and 0.9, M = m;
+    - MD: one precise point (alpha = 0.9, n L^2 = 3, 3e6 collisions, 10 replicas: error
+      bars ~0.14 %) and three short runs at n L^2 = 0.1 (alpha = 1 checks equipartition
+      with the walls), which see shifts of 2-4 %.
     """
+    pts = [theory_point(Scene(restitution=a)) for a in (0.1, 0.5, 0.9, 1.0)]
+    pts += [theory_point(Scene(restitution=0.9, mass_ratio=m, inertia=i)) for m in (0.1, 10.0) for i in (1 / 12, 1 / 16)]
+    # millions of collisions per (alpha, m/M): N (error at N / 0.062 %)^2, rounded up
+    exact = {(0.1, 0.1): 53, (0.1, 1.0): 11, (0.1, 10.0): 15, (0.5, 0.1): 35, (0.5, 1.0): 10,
+             (0.5, 10.0): 21, (0.9, 0.1): 25, (0.9, 1.0): 16, (0.9, 10.0): 39, (1.0, 0.1): 20,
+             (1.0, 1.0): 11, (1.0, 10.0): 85}
+    for (a, m), millions in exact.items():
+        pts.append(Point.make("dsmc", Scene(restitution=a, mass_ratio=m), collisions=millions * 1_000_000,
+                              replicas=16, rate="exact"))
+    for n, millions in ((0.1, 10), (10.0, 54)):
+        pts.append(Point.make("dsmc", Scene(restitution=0.5, density=n), collisions=millions * 1_000_000,
+                              replicas=16, rate="frozen"))
+    for a in (0.5, 0.9):
+        pts.append(Point.make("dsmc", Scene(restitution=a, density=1.0), operator="encounter",
+                              collisions=2_000_000, replicas=8))
+    pts.append(Point.make("md", Scene(restitution=0.9, density=3.0), collisions=3_000_000, replicas=10,
+                          walls="thermal"))
+    for a in (0.5, 0.9, 1.0):
+        pts.append(Point.make("md", Scene(restitution=a, density=0.1), collisions=200_000, replicas=4,
+                              walls="thermal"))
+    return pts
+
+
+def write_baseline(points: list[Point], path, *, seed: int = 0, workers: int = 1, progress=None) -> dict:
+    """Run ``points`` and write them as a baseline file; returns the baseline dict."""
     path = Path(path)
     if not path.resolve().parent.is_dir():
         raise InputError(f"directory {path.parent} does not exist")
     if path.is_dir():
         raise InputError(f"{path} is a directory")
-    skipped = []
-    run = []
-    for p in points:
-        ok, why = available(p.method, p.task)
-        if ok:
-            run.append(p)
-        elif skip_unavailable:
-            skipped.append({"point": point_key(p), "reason": why})
-        else:
-            raise InputError(f"cannot baseline {p.describe()}: {why}")
-    if not run:
-        raise InputError("no regression point can run: " + "; ".join(sorted({s["reason"] for s in skipped})))
+    if not points:
+        raise InputError("no regression point to run")
     t0 = time.perf_counter()
-    records = run_points(run, seed, workers=workers, progress=progress)
+    records = run_points(points, seed, workers=workers, progress=progress)
     failed = [r for r in records if r.get("status") != "ok"]
     if failed:
         raise InputError(f"baseline point failed ({failed[0].get('failure')}): {failed[0].get('message')}")
     out = {"format": FORMAT, "version": VERSION, "seed": seed, "wall_seconds": time.perf_counter() - t0,
-           "skipped": skipped, "points": records}
+           "points": records}
     try:
         path.write_text(json.dumps(jsonable(out), indent=1, allow_nan=False) + "\n")
     except OSError as exc:
@@ -153,9 +179,7 @@ def regress(path, *, sigma: float = 4.0, workers: int = 1, progress=None) -> tup
         raise InputError(f"--sigma must be a positive number, got {sigma!r}")
     seed, points, old = load_baseline(path)
     for p in points:
-        ok, why = available(p.method, p.task)
-        if not ok:
-            raise InputError(f"cannot re-run {p.describe()}: {why}")
+        method_function(p)  # an unknown method: InputError before anything runs
     t0 = time.perf_counter()
     new = run_points(points, seed, workers=workers, progress=progress)
     rows = _rows(old, new, sigma)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
 from needlebath.cli.args import add_quiet_argument, add_seed_argument, add_workers_argument
 
 
@@ -27,9 +25,8 @@ def run(args) -> int:
     from pathlib import Path
 
     from needlebath.cli.progress import Progress
-    from needlebath.validation.regress import write_baseline
-    from needlebath.validation.scenes import regress_points
-    from needlebath.validation.sweep import output_lock
+    from needlebath.validation.executors import output_lock
+    from needlebath.validation.regress import regress_points, write_baseline
 
     out = Path(args.out)
     # one writer per baseline file (its directory must exist: write_baseline says so otherwise)
@@ -38,8 +35,6 @@ def run(args) -> int:
     with lock, Progress("baseline", unit="pt", quiet=args.quiet) as bar:
         base = write_baseline(regress_points(), args.out, seed=args.seed, workers=args.workers, progress=bar)
     print(f"wrote {args.out}: {len(base['points'])} points, {base['wall_seconds']:.1f} s")
-    for s in sorted({s["reason"] for s in base["skipped"]}):
-        print(f"needlebath baseline: skipped points: {s}", file=sys.stderr)
     return 0
 
 

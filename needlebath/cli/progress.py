@@ -2,7 +2,7 @@
 
 The packages report progress as a callable taking the fraction done (``dsmc.run``,
 ``explicit_md.run``) or, for many points, through :meth:`Progress.points` (called by
-:func:`validation.sweep.run_points` with points done and points in all). :class:`Progress`
+:func:`needlebath.validation.executors.run_points` with points done and points in all). :class:`Progress`
 turns either into a tqdm bar counting collisions or points, with the time left. It draws
 nothing when ``quiet`` is set or stderr is not a terminal (a pipe, a file, a CI log), so a
 JSON record on stdout is never mixed with progress.

@@ -56,8 +56,8 @@ def _fmt(value, err=None):
 
 def run(args) -> int:
     from needlebath.cli.progress import Progress
-    from needlebath.validation.runner import available
-    from needlebath.validation.sweep import grid_points, run_points
+    from needlebath.validation.executors import run_points
+    from needlebath.validation.points import grid_points
 
     options = {}
     if args.operator is not None and args.method != "dsmc":
@@ -73,9 +73,6 @@ def run(args) -> int:
             options["walls"] = args.walls
     points = grid_points(args.method, alpha=args.alpha, mass_ratio=args.mass_ratio, inertia=args.inertia,
                          density=args.density, **options)
-    ok, why = available(args.method)
-    if not ok:
-        raise InputError(f"method {args.method} is not available: {why}")
     with Progress(f"sweep {args.method}", unit="pt", quiet=args.quiet) as bar:
         records = run_points(points, args.seed, workers=args.workers, scheduler=args.scheduler,
                              results=args.resume, progress=bar)

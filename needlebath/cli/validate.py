@@ -38,10 +38,10 @@ def run(args) -> int:
     import contextlib
     from pathlib import Path
 
-    from needlebath.validation import scenes
     from needlebath.cli.progress import Progress
+    from needlebath.validation.budget import budget
+    from needlebath.validation.executors import output_lock
     from needlebath.validation.suite import run_validation
-    from needlebath.validation.sweep import output_lock
 
     workers = args.workers or max(1, min(os.cpu_count() or 1, MAX_WORKERS))
     log = lambda msg: print(f"needlebath validate: {msg}", file=sys.stderr)
@@ -52,7 +52,7 @@ def run(args) -> int:
     # run_points takes on OUT/points.jsonl
     lock = output_lock(out / "points.jsonl", what=f"--out {out}") if out.is_dir() else contextlib.nullcontext()
     with lock, Progress(f"validate --{args.budget}", unit="pt", quiet=args.quiet) as bar:
-        summary = run_validation(scenes.budget(args.budget), args.out, seed=args.seed, workers=workers,
+        summary = run_validation(budget(args.budget), args.out, seed=args.seed, workers=workers,
                                  scheduler=args.scheduler, progress=bar, log=log, resume=not args.fresh)
     t = summary["timing"]
     agree = sum(1 for v in summary["verdict"] if v["verdict"].startswith("agree"))

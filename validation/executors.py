@@ -1,42 +1,61 @@
-"""Run many points through a ``concurrent.futures`` executor, with a resumable results file.
+"""How points are computed: executors, time limits, output locks and resumable results files.
 
-The executor is, in order of preference: one given by the caller; a Dask distributed
-cluster (``distributed.Client(address).get_executor()``) when ``scheduler`` names one; a
-local ``ProcessPoolExecutor`` when ``workers > 1``; otherwise the calling process itself
-(no pool to start for one worker). Every point's seed comes from the root seed and the
-point (:func:`validation.runner.point_seed`), so the numbers are the same on any of them.
+:func:`run_point` computes one point in this process (or, with a ``time_limit``, in a forked
+child that is killed when the limit runs out) and returns its record; a method failure is a
+record, never an exception. ``record["status"]`` is one of :data:`STATUSES`:
+
+- ``"ok"``: finite gamma_T, gamma_R;
+- ``"failed"``: a physical failure, data for the stability maps (``failure``: ``stall``,
+  ``collapse``, ``no root``, or ``slow`` when the point's ``time_limit`` ran out), see
+  :func:`classify_failure`;
+- ``"error"``: a Python exception that is none of those, or a non-finite temperature: a
+  bug in our code (``failure`` is ``"error"``). ``validate``, ``sweep`` and ``regress``
+  exit non-zero and list such points.
+
+Bad input (an :class:`InputError`) does stop a sweep, in one line; so does KeyboardInterrupt.
+
+:func:`run_points` runs many points through a ``concurrent.futures`` executor: one given by
+the caller; a Dask distributed cluster (``distributed.Client(address).get_executor()``) when
+``scheduler`` names one; a local ``ProcessPoolExecutor`` when ``workers > 1``; otherwise the
+calling process itself. Every point's seed comes from the root seed and the point
+(:func:`validation.points.point_seed`), so the numbers are the same on any of them.
 
 Each finished point is appended to the results file as one JSON line and flushed at
 once; a rerun with the same file skips the points already in it (identified by
-:func:`validation.runner.point_key` and the root seed) and tolerates a partial last line
+:func:`validation.points.point_key` and the root seed) and tolerates a partial last line
 left by an interruption.
 
 Interruption and concurrency: an exception while points run (Ctrl-C, or the SIGTERM the
-CLI turns into one) terminates the local pool's workers at once (they also die with the
+CLI turns into one) kills the local pool's workers at once (they also die with the
 parent if it is killed outright: ``PR_SET_PDEATHSIG`` on Linux); the points already
 appended stay in the file. A results file is written by one process at a time: it is
 guarded by ``FILE.lock`` (:func:`output_lock`, an ``fcntl.flock`` that the OS releases when
-the holder dies, so a crash cannot leave it stale).
+the holder dies, so a crash cannot leave it stale; the holder removes the file on release).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import itertools
 import json
+import math
 import os
 import signal
 import sys
+import time
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import Callable
 
-import numpy as np
 
-from needlebath.scene import InputError, Scene
-from needlebath.validation.runner import Point, method_function, point_key, run_point
+from needlebath.limits import check_seed
+from needlebath.scene import InputError
+from needlebath.validation.points import Point, _canonical, method_function, point_key, point_seed
 
-__all__ = ["grid_points", "run_points", "load_results", "executor", "InlineExecutor", "output_lock"]
+__all__ = ["run_point", "run_points", "load_results", "executor", "InlineExecutor", "output_lock",
+           "classify_failure", "TimeLimitExceeded", "STATUSES"]
+
+#: Values of record["status"]: a result, a physical failure (data), an error (a bug).
+STATUSES = ("ok", "failed", "error")
 
 
 class InlineExecutor(cf.Executor):
@@ -61,7 +80,9 @@ def output_lock(target, what: str | None = None):
 
     ``fcntl.flock`` with ``LOCK_NB``: a second process asking for the same lock gets a
     one-line :class:`InputError` at once. The OS releases the lock when the holder exits or
-    dies, so no stale lock survives a crash (the lock file itself stays, empty of meaning).
+    dies, so no stale lock survives a crash (a crash leaves the empty file, which the next
+    holder takes over); the holder removes the file when it releases the lock. A file that
+    was removed while this process waited on it is not the lock any more: it is opened again.
     Re-entrant within one process.
     """
     target = Path(target)
@@ -75,19 +96,27 @@ def output_lock(target, what: str | None = None):
     except ImportError:  # pragma: no cover - not POSIX: no lock
         yield lock_path
         return
-    try:
-        fh = open(lock_path, "a+", encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot create the lock file {lock_path}: {exc.strerror or exc}") from None
-    try:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        fh.seek(0)
-        holder = fh.read().strip()
-        fh.close()
-        raise InputError(f"{what or target} is being written by another needlebath process"
-                         f"{f' (pid {holder})' if holder.isdigit() else ''}; wait for it to finish "
-                         f"or choose another output (lock: {lock_path})") from None
+    while True:
+        try:
+            fh = open(lock_path, "a+", encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"cannot create the lock file {lock_path}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.seek(0)
+            holder = fh.read().strip()
+            fh.close()
+            raise InputError(f"{what or target} is being written by another needlebath process"
+                             f"{f' (pid {holder})' if holder.isdigit() else ''}; wait for it to finish "
+                             f"or choose another output (lock: {lock_path})") from None
+        try:
+            same = os.path.samestat(os.fstat(fh.fileno()), os.stat(lock_path))
+        except OSError:  # removed by the holder that released it
+            same = False
+        if same:
+            break
+        fh.close()  # the previous holder's file, already removed: take the new one
     fh.seek(0)
     fh.truncate()
     fh.write(f"{os.getpid()}\n")
@@ -97,6 +126,8 @@ def output_lock(target, what: str | None = None):
         yield lock_path
     finally:
         _HELD.pop(key, None)
+        with contextlib.suppress(OSError):
+            os.unlink(lock_path)  # while still locked: nobody can take the file being removed
         fh.close()  # releases the lock (forked children closed their copies at start)
 
 
@@ -176,23 +207,6 @@ def executor(workers: int = 1, scheduler: str | None = None, *, timeout: float =
             ex.shutdown(wait=True)
     else:
         yield InlineExecutor()
-
-
-def grid_points(method: str, *, alpha: Iterable[float], mass_ratio: Iterable[float] = (1.0,),
-                inertia: Iterable[float] = (1.0 / 12,), density: Iterable[float] = (1.0,),
-                task: str = "steady", **options) -> list[Point]:
-    """The outer product of the scene grids as points (alpha varies fastest last).
-
-    Every scene is validated here, so a bad value fails before anything runs.
-    """
-    points = []
-    for a, m, i, n in itertools.product(np.atleast_1d(alpha), np.atleast_1d(mass_ratio),
-                                        np.atleast_1d(inertia), np.atleast_1d(density)):
-        scene = Scene(restitution=float(a), mass_ratio=float(m), inertia=float(i), density=float(n))
-        points.append(Point.make(method, scene, task=task, **options))
-    if not points:
-        raise InputError("the grid is empty")
-    return points
 
 
 def _identity(key: str, root_seed: int) -> str:
@@ -279,9 +293,7 @@ def run_points(points: list[Point], seed: int, *, workers: int = 1, scheduler: s
     points (a local pool's workers are terminated) and propagates; the records already
     appended to ``results`` are kept.
     """
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
-    seed = int(seed)
+    seed = check_seed(seed)
     keys = [point_key(p) for p in points]
     lock = output_lock(results, what=f"the results file {results}") if results is not None \
         else contextlib.nullcontext()
@@ -329,3 +341,134 @@ def run_points(points: list[Point], seed: int, *, workers: int = 1, scheduler: s
             if sink is not None:
                 sink.close()
     return [done[_identity(k, seed)] for k in keys]
+
+
+def classify_failure(exc: BaseException) -> str:
+    """Category of a failed point for the stability maps: stall, collapse, no root, slow or error.
+
+    Every category but ``"error"`` is a physical failure (record status ``"failed"``);
+    ``"error"`` is anything else (status ``"error"``).
+    """
+    if isinstance(exc, TimeLimitExceeded):
+        return "slow"
+    text = f"{type(exc).__name__} {exc}".lower()
+    if "stall" in text or "budget exceeded" in text or "timeout" in text or "too many" in text:
+        return "stall"
+    if "collapse" in text:
+        return "collapse"
+    if "root" in text or "converge" in text or "bracket" in text:
+        return "no root"
+    return "error"
+
+
+class TimeLimitExceeded(RuntimeError):
+    """A point did not finish within its ``time_limit`` (category ``slow``)."""
+
+
+def _with_time_limit(function, limit, *args, **kwargs):
+    """Run ``function`` in a forked child; kill it after ``limit`` wall seconds.
+
+    A compiled kernel cannot be interrupted from Python, so the only safe way to bound a
+    point's time is a process of its own. The child inherits the compiled kernels.
+    """
+    import os
+    import pickle
+    import select
+    import signal
+
+    if not hasattr(os, "fork"):  # pragma: no cover - not on Linux/macOS: no limit
+        return function(*args, **kwargs)
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # child
+        os.close(read_fd)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C and SIGTERM are the parent's to handle;
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # it kills this child on its way out
+        try:
+            try:
+                payload = pickle.dumps(("ok", function(*args, **kwargs)))
+            except BaseException as exc:  # noqa: BLE001 - sent to the parent
+                kind = "input" if isinstance(exc, InputError) else "error"
+                payload = pickle.dumps((kind, (type(exc).__name__, str(exc))))
+            with os.fdopen(write_fd, "wb") as fh:
+                fh.write(payload)
+        finally:
+            os._exit(0)
+    os.close(write_fd)
+    chunks, deadline = [], time.monotonic() + limit
+    try:
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                os.kill(pid, signal.SIGKILL)
+                raise TimeLimitExceeded(f"time limit exceeded: not finished after {limit:g} s (killed)")
+            ready, _, _ = select.select([read_fd], [], [], left)
+            if ready:
+                data = os.read(read_fd, 1 << 20)
+                if not data:
+                    break
+                chunks.append(data)
+    finally:
+        os.close(read_fd)
+        if os.waitpid(pid, os.WNOHANG) == (0, 0):  # still running (interrupted, or timed out)
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+    if not chunks:
+        raise RuntimeError("the point's process died without a result")
+    status, value = pickle.loads(b"".join(chunks))
+    if status == "input":
+        raise InputError(value[1])
+    if status == "error":
+        raise RuntimeError(f"{value[0]}: {value[1]}")
+    return value
+
+
+def run_point(point: Point, root_seed: int, function: Callable | None = None) -> dict:
+    """Compute one point and return its flat record (never raises for a method failure).
+
+    Parameters
+    ----------
+    point : Point
+    root_seed : int
+        Root seed of the sweep; the point's own seed is :func:`point_seed`.
+    function : callable, optional
+        The adapter (looked up from the registry when None). Passing it explicitly lets
+        a registered stand-in run in a worker process that never registered it.
+    """
+    function = function or method_function(point)
+    seed = point_seed(root_seed, point)
+    key = point_key(point)
+    opts = point.opts
+    limit = opts.pop("time_limit", None)
+    opts.pop("repeat", None)
+    t0, c0 = time.perf_counter(), time.process_time()
+    try:
+        if limit is None:
+            rec = dict(function(point.scene, seed, **opts))
+        else:
+            rec = dict(_with_time_limit(function, float(limit), point.scene, seed, **opts))
+        rec.setdefault("status", "ok")
+        for name in ("gamma_T", "gamma_R"):
+            value = rec.get(name)
+            if point.task == "steady" and (value is None or not math.isfinite(float(value))):
+                rec["status"] = "error"  # a method that returns no number without raising: a bug
+                rec["failure"] = "error"
+                rec["message"] = f"{name} is not a finite number"
+    except InputError:
+        raise  # bad input for this point (a count, an option): the user's to fix, one line
+    except Exception as exc:  # a method failure is a result of the sweep, not a crash
+        category = classify_failure(exc)
+        rec = {"method": point.method, "task": point.task, "scene": point.scene.to_dict(),
+               "seed": seed, "status": "error" if category == "error" else "failed", "failure": category,
+               "message": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:300],
+               "gamma_T": None, "gamma_T_err": None, "gamma_R": None, "gamma_R_err": None,
+               "wall_seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+               "parameters": point.opts}
+        from needlebath.result import VERSION, jsonable
+        rec["version"] = VERSION
+        rec = jsonable(rec)
+    rec.setdefault("task", point.task)
+    rec["point"] = key
+    rec["root_seed"] = int(root_seed)
+    rec["options"] = _canonical(point.opts)
+    return rec

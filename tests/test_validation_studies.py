@@ -1,0 +1,53 @@
+"""The registry of studies: every study module found, in report order, with the same points
+(keys, hence seeds) as the layout it replaced.
+
+The digests are sha256 of the sorted point keys ("\\n"-joined) of needlebath 0.1.0 before the
+studies became modules (validation/scenes.py at e4967fd), for the points without a
+``collapse_speed`` option; the encounter map's small-v_c points were a method of their own
+then (``dsmc_encounter_small_vc``) and are ordinary dsmc points now.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import pytest
+
+from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
+from needlebath.validation import budget
+from needlebath.validation.points import point_key, rung
+from needlebath.validation.regress import regress_points
+from needlebath.validation.studies import all_studies, registry
+
+REPORT_ORDER = ["fig2", "fig3", "fig4", "fig56", "density", "relax", "frozen", "work_precision",
+                "work_precision_dilute", "validity_mass_ratio", "validity_inertia", "map_theory_mass_ratio",
+                "map_theory_density", "map_dsmc_mass_ratio", "map_dsmc_density", "map_md_mass_ratio",
+                "map_md_density", "map_encounter_mass_ratio"]
+DIGESTS = {"quick": (300, "982127408061dd5cebc41018731a0985877ee16a695069b3c8fe18e095f8aa80"),
+           "full": (958, "493719a05d48e4ae438735b85d5620279a2e5b1cec9d74173f4ee01571193ef1")}
+REGRESS_DIGEST = (28, "a2f4ed8a2a537ad962c114fbf5a1810a411acc2c6bd5bcc10afa207004d38d39")
+
+
+def _digest(keys):
+    keys = sorted(set(keys))
+    return len(keys), hashlib.sha256("\n".join(keys).encode()).hexdigest()
+
+
+def test_every_module_is_a_study_and_the_report_order_holds():
+    for module in registry():
+        for name in ("ORDER", "SUMMARY", "studies", "analyse", "render"):
+            assert hasattr(module, name), (module.__name__, name)
+    assert [st.name for _, st in all_studies(budget.QUICK)] == REPORT_ORDER
+
+
+@pytest.mark.parametrize("name", ["quick", "full"])
+def test_point_keys_are_those_of_the_previous_layout(name):
+    pts = [p for _, st in all_studies(budget.budget(name)) for p in st.points]
+    assert _digest(point_key(p) for p in pts if "collapse_speed" not in p.opts) == DIGESTS[name]
+    small = [p for p in pts if "collapse_speed" in p.opts]
+    assert small and all(p.method == "dsmc" and rung(p) == "encounter" for p in small)
+    assert {p.opts["collapse_speed"] for p in small} == {DEFAULT_COLLAPSE_SPEED / 4}
+
+
+def test_regress_points_are_those_of_the_stored_baseline():
+    assert _digest(point_key(p) for p in regress_points()) == REGRESS_DIGEST

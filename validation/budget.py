@@ -1,0 +1,128 @@
+"""How much work each kind of validation point gets, and the points a study is made of.
+
+A :class:`Budget` fixes the collisions, replicas and grids of every study: ``QUICK`` fits
+in a few minutes on a laptop, ``FULL`` is the paper's 10^7 collisions per DSMC point, for a
+workstation or a cluster. The point makers (:func:`theory_point`, :func:`dsmc_point`,
+:func:`encounter_point`, :func:`md_point`) give every study the same points for the same
+scene, so points shared by several studies (the same key) are computed once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from needlebath.validation.points import Point
+
+__all__ = ["Budget", "QUICK", "FULL", "budget", "theory_point", "dsmc_point", "encounter_point", "md_point"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """How much work each kind of point gets.
+
+    Collision counts are totals over replicas, after burn-in. Densities are n L^2.
+    """
+
+    name: str
+    dsmc_collisions: int        # paper-figure and breakdown DSMC points
+    dsmc_replicas: int
+    md_collisions: int          # MD points of the paper figures and the density breakdown
+    md_replicas: int
+    md_density: float           # the MD's bath density for the paper figures (near the dilute limit)
+    alphas: tuple               # Figs 2, 3
+    mass_ratios: tuple          # Fig 4 (alpha = 0.9)
+    densities: tuple            # density breakdown, frozen-rate study
+    breakdown_alphas: tuple
+    relax_replicas: int
+    relax_times: int            # number of times on the relaxation grid
+    wp_dsmc: tuple              # work-precision: collisions per DSMC run
+    wp_md: tuple                # work-precision: collisions per MD run
+    wp_reference: int           # collisions of the high-precision DSMC reference
+    map_collisions: int         # stability-map DSMC points
+    map_md_collisions: int      # stability-map MD points
+    map_alphas: tuple
+    map_mass_ratios: tuple
+    map_densities: tuple
+    map_time_limit: float | None = None  # wall seconds per MD map cell (None: no limit)
+    wp_repeats: int = 3         # independent runs per work-precision level (RMS error)
+    # --- the encounter rung (the exact dilute limit) ---
+    enc_collisions: int = 1_000_000     # encounter DSMC points of Figs 2-4 and the breakdown
+    enc_replicas: int = 8
+    breakdown_needles: tuple = (1.0, 0.1, 10.0)  # m/M of the breakdown: M = m, a heavy and a light needle
+    breakdown_densities: tuple = ()     # MD densities at M = m (empty: ``densities``)
+    needle_densities: tuple = (0.1, 0.3, 1.0)  # MD densities of the heavy and light needles
+    fit_max_density: float = 1.0        # the density slope is fitted over n L^2 <= this
+    validity_alphas: tuple = (0.0, 0.3, 0.6, 0.9, 0.97)
+    validity_mass_ratios: tuple = (0.01, 0.1, 1.0, 10.0)
+    validity_inertias: tuple = (1 / 48, 1 / 12, 0.25, 1.0)
+    validity_collisions: int = 500_000  # contact and encounter DSMC per validity-map cell
+    wp_dilute_density: float = 0.03     # n L^2 of the MD in the dilute speed-accuracy study
+    wp_dilute_alpha: float = 0.9        # its restitution
+    wp_enc: tuple = (10_000, 100_000, 1_000_000)   # encounter DSMC collisions per run
+    wp_dilute_dsmc: tuple = (10_000, 100_000, 1_000_000)  # contact DSMC collisions per run
+    wp_dilute_md: tuple = (1_000, 10_000, 100_000)  # MD collisions per run
+    wp_enc_reference: int = 10_000_000  # the high-precision encounter limit
+    enc_map_collisions: int = 200_000   # encounter stability-map cells
+
+
+QUICK = Budget(
+    name="quick", dsmc_collisions=2_000_000, dsmc_replicas=8, md_collisions=100_000, md_replicas=16,
+    md_density=0.1, alphas=(0.1, 0.3, 0.5, 0.7, 0.9, 1.0), mass_ratios=(0.01, 0.1, 1.0, 10.0, 100.0),
+    densities=(0.01, 0.1, 0.3, 1.0, 3.0, 10.0), breakdown_alphas=(0.5, 0.9), relax_replicas=4_000,
+    relax_times=25, wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(1_000, 10_000, 100_000),
+    wp_reference=30_000_000, map_collisions=1_000_000, map_md_collisions=20_000,
+    map_alphas=(0.0, 0.3, 0.6, 0.9), map_mass_ratios=(0.01, 0.1, 1.0, 10.0),
+    map_densities=(0.01, 0.1, 1.0, 10.0), map_time_limit=5.0,
+    enc_collisions=500_000, validity_alphas=(0.3, 0.6, 0.9, 0.97), validity_collisions=300_000,
+    wp_enc_reference=8_000_000, enc_map_collisions=50_000,
+)
+
+FULL = Budget(
+    name="full", dsmc_collisions=10_000_000, dsmc_replicas=8, md_collisions=1_000_000, md_replicas=8,
+    md_density=0.1, alphas=tuple(np.round(np.linspace(0.0, 1.0, 11), 3)),
+    mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
+    densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 7)), breakdown_alphas=(0.5, 0.9),
+    relax_replicas=200_000, relax_times=41,
+    wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(10_000, 100_000, 1_000_000),
+    wp_reference=1_000_000_000, map_collisions=1_000_000, map_md_collisions=100_000,
+    map_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)),
+    map_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 8)),
+    map_densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 8)),
+    enc_collisions=5_000_000, needle_densities=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), fit_max_density=0.4,
+    validity_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)) + (0.97, 0.99),
+    validity_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
+    validity_inertias=(1 / 48, 1 / 24, 1 / 16, 1 / 12, 1 / 8, 0.25, 0.5, 1.0), validity_collisions=2_000_000,
+    wp_enc=(10_000, 100_000, 1_000_000, 10_000_000), wp_dilute_dsmc=(10_000, 100_000, 1_000_000, 10_000_000),
+    wp_dilute_md=(10_000, 100_000, 1_000_000), wp_enc_reference=300_000_000, enc_map_collisions=1_000_000,
+)
+
+
+def budget(name: str) -> Budget:
+    """The budget called ``quick`` or ``full``."""
+    return {"quick": QUICK, "full": FULL}[name]
+
+
+def theory_point(scene) -> Point:
+    """The theory on ``scene``; it does not depend on the density: one point per (alpha, m/M, I)."""
+    return Point.make("theory", dataclasses.replace(scene, density=1.0))
+
+
+def dsmc_point(scene, b: Budget, collisions=None, rate="exact", **options) -> Point:
+    """The contact DSMC (the paper's equation) on ``scene`` at the budget's collisions and replicas."""
+    return Point.make("dsmc", scene, collisions=collisions or b.dsmc_collisions, replicas=b.dsmc_replicas,
+                      rate=rate, **options)
+
+
+def encounter_point(scene, b: Budget, collisions=None, replicas=None, **options) -> Point:
+    """The encounter DSMC (the exact dilute limit). Its gammas do not depend on n L^2, which
+    only sets its clock (time in units of 1/n): one point per (alpha, m/M, I) at n L^2 = 1."""
+    return Point.make("dsmc", dataclasses.replace(scene, density=1.0), operator="encounter",
+                      collisions=collisions or b.enc_collisions, replicas=replicas or b.enc_replicas, **options)
+
+
+def md_point(scene, b: Budget, collisions=None, **options) -> Point:
+    """The MD with thermal walls on ``scene`` at the budget's collisions and replicas."""
+    return Point.make("md", scene, collisions=collisions or b.md_collisions, replicas=b.md_replicas,
+                      walls="thermal", **options)

@@ -1,0 +1,318 @@
+"""The ladder of methods and its statistics: each rung against the rung before it.
+
+====  ==========================================  =============================================
+rung  method                                      drops, compared with the rung before
+====  ==========================================  =============================================
+1     ``theory`` (contact operator, Gaussian      -
+      ansatz)
+2     ``dsmc``, operator ``contact`` (exact for   the Gaussian ansatz
+      the paper's equation)
+3     ``dsmc``, operator ``encounter`` (exact     the single-contact collision (recollisions,
+      dilute limit)                               chatter, sliding with the same point)
+4     ``md`` at bath density n (the physical      the dilute limit (depletion, cold
+      system)                                     neighbourhood, overlapping encounters)
+====  ==========================================  =============================================
+
+Each neighbouring pair therefore measures one approximation, and the report names a cause
+for a gap only through the pair that isolates it (:data:`PAIRS`); the three differences add
+up to the theory-to-MD gap (:func:`attribute`). Everything here works on records (the flat
+dicts of :func:`needlebath.result.record`): :func:`compare` two of them, judge a scene
+(:func:`verdict`, :func:`pair_cell`), split a gap (:func:`attribute`), fit the leading
+density correction (:func:`density_slope`), and the one-line texts of those numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from needlebath.validation.points import RUNGS
+
+__all__ = ["K_AGREE", "RUNGS", "RUNG_LABEL", "PAIRS", "PAIR_KEY", "PAIR_TITLE", "ONE_PERCENT", "QUANTITIES",
+           "VERDICT_HEADER", "VERDICT_TITLES", "is_ok", "compare", "value_text", "scene_label", "pair_cell", "verdict",
+           "verdict_cells", "attribute", "attribution_text", "density_slope", "pair_counts", "study_summary"]
+
+#: Agreement threshold in combined error bars for verdicts and maps.
+K_AGREE = 3.0
+RUNG_LABEL = {"theory": "theory", "dsmc": "contact DSMC", "encounter": "encounter DSMC", "md": "MD"}
+#: Neighbouring rungs (upper, lower) and the one approximation their difference measures.
+PAIRS = (("dsmc", "theory", "Gaussian ansatz"), ("encounter", "dsmc", "recollisions"),
+         ("md", "encounter", "density"))
+#: The verdict table's column (and results.json key) of each pair.
+PAIR_KEY = {"Gaussian ansatz": "DSMC − theory", "recollisions": "encounter − DSMC", "density": "MD − encounter"}
+PAIR_TITLE = {"Gaussian ansatz": "Gaussian ansatz (DSMC − theory)",
+              "recollisions": "recollisions (encounter − contact DSMC)",
+              "density": "density (MD − encounter)"}
+#: Relative departure that the dilute-limit breakdown and the validity map look for.
+ONE_PERCENT = 0.01
+#: The two temperatures and their short names in the report.
+QUANTITIES = (("gamma_T", "γT"), ("gamma_R", "γR"))
+
+
+def is_ok(rec) -> bool:
+    """Whether a record holds a result (status ok and a gamma_T)."""
+    return rec is not None and rec.get("status", "ok") == "ok" and rec.get("gamma_T") is not None
+
+
+def compare(a: dict, b: dict, quantity: str):
+    """(a - b, combined error, deviation in error bars, relative difference) for ``quantity``."""
+    x, y = a[quantity], b[quantity]
+    ex, ey = a.get(f"{quantity}_err") or 0.0, b.get(f"{quantity}_err") or 0.0
+    err = math.hypot(ex, ey)
+    diff = x - y
+    dev = diff / err if err > 0 else (0.0 if diff == 0 else math.copysign(math.inf, diff))
+    return diff, err, dev, diff / y if y else math.nan
+
+
+def value_text(rec, q) -> str:
+    """``value ± error`` of a record's quantity, or why there is none."""
+    if not is_ok(rec):
+        return "-" if rec is None else f"failed ({rec.get('failure')})"
+    e = rec.get(f"{q}_err") or 0.0
+    return f"{rec[q]:.4f}" if e == 0 else f"{rec[q]:.4f} ± {e:.4f}"
+
+
+def scene_label(s: dict, density=False) -> str:
+    """``alpha=0.5, m/M=1, I=1/12`` (and the density when ``density``)."""
+    lab = f"alpha={s['restitution']:g}, m/M={s['mass_ratio']:g}, I={_frac(s['inertia'])}"
+    return lab + (f", nL²={s['density']:g}" if density else "")
+
+
+def _frac(i):
+    """1/12, 1/16, 1/48, 1/24 as fractions, any other inertia as a number."""
+    for d in (12, 16, 48, 24):
+        if abs(i - 1 / d) < 1e-12:
+            return f"1/{d}"
+    return f"{i:.4g}"
+
+
+_LABEL = {"theory": "theory", "dsmc": "DSMC", "encounter": "encounter", "md": "MD"}
+
+
+def pair_cell(upper: dict | None, lower: dict | None, k: float = K_AGREE) -> str:
+    """One verdict cell: upper − lower for γT and γR, in % of lower and in combined error bars.
+
+    ``"agree within k=3: γT +0.12% (+1.3σ), γR -0.05% (-0.4σ)"`` when both are within k
+    error bars, ``"differ: ..."`` otherwise, ``"-"`` when either record is missing.
+    """
+    if not (is_ok(upper) and is_ok(lower)):
+        return "-"
+    parts, worst = [], 0.0
+    for q, name in QUANTITIES:
+        diff, err, dev, rel = compare(upper, lower, q)
+        parts.append(f"{name} {100 * rel:+.2f}% ({dev:+.1f}σ)")
+        worst = max(worst, abs(dev))
+    head = f"agree within k={k:g}" if worst <= k else "differ"
+    return f"{head}: " + ", ".join(parts)
+
+
+def verdict(recs: dict, k: float = K_AGREE):
+    """Agreement along the ladder on one scene: (text, worst deviation in error bars).
+
+    ``recs`` maps rung (``theory``, ``dsmc``, ``encounter``, ``md``) to record (None when not
+    run). Only neighbouring rungs are compared (:data:`PAIRS`), since each such pair differs
+    by one approximation; pairs with a zero combined error bar are skipped.
+    """
+    pairs = []
+    for hi, lo, name in PAIRS:
+        a, b = recs.get(hi), recs.get(lo)
+        if not (is_ok(a) and is_ok(b)):
+            continue
+        for q, qname in QUANTITIES:
+            diff, err, dev, rel = compare(a, b, q)
+            if err > 0:
+                pairs.append((abs(dev), f"{_LABEL[hi]} − {_LABEL[lo]} {qname} {100 * rel:+.2f}% ({dev:+.1f}σ)"))
+    missing = [m for m in recs if not is_ok(recs[m])]
+    if not pairs:
+        return "no comparison possible" + (f" ({', '.join(missing)} missing)" if missing else ""), math.nan
+    worst = max(pairs)
+    tail = f"; {', '.join(missing)} missing" if missing else ""
+    if worst[0] <= k:
+        return f"agree (k={k:g}; worst {worst[0]:.1f}σ){tail}", worst[0]
+    bad = [p for p in sorted(pairs, reverse=True) if p[0] > k]
+    return "differ: " + "; ".join(p[1] for p in bad[:2]) + (f" (+{len(bad) - 2} more)" if len(bad) > 2 else "") + tail, worst[0]
+
+
+def attribute(scene_recs: list, quantity: str, *, align: bool = False, k: float = K_AGREE) -> dict | None:
+    """Split the theory-to-MD gap of one or more scenes into the three approximations.
+
+    Parameters
+    ----------
+    scene_recs : list of dict
+        One ``{rung: record}`` per scene, with all four rungs. A record shared by several
+        scenes (the same dict object, e.g. one encounter limit for many MD densities) is
+        one random variable: the error propagation accounts for the correlation.
+    quantity : str
+        ``gamma_T`` or ``gamma_R``.
+    align : bool
+        For a summary over scenes: keep only the scenes whose own gap MD − theory exceeds
+        ``k`` error bars, and count each scene's differences with the sign of its gap, so
+        that gaps of opposite signs add up instead of cancelling (``total`` is then the sum
+        of the |gaps|; the shares still add up to 1).
+
+    Returns
+    -------
+    dict or None
+        ``total`` = sum over scenes of (MD − theory), ``total_err``, ``total_rel`` (in units
+        of the summed theory values), and ``parts``: for each pair of :data:`PAIRS`,
+        ``diff`` (summed upper − lower), ``err``, and ``share`` = diff / total with
+        ``share_err`` (linear propagation with the full Jacobian over the distinct records).
+        The three diffs add up to ``total`` exactly, so the shares add up to 1. None when a
+        rung is missing in any scene.
+    """
+    if not scene_recs:
+        return None
+    index, values, errors = {}, [], []
+
+    def idx(rec):
+        if id(rec) not in index:
+            index[id(rec)] = len(values)
+            values.append(float(rec[quantity]))
+            errors.append(float(rec.get(f"{quantity}_err") or 0.0))
+        return index[id(rec)]
+
+    rows, signs = [], []
+    for recs in scene_recs:
+        if not all(is_ok(recs.get(r)) for r in RUNGS):
+            return None
+        if align:
+            gap = recs["md"][quantity] - recs["theory"][quantity]
+            gap_err = math.hypot(recs["md"].get(f"{quantity}_err") or 0.0, recs["theory"].get(f"{quantity}_err") or 0.0)
+            if not abs(gap) > k * gap_err:
+                continue
+            signs.append(math.copysign(1.0, gap))
+        else:
+            signs.append(1.0)
+        rows.append([idx(recs[r]) for r in RUNGS])
+    if not rows:
+        return None
+    x, s = np.array(values), np.array(errors)
+    n = len(x)
+    # gradients of the summed differences d_i = sum_s sign_s (x[rung i+1] - x[rung i]) and of the total
+    grad_d = np.zeros((3, n))
+    grad_t = np.zeros(n)
+    ref = 0.0
+    for row, sign in zip(rows, signs):
+        for i in range(3):
+            grad_d[i, row[i + 1]] += sign
+            grad_d[i, row[i]] -= sign
+        grad_t[row[3]] += sign
+        grad_t[row[0]] -= sign
+        ref += x[row[0]]
+    d = grad_d @ x
+    total = float(grad_t @ x)
+    total_err = float(np.sqrt(np.sum((grad_t * s) ** 2)))
+    parts = []
+    for i, (hi, lo, name) in enumerate(PAIRS):
+        if total != 0:
+            g = grad_d[i] / total - d[i] * grad_t / total ** 2
+            share, share_err = float(d[i] / total), float(np.sqrt(np.sum((g * s) ** 2)))
+        else:
+            share = share_err = math.nan
+        parts.append({"approximation": name, "pair": PAIR_KEY[name], "diff": float(d[i]),
+                      "err": float(np.sqrt(np.sum((grad_d[i] * s) ** 2))), "share": share, "share_err": share_err})
+    return {"quantity": quantity, "scenes": len(rows), "aligned": align, "total": total, "total_err": total_err,
+            "total_rel": total / ref if ref else math.nan, "total_sigma": total / total_err if total_err > 0 else math.inf,
+            "parts": parts}
+
+
+def attribution_text(att, k=K_AGREE, of=None) -> str:
+    """'MD − theory −7.0% (−14σ): Gaussian ansatz 3 ± 2 %, recollisions 60 ± 5 %, density 37 ± 6 %'."""
+    if att is None:
+        return "-" if of is None else f"no scene with |MD − theory| beyond k={k:g}"
+    if att["aligned"]:
+        head = (f"mean |MD − theory| {100 * att['total_rel']:.2f}% over {att['scenes']} of {of} scenes with a gap "
+                f"beyond k={k:g}")
+        return head + ": " + ", ".join(f"{p['approximation']} {100 * p['share']:.0f} ± {100 * p['share_err']:.0f} %"
+                                       for p in att["parts"])
+    head = f"MD − theory {100 * att['total_rel']:+.2f}% ({att['total_sigma']:+.1f}σ)"
+    if not abs(att["total_sigma"]) > k:
+        return head + f": within k={k:g}, nothing to attribute"
+    return head + ": " + ", ".join(f"{p['approximation']} {100 * p['share']:.0f} ± {100 * p['share_err']:.0f} %"
+                                   for p in att["parts"])
+
+
+def density_slope(densities, values, errors, limit: float, limit_err: float, n_max: float) -> dict | None:
+    """The leading density correction: weighted least squares of y = y0 + c n.
+
+    The data are the MD values at the densities n L^2 <= ``n_max`` and the encounter limit,
+    taken as the point n = 0 with its own error bar (so the common error of the limit enters
+    the fit once, not once per density).
+
+    Returns
+    -------
+    dict or None
+        ``slope`` c (per unit n L^2) and ``slope_err``, ``intercept`` y0 and
+        ``intercept_err``, ``intercept_minus_limit`` (y0 - limit in error bars of that
+        difference: the limit is one of the fitted points, Cov(y0, limit) = Var(y0), so
+        Var(y0 - limit) = limit_err^2 - Var(y0)),
+        ``chi2``, ``dof``, the ``densities`` used and ``n_max``. None with fewer than one MD
+        density, or a zero error bar.
+    """
+    n = [0.0] + [float(d) for d, v, e in zip(densities, values, errors) if d <= n_max]
+    y = [float(limit)] + [float(v) for d, v, e in zip(densities, values, errors) if d <= n_max]
+    s = [float(limit_err)] + [float(e) for d, v, e in zip(densities, values, errors) if d <= n_max]
+    if len(n) < 2 or not all(e > 0 and math.isfinite(e) for e in s):
+        return None
+    n, y, w = np.array(n), np.array(y), 1.0 / np.array(s) ** 2
+    A = np.stack([np.ones_like(n), n], axis=1)
+    cov = np.linalg.inv(A.T @ (A * w[:, None]))
+    beta = cov @ (A.T @ (w * y))
+    chi2 = float(np.sum(w * (y - A @ beta) ** 2))
+    return {"slope": float(beta[1]), "slope_err": float(math.sqrt(cov[1, 1])), "intercept": float(beta[0]),
+            "intercept_err": float(math.sqrt(cov[0, 0])), "chi2": chi2, "dof": len(n) - 2,
+            "densities": [float(v) for v in n[1:]], "n_max": float(n_max),
+            "intercept_minus_limit": float((beta[0] - limit) / math.sqrt(max(limit_err ** 2 - cov[0, 0], 1e-300)))}
+
+
+VERDICT_HEADER = ["scene", "theory γT", "theory γR", "DSMC γT", "DSMC γR", "encounter γT", "encounter γR",
+                  "MD γT", "MD γR", "DSMC − theory", "encounter − DSMC", "MD − encounter", "verdict"]
+#: The same columns as shown in the report (the pairs named for the approximation they measure).
+VERDICT_TITLES = VERDICT_HEADER[:9] + [PAIR_TITLE[n] for _, _, n in PAIRS] + ["verdict"]
+
+
+def verdict_cells(scene: dict, recs: dict, density: bool = False) -> list:
+    """One row of the verdict table: the scene, each rung's values, each pair's cell, the verdict."""
+    text, _ = verdict(recs)
+    return ([scene_label(scene, density)] + [value_text(recs.get(m), q) for m in RUNGS for q, _ in QUANTITIES]
+            + [pair_cell(recs.get(hi), recs.get(lo)) for hi, lo, _ in PAIRS] + [text])
+
+
+def pair_counts(rows):
+    """Per pair: (scenes within k, scenes judged), each distinct pair of records counted once."""
+    out = {}
+    for hi, lo, name in PAIRS:
+        seen, agree, judged = set(), 0, 0
+        for row in rows:
+            a, b = row["recs"].get(hi), row["recs"].get(lo)
+            if not (is_ok(a) and is_ok(b)):
+                continue
+            ident = (id(a), id(b))
+            if ident in seen:
+                continue
+            seen.add(ident)
+            judged += 1
+            agree += all(abs(compare(a, b, q)[2]) <= K_AGREE for q, _ in QUANTITIES)
+        out[name] = (agree, judged)
+    return out
+
+
+def study_summary(rows):
+    """Per study: agreement of each pair, and how the theory-to-MD gap splits."""
+    table, numbers = [], {}
+    for study in dict.fromkeys(r["study"] for r in rows):
+        sr = [r for r in rows if r["study"] == study]
+        counts = pair_counts(sr)
+        cells = [study, str(len(sr))]
+        for _, _, name in PAIRS:
+            a, n = counts[name]
+            cells.append(f"{a} of {n}" if n else "-")
+        numbers[study] = {"pairs_within_k": {n: list(c) for n, c in counts.items()}}
+        for q, _ in QUANTITIES:
+            complete = [r["recs"] for r in sr if all(is_ok(r["recs"].get(x)) for x in RUNGS)]
+            att = attribute(complete, q, align=True)
+            numbers[study][q] = att
+            cells.append(attribution_text(att, of=len(complete)) if complete else "-")
+        table.append(cells)
+    return table, numbers

@@ -1,0 +1,265 @@
+"""What to compute: points, their keys and seeds, and the adapters that compute them.
+
+A :class:`Point` names one computation (method, task, scene, method options); its
+:func:`point_key` is a canonical string that identifies it in a results file, and
+:func:`point_seed` derives its seed from the root seed and that key alone, so a point gets
+the same numbers whatever executor, worker or order runs it. :func:`rung` places a point on
+the ladder of methods (``theory``, ``dsmc`` with the contact operator, ``encounter``, ``md``).
+
+The adapters call the packages' public functions (``theory.solve``, ``dsmc.run``,
+``explicit_md.run`` and the ``relax`` functions) and return the record of
+:func:`needlebath.result.record` (the relaxations: their ``to_dict()``).
+:func:`validation.executors.run_point` adds ``status``, ``point`` (the key), ``root_seed``
+and, for a failure, ``failure`` and ``message``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import time
+from typing import Callable, Iterable
+
+import numpy as np
+
+from needlebath.scene import InputError, Scene
+
+__all__ = ["Point", "point_key", "point_seed", "rung", "grid_points", "register_method", "method_function",
+           "METHODS", "TASKS", "RUNGS"]
+
+#: Methods the sweep knows, and the tasks each can do.
+METHODS = ("theory", "dsmc", "md")
+TASKS = ("steady", "relax")
+#: The ladder of methods, from the paper's theory to the physical system.
+RUNGS = ("theory", "dsmc", "encounter", "md")
+
+#: Method options a point may carry (everything else is refused).
+OPTION_NAMES = frozenset({"collisions", "replicas", "rate", "operator", "collapse_speed", "histograms", "box",
+                          "walls", "gamma_T0", "gamma_R0", "times", "time_limit", "repeat"})
+
+
+@dataclasses.dataclass(frozen=True)
+class Point:
+    """One computation of a sweep or a validation scene.
+
+    Parameters
+    ----------
+    method : str
+        ``theory``, ``dsmc``, ``md`` (or a name registered with :func:`register_method`).
+    scene : Scene
+        The physical scene.
+    options : tuple
+        Sorted ``(name, value)`` pairs of method options: ``collisions`` (total over
+        replicas), ``replicas``, ``rate`` (dsmc: ``exact`` or the paper's approximation),
+        ``operator`` (dsmc: ``contact``, the paper's equation and the default, which a key
+        leaves out, or ``encounter``, its dilute limit), ``collapse_speed`` (v_c of the
+        collapse regularisation in sqrt(T/M), for the encounter operator and the md; a key
+        leaves it out when it is not given: the method's default),
+        ``histograms``, ``box``/``walls`` (md); for ``task="relax"``: ``gamma_T0``,
+        ``gamma_R0`` and ``times`` (a tuple, in units of L sqrt(M/T)); ``time_limit`` (wall
+        seconds, the point is killed after it); ``repeat`` (an index that only changes the
+        point's seed, for independent repetitions).
+    task : str
+        ``steady`` (stationary temperatures) or ``relax`` (temperatures against time).
+    """
+
+    method: str
+    scene: Scene
+    options: tuple = ()
+    task: str = "steady"
+
+    @classmethod
+    def make(cls, method: str, scene: Scene, task: str = "steady", **options) -> "Point":
+        if task not in TASKS:
+            raise InputError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+        bad = set(options) - OPTION_NAMES
+        if bad:
+            raise InputError(f"unknown method option(s): {', '.join(sorted(bad))}")
+        clean = {}
+        for name, value in options.items():
+            if value is None or (name == "operator" and value == "contact"):
+                continue  # the default operator keeps the keys (and seeds) points always had
+            if isinstance(value, (list, tuple, np.ndarray)):
+                value = tuple(float(v) for v in value)
+            elif isinstance(value, np.generic):
+                value = value.item()
+            clean[name] = value
+        return cls(method, scene, tuple(sorted(clean.items())), task)
+
+    @property
+    def opts(self) -> dict:
+        return dict(self.options)
+
+    def describe(self) -> str:
+        """Short human label, e.g. ``dsmc alpha=0.9 m/M=1 I=0.0833 n=1``."""
+        s = self.scene
+        extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator", "collapse_speed")
+                 and v not in ("exact", "thermal", "contact")}
+        tail = "".join(f" {k}={v}" for k, v in extra.items())
+        return (f"{self.method}{'/relax' if self.task == 'relax' else ''} alpha={s.restitution:g} "
+                f"m/M={s.mass_ratio:g} I={s.inertia:.4g} nL2={s.density:g}{tail}")
+
+
+def _canonical(x):
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float):
+        return float(repr(x))  # round-trips exactly
+    if isinstance(x, (tuple, list)):
+        return [_canonical(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _canonical(v) for k, v in sorted(x.items())}
+    return x
+
+
+def point_key(point: Point) -> str:
+    """Canonical identity of a point (scene + method + task + options), as a JSON string."""
+    body = {"method": point.method, "task": point.task, "scene": point.scene.to_dict(),
+            "options": dict(point.options)}
+    return json.dumps(_canonical(body), sort_keys=True, separators=(",", ":"))
+
+
+def point_seed(root_seed: int, point: Point) -> int:
+    """The point's seed: ``SeedSequence([root_seed, digest of point_key])``, 32 bits.
+
+    It depends on the root seed and the point only, never on the scheduling order, the
+    executor or the number of workers.
+    """
+    digest = hashlib.sha256(point_key(point).encode()).digest()
+    words = np.frombuffer(digest[:16], dtype="<u4").tolist()
+    seq = np.random.SeedSequence([int(root_seed), *words])
+    return int(seq.generate_state(1, np.uint32)[0])
+
+
+def rung(point: Point) -> str:
+    """The ladder rung a point belongs to: ``theory``, ``dsmc`` (contact), ``encounter``, ``md``."""
+    if point.method == "dsmc" and point.opts.get("operator") == "encounter":
+        return "encounter"
+    return point.method
+
+
+def grid_points(method: str, *, alpha: Iterable[float], mass_ratio: Iterable[float] = (1.0,),
+                inertia: Iterable[float] = (1.0 / 12,), density: Iterable[float] = (1.0,),
+                task: str = "steady", **options) -> list[Point]:
+    """The outer product of the scene grids as points (alpha varies fastest last).
+
+    Every scene is validated here, so a bad value fails before anything runs.
+    """
+    points = []
+    for a, m, i, n in itertools.product(np.atleast_1d(alpha), np.atleast_1d(mass_ratio),
+                                        np.atleast_1d(inertia), np.atleast_1d(density)):
+        scene = Scene(restitution=float(a), mass_ratio=float(m), inertia=float(i), density=float(n))
+        points.append(Point.make(method, scene, task=task, **options))
+    if not points:
+        raise InputError("the grid is empty")
+    return points
+
+
+# --- adapters: (scene, seed, **options) -> record ------------------------------------------
+
+def _given(**options) -> dict:
+    """The options that were given (None: the method's own default)."""
+    return {k: v for k, v in options.items() if v is not None}
+
+
+def _theory_steady(scene, seed, **_):
+    from needlebath import theory
+    t0 = time.perf_counter(), time.process_time()
+    res = theory.solve(scene)
+    wall, cpu = time.perf_counter() - t0[0], time.process_time() - t0[1]
+    rec = res.to_dict()
+    # the theory's own cost record may be empty; the sweep measures it
+    if not rec.get("wall_seconds"):
+        rec["wall_seconds"] = wall
+    if not rec.get("cpu_seconds"):
+        rec["cpu_seconds"] = cpu
+    return rec
+
+
+def _dsmc_steady(scene, seed, collisions=10**5, replicas=4, rate="exact", operator="contact",
+                 histograms=False, collapse_speed=None, **_):
+    from needlebath import dsmc
+    res = dsmc.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1, rate=rate,
+                   operator=operator, histograms=bool(histograms), **_given(collapse_speed=collapse_speed))
+    return res.to_dict()
+
+
+def _md_steady(scene, seed, collisions=10**4, replicas=4, box=None, walls="thermal", histograms=False,
+               collapse_speed=None, **_):
+    from needlebath import explicit_md
+    res = explicit_md.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1, walls=walls,
+                          histograms=bool(histograms), **_given(box=box, collapse_speed=collapse_speed))
+    return res.to_dict()
+
+
+def relaxation_record(method, scene, seed, relaxation, wall, cpu, **parameters) -> dict:
+    """The record of a relaxation that has no ``to_dict`` of its own (the theory's)."""
+    from needlebath.result import VERSION, jsonable
+    return jsonable({"method": method, "task": "relax", "scene": scene.to_dict(), "seed": seed,
+                     "times": relaxation.times, "gamma_T": relaxation.gamma_T, "gamma_R": relaxation.gamma_R,
+                     "gamma_T_err": relaxation.gamma_T_err, "gamma_R_err": relaxation.gamma_R_err,
+                     "wall_seconds": wall, "cpu_seconds": cpu, "parameters": parameters, "version": VERSION})
+
+
+def _theory_relax(scene, seed, gamma_T0, gamma_R0, times, **opts):
+    from needlebath import theory
+    t0, c0 = time.perf_counter(), time.process_time()
+    rel = theory.relax(scene, gamma_T0, gamma_R0, np.asarray(times, dtype=float))
+    return relaxation_record("theory", scene, None, rel, time.perf_counter() - t0, time.process_time() - c0,
+                             gamma_T0=gamma_T0, gamma_R0=gamma_R0, replicas=opts.pop("replicas", None), **opts)
+
+
+def _ensemble_relax(relax, scene, seed, gamma_T0, gamma_R0, times, replicas, opts, **method_options):
+    """The DSMC's and the MD's ensembles: their own record (cost, seed, provenance)."""
+    rel = relax(scene, gamma_T0, gamma_R0, np.asarray(times, dtype=float), replicas=int(replicas), seed=seed,
+                workers=1, **method_options)
+    rec = rel.to_dict()
+    rec["parameters"].update(opts)
+    return rec
+
+
+def _dsmc_relax(scene, seed, gamma_T0, gamma_R0, times, replicas=None, rate=None, operator="contact",
+                collapse_speed=None, **opts):
+    from needlebath import dsmc
+    return _ensemble_relax(dsmc.relax, scene, seed, gamma_T0, gamma_R0, times, replicas, opts, operator=operator,
+                           **_given(rate=rate, collapse_speed=collapse_speed))
+
+
+def _md_relax(scene, seed, gamma_T0, gamma_R0, times, replicas=None, box=None, walls=None, collapse_speed=None,
+              **opts):
+    from needlebath import explicit_md
+    return _ensemble_relax(explicit_md.relax, scene, seed, gamma_T0, gamma_R0, times, replicas, opts,
+                           **_given(box=box, walls=walls, collapse_speed=collapse_speed))
+
+
+_ADAPTERS: dict[tuple[str, str], Callable] = {
+    ("theory", "steady"): _theory_steady,
+    ("dsmc", "steady"): _dsmc_steady,
+    ("md", "steady"): _md_steady,
+    ("theory", "relax"): _theory_relax,
+    ("dsmc", "relax"): _dsmc_relax,
+    ("md", "relax"): _md_relax,
+}
+
+
+def register_method(name: str, function: Callable, task: str = "steady") -> None:
+    """Register ``function(scene, seed, **options) -> record dict`` as method ``name``.
+
+    Used by tests to drive the sweep machinery with a tiny stochastic stand-in. The
+    function must be importable by reference (a module-level function) to run in a
+    process pool or on a dask cluster.
+    """
+    _ADAPTERS[(name, task)] = function
+
+
+def method_function(point: Point) -> Callable:
+    """The adapter that computes ``point`` (InputError for an unknown method/task)."""
+    try:
+        return _ADAPTERS[(point.method, point.task)]
+    except KeyError:
+        raise InputError(f"no method {point.method!r} with task {point.task!r}; "
+                         f"known: {', '.join(sorted({m for m, _ in _ADAPTERS}))}") from None
+
+

@@ -1,0 +1,210 @@
+"""Breakdown of the dilute limit: the MD against the encounter limit as n L^2 grows.
+
+For each needle (alpha, m/M) the MD runs at several densities; the rungs below it do not
+depend on the density. The leading density correction is a weighted line through the MD
+at n L^2 <= ``fit_max_density`` and the encounter limit as the point n = 0
+(:func:`validation.ladder.density_slope`), which says where the MD departs by 1 %.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from needlebath.scene import Scene
+from needlebath.validation import charts
+from needlebath.validation.budget import dsmc_point, encounter_point, md_point, theory_point
+from needlebath.validation.ladder import (K_AGREE, ONE_PERCENT, QUANTITIES, VERDICT_TITLES, compare, density_slope,
+                                          is_ok, verdict_cells)
+from needlebath.validation.points import rung
+from needlebath.validation.report import Figure, Table
+from needlebath.validation.studies import Analysis, Rendering, Study
+from needlebath.validation.studies._common import diagnostic, num, pm
+from needlebath.validation.studies.steady import HISTOGRAM_ALPHAS
+
+ORDER = 30
+SUMMARY = {"density_slopes": []}
+#: The encounter solver's diagnostics in the table, in its order.
+ENCOUNTER_DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "contacts_per_encounter", "miss_fraction",
+                         "encounter_time", "overlap_density", "capped_encounters")
+
+
+def studies(b) -> list[Study]:
+    pts, configs = [], []
+    for a in b.breakdown_alphas:
+        for m in b.breakdown_needles:
+            s = Scene(restitution=a, mass_ratio=m, inertia=1 / 12, density=1.0)
+            ns = tuple(b.breakdown_densities or b.densities) if m == 1.0 else tuple(b.needle_densities)
+            configs.append((a, m, ns))
+            hist = (a in HISTOGRAM_ALPHAS and m == 1.0) or None  # the same point as Fig. 2's
+            pts += [theory_point(s), dsmc_point(s, b, histograms=hist), encounter_point(s, b)]
+            pts += [md_point(dataclasses.replace(s, density=n), b) for n in ns]
+    return [Study("density", "Breakdown of the dilute limit: MD against the encounter limit as n L^2 grows",
+                  "density", tuple(pts), {"alphas": b.breakdown_alphas, "configs": tuple(configs),
+                                          "fit_max_density": b.fit_max_density})]
+
+
+def _first(st, get, r, **scene):
+    for p in st.points:
+        if rung(p) == r and all(getattr(p.scene, k) == v for k, v in scene.items()):
+            return get(p)
+    return None
+
+
+def _slope_entry(a, m, q, e, good, n_max):
+    """The density slope of one needle and quantity, n L^2 at 1 %, the first density beyond 1 %."""
+    fit = None
+    if is_ok(e):
+        fit = density_slope([n for n, _ in good], [r[q] for _, r in good],
+                            [r.get(f"{q}_err") or 0.0 for _, r in good], e[q], e.get(f"{q}_err") or 0.0, n_max)
+    entry = {"restitution": a, "mass_ratio": m, "inertia": 1 / 12, "quantity": q, "fit": fit,
+             "limit": e[q] if is_ok(e) else None, "limit_err": (e.get(f"{q}_err") or 0.0) if is_ok(e) else None,
+             "overlap_density": diagnostic(e, "overlap_density") if is_ok(e) else None, "n_one_percent": None,
+             "n_one_percent_err": None, "first_density_beyond_one_percent": None}
+    if fit is not None and e[q]:
+        entry["relative_slope"] = fit["slope"] / e[q]
+        entry["relative_slope_err"] = fit["slope_err"] / abs(e[q])
+        if abs(fit["slope"]) > K_AGREE * fit["slope_err"]:
+            n1 = ONE_PERCENT * abs(e[q]) / abs(fit["slope"])
+            entry["n_one_percent"], entry["n_one_percent_err"] = n1, n1 * fit["slope_err"] / abs(fit["slope"])
+    if is_ok(e):
+        for n, r in good:
+            diff, err, dev, rel = compare(r, e, q)
+            if abs(rel) > ONE_PERCENT and abs(diff) - ONE_PERCENT * abs(e[q]) > K_AGREE * err:
+                entry["first_density_beyond_one_percent"] = n
+                break
+    return entry
+
+
+def analyse(st, get) -> Analysis:
+    configs, n_max = st.meta["configs"], st.meta["fit_max_density"]
+    ladder, slopes, panels, diag_curves, diag_rows = [], [], [], [], []
+    for a, m, ns in configs:
+        t = _first(st, get, "theory", restitution=a, mass_ratio=m)
+        d = _first(st, get, "dsmc", restitution=a, mass_ratio=m)
+        e = _first(st, get, "encounter", restitution=a, mass_ratio=m)
+        mds = sorted([(p.scene.density, get(p)) for p in st.points
+                      if rung(p) == "md" and p.scene.restitution == a and p.scene.mass_ratio == m],
+                     key=lambda x: x[0])
+        label = f"alpha={a:g}, m/M={m:g}"
+        for n, r in mds:
+            scene = dict(Scene(restitution=a, mass_ratio=m, inertia=1 / 12, density=n).to_dict())
+            recs = {"theory": t, "dsmc": d, "encounter": e, "md": r}
+            ladder.append({"scene": scene, "recs": recs, "cells": verdict_cells(scene, recs, density=True)})
+        good = [(n, r) for n, r in mds if is_ok(r)]
+        overlap = diagnostic(e, "overlap_density") if is_ok(e) else None
+        row = []
+        for q, _ in QUANTITIES:
+            entry = _slope_entry(a, m, q, e, good, n_max)
+            slopes.append(entry)
+            row.append({"title": f"{label}, I = 1/12: {q}", "quantity": q,
+                        "md": {"density": [n for n, _ in good], "value": [r[q] for _, r in good],
+                               "err": [r.get(f"{q}_err") or 0.0 for _, r in good]},
+                        "encounter": (e[q], e.get(f"{q}_err") or 0.0) if is_ok(e) else None,
+                        "contact": (d[q], d.get(f"{q}_err") or 0.0) if is_ok(d) else None,
+                        "theory": t[q] if is_ok(t) else None, "overlap_density": overlap, "fit": entry["fit"]})
+        panels.append(row)
+        diag_curves.append({"label": label, "density": [n for n, _ in good],
+                            "recollision_fraction": [diagnostic(r, "recollision_fraction") for _, r in good],
+                            "contact_time_fraction": [diagnostic(r, "contact_time_fraction") for _, r in good],
+                            "limit_recollision_fraction": diagnostic(e, "recollision_fraction") if is_ok(e) else None})
+        if is_ok(e):
+            diag_rows.append({"needle": label, "density": None,
+                              **{k: diagnostic(e, k) for k in ENCOUNTER_DIAGNOSTICS}})
+        for n, r in good:
+            diag_rows.append({"needle": label, "density": n, "contact_time_fraction": diagnostic(r, "contact_time_fraction"),
+                              **{k: diagnostic(r, k) for k in ("recollision_fraction", "hops_per_collision")}})
+    return Analysis(numbers={"panels": panels, "diagnostic_curves": diag_curves, "diagnostics": diag_rows,
+                             "slopes": slopes, "n_max": n_max},
+                    ladder=ladder, summary={"density_slopes": slopes})
+
+
+def slope_text(slopes) -> list:
+    """One sentence per fitted slope: the correction per unit n L^2 and where it reaches 1 %."""
+    out = []
+    for s in slopes:
+        f = s["fit"]
+        if f is None:
+            continue
+        lab = f"alpha={s['restitution']:g}, m/M={s['mass_ratio']:g}"
+        n1 = (f"the MD departs from the limit by 1 % at n L² ≈ {s['n_one_percent']:.2g} ± {s['n_one_percent_err']:.1g}"
+              if s["n_one_percent"] is not None else "the slope is not resolved from zero")
+        out.append(f"{lab}, {s['quantity']}: MD − encounter ≈ ({f['slope']:+.4f} ± {f['slope_err']:.4f}) n L² "
+                   f"({100 * s['relative_slope']:+.2f} ± {100 * s['relative_slope_err']:.2f} % per unit n L², fit over "
+                   f"n L² = {', '.join(f'{n:g}' for n in f['densities'])} and the limit, χ²/dof = "
+                   f"{f['chi2']:.1f}/{f['dof']}); {n1}.")
+    return out
+
+
+def _slope_rows(slopes) -> list:
+    rows = []
+    for s in slopes:
+        f = s["fit"]
+        lab = f"alpha={s['restitution']:g}, m/M={s['mass_ratio']:g}"
+        if f is None:
+            rows.append([lab, s["quantity"], pm(s["limit"], s["limit_err"])] + ["-"] * 7 + [num(s["overlap_density"])])
+            continue
+        n1 = (f"{s['n_one_percent']:.3g} ± {s['n_one_percent_err']:.2g}" if s["n_one_percent"] is not None
+              else f"not resolved (|slope| ≤ {K_AGREE:g}σ)")
+        first = s["first_density_beyond_one_percent"]
+        rows.append([lab, s["quantity"], pm(s["limit"], s["limit_err"]), ", ".join(f"{n:g}" for n in f["densities"]),
+                     f"{f['slope']:+.4f} ± {f['slope_err']:.4f}",
+                     f"{100 * s['relative_slope']:+.2f} ± {100 * s['relative_slope_err']:.2f}",
+                     f"{f['intercept_minus_limit']:+.1f}σ", f"{f['chi2']:.1f}/{f['dof']}", n1,
+                     "none measured" if first is None else f"{first:g}", num(s["overlap_density"])])
+    return rows
+
+
+def _diagnostic_rows(diags) -> list:
+    rows = []
+    for r in diags:
+        if r["density"] is None:
+            rows.append([r["needle"], "→ 0 (encounter DSMC)", num(r["recollision_fraction"]),
+                         num(r["hops_per_collision"]), "-", num(r["contacts_per_encounter"]), num(r["miss_fraction"]),
+                         num(r["encounter_time"]), num(r["overlap_density"]), num(r["capped_encounters"])])
+        else:
+            rows.append([r["needle"], f"{r['density']:g} (MD)", num(r["recollision_fraction"]),
+                         num(r["hops_per_collision"]), num(r["contact_time_fraction"]), "-", "-", "-", "-", "-"])
+    return rows
+
+
+def render(st, a) -> Rendering:
+    n = a.numbers
+    panels = n["panels"]
+    fig, axes = charts.new_figure(len(panels), 2, size=(12.5, 3.6 * len(panels)))
+    for i, row in enumerate(panels):
+        for j, p in enumerate(row):
+            charts.density_breakdown(p["md"], quantity=p["quantity"], encounter=p["encounter"], contact=p["contact"],
+                                     theory=p["theory"], overlap_density=p["overlap_density"], fit=p["fit"],
+                                     ax=axes[i, j], title=p["title"], legend=False)
+    handles = {}
+    for ax in axes.flat:  # one legend for the figure: every item any panel drew
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=4, fontsize=8)
+    figs = [Figure("density_breakdown.png", charts.png_bytes(fig),
+                   "MD (triangles) against its dilute limit, the encounter DSMC (green band, one error bar; dotted: "
+                   "±1 %), and the paper's equation, the contact DSMC (hatched blue band), with the theory dashed. "
+                   "Dash-dotted: the fitted leading density correction; dotted purple: the encounter solver's overlap "
+                   "density. The MD's departure from the green band is the density effect; the gap between the green "
+                   "and blue bands is the recollision effect, present at every density.")]
+    ax = charts.contact_diagnostics(n["diagnostic_curves"])
+    ax.set_title("Recollisions: MD against n L^2 (solid) and the encounter limit (dashed)", fontsize=9)
+    figs.append(Figure("density_diagnostics.png", charts.png_bytes(ax),
+                       "MD recollision fraction (solid) and time in sustained contact (dotted) against n L^2; dashed: "
+                       "the encounter DSMC's recollision fraction (same definition), which the MD should reach as "
+                       "n L^2 -> 0."))
+    slope_table = Table(["needle (I = 1/12)", "quantity", "dilute limit (encounter DSMC)", "MD densities in the fit",
+                         "slope d(MD)/d(n L²)", "relative slope (% per unit n L²)", "intercept − limit", "χ²/dof",
+                         "n L² where MD departs 1 % (from the slope)",
+                         f"first measured n L² beyond 1 % (by > {K_AGREE:g}σ)", "overlap density (encounter)"],
+                        _slope_rows(n["slopes"]),
+                        f"The leading density correction: weighted least squares of a line y0 + c n through the MD at "
+                        f"n L² ≤ {n['n_max']:g} and the encounter limit as the point n = 0 (its error counted once); "
+                        f"'intercept − limit' tests that the MD extrapolates to the encounter limit")
+    verdicts = Table(VERDICT_TITLES, [row["cells"] for row in a.ladder],
+                     "The MD at each density against the rungs below it (which do not depend on the density)")
+    diagnostics = Table(["needle", "n L²", "recollision fraction", "hops per collision", "contact time fraction",
+                         "contacts per encounter", "miss fraction", "encounter time", "overlap density",
+                         "capped encounters"], _diagnostic_rows(n["diagnostics"]),
+                        "Contact diagnostics: the MD at each density and the encounter DSMC (n L² → 0)")
+    return Rendering(text=slope_text(n["slopes"]), tables=[slope_table, verdicts, diagnostics], figures=figs)

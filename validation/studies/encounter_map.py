@@ -1,0 +1,100 @@
+"""The encounter solver over (alpha, m/M): its cost per encounter, contacts, capped
+encounters, and where the collapse regularisation v_c matters (the same scene at v_c and at
+v_c / 4, independent runs)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
+from needlebath.scene import Scene
+from needlebath.validation import charts
+from needlebath.validation.budget import encounter_point
+from needlebath.validation.ladder import K_AGREE, QUANTITIES, compare, is_ok
+from needlebath.validation.report import Figure, Table
+from needlebath.validation.studies import Analysis, Rendering, Study
+from needlebath.validation.studies._common import diagnostic, num, paired
+
+ORDER = 100
+SUMMARY = {}
+#: The smaller collapse speed the map compares with the default v_c, in sqrt(T/M).
+SMALL_COLLAPSE_SPEED = DEFAULT_COLLAPSE_SPEED / 4
+#: The encounter solver's diagnostics in the table, in its order.
+DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "miss_fraction", "encounter_time")
+
+
+def studies(b) -> list[Study]:
+    pts = []
+    for a in b.map_alphas:  # (default v_c, v_c / 4) pairs, alpha-major
+        for m in b.map_mass_ratios:
+            s = Scene(restitution=a, mass_ratio=m)
+            pts += [encounter_point(s, b, collisions=b.enc_map_collisions),
+                    encounter_point(s, b, collisions=b.enc_map_collisions, collapse_speed=SMALL_COLLAPSE_SPEED)]
+    return [Study("map_encounter_mass_ratio", "The encounter solver over (alpha, m/M): cost per encounter, "
+                  "contacts, capped encounters, and where v_c matters", "encounter_map", tuple(pts),
+                  {"alphas": b.map_alphas, "values": b.map_mass_ratios, "small_vc": SMALL_COLLAPSE_SPEED})]
+
+
+def analyse(st, get) -> Analysis:
+    alphas, values = st.meta["alphas"], st.meta["values"]
+    cost = np.full((len(alphas), len(values)), np.nan)
+    matters = np.zeros((len(alphas), len(values)), dtype=bool)
+    failures, cells = {}, []
+    for i, j, r, rs in paired(st.points, get, len(values)):
+        if not is_ok(r):
+            failures[(i, j)] = "missing" if r is None else f"failed ({r.get('failure')})"
+            continue
+        n = r.get("collisions") or 0
+        us = 1e6 * (r.get("cpu_seconds") or 0.0) / n if n else math.nan
+        cost[i, j] = us
+        cell = {"index": (i, j), "cpu_us": us,
+                "capped": (diagnostic(r, "capped_encounters") or 0)
+                + ((diagnostic(rs, "capped_encounters") or 0) if is_ok(rs) else 0),
+                "contacts_per_encounter": diagnostic(r, "contacts_per_encounter"),
+                **{k: diagnostic(r, k) for k in DIAGNOSTICS}, "small_vc": None}
+        if is_ok(rs):
+            cmp = [compare(rs, r, q) for q, _ in QUANTITIES]
+            worst = max(cmp, key=lambda c: abs(c[2]))
+            matters[i, j] = abs(worst[2]) > K_AGREE
+            cell["small_vc"] = {"worst": worst, "compare": cmp}
+        cells.append(cell)
+    pts = list(st.points)
+    vc0 = diagnostic(get(pts[0]), "collapse_speed") if pts else None
+    return Analysis(numbers={"cost": cost, "matters": matters, "failures": failures, "cells": cells,
+                             "collapse_speed": vc0})
+
+
+def render(st, a) -> Rendering:
+    alphas, values, small = st.meta["alphas"], st.meta["values"], st.meta["small_vc"]
+    n = a.numbers
+    notes = [[""] * len(values) for _ in alphas]
+    for (i, j), why in n["failures"].items():
+        notes[i][j] = why
+    rows = []
+    for c in n["cells"]:
+        i, j = c["index"]
+        vc_text, vc_cell = "v_c/4: -", "-"
+        if c["small_vc"] is not None:
+            w = c["small_vc"]["worst"]
+            vc_text = f"v_c/4: {100 * w[3]:+.2g}% ({abs(w[2]):.1f}σ)"
+            vc_cell = ", ".join(f"{name} {100 * x[3]:+.2f}% ({x[2]:+.1f}σ)"
+                                for x, (_, name) in zip(c["small_vc"]["compare"], QUANTITIES))
+        notes[i][j] = f"{c['cpu_us']:.3g} µs, {num(c['contacts_per_encounter'])} contacts\ncapped {c['capped']:g}\n{vc_text}"
+        rows.append([f"{alphas[i]:g}", f"{values[j]:g}", f"{c['cpu_us']:.3g}", num(c["contacts_per_encounter"]),
+                     num(c["recollision_fraction"]), num(c["hops_per_collision"]), num(c["miss_fraction"]),
+                     num(c["encounter_time"]), f"{c['capped']:g}", vc_cell])
+    ax = charts.value_map(n["cost"], values, alphas, xlabel="mass ratio m/M",
+                          cbar_label="CPU microseconds per encounter (burn-in included)", notes=notes, mark=n["matters"],
+                          mark_label=f"v_c matters: v_c/4 moves γT or γR beyond k = {K_AGREE:g} error bars")
+    ax.set_title("The encounter solver over (alpha, m/M): cost, contacts, capped encounters, v_c", fontsize=9)
+    fig = Figure(f"{st.name}.png", charts.png_bytes(ax),
+                 f"Encounter DSMC: CPU time per encounter with contact (colour), mean contacts per encounter, "
+                 f"encounters that hit the contact budget (both runs), and the change when the collapse speed v_c "
+                 f"goes from {num(n['collapse_speed'])} to {small:g} sqrt(T/M) (independent runs, % and combined "
+                 f"error bars); outlined where that change exceeds k = {K_AGREE:g} error bars.")
+    table = Table(["alpha", "m/M", "CPU µs per encounter", "contacts per encounter", "recollision fraction",
+                   "hops per collision", "miss fraction", "encounter time", "capped encounters",
+                   f"v_c = {small:g} − default"], rows, "Encounter solver diagnostics")
+    return Rendering(tables=[table], figures=[fig])
