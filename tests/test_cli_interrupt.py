@@ -49,7 +49,7 @@ DRIVER = textwrap.dedent('''
     for m in ("theory", "dsmc", "md"):
         runner.register_method(m, slow)
         runner.register_method(m, slow_relax, "relax")
-    suite._warm_up = lambda methods, log: {}   # nothing to compile for the stand-ins
+    suite._warm_up = lambda methods, log, workers=1: {}   # nothing to compile for the stand-ins
 
     from needlebath.cli import main
     sys.exit(main(sys.argv[1:]))

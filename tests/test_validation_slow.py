@@ -4,9 +4,9 @@ budget, and `needlebath regress` against the stored baseline in tests/validation
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -20,13 +20,44 @@ def _needlebath(*args, timeout):
                           timeout=timeout, cwd=str(ROOT))
 
 
+#: The C yardstick of the project (an independent plain DSMC; prints "... N Mcoll/s ...", CPU time).
+YARDSTICK = [Path(os.environ.get("NEEDLEBATH_YARDSTICK", ROOT.parent / "shared" / "bench" / "yardstick.sh")),
+             Path("/work/shared/bench/yardstick.sh")]
+#: The budget of `validate --quick` in CPU seconds of the whole process tree, as a multiple of
+#: the yardstick's CPU seconds for 1e7 collisions: 480 CPU s (4 minutes on 2 cores) where the
+#: yardstick takes 2.7 s (3.7 Mcoll/s). Measured: a first (cold) run took about 125 of them.
+BUDGET_YARDSTICKS = 180
+#: Without a yardstick (no compiler), the budget in CPU seconds.
+BUDGET_CPU_SECONDS = 480
+
+
+def _yardstick_seconds():
+    """CPU seconds the C yardstick takes for 1e7 collisions, or None when it cannot run."""
+    import re
+    for path in YARDSTICK:
+        if path.is_file():
+            out = subprocess.run(["bash", str(path)], capture_output=True, text=True, timeout=120)
+            m = re.search(r"([0-9.]+) Mcoll/s", out.stdout)
+            if out.returncode == 0 and m:
+                return 10.0 / float(m.group(1))
+    return None
+
+
 @pytest.mark.slow
 def test_validate_quick_within_budget(tmp_path):
-    t0 = time.perf_counter()
-    out = _needlebath("validate", "--quick", "--out", str(tmp_path / "v"), "--fresh", timeout=600)
-    wall = time.perf_counter() - t0
+    """The whole quick report within a CPU budget (never wall seconds: the machine may be shared)."""
+    import resource
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = _needlebath("validate", "--quick", "--out", str(tmp_path / "v"), "--fresh", timeout=1800)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert wall <= 240, f"validate --quick took {wall:.0f} s (budget 240 s)"
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # the tree: workers are reaped
+    yard = _yardstick_seconds()
+    if yard is None:
+        assert cpu <= BUDGET_CPU_SECONDS, f"validate --quick took {cpu:.0f} CPU s (budget {BUDGET_CPU_SECONDS})"
+    else:
+        assert cpu <= BUDGET_YARDSTICKS * yard, (f"validate --quick took {cpu:.0f} CPU s = {cpu / yard:.0f} yardsticks "
+                                                 f"(budget {BUDGET_YARDSTICKS}; one yardstick {yard:.2f} CPU s)")
     res = json.loads((tmp_path / "v" / "results.json").read_text())
     html = (tmp_path / "v" / "report.html").read_text()
     assert "data:image/png;base64," in html and "<script" not in html

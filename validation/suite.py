@@ -10,11 +10,13 @@ scenes are missing and why.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import json
 import os
 import platform
+import signal
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -46,20 +48,50 @@ _WARM_UP = {
 }
 
 
-def _warm_up(rungs, log):
-    """Compile the numba kernels in this process before forking workers (they inherit them)."""
+def _warm_one(method, log) -> float:
+    """Run one rung's warm-up in this process; the seconds it took."""
     import warnings
-    out = {}
+    t0 = time.perf_counter()
     with warnings.catch_warnings():  # tiny warm-up runs have tiny statistics: quiet here only
         warnings.simplefilter("ignore", RuntimeWarning)
-        for method in rungs:
-            t0 = time.perf_counter()
+        try:
+            from needlebath import dsmc, explicit_md
+            _WARM_UP[method](dsmc, explicit_md)
+        except Exception as exc:  # the real points will record the failure
+            log(f"warm-up of {method} failed: {type(exc).__name__}: {exc}")
+    return time.perf_counter() - t0
+
+
+def _warm_up(rungs, log, workers: int = 1):
+    """Compile the numba kernels in this process before forking workers (they inherit them).
+
+    With ``workers > 1`` the DSMC's kernels (both operators) are compiled in a forked child
+    while this process compiles the MD's; the child writes numba's cache, from which this
+    process then loads them (a second or so), so a first run compiles on two cores.
+    """
+    out = {}
+    rungs = list(rungs)
+    dsmc_rungs = [r for r in rungs if r in ("dsmc", "encounter")]
+    child = None
+    if workers > 1 and dsmc_rungs and "md" in rungs and hasattr(os, "fork"):
+        child = os.fork()
+        if child == 0:  # compile, fill the cache, leave
             try:
-                from needlebath import dsmc, explicit_md
-                _WARM_UP[method](dsmc, explicit_md)
-            except Exception as exc:  # the real points will record the failure
-                log(f"warm-up of {method} failed: {type(exc).__name__}: {exc}")
-            out[method] = time.perf_counter() - t0
+                for r in dsmc_rungs:
+                    _warm_one(r, lambda msg: None)
+            finally:
+                os._exit(0)
+        out["md"] = _warm_one("md", log)
+        try:
+            os.waitpid(child, 0)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.kill(child, signal.SIGKILL)
+                os.waitpid(child, 0)
+            raise
+    for r in rungs:
+        if r not in out:
+            out[r] = _warm_one(r, log)
     return out
 
 
@@ -117,7 +149,7 @@ def run_validation(budget: Budget, out_dir, *, seed: int = 0, workers: int = 2,
     points.sort(key=lambda p: -_cost_guess(p))
     used = sorted({rung(p) for p in points})
     t0 = time.perf_counter()
-    compile_seconds = _warm_up(used, log) if not scheduler else {}
+    compile_seconds = _warm_up(used, log, workers) if not scheduler else {}
     t_warm = time.perf_counter() - t0
     results_file = out / "points.jsonl"
     with output_lock(results_file, "validate --out"):  # re-entrant: the CLI may hold it already
