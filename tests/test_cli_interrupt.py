@@ -227,3 +227,40 @@ def test_baseline_second_writer_refused_and_sigterm_stops(tmp_path):
     line = err.strip().splitlines()[-1]
     assert "interrupted by SIGTERM" in line and "run the same command again" in line and "Traceback" not in err
     assert not base.exists() and not lock.exists()
+
+
+TIME_LIMIT_DRIVER = textwrap.dedent('''
+    import sys, time
+    from needlebath.result import Cost, Estimate, Provenance, record
+    from needlebath.scene import Scene
+    from needlebath.validation import points
+    from needlebath.validation.executors import run_points
+
+    def slow(scene, seed, **_):
+        time.sleep(120.0)
+        return record(scene, Provenance.of("stand-in", seed), Estimate(0.5, 0.1), Estimate(0.5, 0.1), Cost())
+
+    points.register_method("slow", slow)
+    print("started", flush=True)
+    try:   # each point in a child of its worker (time_limit): a grandchild of this process
+        run_points([points.Point.make("slow", Scene(a), time_limit=300.0) for a in (0.1, 0.2, 0.3)], 0, workers=2)
+    except KeyboardInterrupt:
+        sys.exit(130)
+''')
+
+
+def test_pool_with_time_limited_points_stops_at_once(tmp_path):
+    """A point with a time limit runs in a child of its pool worker; when the worker is
+    killed that child must die too, or it keeps the worker's pipes (its sentinel among them)
+    open and the parent waits for it at exit."""
+    path = tmp_path / "driver.py"
+    path.write_text(TIME_LIMIT_DRIVER)
+    proc = subprocess.Popen([sys.executable, str(path)], cwd=str(ROOT), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    assert proc.stdout.readline().strip() == "started"
+    _wait_for(lambda: sum(len(_children(c)) for c in _children(proc.pid)) >= 2, what="the points' processes")
+    grandchildren = {g for c in _children(proc.pid) for g in _children(c)}
+    os.killpg(proc.pid, signal.SIGINT)
+    rc, out, err = _finish(proc, timeout=20)   # the points would take 120 s
+    assert rc == 130, err
+    _assert_no_orphans(grandchildren)

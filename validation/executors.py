@@ -52,7 +52,7 @@ from needlebath.scene import InputError
 from needlebath.validation.points import Point, _canonical, method_function, point_key, point_seed
 
 __all__ = ["run_point", "run_points", "load_results", "executor", "InlineExecutor", "output_lock",
-           "classify_failure", "TimeLimitExceeded", "STATUSES"]
+           "classify_failure", "die_with_parent", "TimeLimitExceeded", "STATUSES"]
 
 #: Values of record["status"]: a result, a physical failure (data), an error (a bug).
 STATUSES = ("ok", "failed", "error")
@@ -131,6 +131,20 @@ def output_lock(target, what: str | None = None):
         fh.close()  # releases the lock (forked children closed their copies at start)
 
 
+def die_with_parent(parent: int) -> None:
+    """In a forked child: be killed (SIGKILL) when the process ``parent`` ends (Linux).
+
+    A child that outlives its parent also holds the parent's inherited pipes open, among
+    them a pool worker's sentinel, on which the pool's owner waits for that worker to end.
+    """
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+            if os.getppid() != parent:  # the parent died before the call
+                os._exit(1)
+
+
 def _worker_init(parent: int):
     """Pool worker set-up: die with the parent, leave Ctrl-C and SIGTERM to the parent."""
     for fh in list(_HELD.values()):  # copies inherited through fork; the parent's lock stays
@@ -139,12 +153,7 @@ def _worker_init(parent: int):
     _HELD.clear()
     signal.signal(signal.SIGINT, signal.SIG_IGN)    # the terminal sends Ctrl-C to the whole group
     signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's handler raises; a worker just ends
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(Exception):
-            import ctypes
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-            if os.getppid() != parent:  # the parent died before the call
-                os._exit(1)
+    die_with_parent(parent)
 
 
 def _kill_workers(ex) -> None:
@@ -379,11 +388,13 @@ def _with_time_limit(function, limit, *args, **kwargs):
     if not hasattr(os, "fork"):  # pragma: no cover - not on Linux/macOS: no limit
         return function(*args, **kwargs)
     read_fd, write_fd = os.pipe()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # child
         os.close(read_fd)
         signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C and SIGTERM are the parent's to handle;
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # it kills this child on its way out
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # it kills this child on its way out,
+        die_with_parent(parent)                        # and a killed parent takes it along
         try:
             try:
                 payload = pickle.dumps(("ok", function(*args, **kwargs)))

@@ -24,7 +24,7 @@ from pathlib import Path
 from needlebath.result import VERSION, jsonable
 from needlebath.scene import InputError, Scene
 from needlebath.validation.budget import Budget
-from needlebath.validation.executors import output_lock, run_points
+from needlebath.validation.executors import die_with_parent, output_lock, run_points
 from needlebath.validation.ladder import (K_AGREE, PAIR_KEY, PAIR_TITLE, PAIRS, RUNG_LABEL, RUNGS, VERDICT_HEADER,
                                           VERDICT_TITLES, pair_counts, study_summary)
 from needlebath.validation.points import point_key, rung
@@ -74,9 +74,11 @@ def _warm_up(rungs, log, workers: int = 1):
     dsmc_rungs = [r for r in rungs if r in ("dsmc", "encounter")]
     child = None
     if workers > 1 and dsmc_rungs and "md" in rungs and hasattr(os, "fork"):
+        parent = os.getpid()
         child = os.fork()
         if child == 0:  # compile, fill the cache, leave
             try:
+                die_with_parent(parent)
                 for r in dsmc_rungs:
                     _warm_one(r, lambda msg: None)
             finally:
