@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from needlebath.validation.ladder import is_ok
+
 
 def diagnostic(rec, key):
     """A record's diagnostic ``key`` (at the top level or under ``diagnostics``; an Estimate's value)."""
@@ -41,3 +43,24 @@ def paired(points, get, ncols):
     for idx in range(0, len(pts), 2):
         cell = idx // 2
         yield cell // ncols, cell % ncols, get(pts[idx]), get(pts[idx + 1])
+
+
+def repeats(st, get, reference, label) -> dict:
+    """Records of a speed-against-accuracy study by level: ``(label(point), collisions)`` -> the
+    records of its independent repeats (those with a result), the reference point left out."""
+    levels = {}
+    for p in st.points:
+        if p is reference:
+            continue
+        r = get(p)
+        if is_ok(r):
+            levels.setdefault((label(p), p.opts.get("collisions", 0)), []).append(r)
+    return levels
+
+
+def cell_notes(alphas, values, preset) -> list:
+    """A map's note grid (rows alpha, columns ``values``), with ``preset`` {(i, j): text} filled in."""
+    notes = [[""] * len(values) for _ in alphas]
+    for (i, j), text in preset.items():
+        notes[i][j] = text
+    return notes

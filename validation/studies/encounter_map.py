@@ -15,7 +15,7 @@ from needlebath.validation.budget import encounter_point
 from needlebath.validation.ladder import K_AGREE, QUANTITIES, compare, is_ok
 from needlebath.validation.report import Figure, Table
 from needlebath.validation.studies import Analysis, Rendering, Study
-from needlebath.validation.studies._common import diagnostic, num, paired
+from needlebath.validation.studies._common import cell_notes, diagnostic, num, paired
 
 ORDER = 100
 SUMMARY = {}
@@ -69,9 +69,7 @@ def analyse(st, get) -> Analysis:
 def render(st, a) -> Rendering:
     alphas, values, small = st.meta["alphas"], st.meta["values"], st.meta["small_vc"]
     n = a.numbers
-    notes = [[""] * len(values) for _ in alphas]
-    for (i, j), why in n["failures"].items():
-        notes[i][j] = why
+    notes = cell_notes(alphas, values, n["failures"])
     rows = []
     for c in n["cells"]:
         i, j = c["index"]

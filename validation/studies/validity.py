@@ -18,7 +18,7 @@ from needlebath.validation.budget import dsmc_point, encounter_point
 from needlebath.validation.ladder import ONE_PERCENT, QUANTITIES, compare, is_ok
 from needlebath.validation.report import Figure, Table
 from needlebath.validation.studies import Analysis, Rendering, Study
-from needlebath.validation.studies._common import diagnostic, num, paired
+from needlebath.validation.studies._common import cell_notes, diagnostic, num, paired
 
 ORDER = 80
 SUMMARY = {"validity": {}}
@@ -89,9 +89,7 @@ def analyse(st, get) -> Analysis:
 def render(st, a) -> Rendering:
     axis, alphas, values = st.meta["axis"], st.meta["alphas"], st.meta["values"]
     n = a.numbers
-    notes = [[""] * len(values) for _ in alphas]
-    for (i, j), why in n["missing"].items():
-        notes[i][j] = why
+    notes = cell_notes(alphas, values, n["missing"])
     rows = []
     for cell in n["cells"]:
         i, j = cell["_index"]

@@ -14,7 +14,7 @@ from needlebath.validation.ladder import is_ok
 from needlebath.validation.points import Point
 from needlebath.validation.report import Figure, Table
 from needlebath.validation.studies import Analysis, Rendering, Study
-from needlebath.validation.studies._common import cpu_seconds
+from needlebath.validation.studies._common import cpu_seconds, repeats
 
 ORDER = 60
 SUMMARY = {"work_precision": []}
@@ -43,13 +43,7 @@ def analyse(st, get) -> Analysis:
     ref = get(ref_p)
     if not is_ok(ref):
         return Analysis(numbers={"reference": None}, summary={"work_precision": []})
-    levels = {}  # (variant, collisions) -> records of the independent repeats
-    for p in st.points:
-        if p is ref_p:
-            continue
-        r = get(p)
-        if is_ok(r):
-            levels.setdefault((_variant(p), p.opts.get("collisions", 0)), []).append(r)
+    levels = repeats(st, get, ref_p, _variant)
     agg = {}
     for (label, coll), recs in sorted(levels.items(), key=lambda kv: (kv[0][0], kv[0][1])):
         entry = {"variant": label, "collisions": coll or None, "repeats": len(recs),

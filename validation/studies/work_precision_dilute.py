@@ -16,7 +16,7 @@ from needlebath.validation.ladder import QUANTITIES, RUNG_LABEL, RUNGS, is_ok
 from needlebath.validation.points import rung
 from needlebath.validation.report import Figure, Table
 from needlebath.validation.studies import Analysis, Rendering, Study
-from needlebath.validation.studies._common import cpu_seconds
+from needlebath.validation.studies._common import cpu_seconds, repeats
 
 ORDER = 70
 SUMMARY = {"work_precision_dilute": {}}
@@ -45,13 +45,7 @@ def analyse(st, get) -> Analysis:
     ref = get(ref_p)
     if not is_ok(ref):
         return Analysis(numbers={"reference": None}, summary={"work_precision_dilute": {}})
-    levels = {}  # (rung, collisions) -> records of the independent repeats
-    for p in st.points:
-        if p is ref_p:
-            continue
-        r = get(p)
-        if is_ok(r):
-            levels.setdefault((rung(p), p.opts.get("collisions", 0)), []).append(r)
+    levels = repeats(st, get, ref_p, rung)
     order = {r: i for i, r in enumerate(RUNGS)}
     agg = {}
     for (r, coll), recs in sorted(levels.items(), key=lambda kv: (order[kv[0][0]], kv[0][1])):
