@@ -1,4 +1,4 @@
-"""The real thing, opt-in (`pytest -m slow`): `needlebath validate --quick` within its time
+"""The real thing, opt-in (`pytest -m slow`): `needlebath validate --quick` within its CPU
 budget, and `needlebath regress` against the stored baseline in tests/validation/."""
 
 from __future__ import annotations
@@ -20,12 +20,13 @@ def _needlebath(*args, timeout):
                           timeout=timeout, cwd=str(ROOT))
 
 
-#: The C yardstick of the project (an independent plain DSMC; prints "... N Mcoll/s ...", CPU time).
-YARDSTICK = [Path(os.environ.get("NEEDLEBATH_YARDSTICK", ROOT.parent / "shared" / "bench" / "yardstick.sh")),
-             Path("/work/shared/bench/yardstick.sh")]
+#: The C yardstick of the project (an independent plain DSMC; prints "... N Mcoll/s ...", CPU
+#: time): shared/bench/ beside the checkout, or NEEDLEBATH_YARDSTICK.
+YARDSTICK = Path(os.environ.get("NEEDLEBATH_YARDSTICK", ROOT.parent / "shared" / "bench" / "yardstick.sh"))
 #: The budget of `validate --quick` in CPU seconds of the whole process tree, as a multiple of
 #: the yardstick's CPU seconds for 1e7 collisions: 480 CPU s (4 minutes on 2 cores) where the
-#: yardstick takes 2.7 s (3.7 Mcoll/s). Measured: a first (cold) run took about 125 of them.
+#: yardstick takes 2.7 s (3.7 Mcoll/s). Measured: a first run (numba compiling every kernel) took
+#: 334 CPU s, about 125 of them, on a shared 2-core machine.
 BUDGET_YARDSTICKS = 180
 #: Without a yardstick (no compiler), the budget in CPU seconds.
 BUDGET_CPU_SECONDS = 480
@@ -34,13 +35,11 @@ BUDGET_CPU_SECONDS = 480
 def _yardstick_seconds():
     """CPU seconds the C yardstick takes for 1e7 collisions, or None when it cannot run."""
     import re
-    for path in YARDSTICK:
-        if path.is_file():
-            out = subprocess.run(["bash", str(path)], capture_output=True, text=True, timeout=120)
-            m = re.search(r"([0-9.]+) Mcoll/s", out.stdout)
-            if out.returncode == 0 and m:
-                return 10.0 / float(m.group(1))
-    return None
+    if not YARDSTICK.is_file():
+        return None
+    out = subprocess.run(["bash", str(YARDSTICK)], capture_output=True, text=True, timeout=120)
+    m = re.search(r"([0-9.]+) Mcoll/s", out.stdout)
+    return 10.0 / float(m.group(1)) if out.returncode == 0 and m else None
 
 
 @pytest.mark.slow
