@@ -30,6 +30,8 @@ def test_methods_under_needlebath_and_data_model_at_root(tmp_path):
             "from needlebath.result import Estimate as E2\n"
             "assert Scene is S2 and Estimate is E2\n"
             "assert not hasattr(needlebath.theory, 'Scene')  # the theory holds the theory alone\n"
+            "import needlebath.validation.studies as studies\n"
+            "assert len(studies.registry()) == 10  # every study module is installed and found\n"
             "print(needlebath.theory.solve(Scene(0.5)).gamma_T)")
     out = _python(code, tmp_path)
     assert out.returncode == 0, out.stderr
