@@ -187,13 +187,24 @@ def test_cli_sweep_json_and_resume(tmp_path, capsys):
         runner._ADAPTERS.clear(); runner._ADAPTERS.update(saved)
 
 
-def sleepy(scene, seed, **_):
+def busy(scene, seed, **_):
+    """30 CPU seconds of work, unless it is stopped."""
     import os
     import time
     with open(os.environ["NB_SLEEPY_PID"], "w") as fh:  # the point's own process
         fh.write(str(os.getpid()))
-    time.sleep(30)
+    t0 = time.process_time()
+    while time.process_time() - t0 < 30:
+        pass
     open(os.environ["NB_SLEEPY_PID"] + ".done", "w").close()  # only if it was waited for
+
+
+def sleepy(scene, seed, **kw):
+    """2 wall seconds that cost no CPU, then a result."""
+    import time
+    time.sleep(2.0)
+    from test_validation_sweep import fake
+    return fake(scene, seed, **kw)
 
 
 def _alive(pid):
@@ -204,16 +215,20 @@ def _alive(pid):
         return False
 
 
-def test_time_limit_kills_a_point_and_calls_it_slow(tmp_path, monkeypatch):
+def test_time_limit_kills_a_point_after_its_cpu_seconds_and_calls_it_slow(tmp_path, monkeypatch):
     import os
     pid_file = tmp_path / "pid"
     monkeypatch.setenv("NB_SLEEPY_PID", str(pid_file))
+    runner.register_method("busy", busy)
     runner.register_method("sleepy", sleepy)
-    rec = run_point(Point.make("sleepy", Scene(0.5), time_limit=0.5), 0)
+    rec = run_point(Point.make("busy", Scene(0.5), time_limit=0.5), 0)
     child = int(pid_file.read_text())
     assert child != os.getpid() and not _alive(child)   # the point ran in a child that was killed,
     assert not (tmp_path / "pid.done").exists()          # not waited for
     assert rec["status"] == "failed" and rec["failure"] == "slow" and "time limit" in rec["message"]
+    assert "within 1 CPU s" in rec["message"]           # the limit is CPU time, in whole seconds
+    # a point that waits without computing is not slow: the limit does not depend on the machine's load
+    assert run_point(Point.make("sleepy", Scene(0.5), collisions=400, replicas=4, time_limit=1), 0)["status"] == "ok"
     ok = run_point(Point.make("fake", Scene(0.5), collisions=400, replicas=4, time_limit=20), 0)
     plain = run_point(Point.make("fake", Scene(0.5), collisions=400, replicas=4), 0)
     assert ok["status"] == "ok"

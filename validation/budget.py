@@ -45,7 +45,7 @@ class Budget:
     map_alphas: tuple
     map_mass_ratios: tuple
     map_densities: tuple
-    map_time_limit: float | None = None  # wall seconds per MD map cell (None: no limit)
+    map_time_limit: float | None = None  # CPU seconds per MD map cell (None: no limit)
     wp_repeats: int = 3         # independent runs per work-precision level (RMS error)
     # --- the encounter rung (the exact dilute limit) ---
     enc_collisions: int = 1_000_000     # encounter DSMC points of Figs 2-4 and the breakdown

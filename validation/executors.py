@@ -1,7 +1,7 @@
 """How points are computed: executors, time limits, output locks and resumable results files.
 
 :func:`run_point` computes one point in this process (or, with a ``time_limit``, in a forked
-child that is killed when the limit runs out) and returns its record; a method failure is a
+child that is killed once it has used that many CPU seconds) and returns its record; a method failure is a
 record, never an exception. ``record["status"]`` is one of :data:`STATUSES`:
 
 - ``"ok"``: finite gamma_T, gamma_R;
@@ -374,19 +374,29 @@ class TimeLimitExceeded(RuntimeError):
     """A point did not finish within its ``time_limit`` (category ``slow``)."""
 
 
+#: A time-limited point's child is also ended after this many times its limit in wall seconds.
+WALL_GUARD = 10.0
+
+
 def _with_time_limit(function, limit, *args, **kwargs):
-    """Run ``function`` in a forked child; kill it after ``limit`` wall seconds.
+    """Run ``function`` in a forked child that is killed once it has used ``limit`` CPU seconds.
 
     A compiled kernel cannot be interrupted from Python, so the only safe way to bound a
-    point's time is a process of its own. The child inherits the compiled kernels.
+    point's time is a process of its own (it inherits the compiled kernels). The bound is
+    the child's own CPU time (``RLIMIT_CPU``, whole seconds, rounded up), so whether a point
+    is ``slow`` does not depend on how busy the machine is; a wall-clock guard of
+    :data:`WALL_GUARD` times the limit (plus a minute) ends a child that gets no CPU at all.
     """
+    import math
     import os
     import pickle
+    import resource
     import select
     import signal
 
     if not hasattr(os, "fork"):  # pragma: no cover - not on Linux/macOS: no limit
         return function(*args, **kwargs)
+    cpu_limit = max(1, math.ceil(limit))
     read_fd, write_fd = os.pipe()
     parent = os.getpid()
     pid = os.fork()
@@ -396,6 +406,7 @@ def _with_time_limit(function, limit, *args, **kwargs):
         signal.signal(signal.SIGTERM, signal.SIG_DFL)  # it kills this child on its way out,
         die_with_parent(parent)                        # and a killed parent takes it along
         try:
+            resource.setrlimit(resource.RLIMIT_CPU, (cpu_limit, cpu_limit))  # SIGKILL at the limit
             try:
                 payload = pickle.dumps(("ok", function(*args, **kwargs)))
             except BaseException as exc:  # noqa: BLE001 - sent to the parent
@@ -406,13 +417,13 @@ def _with_time_limit(function, limit, *args, **kwargs):
         finally:
             os._exit(0)
     os.close(write_fd)
-    chunks, deadline = [], time.monotonic() + limit
+    chunks, deadline = [], time.monotonic() + WALL_GUARD * limit + 60.0
+    status = None
     try:
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
-                os.kill(pid, signal.SIGKILL)
-                raise TimeLimitExceeded(f"time limit exceeded: not finished after {limit:g} s (killed)")
+                break
             ready, _, _ = select.select([read_fd], [], [], left)
             if ready:
                 data = os.read(read_fd, 1 << 20)
@@ -421,9 +432,15 @@ def _with_time_limit(function, limit, *args, **kwargs):
                 chunks.append(data)
     finally:
         os.close(read_fd)
-        if os.waitpid(pid, os.WNOHANG) == (0, 0):  # still running (interrupted, or timed out)
+        done, status, usage = os.wait4(pid, os.WNOHANG)
+        if done == 0:  # still running (interrupted, or past the guard)
             os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
+            _, status, usage = os.wait4(pid, 0)
+    if not chunks:
+        if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (signal.SIGKILL, signal.SIGXCPU):
+            used = usage.ru_utime + usage.ru_stime
+            raise TimeLimitExceeded(f"time limit exceeded: not finished within {cpu_limit:g} CPU s "
+                                    f"(killed after {used:.1f} CPU s)")
     if not chunks:
         raise RuntimeError("the point's process died without a result")
     status, value = pickle.loads(b"".join(chunks))

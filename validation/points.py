@@ -58,8 +58,8 @@ class Point:
         collapse regularisation in sqrt(T/M), for the encounter operator and the md; a key
         leaves it out when it is not given: the method's default),
         ``histograms``, ``box``/``walls`` (md); for ``task="relax"``: ``gamma_T0``,
-        ``gamma_R0`` and ``times`` (a tuple, in units of L sqrt(M/T)); ``time_limit`` (wall
-        seconds, the point is killed after it); ``repeat`` (an index that only changes the
+        ``gamma_R0`` and ``times`` (a tuple, in units of L sqrt(M/T)); ``time_limit`` (CPU
+        seconds of the point's own process, which is killed after them); ``repeat`` (an index that only changes the
         point's seed, for independent repetitions).
     task : str
         ``steady`` (stationary temperatures) or ``relax`` (temperatures against time).

@@ -92,7 +92,7 @@ def render(st, a) -> Rendering:
             if math.isfinite(SLOW_TARGET[method]) else "; the theory is never slow")
     caption = (f"Stability map of {method}; each cell gives the worst departure from {ref_name} in % and in "
                f"combined error bars (biased beyond k = {K_AGREE:g}){slow}"
-               + (f" or not finished within {st.meta['time_limit']:g} s. " if st.meta.get("time_limit") else ". ")
+               + (f" or not finished within {st.meta['time_limit']:g} CPU s. " if st.meta.get("time_limit") else ". ")
                + {"dsmc": "For the DSMC a yellow cell is the Gaussian ansatz's error, the DSMC being exact for the "
                           "paper's equation.",
                   "md": "The MD is measured against its own dilute limit: green where it converges to it; a yellow "
