@@ -1,15 +1,20 @@
 """needlebath: the temperatures of an inelastic needle in a thermal point bath, by a ladder
 of methods that each drop one approximation of the rung before.
 
-The package root holds what every method shares: the scene (:mod:`needlebath.scene`) and
-the result types (:mod:`needlebath.result`). The methods are subpackages:
+The package root is the ground floor every method stands on: the scene
+(:mod:`needlebath.scene`), the result protocol (:mod:`needlebath.result`), the statistics
+(:mod:`needlebath.stats`), the replica map (:mod:`needlebath.parallel`), the input limits
+(:mod:`needlebath.limits`), the random generator and the needle-point contact shared by the
+kernels (``_rng``, ``_contact``) and the plain references of the tests
+(:mod:`needlebath.reference`). The methods are subpackages, the rungs of a ladder:
 
 - :mod:`needlebath.theory`: Enskog-Boltzmann theory with a Gaussian ansatz (Viot & Talbot
   2004, eqs 14-17);
 - :mod:`needlebath.dsmc`: exact DSMC of the kinetic equation, with the paper's
   single-contact collision operator or the two-body encounter operator (its dilute limit);
 - :mod:`needlebath.explicit_md`: event-driven MD of a hard needle in an explicit bath;
-- :mod:`needlebath.validation`: reports, sweeps, regression checks and the CLI.
+- :mod:`needlebath.validation`: reports, sweeps and regression checks;
+- :mod:`needlebath.cli`: the command line.
 
 Example::
 

@@ -25,7 +25,8 @@ DRIVER = textwrap.dedent('''
     import math, os, sys, time
     import numpy as np
     from needlebath.result import Cost, Estimate, Provenance, record
-    from needlebath.validation import runner, suite
+    from needlebath.validation import points as runner
+    from needlebath.validation import suite
 
     SLEEP = float(os.environ.get("NB_SLEEP", "0.2"))
     LONG_FROM = float(os.environ.get("NB_LONG_FROM", "2"))   # points from this alpha on take 120 s
@@ -42,15 +43,16 @@ DRIVER = textwrap.dedent('''
         time.sleep(SLEEP)
         from needlebath.result import Relaxation
         t = np.asarray(times)
-        rel = Relaxation(t, 0.5 + 0 * t, 0.5 + 0 * t, 0.01 + 0 * t, 0.01 + 0 * t)
-        return runner._relaxation_record("stand-in", scene, seed, rel, SLEEP, SLEEP)
+        return Relaxation(t, 0.5 + 0 * t, 0.5 + 0 * t, 0.01 + 0 * t, 0.01 + 0 * t, scene=scene,
+                          cost=Cost(wall_seconds=SLEEP, cpu_seconds=SLEEP),
+                          provenance=Provenance.of("stand-in", seed)).to_dict()
 
     for m in ("theory", "dsmc", "md"):
         runner.register_method(m, slow)
         runner.register_method(m, slow_relax, "relax")
-    suite._warm_up = lambda methods, log: {}   # nothing to compile for the stand-ins
+    suite._warm_up = lambda methods, log, workers=1: {}   # nothing to compile for the stand-ins
 
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     sys.exit(main(sys.argv[1:]))
 ''')
 
@@ -184,6 +186,7 @@ def test_second_writer_is_refused_and_a_killed_writer_leaves_no_stale_lock(drive
     rc, out, err = _finish(third)
     assert rc == 0, err                    # the lock died with its holder
     assert _lines(f) == 40 and n < 40
+    assert not Path(f"{f}.lock").exists()  # and its file went with the last holder
 
 
 def test_validate_sigterm_leaves_no_worker_and_second_out_is_refused(driver, tmp_path):
@@ -204,7 +207,8 @@ def test_validate_sigterm_leaves_no_worker_and_second_out_is_refused(driver, tmp
     assert "Traceback" not in err
     _assert_no_orphans(children)
     assert all(json.loads(x) for x in points.read_text().splitlines())  # whole lines only
-    from needlebath.validation.sweep import output_lock
+    assert not (out_dir / "points.jsonl.lock").exists()   # released, and its file removed
+    from needlebath.validation.executors import output_lock
     with output_lock(points):              # free again
         pass
 
@@ -223,4 +227,41 @@ def test_baseline_second_writer_refused_and_sigterm_stops(tmp_path):
     assert rc == 143
     line = err.strip().splitlines()[-1]
     assert "interrupted by SIGTERM" in line and "run the same command again" in line and "Traceback" not in err
-    assert not base.exists()
+    assert not base.exists() and not lock.exists()
+
+
+TIME_LIMIT_DRIVER = textwrap.dedent('''
+    import sys, time
+    from needlebath.result import Cost, Estimate, Provenance, record
+    from needlebath.scene import Scene
+    from needlebath.validation import points
+    from needlebath.validation.executors import run_points
+
+    def slow(scene, seed, **_):
+        time.sleep(120.0)
+        return record(scene, Provenance.of("stand-in", seed), Estimate(0.5, 0.1), Estimate(0.5, 0.1), Cost())
+
+    points.register_method("slow", slow)
+    print("started", flush=True)
+    try:   # each point in a child of its worker (time_limit): a grandchild of this process
+        run_points([points.Point.make("slow", Scene(a), time_limit=300.0) for a in (0.1, 0.2, 0.3)], 0, workers=2)
+    except KeyboardInterrupt:
+        sys.exit(130)
+''')
+
+
+def test_pool_with_time_limited_points_stops_at_once(tmp_path):
+    """A point with a time limit runs in a child of its pool worker; when the worker is
+    killed that child must die too, or it keeps the worker's pipes (its sentinel among them)
+    open and the parent waits for it at exit."""
+    path = tmp_path / "driver.py"
+    path.write_text(TIME_LIMIT_DRIVER)
+    proc = subprocess.Popen([sys.executable, str(path)], cwd=str(ROOT), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    assert proc.stdout.readline().strip() == "started"
+    _wait_for(lambda: sum(len(_children(c)) for c in _children(proc.pid)) >= 2, what="the points' processes")
+    grandchildren = {g for c in _children(proc.pid) for g in _children(c)}
+    os.killpg(proc.pid, signal.SIGINT)
+    rc, out, err = _finish(proc, timeout=20)   # the points would take 120 s
+    assert rc == 130, err
+    _assert_no_orphans(grandchildren)

@@ -24,12 +24,14 @@ def test_no_top_level_method_package(name, tmp_path):
 
 def test_methods_under_needlebath_and_data_model_at_root(tmp_path):
     code = ("import needlebath, needlebath.theory, needlebath.dsmc, needlebath.explicit_md, "
-            "needlebath.validation.cli\n"
+            "needlebath.cli\n"
             "from needlebath import Scene, InputError, Estimate, VERSION\n"
             "from needlebath.scene import Scene as S2\n"
             "from needlebath.result import Estimate as E2\n"
             "assert Scene is S2 and Estimate is E2\n"
             "assert not hasattr(needlebath.theory, 'Scene')  # the theory holds the theory alone\n"
+            "import needlebath.validation.studies as studies\n"
+            "assert len(studies.registry()) == 10  # every study module is installed and found\n"
             "print(needlebath.theory.solve(Scene(0.5)).gamma_T)")
     out = _python(code, tmp_path)
     assert out.returncode == 0, out.stderr

@@ -1,4 +1,4 @@
-"""The real method adapters of validation/runner.py, once each on a tiny budget; failures
+"""The real method adapters of validation/points.py, once each on a tiny budget; failures
 against errors.
 
 ``record["status"]`` is ``"ok"``, ``"failed"`` (a physical failure: stall, collapse, no
@@ -15,8 +15,9 @@ import pytest
 
 from needlebath.result import VERSION
 from needlebath.scene import Scene
-from needlebath.validation import runner
-from needlebath.validation.runner import STATUSES, Point, point_key, point_seed, run_point
+from needlebath.validation import points as runner
+from needlebath.validation.executors import STATUSES, run_point
+from needlebath.validation.points import Point, point_key, point_seed
 
 TIMES = (0.0, 0.5, 1.0)
 
@@ -117,10 +118,9 @@ def test_a_method_returning_nan_is_an_error():
 
 @pytest.fixture
 def swapped_dsmc():
-    saved, saved_reg = dict(runner._ADAPTERS), set(runner._REGISTERED)
+    saved = dict(runner._ADAPTERS)
     yield lambda fn: runner.register_method("dsmc", fn)
     runner._ADAPTERS.clear(); runner._ADAPTERS.update(saved)
-    runner._REGISTERED.clear(); runner._REGISTERED.update(saved_reg)
 
 
 def _bug_at_high_alpha(scene, seed, **kw):
@@ -133,7 +133,7 @@ def _bug_at_high_alpha(scene, seed, **kw):
 
 
 def test_sweep_exits_1_on_an_error_and_lists_it_but_not_on_a_failure(swapped_dsmc, capsys):
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     swapped_dsmc(_bug_at_high_alpha)
     base = ["sweep", "--method", "dsmc", "--collisions", "400", "--replicas", "2", "--json", "--alpha"]
     assert main(base + ["0.1,0.5"]) == 0          # a collapse is data
@@ -148,7 +148,7 @@ def test_sweep_exits_1_on_an_error_and_lists_it_but_not_on_a_failure(swapped_dsm
 
 def test_validate_exits_1_and_lists_error_points(monkeypatch, tmp_path, capsys):
     from needlebath.validation import suite
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     bad = {"method": "md", "task": "steady", "status": "error", "failure": "error", "point": "k1",
            "message": "IndexError: index 3 is out of bounds", "scene": Scene(0.5).to_dict()}
     good = dict(bad, status="ok", point="k2", message=None)
@@ -168,7 +168,7 @@ def _dsmc_stand_in(scene, seed, **kw):
 
 
 def test_regress_exits_1_when_a_point_now_errs(swapped_dsmc, tmp_path, capsys):
-    from needlebath.validation.cli import main
+    from needlebath.cli import main
     from needlebath.validation.regress import write_baseline
     swapped_dsmc(_dsmc_stand_in)
     base = tmp_path / "b.json"
