@@ -29,11 +29,11 @@ M = L = 1, bath temperature T, point mass m, sd = sqrt(T/m).
   and a rejected candidate changes nothing.
 * At the start of each encounter the orientation theta is uniform and independent: in the
   limit n -> 0 the needle turns an unbounded angle between two encounters.
-* The encounter follows the two-body motion (both bodies free between contacts) with the
-  MD's first-contact search, every contact with the MD's rule and its collapse
-  regularisation v_c (all three from :mod:`needlebath._contact`), until the point leaves
-  the disk with no contact ahead: its relative path is then a straight line away from a
-  convex disk, so no later contact is possible.
+* The encounter follows the two-body motion (both bodies free between contacts, or in
+  sustained sliding contact) with the MD's first-contact search and the contact rule of
+  :mod:`needlebath._contact`, until the point leaves the disk with no contact ahead: its
+  relative path is then a straight line away from a convex disk, so no later contact is
+  possible.
 * The encounter takes no time on the clock (time is in units of 1/n; the kernel's clock
   runs with the scene's n, so that collision frequencies compare with the contact DSMC's).
   gamma_T, gamma_R are time averages over the waits between encounters (rejected
@@ -54,26 +54,33 @@ Planted in a scratch copy, each trap fails the equipartition test: trap 2 gives
 gamma_T = 1.0160(7) at n L^2 = 1 (22 sigma), trap 1 gamma_R = 0.6847(9), gamma_T =
 0.9950(10) (4e6 collisions, 16 replicas).
 
-Sustained contact uses the MD's regularisation: for alpha < 1 no contact leaves the pair
-separating slower than v_c (``collapse_speed``, the MD's default); the bouncing then ends
-in elastic hops of normal speed v_c that converge to frictionless sliding as v_c -> 0.
-Measured (M = m, I = 1/12, 4e6 collisions, 16 replicas): from v_c = 0.04 to 0.0025,
-gamma_T and gamma_R move by less than 2 error bars (0.15 %) at alpha = 0.5 and 0.2, while
-the hops per collision grow like 1/v_c (alpha = 0.5: 0.99 to 12.0; alpha = 0.2: 3.4 to
-40) and the cost per collision 5.4 x and 9.6 x. No exact sliding phase is built: with the
-v_c bias below the error bars, integrating the bead-on-a-rotating-rod phase would save at
-most the hops' share of the cost (at alpha = 0.5 the default v_c = 0.01 costs 1.9 x
-v_c = 0.04), for a second, harder-to-test code path.
+Sustained contact, two collapse models (``collapse``):
+
+* ``COLLAPSE_SLIDE`` (the default of :func:`needlebath.dsmc.run`): the exact frictionless
+  sliding phase (:mod:`needlebath._contact`, "Sliding phase"). A contact that leaves zero
+  normal separation (alpha = 0, or alpha g_in <= v_s, the snap speed, for 0 < alpha < 1)
+  with the face pushing starts a slide, integrated in closed form to its end: a tip exit
+  ends the encounter, a lift-off resumes the free flight. No hops.
+* ``COLLAPSE_HOPS``: the MD's regularisation: for alpha < 1 no contact leaves the pair
+  separating slower than v_c (``collapse_speed``); the bouncing then ends in elastic hops
+  of normal speed v_c that converge to sliding as v_c -> 0, with a bias growing like
+  sqrt(v_c) at alpha = 0 (PHYSICS.md, "Inelastic collapse").
+
 Each encounter has a budget of contacts; one that reaches it is ended there (the point is
 released where it is), counted in ``capped_encounters`` and reported.
 
-Counting, as the MD's event kernel does (``explicit_md._kernel._collide``): a contact is a
-*hop* (the MD's A_REG) when the regularisation raised it and it arrived slower than 2 v_c,
-otherwise a *collision* (A_COLL); a collision is a *recollision* (A_RECOLL) when the point
-already touched the needle (in this encounter). ``recollision_fraction`` = recollisions /
-collisions and ``hops_per_collision`` = hops / collisions, with those MD definitions. The
-``collisions`` of :func:`needlebath.dsmc.run` with this operator are encounters with at
-least one contact.
+Counting. With hops, as the MD's event kernel does (``explicit_md._kernel._collide``): a
+contact is a *hop* (the MD's A_REG) when the regularisation raised it and it arrived slower
+than 2 v_c, otherwise a *collision* (A_COLL). With slides, every contact is a collision (the
+contact that starts a slide included) and a slide is not one. A collision is a
+*recollision* (A_RECOLL) when the point already touched the needle (in this encounter).
+``recollision_fraction`` = recollisions / collisions, ``hops_per_collision`` = hops /
+collisions and ``slides_per_collision`` = slides / collisions. For 0 < alpha < 1 a collapse
+has infinitely many bounces, so the collisions counted grow like log(1/v_s)/log(1/alpha)
+per collapse with slides (like log(1/v_c) with hops) and recollision_fraction depends on
+the collapse model and its speed, except with slides at alpha = 0 (every contact leaves
+zero separation: v_s plays no part) and at alpha = 1 (no collapse). The ``collisions`` of
+:func:`needlebath.dsmc.run` with this operator are encounters with at least one contact.
 """
 
 from __future__ import annotations
@@ -84,6 +91,8 @@ import numpy as np
 
 from needlebath._contact import (CONTACT_EPS, chord_exit, contact_impulse, contact_lever, entry_side,
                                  first_contact)
+from needlebath._contact import (BOUNCE, RELEASE, SLIDE, TIP_EXIT, release_time, slide_contact, slide_end,
+                                 slide_pair_state)
 from needlebath._numba import jit
 from needlebath._rng import exponential, normal, uniform
 from needlebath.dsmc import kernel as K
@@ -95,9 +104,16 @@ M = K.M
 HALF = 0.5 * L
 #: Extra parameters after the contact DSMC's (dsmc.kernel.P_*), which the time-grid
 #: bookkeeping (kernel._add_flight) reads.
-P_VC = K.PARAM_SIZE          # collapse speed v_c (velocity units)
+P_VC = K.PARAM_SIZE          # collapse speed v_c (velocity units), the hop floor of COLLAPSE_HOPS
 P_BUDGET = K.PARAM_SIZE + 1  # contact budget of one encounter
-PARAM_SIZE = K.PARAM_SIZE + 2
+P_COLLAPSE = K.PARAM_SIZE + 2  # collapse model: COLLAPSE_HOPS or COLLAPSE_SLIDE
+P_VS = K.PARAM_SIZE + 3      # snap speed v_s (velocity units) of COLLAPSE_SLIDE
+PARAM_SIZE = K.PARAM_SIZE + 4
+#: Collapse models: elastic hops at the floor v_c (the MD's regularisation), or the exact
+#: sliding phase entered below the snap speed v_s (needlebath._contact, "Sliding phase").
+COLLAPSE_HOPS = 0
+COLLAPSE_SLIDE = 1
+COLLAPSE_MODELS = {"hops": COLLAPSE_HOPS, "slide": COLLAPSE_SLIDE}
 #: Contacts allowed in one encounter (a capped encounter is counted, never hangs the run).
 DEFAULT_CONTACT_BUDGET = 100_000
 #: Suspended first-contact searches (MAXIT steps each) allowed in one encounter.
@@ -105,8 +121,8 @@ MAX_RESCANS = 1000
 
 # encounter tallies: float64 array (exact integers up to 2^53)
 (X_ENTRIES, X_HIT, X_CONTACTS, X_COLL, X_RECOLL, X_HOPS, X_CAPPED, X_DURATION, X_DURATION_HIT,
- X_RESCAN, X_NOTAPP, X_ANOM) = range(12)
-TALLY_SIZE = 12
+ X_RESCAN, X_NOTAPP, X_ANOM, X_SLIDES, X_TIP_EXITS, X_LIFT_OFFS, X_SLIDE_TIME, X_RELEASES) = range(17)
+TALLY_SIZE = 17
 
 _SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
 _TWO_PI = 2.0 * math.pi
@@ -119,7 +135,7 @@ def new_tally():
 
 
 @jit()
-def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally):
+def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally, collapse=COLLAPSE_HOPS, vs=0.0):
     """One two-body encounter of the needle with a point entering its disk.
 
     Parameters
@@ -134,18 +150,28 @@ def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally):
     th : float
         Needle orientation at the entry (rad).
     m, inertia, alpha, vc : float
-        m/M, I/(M L^2), restitution, collapse speed v_c.
+        m/M, I/(M L^2), restitution, collapse speed v_c (the hop floor; COLLAPSE_HOPS only).
     budget : int
         Contacts allowed; the encounter is ended at the budget (counted in X_CAPPED).
     tally : float64 array (TALLY_SIZE,)
         Updated in place (X_* counters; X_ENTRIES and X_HIT are the caller's).
+    collapse : int
+        COLLAPSE_HOPS: every contact by ``contact_impulse`` (elastic hops at v_c).
+        COLLAPSE_SLIDE: by ``slide_contact`` with snap speed ``vs``; a contact left at zero
+        normal separation with the face pushing starts the exact sliding phase
+        (``slide_end``), which ends at a tip (the encounter is over: the point leaves the
+        disk) or in a lift-off (the search for the next contact restarts after
+        ``release_time``, as after a RELEASE).
+    vs : float
+        Snap speed v_s (velocity units), COLLAPSE_SLIDE only.
 
     Returns
     -------
     (vx, vy, om, ux, uy, contacts, duration, th)
         The needle's and the point's velocities after the encounter, the number of
-        contacts (hops included), its duration (time from entry to exit of the disk, or
-        to the budget) and the orientation at the end.
+        contacts (hops included; a slide is not a contact), its duration (time from entry
+        to exit of the disk, or to the budget, slides included) and the orientation at the
+        end.
     """
     wx = ux - vx
     wy = uy - vy
@@ -160,11 +186,13 @@ def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally):
     contacts = 0
     rescans = 0
     hit = False
+    t_start = 0.0  # the search's start: > 0 after a release with zero normal velocity
     while True:
         dvx = ux - vx
         dvy = uy - vy
         t2 = chord_exit(dvx * dvx + dvy * dvy, px * dvx + py * dvy, px * px + py * py - HALF * HALF)
-        tc, status = first_contact(px, py, dvx, dvy, th, om, side, 0.0, t2, HALF, CONTACT_EPS)
+        tc, status = first_contact(px, py, dvx, dvy, th, om, side, t_start, t2, HALF, CONTACT_EPS)
+        t_start = 0.0
         if status == 0:
             elapsed += t2
             break
@@ -188,7 +216,13 @@ def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally):
         nx = -sn
         ny = cs
         g = (vx - ux) * nx + (vy - uy) * ny + lam * om
-        J, gout, hop, not_approaching = contact_impulse(g, side, lam, alpha, vc, m, inertia)
+        if collapse == COLLAPSE_HOPS:
+            J, gout, hop, not_approaching = contact_impulse(g, side, lam, alpha, vc, m, inertia)
+            outcome = BOUNCE
+        else:
+            lamdot = dvx * cs + dvy * sn
+            J, gout, outcome, not_approaching = slide_contact(g, side, lam, lamdot, om, alpha, vs, m, inertia)
+            hop = False
         if not_approaching:
             tally[X_NOTAPP] += 1.0
         vx += J * nx / M
@@ -204,6 +238,23 @@ def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally):
                 tally[X_RECOLL] += 1.0
         hit = True
         contacts += 1
+        if outcome == SLIDE:
+            kind, duration, lam, lamdot, om, dth = slide_end(lam, lamdot, om, m, inertia, HALF)
+            tally[X_SLIDES] += 1.0
+            tally[X_SLIDE_TIME] += duration
+            elapsed += duration
+            th += dth
+            # the pair's centre of mass moves uniformly (M = 1)
+            vx, vy, ux, uy, px, py = slide_pair_state((vx + m * ux) / (1.0 + m), (vy + m * uy) / (1.0 + m), m,
+                                                      lam, lamdot, om, th)
+            if kind == TIP_EXIT:  # at the rim, moving out: no later contact
+                tally[X_TIP_EXITS] += 1.0
+                break
+            tally[X_LIFT_OFFS] += 1.0
+            t_start = release_time(lam, 0.0, om, side)
+        elif outcome == RELEASE:
+            tally[X_RELEASES] += 1.0
+            t_start = release_time(lam, lamdot, om, side)
         if contacts >= budget:
             tally[X_CAPPED] += 1.0
             break
@@ -256,13 +307,13 @@ def _next_entry(vx, vy, n, sd, mean_u, rng):
 
 
 @jit(inline="always")
-def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, tally, rng):
+def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, collapse, vs, tally, rng):
     """A fresh orientation and impact parameter, then the encounter."""
     th = _TWO_PI * uniform(rng)
     b = L * (uniform(rng) - 0.5)
     tally[X_ENTRIES] += 1.0
     vx, vy, om, ux, uy, contacts, duration, th = encounter(vx, vy, om, ux, uy, b, th, m, inertia,
-                                                           alpha, vc, budget, tally)
+                                                           alpha, vc, budget, tally, collapse, vs)
     if contacts > 0:
         tally[X_HIT] += 1.0
     return vx, vy, om, contacts
@@ -271,11 +322,12 @@ def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, tally
 @jit(inline="always")
 def _constants(params):
     """The scene's constants as the kernels use them: n L^2, m/M, I/(M L^2), alpha, v_c,
-    the contact budget, the bath's thermal speed sd = sqrt(T/m), 1/T and E|u| = sd sqrt(pi/2)."""
+    the contact budget, the collapse model and v_s, the bath's thermal speed sd = sqrt(T/m),
+    1/T and E|u| = sd sqrt(pi/2)."""
     m = params[K.P_M]
     sd = math.sqrt(params[K.P_T] / m)
-    return (params[K.P_N], m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]), sd,
-            1.0 / params[K.P_T], sd * _SQRT_HALF_PI)
+    return (params[K.P_N], m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]),
+            int(params[P_COLLAPSE]), params[P_VS], sd, 1.0 / params[K.P_T], sd * _SQRT_HALF_PI)
 
 
 @jit()
@@ -292,7 +344,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     dilute limit is independent of v and omega) and turns at omega during the wait.
     On a non-finite state or a runaway wait, counts[C_ERROR] is set and the kernel returns.
     """
-    n, m, inertia, alpha, vc, budget, sd, inv_temp, mean_u = _constants(params)
+    n, m, inertia, alpha, vc, budget, collapse, vs, sd, inv_temp, mean_u = _constants(params)
     h = params[K.P_H]
     vx = state[K.S_VX]
     vy = state[K.S_VY]
@@ -338,7 +390,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
             break
         time += wait
         vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
-                                                      budget, tally, rng)
+                                                      budget, collapse, vs, tally, rng)
         state[K.S_THETA0] = _TWO_PI * uniform(rng)
         if contacts > 0:
             done += 1
@@ -364,7 +416,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     at t is the one after every encounter before t). Returns (collisions, candidates), the
     collisions being encounters with a contact; collisions = -1 when a wait could not be
     drawn."""
-    n, m, inertia, alpha, vc, budget, sd, inv_temp, mean_u = _constants(params)
+    n, m, inertia, alpha, vc, budget, collapse, vs, sd, inv_temp, mean_u = _constants(params)
     vx = state[K.S_VX]
     vy = state[K.S_VY]
     omega = state[K.S_OMEGA]
@@ -388,7 +440,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
             sum_r2[j] += x_r * x_r
             j += 1
         vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
-                                                      budget, tally, rng)
+                                                      budget, collapse, vs, tally, rng)
         if contacts > 0:
             ncoll += 1
     state[K.S_VX] = vx

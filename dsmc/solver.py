@@ -178,11 +178,20 @@ class EncounterResult(DSMCResult):
     error; NaN with one replica). The contact counters follow the MD's definitions
     (``explicit_md._kernel._collide``): a *hop* is a contact raised to v_c that arrived
     slower than 2 v_c; every other contact is a *collision*, and a *recollision* when the
-    point already touched the needle.
+    point already touched the needle. With ``collapse="slide"`` there are no hops: every
+    contact is a collision, and a sliding phase (``slides_per_collision``) is not one.
     """
 
+    collapse: str = "hops"
+    """Collapse model: ``"slide"`` (the exact sliding phase, entered below the snap speed
+    v_s) or ``"hops"`` (elastic hops at the floor v_c, the MD's regularisation)."""
     collapse_speed: float = 0.0
-    """v_c of the collapse regularisation, units of sqrt(T/M) (the MD's ``collapse_speed``)."""
+    """v_c of the hop regularisation, units of sqrt(T/M) (the MD's ``collapse_speed``); 0
+    with ``collapse="slide"``."""
+    snap_speed: float = 0.0
+    """v_s of the sliding model, units of sqrt(T/M); 0 with ``collapse="hops"``."""
+    slides_per_collision: Estimate = Estimate(math.nan, math.nan)
+    """Sliding phases / collisions (0 with ``collapse="hops"``)."""
     contact_budget: int = 0
     """Contacts allowed in one encounter."""
     encounters: int = 0
@@ -215,14 +224,19 @@ class EncounterResult(DSMCResult):
     ``not_approaching_contacts``, ``anomalies`` (contacts off the segment: 0),
     ``encounter_time_hit`` (mean duration of the encounters with a contact, L sqrt(M/T)),
     ``burn_in_capped_encounters``, ``simulated_time`` (production time summed over the
-    replicas, L sqrt(M/T))."""
+    replicas, L sqrt(M/T)); with ``collapse="slide"`` also ``slides``, ``tip_exits`` and
+    ``lift_offs`` (how the slides ended), ``releases`` (contacts left at zero normal
+    velocity with the face not pushing) and ``slide_time`` (mean duration of a slide,
+    L sqrt(M/T))."""
 
     def _extra_fields(self) -> dict:
-        out = {"collapse_speed": self.collapse_speed, "contact_budget": self.contact_budget,
+        out = {"collapse": self.collapse, "collapse_speed": self.collapse_speed, "snap_speed": self.snap_speed,
+               "contact_budget": self.contact_budget,
                "encounters": self.encounters, "capped_encounters": self.capped_encounters,
                "diagnostics": self.diagnostics}
         for name in ("contacts_per_encounter", "contacts_per_entry", "recollision_fraction",
-                     "hops_per_collision", "miss_fraction", "encounter_time", "overlap_density"):
+                     "hops_per_collision", "slides_per_collision", "miss_fraction", "encounter_time",
+                     "overlap_density"):
             est = getattr(self, name)
             out[name] = est.value
             out[name + "_err"] = est.error
@@ -387,11 +401,14 @@ def _check_feasible(scene, plan, burn_time, operator="contact"):
 
 # --- replicas ------------------------------------------------------------------------
 
-def _params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0):
+def _params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0, collapse="hops",
+            snap_speed=0.0):
     p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
     if operator == "encounter":
         p[E.P_VC] = collapse_speed * math.sqrt(scene.temperature / K.M)  # as the MD's fp[P_VC]
         p[E.P_BUDGET] = budget
+        p[E.P_COLLAPSE] = E.COLLAPSE_MODELS[collapse]
+        p[E.P_VS] = snap_speed * math.sqrt(scene.temperature / K.M)
     p[K.P_N] = scene.density
     p[K.P_M] = scene.mass_ratio
     p[K.P_I] = scene.inertia
@@ -575,7 +592,8 @@ def _map_threads(func, items, workers, progress, total, done, stop):
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         rate: str = "exact", operator: str = "contact", histograms: bool = False, progress=None,
         start: tuple[float, float] | None = None, burn_in: float | None = None,
-        collapse_speed: float | None = None, contact_budget: int | None = None) -> DSMCResult:
+        collapse_speed: float | None = None, contact_budget: int | None = None,
+        collapse: str | None = None, snap_speed: float | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
     Parameters
@@ -616,12 +634,23 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         at least 1000 collisions). Burn-ins estimated above 1e9 collisions per replica
         are refused with an InputError naming the reason.
     collapse_speed : float or None
-        Encounter operator only: v_c of the collapse regularisation, units of sqrt(T/M)
-        (> 0 when alpha < 1; None: ``explicit_md.DEFAULT_COLLAPSE_SPEED``, the MD's default).
+        Encounter operator, ``collapse="hops"`` only: v_c of the hop regularisation, units
+        of sqrt(T/M) (> 0 when alpha < 1; None: ``explicit_md.DEFAULT_COLLAPSE_SPEED``, the
+        MD's default).
     contact_budget : int or None
         Encounter operator only: contacts allowed in one encounter (None:
         ``encounter.DEFAULT_CONTACT_BUDGET``); an encounter that reaches it is ended there
         and counted in ``capped_encounters``.
+    collapse : {"slide", "hops"} or None
+        Encounter operator only: how a sustained contact is followed. "slide": the exact
+        frictionless sliding phase (``needlebath._contact``, "Sliding phase"). "hops":
+        the MD's regularisation, elastic hops at the floor v_c. None (default): "hops"
+        when ``collapse_speed`` is given, else "slide".
+    snap_speed : float or None
+        Encounter operator, ``collapse="slide"`` only: v_s, units of sqrt(T/M): a contact
+        leaving the pair separating at alpha g_in <= v_s (0 < alpha < 1) is snapped to
+        zero separation (None: ``needlebath._contact.DEFAULT_SNAP_SPEED``; > 0 when
+        0 < alpha < 1).
 
     Returns
     -------
@@ -631,7 +660,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         differ by more than 2x).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
-    vc, budget = _encounter_options(scene, operator, collapse_speed, contact_budget)
+    model, vc, vs, budget = _encounter_options(scene, operator, collapse_speed, contact_budget, collapse,
+                                               snap_speed)
     if replicas > MAX_RUN_REPLICAS:
         raise InputError(f"replicas must be <= {MAX_RUN_REPLICAS} for run (each keeps its blocking "
                          f"accumulator), got {replicas}; use more collisions per replica instead")
@@ -664,7 +694,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scales = time_scales(scene, *plan["start"])
     compile_seconds = _warm(rate, operator=operator)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
-    params = _params(scene, rate, h, histograms, operator, vc, budget)
+    params = _params(scene, rate, h, histograms, operator, vc, budget, model, vs)
     frozen = _frozen_arg(rate)
     states = seed_states(seed, replicas)
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
@@ -753,20 +783,42 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         return DSMCResult(provenance=prov, warnings=tuple(warnings), **fields)
     prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
                          burn_in=burn_info["time"], start=list(g0), operator=operator,
-                         collapse_speed=vc, contact_budget=budget)
-    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings)
-    return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse_speed=vc,
-                           contact_budget=budget, **enc, **fields)
+                         collapse=model, collapse_speed=vc, snap_speed=vs, contact_budget=budget)
+    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, model)
+    return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse=model, collapse_speed=vc,
+                           snap_speed=vs, contact_budget=budget, **enc, **fields)
 
 
-def _encounter_options(scene, operator, collapse_speed, contact_budget):
-    """(v_c, contact budget) of the encounter operator; refuses them with the contact one."""
+def _encounter_options(scene, operator, collapse_speed, contact_budget, collapse=None, snap_speed=None):
+    """(collapse model, v_c, v_s, contact budget) of the encounter operator; refuses them
+    with the contact one, and each speed with the other model."""
     if operator != "encounter":
-        for name, value in (("collapse_speed", collapse_speed), ("contact_budget", contact_budget)):
+        for name, value in (("collapse_speed", collapse_speed), ("contact_budget", contact_budget),
+                            ("collapse", collapse), ("snap_speed", snap_speed)):
             if value is not None:
                 raise InputError(f"{name} applies to operator='encounter' only (the contact operator has "
                                  "one contact per collision)")
-        return 0.0, 0
+        return "hops", 0.0, 0.0, 0
+    if collapse is None:
+        collapse = "hops" if collapse_speed is not None else "slide"
+    if collapse not in E.COLLAPSE_MODELS:
+        raise InputError(f"collapse must be one of {tuple(E.COLLAPSE_MODELS)}, got {collapse!r}")
+    budget = E.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
+        _count("contact_budget", contact_budget, 1, MAX_CONTACT_BUDGET)
+    if collapse == "slide":
+        if collapse_speed is not None:
+            raise InputError("collapse_speed is the hop floor of collapse='hops'; collapse='slide' takes "
+                             "snap_speed")
+        if snap_speed is None:
+            from needlebath._contact import DEFAULT_SNAP_SPEED
+            snap_speed = DEFAULT_SNAP_SPEED
+        vs = check_number("snap_speed", snap_speed, low=0.0, high=1.0, low_open=False)
+        if vs == 0.0 and 0.0 < scene.alpha < 1.0:
+            raise InputError("snap_speed must be > 0 when 0 < restitution < 1: without it a collapsing "
+                             "bounce sequence has infinitely many contacts")
+        return collapse, 0.0, vs, budget
+    if snap_speed is not None:
+        raise InputError("snap_speed belongs to collapse='slide'; collapse='hops' takes collapse_speed")
     if collapse_speed is None:
         from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED  # lazy: explicit_md imports this module
         collapse_speed = DEFAULT_COLLAPSE_SPEED
@@ -774,12 +826,10 @@ def _encounter_options(scene, operator, collapse_speed, contact_budget):
     if vc == 0.0 and scene.alpha < 1.0:
         raise InputError("collapse_speed must be > 0 when restitution < 1: without it an inelastic "
                          "collapse has infinitely many contacts")
-    budget = E.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
-        _count("contact_budget", contact_budget, 1, MAX_CONTACT_BUDGET)
-    return vc, budget
+    return collapse, vc, 0.0, budget
 
 
-def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
+def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse="hops"):
     """The encounter counters of :class:`EncounterResult`, pooled over replicas (appends a
     warning when encounters were capped)."""
     tal = np.array([o[0][5] for o in outs])  # (R, TALLY_SIZE)
@@ -803,6 +853,7 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
         "contacts_per_entry": ratio(tal[:, E.X_CONTACTS], entries),
         "recollision_fraction": ratio(tal[:, E.X_RECOLL], coll),
         "hops_per_collision": ratio(tal[:, E.X_HOPS], coll),
+        "slides_per_collision": ratio(tal[:, E.X_SLIDES], coll),
         "miss_fraction": ratio(entries - hit, entries),
         "encounter_time": ratio(tal[:, E.X_DURATION] / time_unit, entries),
         "overlap_density": replica_estimate(overlap, tal[:, E.X_DURATION]),
@@ -814,6 +865,10 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
             "encounter_time_hit": float(tal[:, E.X_DURATION_HIT].sum() / time_unit / max(hit.sum(), 1.0)),
             "burn_in_capped_encounters": int(sum(o[3] for o in outs)),
             "simulated_time": float(t_run.sum() / time_unit),
+            **({"slides": int(tal[:, E.X_SLIDES].sum()), "tip_exits": int(tal[:, E.X_TIP_EXITS].sum()),
+                "lift_offs": int(tal[:, E.X_LIFT_OFFS].sum()), "releases": int(tal[:, E.X_RELEASES].sum()),
+                "slide_time": float(tal[:, E.X_SLIDE_TIME].sum() / time_unit / max(tal[:, E.X_SLIDES].sum(), 1.0))}
+               if collapse == "slide" else {}),
         },
     }
 
@@ -927,7 +982,8 @@ RELAX_BATCH = 64
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 1000,
           seed: int = 0, workers: int | None = 1, rate: str = "exact",
           operator: str = "contact", collapse_speed: float | None = None,
-          contact_budget: int | None = None) -> DSMCRelaxation:
+          contact_budget: int | None = None, collapse: str | None = None,
+          snap_speed: float | None = None) -> DSMCRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) from Maxwellians at (gamma_T0, gamma_R0).
 
     Parameters
@@ -939,7 +995,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Non-decreasing times >= 0 in units of L sqrt(M/T) (as ``theory.relax``).
     replicas : int
         Ensemble size; replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``.
-    seed, workers, rate, operator, collapse_speed, contact_budget
+    seed, workers, rate, operator, collapse_speed, contact_budget, collapse, snap_speed
         As in :func:`run` (with ``operator="encounter"`` the ensemble follows the dilute
         limit; ``cost.collisions`` then counts encounters with a contact).
 
@@ -953,7 +1009,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         (so the numbers do not depend on ``workers``).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, None, operator)
-    vc, budget = _encounter_options(scene, operator, collapse_speed, contact_budget)
+    model, vc, vs, budget = _encounter_options(scene, operator, collapse_speed, contact_budget, collapse,
+                                               snap_speed)
     g0 = (check_gamma("gamma_T0", gamma_T0), check_gamma("gamma_R0", gamma_R0))
     t = check_times(times)
     time_unit = math.sqrt(K.M / scene.temperature) * K.L
@@ -970,7 +1027,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
             raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
                              "rad between collisions, so its orientation at a collision is lost to rounding")
     compile_seconds = _warm(rate, relax=True, operator=operator)
-    params = _params(scene, rate, 1.0, False, operator, vc, budget)
+    params = _params(scene, rate, 1.0, False, operator, vc, budget, model, vs)
     frozen = _frozen_arg(rate)
     states = seed_states(seed, replicas)
     batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
@@ -1038,7 +1095,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         et = er = np.full(t.size, np.nan)
     cost = Cost(collisions=int(coll), candidates=int(cand), wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
-    extra = {} if operator == "contact" else {"collapse_speed": vc, "contact_budget": budget}
+    extra = {} if operator == "contact" else {"collapse": model, "collapse_speed": vc, "snap_speed": vs,
+                                              "contact_budget": budget}
     prov = Provenance.of("dsmc", seed, task="relax", rate=rate, replicas=replicas,
                          gamma_T0=g0[0], gamma_R0=g0[1], operator=operator, **extra)
     return DSMCRelaxation(times=t, gamma_T=mean_t, gamma_R=2.0 * mean_r, gamma_T_err=et, gamma_R_err=er,

@@ -214,8 +214,9 @@ def test_non_turning_needle_gives_the_contact_operators_answer():
     scene = Scene(0.5, inertia=1e4, density=1e-4)
     enc = dsmc.run(scene, 2 * 10**6, replicas=8, seed=3, operator="encounter", workers=2)
     con = dsmc.run(scene, 2 * 10**6, replicas=8, seed=4, operator="contact", workers=2)
-    # (a few grazing hops remain: the needle still turns ~1e-4 rad in an encounter)
-    assert enc.recollision_fraction.value == 0.0 and enc.contacts_per_encounter.value < 1.0 + 1e-5
+    # (a few grazing recontacts remain: the needle still turns ~1e-4 rad in an encounter;
+    # measured 1.4e-5 recollisions per collision, seed 3)
+    assert enc.recollision_fraction.value < 1e-4 and enc.contacts_per_encounter.value < 1.0 + 1e-4
     err = math.hypot(enc.gamma_T.error, con.gamma_T.error)
     assert err < 1.5e-3
     _check_within(enc.gamma_T.value, con.gamma_T.value, err, what="encounter vs contact")   # k = 4
@@ -225,16 +226,19 @@ def test_non_turning_needle_gives_the_contact_operators_answer():
 # --- API, inputs, bookkeeping ------------------------------------------------------------
 
 def test_result_fields_json_and_provenance():
-    from needlebath.explicit_md import DEFAULT_COLLAPSE_SPEED
+    from needlebath._contact import DEFAULT_SNAP_SPEED
 
     r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, operator="encounter", workers=1)
     d = r.to_dict()
     assert d["operator"] == "encounter" and d["collisions"] == 20_000 == r.cost.collisions
-    for name in ("contacts_per_encounter", "recollision_fraction", "hops_per_collision", "miss_fraction",
-                 "encounter_time", "overlap_density"):
+    for name in ("contacts_per_encounter", "recollision_fraction", "hops_per_collision", "slides_per_collision",
+                 "miss_fraction", "encounter_time", "overlap_density"):
         assert math.isfinite(d[name]) and math.isfinite(d[name + "_err"]), name
     assert d["collisions_per_second"] > 0 and d["capped_encounters"] == 0
-    assert d["collapse_speed"] == DEFAULT_COLLAPSE_SPEED == dict(r.provenance.parameters)["collapse_speed"]
+    params = dict(r.provenance.parameters)
+    assert d["collapse"] == "slide" == params["collapse"]  # the exact sliding phase by default
+    assert d["snap_speed"] == DEFAULT_SNAP_SPEED == params["snap_speed"] and d["collapse_speed"] == 0.0
+    assert d["hops_per_collision"] == 0.0 < d["slides_per_collision"]
     assert dict(r.provenance.parameters)["operator"] == "encounter"
     # an entry misses about a third of the time; every encounter with a contact has >= 1
     assert 0.2 < r.miss_fraction.value < 0.6 and r.contacts_per_encounter.value >= 1.0
@@ -318,7 +322,9 @@ def _md_vs_encounter(alpha, density, md_collisions, enc_collisions, seed):
 
     scene = Scene(alpha, density=density)
     md = explicit_md.run(scene, md_collisions, replicas=16, seed=seed, workers=2)
-    enc = dsmc.run(scene, enc_collisions, replicas=16, seed=seed + 1, operator="encounter", workers=2)
+    # the MD's own collapse model (hops at its v_c): its n -> 0 limit, counters of the same meaning
+    enc = dsmc.run(scene, enc_collisions, replicas=16, seed=seed + 1, operator="encounter", workers=2,
+                   collapse="hops")
     out = {}
     for q in ("gamma_T", "gamma_R"):
         a, b = getattr(md, q), getattr(enc, q)
