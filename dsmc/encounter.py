@@ -63,8 +63,8 @@ Sustained contact, two collapse models (``collapse``):
   ends the encounter, a lift-off resumes the free flight. No hops.
 * ``COLLAPSE_HOPS``: the MD's regularisation: for alpha < 1 no contact leaves the pair
   separating slower than v_c (``collapse_speed``); the bouncing then ends in elastic hops
-  of normal speed v_c that converge to sliding as v_c -> 0, with a bias growing like
-  sqrt(v_c) at alpha = 0 (PHYSICS.md, "Inelastic collapse").
+  of normal speed v_c that converge to the sliding phase as v_c -> 0, encounter by
+  encounter and linearly in v_c (tests/test_slide.py).
 
 Each encounter has a budget of contacts; one that reaches it is ended there (the point is
 released where it is), counted in ``capped_encounters`` and reported.

@@ -54,7 +54,8 @@ Orbit. lam'^2 = (2E - l^2/J)/mu = 2E (lam^2 - kappa^2)/J(lam), with
 
     kappa^2 = (l^2 - 2 E I)/(2 E mu) = (J0 lam0^2 omega0^2 - I lam0'^2)/(2E)             (S2)
 
-(the second form, from the initial state, has no cancellation). The effective potential
+(the second form, from the initial state (lam0, lam0', omega0), J0 = J(lam0), has no
+cancellation). The effective potential
 l^2/(2J) is a hill at lam = 0: a point moving outwards (lam lam' > 0) reaches the tip; one
 moving inwards turns at |lam| = kappa (lift-off) when kappa^2 > 0, and crosses lam = 0 to the
 opposite tip when kappa^2 < 0. The turning point makes t = int dlam/|lam'| singular like
@@ -71,9 +72,10 @@ on |Im s| = pi/2, for the sinh form because I/(mu q^2) = 2EI/(2EI - l^2) > 1).
 The start is s0 = asinh(|lam0'| sqrt(J0/(2E))/kappa) (the accurate form near a turning
 point) or asinh(lam0/q); the end is 0 (lift-off), acosh((L/2)/kappa) or
 asinh(+-(L/2)/q) (tip). Composite Gauss-Legendre quadrature in s (panels of width
-SLIDE_PANEL, SLIDE_NODES nodes each) converges geometrically: the strip gives an error
-below 1e-15 relative per panel, so the quadrature, not an ODE integration, is both exact to
-roundoff and cheap (tens of square roots). At the end, lift-off: lam = sign(lam0) kappa,
+SLIDE_PANEL, SLIDE_NODES nodes each) converges geometrically: the strip puts a panel of
+width 1 inside a Bernstein ellipse of rho = 6.4, an error ~ rho^-20 ~ 1e-16 relative with
+10 nodes, so the quadrature, not an ODE integration, is both exact to roundoff and cheap
+(tens of square roots). At the end, lift-off: lam = sign(lam0) kappa,
 lam' = 0; tip exit: lam = +-L/2, lam' = sign(lam0') sqrt(2E (L^2/4 - kappa^2)/J); in both,
 omega = l/J(lam), so l and E hold to roundoff. Lab-frame velocities and positions follow
 from the centre of mass (:func:`slide_pair_state`): with c = m/(M + m), the needle centre
@@ -88,9 +90,9 @@ zero normal relative velocity starts a slide when the constraint force (S1) then
 alpha = 0 the pair is *released* with zero normal relative velocity (no slide) and the
 first-contact search restarts after :func:`release_time`; a snapped contact with alpha > 0
 bounces at alpha g_in instead. Snapping drops the tail of a bounce sequence, of duration
-~ 2 v_s/(a (1 - alpha)) for a normal acceleration a, and its normal kinetic energy, which
-the tail would have dissipated: the state after the slide differs from the limit of the
-bounces by O(v_s).
+~ 2 v_s/(a (1 - alpha)) for a normal acceleration a, and dissipates at once the normal
+kinetic energy (~ v_s^2) that the tail would have dissipated; what it changes vanishes
+with v_s.
 
 Reduced units M = L = 1 (the impulse's 1/M is written 1.0).
 """
@@ -318,8 +320,9 @@ def slide_contact(g, side, lam, lamdot, om, alpha, vs, m, inertia):
         alpha * g_in, snapped to 0 when alpha < 1 and alpha g_in <= v_s. A contact left at
         zero separation has outcome SLIDE when the constraint force (S1) then pushes
         (side * lam' * omega' > 0, omega' the angular velocity after the impulse); when it
-        would not, outcome RELEASE at alpha = 0 (zero separation speed, the face falling
-        away), and BOUNCE at alpha g_in for 0 < alpha < 1. Every other contact is a
+        would not, outcome RELEASE if alpha g_in = 0 (alpha = 0, or a contact not
+        approaching: zero separation speed, the face falling away), else BOUNCE at
+        alpha g_in. Every other contact is a
         BOUNCE; alpha = 1 is never snapped (TANGENT_PUSH off an exactly tangential
         contact, as in :func:`contact_impulse`).
     """
@@ -344,8 +347,9 @@ def slide_contact(g, side, lam, lamdot, om, alpha, vs, m, inertia):
 def _orbit(lam, lamdot, om, mu, inertia, half):
     """The slide's orbit in the variable s of (S3) from the state (lam0, lam0', omega0).
 
-    Returns (kind, lam(s) = a cosh(s) or a sinh(s), a, hyperbolic-sine form, s0, direction
-    of s (+1/-1), length of the s range, l, 2E, kappa^2)."""
+    Returns (kind, a, sinh_form, s0, direction, length, l, 2E, kappa^2): the lever arm is
+    lam(s) = a sinh(s) if sinh_form else a cosh(s), s = s0 + direction * sigma for sigma
+    from 0 to length."""
     j0 = inertia + mu * lam * lam
     l = j0 * om
     two_e = mu * lamdot * lamdot + j0 * om * om

@@ -256,7 +256,8 @@ def test_heavy_needle_agrees_with_the_dilute_encounter_limit():
 
     s = Scene(0.5, mass_ratio=0.01, density=0.1)
     r = explicit_md.run(s, 400_000, replicas=8, seed=2)
-    enc = dsmc.run(s, 2_000_000, replicas=8, seed=2, operator="encounter")
+    # the MD's own collapse model (hops at its v_c), so that the recollision counts mean the same
+    enc = dsmc.run(s, 2_000_000, replicas=8, seed=2, operator="encounter", collapse="hops")
     con = dsmc.run(s, 2_000_000, replicas=8, seed=2)
     assert abs(r.gamma_T.deviation(enc.gamma_T)) <= 4  # k = 4
     assert abs(r.gamma_R.deviation(enc.gamma_R)) <= 4  # k = 4

@@ -255,6 +255,36 @@ def test_encounter_with_slides_against_the_plain_reference(alpha, vs):
         np.testing.assert_allclose(out[:5], [rv[0], rv[1], rom, ru[0], ru[1]], rtol=0, atol=1e-8)
 
 
+def test_hops_converge_to_the_slide_encounter_by_encounter_linearly_in_v_c():
+    """alpha = 0, M = m, 4000 entries with thermal-like needle states (v ~ N(0, 0.4), omega ~
+    N(0, 3.24) per component): the hop regularisation's outgoing needle velocities
+    approach the sliding phase's on the same entries, the median |difference| shrinking
+    in proportion to v_c (ratio 4 from v_c = 0.01 to 0.0025: measured 4.0; a sqrt(v_c)
+    bias would give 2), below 2 v_c, with < 1 % of the encounters apart by more than 0.01 at
+    v_c = 0.0025 (those whose contact sequence the hops change)."""
+    rng = np.random.default_rng(29)
+    cases = [(rng.normal(size=2) * math.sqrt(0.4), rng.normal() * 1.8, rng.normal(size=2), rng.uniform(-0.5, 0.5),
+              rng.uniform(0.0, 2.0 * math.pi)) for _ in range(4000)]
+
+    def outcomes(collapse, vc, vs):
+        out = np.zeros((len(cases), 4))
+        for i, (v, om, u, b, th) in enumerate(cases):
+            o = E.encounter(v[0], v[1], om, u[0], u[1], b, th, 1.0, 1 / 12, 0.0, vc, 10**6, E.new_tally(),
+                            collapse, vs)
+            out[i] = o[0], o[1], o[2], o[5]
+        return out
+    slide = outcomes(E.COLLAPSE_SLIDE, 0.0, 1e-3)
+    hit = slide[:, 3] > 0
+    med = {}
+    for vc in (1e-2, 2.5e-3):
+        d = np.abs(outcomes(E.COLLAPSE_HOPS, vc, 0.0)[:, :3] - slide[:, :3]).max(axis=1)[hit]
+        med[vc] = float(np.median(d))
+        assert med[vc] < 2 * vc, (vc, med[vc])
+    assert (d > 1e-2).mean() < 0.01
+    assert 3.0 < med[1e-2] / med[2.5e-3] < 5.0, med
+    assert hit.sum() > 2000
+
+
 def test_one_implementation_of_the_slide():
     assert E.slide_end is C.slide_end and E.slide_contact is C.slide_contact and E.release_time is C.release_time
 
@@ -290,41 +320,42 @@ def test_encounter_with_slides_conserves_momentum_and_dissipates():
 
 # --- operator level ------------------------------------------------------------------------
 
-#: The hop regularisation at alpha = 0 (M = m, I = 1/12), encounter DSMC, replicas = 8, seed = 7,
-#: 4e6 collisions: gamma_R = 0.27326(39) at v_c = 0.01 (the default), whose bias shrinks like
-#: sqrt(v_c) to 0.2710 at v_c -> 0 (PHYSICS.md, "Inelastic collapse").
-HOP_GAMMA_R_ALPHA0 = (0.27326, 0.00039)
-HOP_LIMIT_GAMMA_R_ALPHA0 = 0.2710
+#: The hop regularisation's v_c -> 0 limit at alpha = 0 (M = m, I = 1/12): encounter DSMC with
+#: collapse="hops", replicas = 8, at v_c = 0.01 (seed 7, 4e6 and seed 8, 4e7 collisions),
+#: 0.0025 (seed 7, 4e6 and seed 8, 3.2e7) and 0.000625 (seed 7, 4e6 and seed 8, 8e6), fitted
+#: linearly in v_c (the law of the encounter-by-encounter convergence above; chi2 0.2 and 1.0
+#: on 1 degree of freedom): (value, error).
+HOP_LIMIT_ALPHA0 = {"gamma_T": (0.40191, 0.00015), "gamma_R": (0.27178, 0.00013)}
 
 
-def test_exact_slide_removes_the_hop_bias_at_alpha_0():
-    """alpha = 0, 2e6 collisions (about 3 CPU s): the sliding phase gives gamma_R below the
-    stored v_c = 0.01 hop value by about its bias (0.0023 = 0.27326 - 0.2710): the
-    difference is positive, and within k = 4 combined error bars of 0.0023."""
+def test_exact_slide_agrees_with_the_hop_limit_at_alpha_0():
+    """alpha = 0, 2e6 collisions (about 3 CPU s): the sliding phase's gamma_T, gamma_R agree
+    within k = 4 combined error bars (about 0.6 %) with the hop regularisation's v_c -> 0
+    limit, stored above, while the default v_c = 0.01 alone is off by 0.3 % in gamma_R."""
     r = dsmc.run(Scene(0.0), 2 * 10**6, replicas=8, seed=41, operator="encounter", workers=2)
     assert r.collapse == "slide" and r.hops_per_collision.value == 0.0 and r.slides_per_collision.value > 0.3
     assert r.capped_encounters == 0 and r.diagnostics["anomalies"] == 0
-    hop, hop_err = HOP_GAMMA_R_ALPHA0
-    diff = hop - r.gamma_R.value
-    err = math.hypot(hop_err, r.gamma_R.error)
-    assert err < 8e-4
-    assert diff > 0, diff
-    assert abs(diff - (hop - HOP_LIMIT_GAMMA_R_ALPHA0)) <= 4 * err, (diff, err)   # k = 4
+    for q, (limit, limit_err) in HOP_LIMIT_ALPHA0.items():
+        est = getattr(r, q)
+        err = math.hypot(est.error, limit_err)
+        assert err < 1e-3
+        assert abs(est.value - limit) <= 4 * err, (q, est.value, limit, err)   # k = 4
 
 
 @pytest.mark.slow
 def test_slow_slide_against_hops_side_by_side_at_alpha_0():
-    """alpha = 0, 4e6 collisions of each model with the same seed: hops at v_c = 0.01 give
-    gamma_R higher than the slide by 0.0023 (0.8 %) within k = 4 combined error bars, and
-    by more than 2 error bars; gamma_T agrees within k = 4."""
+    """alpha = 0, 4e7 collisions of each model (about 10 CPU minutes, the hops' share): hops at
+    v_c = 0.01 sit above the sliding phase by their bias, measured +0.0009 in gamma_R
+    (0.27298(16) pooled over seeds 7 and 8 against 0.27209(4)) and +0.0005 in gamma_T
+    (0.40226(11) against 0.40175(5)): each difference is positive by more than 2 combined
+    error bars and within k = 4 of the measured one."""
     kw = dict(replicas=8, seed=42, operator="encounter", workers=2)
-    hop = dsmc.run(Scene(0.0), 4 * 10**6, collapse="hops", **kw)
-    sl = dsmc.run(Scene(0.0), 4 * 10**6, **kw)
-    err = math.hypot(hop.gamma_R.error, sl.gamma_R.error)
-    diff = hop.gamma_R.value - sl.gamma_R.value
-    assert diff > 2 * err and abs(diff - 0.0023) <= 4 * err, (diff, err)   # k = 4
-    err_t = math.hypot(hop.gamma_T.error, sl.gamma_T.error)
-    assert abs(hop.gamma_T.value - sl.gamma_T.value) <= 4 * err_t        # k = 4
+    hop = dsmc.run(Scene(0.0), 4 * 10**7, collapse="hops", **kw)
+    sl = dsmc.run(Scene(0.0), 4 * 10**7, **kw)
+    for q, measured in (("gamma_R", 0.0009), ("gamma_T", 0.0005)):
+        a, b = getattr(hop, q), getattr(sl, q)
+        diff, err = a.value - b.value, math.hypot(a.error, b.error)
+        assert diff > 2 * err and abs(diff - measured) <= 4 * err, (q, diff, err)   # k = 4
 
 
 @pytest.mark.parametrize("kwargs, match", [
