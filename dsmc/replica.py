@@ -29,14 +29,18 @@ _compiled = set()
 _compile_lock = threading.Lock()
 
 
-def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0):
+def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0,
+                  collapse="hops", snap_speed=0.0):
     """The kernels' parameter array (``contact.P_*``, and ``encounter.P_*`` for the encounter
     operator): the scene, the blocking grid's bin width ``h`` (absolute time units), whether
-    histograms are sampled and their spans, v_c (units of sqrt(T/M)) and the contact budget."""
+    histograms are sampled and their spans; for the encounter operator the collapse model,
+    v_c and v_s (units of sqrt(T/M)) and the contact budget."""
     p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
     if operator == "encounter":
         p[E.P_VC] = collapse_speed * math.sqrt(scene.temperature / M)  # as the MD's fp[P_VC]
         p[E.P_BUDGET] = budget
+        p[E.P_COLLAPSE] = E.COLLAPSE_MODELS[collapse]
+        p[E.P_VS] = snap_speed * math.sqrt(scene.temperature / M)
     p[K.P_N] = scene.density
     p[K.P_M] = scene.mass_ratio
     p[K.P_I] = scene.inertia

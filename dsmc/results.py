@@ -95,11 +95,18 @@ class EncounterResult(DSMCResult):
     error; NaN with one replica). The contact counters follow the MD's definitions
     (``explicit_md._kernel._collide``): a *hop* is a contact raised to v_c that arrived
     slower than 2 v_c; every other contact is a *collision*, and a *recollision* when the
-    point already touched the needle.
+    point already touched the needle. With ``collapse="slide"`` there are no hops: every
+    contact is a collision, and a sliding phase (``slides_per_collision``) is not one.
     """
 
+    collapse: str = "hops"
+    """Collapse model: ``"slide"`` (the exact sliding phase, entered below the snap speed
+    v_s) or ``"hops"`` (elastic hops at the floor v_c, the MD's regularisation)."""
     collapse_speed: float = 0.0
-    """v_c of the collapse regularisation, units of sqrt(T/M) (the MD's ``collapse_speed``)."""
+    """v_c of the hop regularisation, units of sqrt(T/M) (the MD's ``collapse_speed``); 0
+    with ``collapse="slide"``."""
+    snap_speed: float = 0.0
+    """v_s of the sliding model, units of sqrt(T/M); 0 with ``collapse="hops"``."""
     contact_budget: int = 0
     """Contacts allowed in one encounter."""
     encounters: int = 0
@@ -112,6 +119,8 @@ class EncounterResult(DSMCResult):
     """Recollisions / collisions, hops excluded from both (the MD's ``recollision_fraction``)."""
     hops_per_collision: Estimate = Estimate(math.nan, math.nan)
     """Hops of sustained contacts / collisions (the MD's ``hops_per_collision``)."""
+    slides_per_collision: Estimate = Estimate(math.nan, math.nan)
+    """Sliding phases / collisions (0 with ``collapse="hops"``)."""
     miss_fraction: Estimate = Estimate(math.nan, math.nan)
     """Fraction of the entries with no contact."""
     encounter_time: Estimate = Estimate(math.nan, math.nan)
@@ -132,7 +141,10 @@ class EncounterResult(DSMCResult):
     ``not_approaching_contacts``, ``anomalies`` (contacts off the segment: 0),
     ``encounter_time_hit`` (mean duration of the encounters with a contact, L sqrt(M/T)),
     ``burn_in_capped_encounters``, ``simulated_time`` (production time summed over the
-    replicas, L sqrt(M/T))."""
+    replicas, L sqrt(M/T)); with ``collapse="slide"`` also ``slides``, ``tip_exits`` and
+    ``lift_offs`` (how the slides ended), ``releases`` (contacts left at zero normal
+    velocity with the face not pushing) and ``slide_time`` (mean duration of a slide,
+    L sqrt(M/T))."""
 
 
 @dataclasses.dataclass(frozen=True)

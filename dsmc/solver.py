@@ -16,7 +16,7 @@ import time as _time
 
 import numpy as np
 
-from needlebath._contact import DEFAULT_COLLAPSE_SPEED
+from needlebath._contact import DEFAULT_COLLAPSE_SPEED, DEFAULT_SNAP_SPEED
 from needlebath._rng import seed_states
 from needlebath.dsmc import contact as K
 from needlebath.dsmc import encounter as E
@@ -68,28 +68,47 @@ def _check_common(scene, replicas, seed, workers, rate, progress, operator="cont
     return replicas, seed, workers
 
 
-def _encounter_options(scene, operator, collapse_speed, contact_budget):
-    """(v_c, contact budget) of the encounter operator; refuses them with the contact one."""
+def _encounter_options(scene, operator, collapse_speed, contact_budget, collapse=None, snap_speed=None):
+    """(collapse model, v_c, v_s, contact budget) of the encounter operator; refuses them
+    with the contact one, and each speed with the other model."""
     if operator != "encounter":
-        for name, value in (("collapse_speed", collapse_speed), ("contact_budget", contact_budget)):
+        for name, value in (("collapse_speed", collapse_speed), ("contact_budget", contact_budget),
+                            ("collapse", collapse), ("snap_speed", snap_speed)):
             if value is not None:
                 raise InputError(f"{name} applies to operator='encounter' only (the contact operator has "
                                  "one contact per collision)")
-        return 0.0, 0
+        return "hops", 0.0, 0.0, 0
+    if collapse is None:
+        collapse = "hops" if collapse_speed is not None else "slide"
+    if collapse not in E.COLLAPSE_MODELS:
+        raise InputError(f"collapse must be one of {tuple(E.COLLAPSE_MODELS)}, got {collapse!r}")
+    budget = E.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
+        check_count("contact_budget", contact_budget, 1, MAX_CONTACT_BUDGET)
+    if collapse == "slide":
+        if collapse_speed is not None:
+            raise InputError("collapse_speed is the hop floor of collapse='hops'; collapse='slide' takes "
+                             "snap_speed")
+        vs = check_number("snap_speed", DEFAULT_SNAP_SPEED if snap_speed is None else snap_speed,
+                          low=0.0, high=1.0, low_open=False)
+        if vs == 0.0 and 0.0 < scene.alpha < 1.0:
+            raise InputError("snap_speed must be > 0 when 0 < restitution < 1: without it a collapsing "
+                             "bounce sequence has infinitely many contacts")
+        return collapse, 0.0, vs, budget
+    if snap_speed is not None:
+        raise InputError("snap_speed belongs to collapse='slide'; collapse='hops' takes collapse_speed")
     vc = check_number("collapse_speed", DEFAULT_COLLAPSE_SPEED if collapse_speed is None else collapse_speed,
                       low=0.0, high=1.0, low_open=False)
     if vc == 0.0 and scene.alpha < 1.0:
         raise InputError("collapse_speed must be > 0 when restitution < 1: without it an inelastic "
                          "collapse has infinitely many contacts")
-    budget = E.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
-        check_count("contact_budget", contact_budget, 1, MAX_CONTACT_BUDGET)
-    return vc, budget
+    return collapse, vc, 0.0, budget
 
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         rate: str = "exact", operator: str = "contact", histograms: bool = False, progress=None,
         start: tuple[float, float] | None = None, burn_in: float | None = None,
-        collapse_speed: float | None = None, contact_budget: int | None = None) -> DSMCResult:
+        collapse_speed: float | None = None, contact_budget: int | None = None,
+        collapse: str | None = None, snap_speed: float | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
     Parameters
@@ -130,12 +149,22 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         collisions). Burn-ins estimated above 1e9 collisions per replica are refused with
         an InputError naming the reason.
     collapse_speed : float or None
-        Encounter operator only: v_c of the collapse regularisation, units of sqrt(T/M)
-        (> 0 when alpha < 1; None: ``DEFAULT_COLLAPSE_SPEED``, the MD's default).
+        Encounter operator, ``collapse="hops"`` only: v_c of the hop regularisation, units
+        of sqrt(T/M) (> 0 when alpha < 1; None: ``DEFAULT_COLLAPSE_SPEED``, the MD's default).
     contact_budget : int or None
         Encounter operator only: contacts allowed in one encounter (None:
         ``encounter.DEFAULT_CONTACT_BUDGET``); an encounter that reaches it is ended there
         and counted in ``capped_encounters``.
+    collapse : {"slide", "hops"} or None
+        Encounter operator only: how a sustained contact is followed. "slide": the exact
+        frictionless sliding phase (``needlebath._contact``, "Sliding phase"). "hops":
+        the MD's regularisation, elastic hops at the floor v_c. None (default): "hops"
+        when ``collapse_speed`` is given, else "slide".
+    snap_speed : float or None
+        Encounter operator, ``collapse="slide"`` only: v_s, units of sqrt(T/M): a contact
+        leaving the pair separating at alpha g_in <= v_s (0 < alpha < 1) is snapped to
+        zero separation (None: ``needlebath._contact.DEFAULT_SNAP_SPEED``; > 0 when
+        0 < alpha < 1).
 
     Returns
     -------
@@ -145,7 +174,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         differ by more than 2x).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
-    vc, budget = _encounter_options(scene, operator, collapse_speed, contact_budget)
+    model, vc, vs, budget = _encounter_options(scene, operator, collapse_speed, contact_budget, collapse,
+                                               snap_speed)
     if replicas > MAX_RUN_REPLICAS:
         raise InputError(f"replicas must be <= {MAX_RUN_REPLICAS} for run (each keeps its blocking "
                          f"accumulator), got {replicas}; use more collisions per replica instead")
@@ -178,7 +208,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scales = P.time_scales(scene, *plan["start"])
     compile_seconds = R.warm(rate, operator=operator)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
-    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget)
+    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs)
     frozen = R.frozen_arg(rate)
     states = seed_states(seed, replicas)
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
@@ -237,10 +267,10 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         return DSMCResult(provenance=prov, warnings=tuple(warnings), **fields)
     prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
                          burn_in=burn_info["time"], start=list(g0), operator=operator,
-                         collapse_speed=vc, contact_budget=budget)
-    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings)
-    return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse_speed=vc,
-                           contact_budget=budget, **enc, **fields)
+                         collapse=model, collapse_speed=vc, snap_speed=vs, contact_budget=budget)
+    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, model)
+    return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse=model, collapse_speed=vc,
+                           snap_speed=vs, contact_budget=budget, **enc, **fields)
 
 
 def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
@@ -276,7 +306,7 @@ def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
     return auto
 
 
-def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
+def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse="hops"):
     """The encounter counters of :class:`EncounterResult`, pooled over replicas (appends a
     warning when encounters were capped)."""
     tal = np.array([o[0][5] for o in outs])  # (R, TALLY_SIZE)
@@ -300,6 +330,7 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
         "contacts_per_entry": ratio(tal[:, E.X_CONTACTS], entries),
         "recollision_fraction": ratio(tal[:, E.X_RECOLL], coll),
         "hops_per_collision": ratio(tal[:, E.X_HOPS], coll),
+        "slides_per_collision": ratio(tal[:, E.X_SLIDES], coll),
         "miss_fraction": ratio(entries - hit, entries),
         "encounter_time": ratio(tal[:, E.X_DURATION] / time_unit, entries),
         "overlap_density": replica_estimate(overlap, tal[:, E.X_DURATION]),
@@ -311,6 +342,10 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings):
             "encounter_time_hit": float(tal[:, E.X_DURATION_HIT].sum() / time_unit / max(hit.sum(), 1.0)),
             "burn_in_capped_encounters": int(sum(o[3] for o in outs)),
             "simulated_time": float(t_run.sum() / time_unit),
+            **({"slides": int(tal[:, E.X_SLIDES].sum()), "tip_exits": int(tal[:, E.X_TIP_EXITS].sum()),
+                "lift_offs": int(tal[:, E.X_LIFT_OFFS].sum()), "releases": int(tal[:, E.X_RELEASES].sum()),
+                "slide_time": float(tal[:, E.X_SLIDE_TIME].sum() / time_unit / max(tal[:, E.X_SLIDES].sum(), 1.0))}
+               if collapse == "slide" else {}),
         },
     }
 
@@ -330,7 +365,8 @@ def _histograms(scene, outs, counts):
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 1000,
           seed: int = 0, workers: int | None = 1, rate: str = "exact",
           operator: str = "contact", collapse_speed: float | None = None,
-          contact_budget: int | None = None, progress=None) -> DSMCRelaxation:
+          contact_budget: int | None = None, collapse: str | None = None,
+          snap_speed: float | None = None, progress=None) -> DSMCRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) from Maxwellians at (gamma_T0, gamma_R0).
 
     Parameters
@@ -343,7 +379,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Non-decreasing times >= 0 in units of L sqrt(M/T) (as ``theory.relax``).
     replicas : int
         Ensemble size; replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``.
-    seed, workers, rate, operator, collapse_speed, contact_budget
+    seed, workers, rate, operator, collapse_speed, contact_budget, collapse, snap_speed
         As in :func:`run` (with ``operator="encounter"`` the ensemble follows the dilute
         limit; ``cost.collisions`` then counts encounters with a contact).
     progress : callable or None
@@ -359,7 +395,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         (so the numbers do not depend on ``workers``).
     """
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
-    vc, budget = _encounter_options(scene, operator, collapse_speed, contact_budget)
+    model, vc, vs, budget = _encounter_options(scene, operator, collapse_speed, contact_budget, collapse,
+                                               snap_speed)
     g0 = check_start(gamma_T0, gamma_R0)
     t = check_times(times)
     time_unit = math.sqrt(M / scene.temperature) * L
@@ -376,7 +413,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
             raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
                              "rad between collisions, so its orientation at a collision is lost to rounding")
     compile_seconds = R.warm(rate, relax=True, operator=operator)
-    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget)
+    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs)
     frozen = R.frozen_arg(rate)
     states = seed_states(seed, replicas)
     batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
@@ -406,7 +443,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         et = er = np.full(t.size, np.nan)
     cost = Cost(collisions=int(coll), candidates=int(cand), wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
-    extra = {} if operator == "contact" else {"collapse_speed": vc, "contact_budget": budget}
+    extra = {} if operator == "contact" else {"collapse": model, "collapse_speed": vc, "snap_speed": vs,
+                                              "contact_budget": budget}
     prov = Provenance.of("dsmc", seed, task="relax", rate=rate, replicas=replicas,
                          gamma_T0=g0[0], gamma_R0=g0[1], operator=operator, **extra)
     return DSMCRelaxation(times=t, gamma_T=mean_t, gamma_R=2.0 * mean_r, gamma_T_err=et, gamma_R_err=er,

@@ -38,7 +38,7 @@ def test_specular_elastic_conserves_energy_and_momentum_balance():
 
 
 def test_collision_rule_matches_reference_and_conserves():
-    """A single kernel collision against the plain reference rule (explicit_md.reference),
+    """A single kernel collision against the plain reference rule (needlebath.reference.contact),
     and what it must conserve whatever alpha: momentum M v + m v_p and angular momentum
     about the origin I omega + M x x v + m x_p x v_p (the impulse acts at the contact); the
     relative normal velocity reverses to -alpha g, and the kinetic energy drops by exactly
@@ -256,7 +256,8 @@ def test_heavy_needle_agrees_with_the_dilute_encounter_limit():
 
     s = Scene(0.5, mass_ratio=0.01, density=0.1)
     r = explicit_md.run(s, 400_000, replicas=8, seed=2)
-    enc = dsmc.run(s, 2_000_000, replicas=8, seed=2, operator="encounter")
+    # the MD's own collapse model (hops at its v_c), so that the recollision counts mean the same
+    enc = dsmc.run(s, 2_000_000, replicas=8, seed=2, operator="encounter", collapse="hops")
     con = dsmc.run(s, 2_000_000, replicas=8, seed=2)
     assert abs(r.gamma_T.deviation(enc.gamma_T)) <= 4  # k = 4
     assert abs(r.gamma_R.deviation(enc.gamma_R)) <= 4  # k = 4

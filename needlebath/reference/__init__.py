@@ -8,5 +8,7 @@ independently of the kernel it checks:
 - :mod:`~needlebath.reference.dsmc`: the contact DSMC with numpy's generator and the
   simplest exact bound (checked statistically);
 - :mod:`~needlebath.reference.encounter`: the encounter operator on the kernels' own random
-  stream (checked encounter by encounter).
+  stream (checked encounter by encounter);
+- :mod:`~needlebath.reference.slide`: the sliding phase of a point on the turning needle,
+  integrated from Newton's laws in the lab frame.
 """
