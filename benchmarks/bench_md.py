@@ -37,7 +37,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     import numpy as np
 
-    from needlebath.explicit_md import _kernel as K
+    from needlebath.explicit_md import _layout as L
     from needlebath.explicit_md import solver as md
     from needlebath.result import VERSION
     from needlebath.scene import Scene
@@ -56,13 +56,13 @@ def main(argv=None) -> int:
         rep.advance(int(args.collisions))
         dt = time.perf_counter() - t0
         a = rep.acc
-        c = a[K.A_COLL]
+        c = a[L.A_COLL]
         r = {
             "far_bath": mode, "box": box, "points": rep.tracked, "collisions": int(c), "seconds": dt,
             "collisions_per_second": c / dt, "microseconds_per_collision": 1e6 * dt / c,
-            "events_per_collision": a[K.A_EVENTS] / c, "wall_events_per_collision": a[K.A_WALLS] / c,
-            "wakeups_per_collision": a[K.A_WAKES] / c, "hops_per_collision": a[K.A_REG] / c,
-            "replans_per_collision": a[K.A_REPLAN] / c, "recentrings_per_collision": a[K.A_RECENTRE] / c,
+            "events_per_collision": a[L.A_EVENTS] / c, "wall_events_per_collision": a[L.A_WALLS] / c,
+            "wakeups_per_collision": a[L.A_WAKES] / c, "hops_per_collision": a[L.A_REG] / c,
+            "replans_per_collision": a[L.A_REPLAN] / c, "recentrings_per_collision": a[L.A_RECENTRE] / c,
         }
         print(f"{mode:8s} box {box:4g} L  N = {rep.tracked:5d}: {r['collisions_per_second']:9.4g} collisions/s  "
               f"({r['microseconds_per_collision']:.2f} us each; events/collision {r['events_per_collision']:.1f}: "

@@ -9,8 +9,9 @@ import numpy as np
 
 from needlebath.scene import Scene
 
-from . import _implicit as KI
-from . import _kernel as K
+from . import _events as EV
+from . import _layout as L
+from ._heap import heap_build
 from .plan import (BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, NEEDLE_SPEED_CAP, NEEDLE_SPEED_CAP_LARGE,
                    PROFILE_RANGE, R_ACTIVE, R_INNER, R_WAKE, REEMIT_KEEP, _check_far_bath, _implicit_geometry,
                    _profile_range)
@@ -19,7 +20,8 @@ __all__ = ["Replica"]
 
 
 class Replica:
-    """The state of one MD replica (arrays shared with the numba kernel).
+    """The state of one MD replica: the arrays of the numba kernels (``_layout``), advanced
+    by the event loop ``_events.run`` in the far-bath mode chosen here.
 
     Parameters
     ----------
@@ -62,28 +64,28 @@ class Replica:
         self.box = box
         npts = n_points if n_points is not None else max(1, int(round(n * box * box)))
         self.n_points = npts
-        fp = np.zeros(KI.NFP_IMP)
-        fp[K.P_HALFBOX] = 0.5 * box
-        fp[K.P_HALF] = 0.5
-        fp[K.P_M] = scene.mass_ratio
-        fp[K.P_I] = scene.inertia
-        fp[K.P_ALPHA] = scene.restitution
-        fp[K.P_VC] = collapse_speed * math.sqrt(T)
-        fp[K.P_T] = T
-        fp[K.P_RACT] = r_active
-        fp[K.P_RWAKE] = r_wake
-        fp[K.P_WCONF] = w_conf if self.implicit else 0.25 * box
-        # the wake-up test's square (K.cone_wake): the confinement square widened by R_wake.
-        # The implicit mode does without it (no use inside R, and then a re-centring leaves
-        # every wake-up time valid: _implicit.recentre_imp re-plans only what R changes)
-        fp[K.P_WSQ] = math.inf if self.implicit else fp[K.P_WCONF] + r_wake
-        fp[KI.P_RIN] = r_in if self.implicit else R_INNER
-        fp[KI.P_DENS] = n
+        fp = np.zeros(L.NFP)
+        fp[L.P_HALFBOX] = 0.5 * box
+        fp[L.P_HALF] = 0.5
+        fp[L.P_M] = scene.mass_ratio
+        fp[L.P_I] = scene.inertia
+        fp[L.P_ALPHA] = scene.restitution
+        fp[L.P_VC] = collapse_speed * math.sqrt(T)
+        fp[L.P_T] = T
+        fp[L.P_RACT] = r_active
+        fp[L.P_RWAKE] = r_wake
+        fp[L.P_WCONF] = w_conf if self.implicit else 0.25 * box
+        # the wake-up test's square (_geometry.cone_wake): the confinement square widened by
+        # R_wake. The implicit mode does without it (no use inside R, and then a re-centring
+        # leaves every wake-up time valid: _bath_implicit.recentre re-plans only what R changes)
+        fp[L.P_WSQ] = math.inf if self.implicit else fp[L.P_WCONF] + r_wake
+        fp[L.P_RIN] = r_in if self.implicit else R_INNER
+        fp[L.P_DENS] = n
         # Monte Carlo candidates per profile sample for the untracked bath outside R: half
         # the number of bath points in the profile disk (then their noise is comparable
         # with the bath's own Poisson noise)
-        fp[KI.P_NMC] = max(4, round(0.5 * n * math.pi * _profile_range(box, True) ** 2))
-        fp[K.P_DTS] = sample_dt * math.sqrt(1.0 / T)
+        fp[L.P_NMC] = max(4, round(0.5 * n * math.pi * _profile_range(box, True) ** 2))
+        fp[L.P_DTS] = sample_dt * math.sqrt(1.0 / T)
         # a bath-profile sample costs O(N): one every N/20 time units costs ~ 20 point
         # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N.
         # Implicit: the tracked points plus P_NMC Monte Carlo candidates, one sample every
@@ -93,31 +95,30 @@ class Replica:
                 bath_dt = max(4.0, n * math.pi * PROFILE_RANGE ** 2 / 5.0) / math.sqrt(T)
             else:
                 bath_dt = max(0.5, npts / 20.0) / math.sqrt(T)
-        fp[K.P_DTB] = bath_dt
-        fp[K.P_EPS] = 1e-12
-        fp[K.P_HVMAX] = HIST_RANGE * math.sqrt(T)
-        fp[K.P_HWMAX] = HIST_RANGE * math.sqrt(T / scene.inertia)
-        fp[K.P_RMAX] = _profile_range(box, self.implicit)
-        fp[K.P_REBASE] = 256.0
-        fp[K.P_CAP0] = cap
-        fp[K.P_SLACK] = r_wake - 0.5 - 0.05
+        fp[L.P_DTB] = bath_dt
+        fp[L.P_EPS] = 1e-12
+        fp[L.P_HVMAX] = HIST_RANGE * math.sqrt(T)
+        fp[L.P_HWMAX] = HIST_RANGE * math.sqrt(T / scene.inertia)
+        fp[L.P_RMAX] = _profile_range(box, self.implicit)
+        fp[L.P_REBASE] = 256.0
+        fp[L.P_CAP0] = cap
+        fp[L.P_SLACK] = r_wake - 0.5 - 0.05
         if self.implicit and r_in + w_conf < r_active:
             # every point in R is within R_act of the needle, hence active (contact and
             # disk-entry times are exact): no wake-up times, nothing for a re-plan to fix
-            fp[K.P_SLACK] = math.inf
-        ip = np.zeros(K.NIP, dtype=np.int64)
-        ip[K.I_WALLS] = 0 if walls == "thermal" else 1
-        ip[K.I_HIST] = 1 if histograms else 0
-        ip[K.I_NBIN] = HIST_BINS
-        ip[K.I_NRB] = BATH_BINS
-        ip[K.I_REEMK] = REEMIT_KEEP
-        ip[K.I_BATH] = 1 if bath else 0
-        ip[K.I_NX] = BOX_BINS
+            fp[L.P_SLACK] = math.inf
+        ip = np.zeros(L.NIP, dtype=np.int64)
+        ip[L.I_WALLS] = 0 if walls == "thermal" else 1
+        ip[L.I_HIST] = 1 if histograms else 0
+        ip[L.I_NBIN] = HIST_BINS
+        ip[L.I_NRB] = BATH_BINS
+        ip[L.I_BATH] = 1 if bath else 0
+        ip[L.I_NX] = BOX_BINS
         self.fp, self.ip = fp, ip
-        self.fs = np.zeros(K.NFS)
-        self.acc = np.zeros(K.NACC)
+        self.fs = np.zeros(L.NFS)
+        self.acc = np.zeros(L.NACC)
         self._alloc(npts)
-        self.nact = np.zeros(1, dtype=np.int64)
+        self.cnt = np.zeros(L.NCNT, dtype=np.int64)
         # the dynamics' stream, and a second one for the Monte Carlo part of the implicit
         # bath profile (so the dynamics does not depend on whether the profile is sampled)
         state = seed.generate_state(8, dtype=np.uint64)
@@ -130,27 +131,28 @@ class Replica:
         self.bathr = np.zeros((BATH_BINS, 2))
         self.bathx = np.zeros((BOX_BINS, 2))
         self.reem = np.zeros((REEMIT_KEEP, 2))
+        self.barea = np.zeros(BATH_BINS)
+        # the far-bath flags of the kernels (explicit, implicit): 1 for the mode that runs,
+        # None for the other (a compile-time choice, see _events); the slot lists and the
+        # epoch ring are the implicit mode's (empty in the explicit one)
+        self._modes = (None, 1) if self.implicit else (1, None)
+        self.freel = np.zeros((0, L.NFREEL), dtype=np.int64)
+        self.epochs = np.zeros((0, L.NEP))
         if self.implicit:
             # free slots kept before an event: a re-centring's fill adds at most a Poisson
             # number of mean n pi R_in^2 (+ 8 standard deviations)
             mean = n * math.pi * r_in ** 2
-            ip[KI.I_MARGIN] = int(mean + 8 * math.sqrt(mean) + 8)
-            self.n_points = npts = max(npts, 2 * ip[KI.I_MARGIN])
+            ip[L.I_MARGIN] = int(mean + 8 * math.sqrt(mean) + 8)
+            self.n_points = npts = max(npts, 2 * ip[L.I_MARGIN])
             self._alloc(npts)
-            self.cnt = np.zeros(4, dtype=np.int64)
-            self.freel = np.zeros((npts, 3), dtype=np.int64)  # free stack, live list, positions
-            self.epochs = np.zeros((KI.EPOCHS, KI.EP_COLS))
-            self.barea = np.zeros(BATH_BINS)
-            KI.init_implicit(self.fs, fp, ip, self.acc, self.fpt, self.ipt, self.hkey, self.hid,
-                             self.hpos, self.alist, self.apos, self.cnt, self.freel, self.epochs,
-                             self.rng)
-            return
-        K.init_state(self.fs, fp, ip, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
-                     self.alist, self.apos, self.nact, self.rng)
+            self.freel = np.zeros((npts, L.NFREEL), dtype=np.int64)
+            self.epochs = np.zeros((L.EPOCHS, L.NEP))
+        EV.init(self.fs, fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
+                self.alist, self.apos, self.cnt, self.freel, self.epochs, self.rng, *self._modes)
 
     def _alloc(self, npts):
-        self.fpt = np.zeros((npts, K.NPF))
-        self.ipt = np.zeros((npts, K.NPI), dtype=np.int64)
+        self.fpt = np.zeros((npts, L.NPF))
+        self.ipt = np.zeros((npts, L.NPI), dtype=np.int64)
         self.hkey = np.full(npts, np.inf)
         self.hid = np.arange(npts, dtype=np.int64)
         self.hpos = np.arange(npts, dtype=np.int64)
@@ -169,16 +171,16 @@ class Replica:
         self.ipt[:old] = ipt
         self.alist[:old] = alist
         self.apos[:old] = apos
-        K.heap_build(self.hkey, self.hid, self.hpos, keys)
-        nf = self.cnt[KI.C_NFREE]
-        freel = np.zeros((new, 3), dtype=np.int64)
-        freel[:nf, KI.F_FREE] = self.freel[:nf, KI.F_FREE]
-        freel[nf:nf + new - old, KI.F_FREE] = np.arange(new - 1, old - 1, -1)
-        freel[:old, KI.F_LIVE] = self.freel[:, KI.F_LIVE]
-        freel[:old, KI.F_LPOS] = self.freel[:, KI.F_LPOS]
-        freel[old:, KI.F_LPOS] = -1
+        heap_build(self.hkey, self.hid, self.hpos, keys)
+        nf = self.cnt[L.C_NFREE]
+        freel = np.zeros((new, L.NFREEL), dtype=np.int64)
+        freel[:nf, L.F_FREE] = self.freel[:nf, L.F_FREE]
+        freel[nf:nf + new - old, L.F_FREE] = np.arange(new - 1, old - 1, -1)
+        freel[:old, L.F_LIVE] = self.freel[:, L.F_LIVE]
+        freel[:old, L.F_LPOS] = self.freel[:, L.F_LPOS]
+        freel[old:, L.F_LPOS] = -1
         self.freel = freel
-        self.cnt[KI.C_NFREE] = nf + new - old
+        self.cnt[L.C_NFREE] = nf + new - old
         self.n_points = new
 
     @property
@@ -186,12 +188,12 @@ class Replica:
         """Points currently simulated (all of them in the explicit mode)."""
         if not self.implicit:
             return self.fpt.shape[0]
-        return int(self.cnt[KI.C_NLIVE])
+        return int(self.cnt[L.C_NLIVE])
 
     @property
     def time(self) -> float:
         """Absolute time of the run (units of L sqrt(M/T))."""
-        return self.fs[K.S_T] + self.fs[K.S_ORIGIN]
+        return self.fs[L.S_T] + self.fs[L.S_ORIGIN]
 
     def advance(self, collisions: int, *, t_stop: float = np.inf, max_events: int | None = None) -> int:
         """Run until ``collisions`` more needle collisions (or absolute time ``t_stop``).
@@ -201,25 +203,19 @@ class Replica:
         """
         if max_events is None:
             max_events = int(min(10_000 * collisions + 10_000_000 + 1000 * self.n_points, 2**62))
-        if self.implicit:
-            start = self.acc[K.A_COLL]
-            ev0 = self.acc[K.A_EVENTS]
-            while True:
-                left = collisions - (self.acc[K.A_COLL] - start)
-                budget = max_events - int(self.acc[K.A_EVENTS] - ev0)
-                status = KI.run_implicit(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt,
-                                         self.hkey, self.hid, self.hpos, self.alist, self.apos,
-                                         self.cnt, self.freel, self.epochs, self.rng, self.rng_mc, self.hist,
-                                         self.hmom, self.bathr, self.barea, self.reem,
-                                         float(left), float(t_stop), int(max(budget, 0)))
-                if status != -2:
-                    break
-                self._grow()
-        else:
-            status = K.run_events(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt, self.hkey,
-                                  self.hid, self.hpos, self.alist, self.apos, self.nact, self.rng,
-                                  self.hist, self.hmom, self.bathr, self.bathx, self.reem,
-                                  float(collisions), float(t_stop), int(max_events))
+        start = self.acc[L.A_COLL]
+        ev0 = self.acc[L.A_EVENTS]
+        while True:
+            left = collisions - (self.acc[L.A_COLL] - start)
+            budget = max_events - int(self.acc[L.A_EVENTS] - ev0)
+            status = EV.run(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt, self.hkey,
+                            self.hid, self.hpos, self.alist, self.apos, self.cnt, self.freel,
+                            self.epochs, self.rng, self.rng_mc, self.hist, self.hmom, self.bathr,
+                            self.bathx, self.barea, self.reem, float(left), float(t_stop),
+                            int(max(budget, 0)), *self._modes)
+            if status != -2:  # -2: the implicit mode needs more slots
+                break
+            self._grow()
         if status < 0:
             raise RuntimeError(
                 f"MD event budget exceeded: {max_events} events without reaching {collisions} "
@@ -229,19 +225,8 @@ class Replica:
 
     def set_needle(self, vx: float, vy: float, omega: float) -> None:
         """Give the needle a new velocity and angular velocity now (re-plans every point)."""
-        fs = self.fs
-        t = fs[K.S_T]
-        K._advance_needle(t, fs, self.acc)
-        fs[K.S_VX], fs[K.S_VY], fs[K.S_OM] = vx, vy, omega
-        fs[K.S_EXC] = 0.0
-        if self.implicit:
-            KI.conf_time(t, fs, self.fp)
-            KI.replan_imp(t, fs, self.fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
-                          self.cnt, self.freel)
-            return
-        K._conf_time(t, fs, self.fp)
-        K.replan_all(t, fs, self.fp, self.fpt, self.ipt, self.hkey, self.hid, self.hpos)
-        K._exc_time(fs, self.fp)
+        EV.set_needle(float(vx), float(vy), float(omega), self.fs, self.fp, self.acc, self.fpt, self.ipt,
+                      self.hkey, self.hid, self.hpos, self.cnt, self.freel, *self._modes)
 
     def reset_statistics(self) -> None:
         """Forget all averages (end of burn-in); the dynamical state is kept."""
@@ -250,36 +235,35 @@ class Replica:
         self.hmom[:] = 0.0
         self.bathr[:] = 0.0
         self.bathx[:] = 0.0
-        if self.implicit:
-            self.barea[:] = 0.0
+        self.barea[:] = 0.0
 
     # --- snapshots (tests) ---------------------------------------------------------------
     def needle_state(self, t: float | None = None) -> dict:
         """Needle centre, velocity, angle and angular velocity at absolute time t (default now)."""
         fs = self.fs
-        tr = (self.time if t is None else t) - fs[K.S_ORIGIN]
-        dt = tr - fs[K.S_TN]
-        return {"x": fs[K.S_X] + fs[K.S_VX] * dt, "y": fs[K.S_Y] + fs[K.S_VY] * dt,
-                "vx": fs[K.S_VX], "vy": fs[K.S_VY], "theta": fs[K.S_TH] + fs[K.S_OM] * dt,
-                "omega": fs[K.S_OM]}
+        tr = (self.time if t is None else t) - fs[L.S_ORIGIN]
+        dt = tr - fs[L.S_TN]
+        return {"x": fs[L.S_X] + fs[L.S_VX] * dt, "y": fs[L.S_Y] + fs[L.S_VY] * dt,
+                "vx": fs[L.S_VX], "vy": fs[L.S_VY], "theta": fs[L.S_TH] + fs[L.S_OM] * dt,
+                "omega": fs[L.S_OM]}
 
     def points(self, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Positions (N, 2) and velocities (N, 2) of the simulated points at absolute time t
         (default now; the implicit mode: inner points and escapees)."""
-        tr = (self.time if t is None else t) - self.fs[K.S_ORIGIN]
-        fpt = self.fpt[self.ipt[:, KI.KIND] != KI.FREE] if self.implicit else self.fpt
-        dt = tr - fpt[:, K.PT]
-        pos = fpt[:, [K.PX, K.PY]] + fpt[:, [K.PVX, K.PVY]] * dt[:, None]
-        return pos, fpt[:, [K.PVX, K.PVY]].copy()
+        tr = (self.time if t is None else t) - self.fs[L.S_ORIGIN]
+        fpt = self.fpt[self.ipt[:, L.KIND] != L.FREE] if self.implicit else self.fpt
+        dt = tr - fpt[:, L.PT]
+        pos = fpt[:, [L.PX, L.PY]] + fpt[:, [L.PVX, L.PVY]] * dt[:, None]
+        return pos, fpt[:, [L.PVX, L.PVY]].copy()
 
     def total_energy(self) -> float:
         fs = self.fs
         m = self.scene.mass_ratio
-        return (0.5 * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) + 0.5 * self.scene.inertia * fs[K.S_OM] ** 2
-                + 0.5 * m * float(np.sum(self.fpt[:, K.PVX] ** 2 + self.fpt[:, K.PVY] ** 2)))
+        return (0.5 * (fs[L.S_VX] ** 2 + fs[L.S_VY] ** 2) + 0.5 * self.scene.inertia * fs[L.S_OM] ** 2
+                + 0.5 * m * float(np.sum(self.fpt[:, L.PVX] ** 2 + self.fpt[:, L.PVY] ** 2)))
 
     def total_momentum(self) -> np.ndarray:
         fs = self.fs
         m = self.scene.mass_ratio
-        return np.array([fs[K.S_VX] + m * self.fpt[:, K.PVX].sum(), fs[K.S_VY] + m * self.fpt[:, K.PVY].sum()])
+        return np.array([fs[L.S_VX] + m * self.fpt[:, L.PVX].sum(), fs[L.S_VY] + m * self.fpt[:, L.PVY].sum()])
 

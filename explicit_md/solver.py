@@ -16,7 +16,7 @@ contains the needle's confinement disk of radius :data:`CONFINE_IMPLICIT` plus L
 are simulated, together with those that left R until they reach the wall; fresh points
 are injected at the boundary of R with the equilibrium inward flux, and filled into the
 newly covered part of R at a re-centring, except those whose straight backward path is
-one the simulation tracks (``explicit_md._implicit``). The cost per collision then hardly
+one the simulation tracks (``explicit_md._bath_implicit``). The cost per collision then hardly
 depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal walls.
 ``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
@@ -63,8 +63,7 @@ from needlebath.scene import InputError, Scene, check_number, check_times
 from needlebath.dsmc.analysis import blocking, blocking_plateau
 from needlebath.dsmc.solver import choose_error_bar
 
-from . import _implicit as KI
-from . import _kernel as K
+from . import _layout as K
 from .plan import (BATH_BINS, BOX_BINS, DEFAULT_COLLAPSE_SPEED, HIST_BINS, HIST_RANGE, MIN_BOX, R_INNER,
                    SNAPSHOTS, _check_far_bath, _check_inputs, _profile_range, default_burn_in)
 from .replica import Replica
@@ -134,9 +133,9 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         confinement disk, radius :data:`CONFINE_IMPLICIT`, plus L/2) and the points
         that left it, until they reach the wall; fresh equilibrium points are injected
         at the disk's boundary with the equilibrium inward flux (module
-        ``explicit_md._implicit``). Thermal walls only. The bath profiles, out to
+        ``explicit_md._bath_implicit``). Thermal walls only. The bath profiles, out to
         min(B/4, R_INNER + W_c) from the needle, count the tracked points and add the
-        untracked bath outside R by Monte Carlo (``_implicit.bath_sample_imp``); the
+        untracked bath outside R by Monte Carlo (``_bath_implicit.sample_bath``); the
         slab profile across the window is not sampled (NaN).
 
     Returns
@@ -287,17 +286,17 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
         tt = float(ttot.sum())
         diagnostics.update({
             "tracked_points_at_end": [r.tracked for r in reps],
-            "injections_per_unit_time": float(A[:, KI.A_INJ].sum()) / tt,
-            "injection_rate_expected": float(reps[0].fs[KI.S_RATE]),
-            "injections_rejected_fraction": float(A[:, KI.A_INJREJ].sum()) / max(float(A[:, KI.A_INJ].sum()), 1),
-            "fill_points_per_recentring": float(A[:, KI.A_FILL].sum()) / max(float(A[:, K.A_RECENTRE].sum()), 1),
-            "fill_rejected_fraction": float(A[:, KI.A_FILLREJ].sum()) / max(float(A[:, KI.A_FILL].sum()), 1),
-            "escapes_per_collision": float(A[:, KI.A_LEAVE].sum()) / max(ncoll, 1),
-            "reentries_per_collision": float(A[:, KI.A_REENTER].sum()) / max(ncoll, 1),
-            "lookback_overflows": int(A[:, KI.A_LOOKBACK].sum()),
-            "lookback_overflow_fraction": float(A[:, KI.A_LOOKBACK].sum())
-            / max(float(A[:, KI.A_INJ].sum() + A[:, KI.A_FILL].sum()), 1),
-            "explicit_disk_radius": float(reps[0].fp[KI.P_RIN]),
+            "injections_per_unit_time": float(A[:, K.A_INJ].sum()) / tt,
+            "injection_rate_expected": float(reps[0].fs[K.S_RATE]),
+            "injections_rejected_fraction": float(A[:, K.A_INJREJ].sum()) / max(float(A[:, K.A_INJ].sum()), 1),
+            "fill_points_per_recentring": float(A[:, K.A_FILL].sum()) / max(float(A[:, K.A_RECENTRE].sum()), 1),
+            "fill_rejected_fraction": float(A[:, K.A_FILLREJ].sum()) / max(float(A[:, K.A_FILL].sum()), 1),
+            "escapes_per_collision": float(A[:, K.A_LEAVE].sum()) / max(ncoll, 1),
+            "reentries_per_collision": float(A[:, K.A_REENTER].sum()) / max(ncoll, 1),
+            "lookback_overflows": int(A[:, K.A_LOOKBACK].sum()),
+            "lookback_overflow_fraction": float(A[:, K.A_LOOKBACK].sum())
+            / max(float(A[:, K.A_INJ].sum() + A[:, K.A_FILL].sum()), 1),
+            "explicit_disk_radius": float(reps[0].fp[K.P_RIN]),
             "confinement_radius": float(reps[0].fp[K.P_WCONF]),
         })
     profile = None
@@ -307,7 +306,7 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
         redges = np.linspace(0, rmax, BATH_BINS + 1)
         if far_bath == "implicit":
             # tracked points plus the Monte Carlo integral of the untracked bath, over
-            # the time-integrated area of each annulus (see _implicit.bath_sample_imp)
+            # the time-integrated area of each annulus (see _bath_implicit.sample_bath)
             dens = np.array([r.bathr[:, 0] / np.maximum(r.barea, 1e-300) / n for r in reps])
         else:
             area = np.pi * np.diff(redges ** 2)

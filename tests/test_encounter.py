@@ -70,14 +70,16 @@ def test_one_implementation_of_the_contact_and_the_generator():
     rule and contact rule; the DSMC and the MD draw from the same generator."""
     from needlebath import _contact, _rng
     from needlebath.dsmc import rng as dsmc_rng
-    from needlebath.explicit_md import _implicit as KI
-    from needlebath.explicit_md import _kernel as KM
+    from needlebath.explicit_md import _bath_implicit as IB
+    from needlebath.explicit_md import _events as EV
+    from needlebath.explicit_md import _schedule as S
 
-    for name in ("first_contact", "entry_side", "chord_exit", "contact_impulse", "contact_lever"):
+    for KM, name in ((S, "first_contact"), (S, "entry_side"), (S, "chord_exit"),
+                     (EV, "contact_impulse"), (EV, "contact_lever")):
         assert getattr(KM, name) is getattr(_contact, name)
         assert getattr(E, name) is getattr(_contact, name)
-    assert KM.rand_u64 is _rng.next_u64 and KM.rand_open is _rng.uniform_open
-    assert KM.rand_normal is _rng.normal_box_muller is KI.rand_normal
+    assert EV.rand_open is _rng.uniform_open
+    assert EV.rand_normal is _rng.normal_box_muller is IB.rand_normal
     assert dsmc_rng.normal is _rng.normal is E.normal and K.uniform is _rng.uniform
 
 

@@ -7,7 +7,9 @@ import numpy as np
 import pymunk
 import pytest
 
-from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md import _events as EV
+from needlebath.explicit_md import _layout as L
+from needlebath.explicit_md import _schedule as S
 from needlebath.explicit_md.reference import collide, disk_window, first_contact_scan, signed_distance
 
 HALF = 0.5
@@ -15,7 +17,7 @@ EPS = 1e-12
 
 
 def kernel(p, dv, theta, omega, side, t0, t1):
-    return K.first_contact(p[0], p[1], dv[0], dv[1], theta, omega, float(side), t0, t1, HALF, EPS)
+    return S.first_contact(p[0], p[1], dv[0], dv[1], theta, omega, float(side), t0, t1, HALF, EPS)
 
 
 def pymunk_distance(p, dv, theta, omega, t):
@@ -195,18 +197,18 @@ def _encounter_replica(alpha, m, inertia, vc, theta, omega, x2, v2=(0.0, 0.0)):
     rep = Replica(Scene(alpha, mass_ratio=m, inertia=inertia, density=1 / 400), 20.0, "specular",
                   np.random.SeedSequence(0), vc, bath=False, n_points=1, far_bath="explicit")
     fs = rep.fs
-    fs[K.S_X] = fs[K.S_Y] = 0.0
-    fs[K.S_TH] = theta
-    fs[K.S_TN] = fs[K.S_T]
+    fs[L.S_X] = fs[L.S_Y] = 0.0
+    fs[L.S_TH] = theta
+    fs[L.S_TN] = fs[L.S_T]
     rep.ipt[0, :] = 0
     rep.apos[:] = -1
-    rep.nact[0] = K._activate(0, rep.alist, rep.apos, 0)
-    rep.ipt[0, K.ACT] = 1
-    rep.ipt[0, K.IND] = 1
-    rep.ipt[0, K.SIDE] = 1 if x2[1] * math.cos(theta) - x2[0] * math.sin(theta) > 0 else -1
-    rep.fpt[0, K.PX], rep.fpt[0, K.PY] = x2
-    rep.fpt[0, K.PVX], rep.fpt[0, K.PVY] = v2
-    rep.fpt[0, K.PT] = fs[K.S_T]
+    rep.cnt[L.C_NACT] = S.activate(0, rep.alist, rep.apos, 0)
+    rep.ipt[0, L.ACT] = 1
+    rep.ipt[0, L.IND] = 1
+    rep.ipt[0, L.SIDE] = 1 if x2[1] * math.cos(theta) - x2[0] * math.sin(theta) > 0 else -1
+    rep.fpt[0, L.PX], rep.fpt[0, L.PY] = x2
+    rep.fpt[0, L.PVX], rep.fpt[0, L.PVY] = v2
+    rep.fpt[0, L.PT] = fs[L.S_T]
     rep.acc[:] = 0.0
     rep.set_needle(0.0, 0.0, omega)
     return rep
@@ -236,13 +238,13 @@ def test_counters_on_a_swept_point(alpha, m, vc, sequence):
     n_coll, n_hop = kinds.count("collision"), kinds.count("hop")
     assert (n_coll, n_hop) == sequence  # the constructed sequence (reference)
     a = rep.acc
-    assert a[K.A_COLL] == n_coll
-    assert a[K.A_RECOLL] == n_coll - 1
-    assert a[K.A_REG] == n_hop
-    assert a[K.A_ANOM] == 0 and a[K.A_NOTAPP] == 0
+    assert a[L.A_COLL] == n_coll
+    assert a[L.A_RECOLL] == n_coll - 1
+    assert a[L.A_REG] == n_hop
+    assert a[L.A_ANOM] == 0 and a[L.A_NOTAPP] == 0
     # contact time: the intervals that follow a contact leaving slower than v_c
     ref_contact = sum(t1[0] - t0[0] for t0, t1 in zip(contacts, contacts[1:]) if t0[3] <= vc)
-    assert a[K.A_CONTACT] == pytest.approx(ref_contact, rel=1e-6, abs=1e-9)
+    assert a[L.A_CONTACT] == pytest.approx(ref_contact, rel=1e-6, abs=1e-9)
     nd = rep.needle_state()
     np.testing.assert_allclose([nd["vx"], nd["vy"], nd["omega"]], [*final["v"], final["omega"]],
                                rtol=1e-7, atol=1e-9)
@@ -259,19 +261,19 @@ def test_a_recollision_needs_a_previous_hit_since_the_wall():
     rep = Replica(Scene(1.0, mass_ratio=1e-3, inertia=1.0, density=1 / 36), 6.0, "specular",
                   np.random.SeedSequence(0), 0.0, bath=False, n_points=1, far_bath="explicit")
     fs = rep.fs
-    fs[K.S_X] = fs[K.S_Y] = 0.0
-    fs[K.S_TH] = 0.0
-    fs[K.S_TN] = fs[K.S_T]
+    fs[L.S_X] = fs[L.S_Y] = 0.0
+    fs[L.S_TH] = 0.0
+    fs[L.S_TN] = fs[L.S_T]
     rep.ipt[0, :] = 0
     rep.apos[:] = -1
-    rep.fpt[0, K.PX], rep.fpt[0, K.PY] = 0.05, 2.5
-    rep.fpt[0, K.PVX], rep.fpt[0, K.PVY] = 0.0, -1.0  # straight down onto the needle's face
-    rep.fpt[0, K.PT] = fs[K.S_T]
+    rep.fpt[0, L.PX], rep.fpt[0, L.PY] = 0.05, 2.5
+    rep.fpt[0, L.PVX], rep.fpt[0, L.PVY] = 0.0, -1.0  # straight down onto the needle's face
+    rep.fpt[0, L.PT] = fs[L.S_T]
     rep.acc[:] = 0.0
     rep.set_needle(0.0, 0.0, 0.0)
     rep.advance(2)
-    assert rep.acc[K.A_COLL] == 2 and rep.acc[K.A_WALLS] >= 1
-    assert rep.acc[K.A_RECOLL] == 0
+    assert rep.acc[L.A_COLL] == 2 and rep.acc[L.A_WALLS] >= 1
+    assert rep.acc[L.A_RECOLL] == 0
 
 
 def test_contact_rule_v_c_branch():
@@ -295,24 +297,24 @@ def test_contact_rule_v_c_branch():
         n = np.array([-math.sin(theta), math.cos(theta)])
         u = np.array([math.cos(theta), math.sin(theta)])
         fs = rep.fs
-        fs[K.S_X:K.S_Y + 1] = 0.0
+        fs[L.S_X:L.S_Y + 1] = 0.0
         om = 0.2
         v1 = np.array([0.1, -0.05])
         # point velocity along n chosen so that side * g = gin * v_c
         g = side * gin * vc
         v2 = v1 + n * (lam * om - g) + 0.3 * u  # (v1 - v2).n + lam om = g
-        fs[K.S_VX], fs[K.S_VY], fs[K.S_TH], fs[K.S_OM], fs[K.S_TN] = v1[0], v1[1], theta, om, 0.0
-        rep.fpt[0, K.PX:K.PY + 1] = lam * u
-        rep.fpt[0, K.PVX:K.PVY + 1] = v2
-        rep.fpt[0, K.PT] = 0.0
-        rep.ipt[0, K.SIDE] = side
-        rep.ipt[0, K.HIT] = 0
-        rep.ipt[0, K.CONT] = 0
+        fs[L.S_VX], fs[L.S_VY], fs[L.S_TH], fs[L.S_OM], fs[L.S_TN] = v1[0], v1[1], theta, om, 0.0
+        rep.fpt[0, L.PX:L.PY + 1] = lam * u
+        rep.fpt[0, L.PVX:L.PVY + 1] = v2
+        rep.fpt[0, L.PT] = 0.0
+        rep.ipt[0, L.SIDE] = side
+        rep.ipt[0, L.HIT] = 0
+        rep.ipt[0, L.CONT] = 0
         rep.acc[:] = 0.0
         g0 = (v1 - v2) @ n + lam * om
         assert side * g0 == pytest.approx(gin * vc, rel=1e-12)
-        K._collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
-        g1 = (np.array([fs[K.S_VX], fs[K.S_VY]]) - rep.fpt[0, K.PVX:K.PVY + 1]) @ n + lam * fs[K.S_OM]
+        EV.collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
+        g1 = (np.array([fs[L.S_VX], fs[L.S_VY]]) - rep.fpt[0, L.PVX:L.PVY + 1]) @ n + lam * fs[L.S_OM]
         assert -side * g1 == pytest.approx(gout * vc, rel=1e-9), (alpha, gin)
-        assert rep.acc[K.A_REG] == (1 if hop else 0) and rep.acc[K.A_COLL] == (0 if hop else 1), (alpha, gin)
-        assert rep.ipt[0, K.CONT] == (1 if gout <= 1.0 else 0)  # sustained contact starts
+        assert rep.acc[L.A_REG] == (1 if hop else 0) and rep.acc[L.A_COLL] == (0 if hop else 1), (alpha, gin)
+        assert rep.ipt[0, L.CONT] == (1 if gout <= 1.0 else 0)  # sustained contact starts

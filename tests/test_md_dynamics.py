@@ -8,7 +8,8 @@ import pytest
 from scipy import stats
 
 from needlebath import explicit_md
-from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md import _events as EV
+from needlebath.explicit_md import _layout as L
 from needlebath.explicit_md import Replica
 from needlebath.scene import Scene
 
@@ -28,13 +29,13 @@ def test_specular_elastic_conserves_energy_and_momentum_balance():
         rep.advance(10_000)
     e1 = rep.total_energy()
     p1 = rep.total_momentum()
-    impulse = np.array([rep.acc[K.A_PXW], rep.acc[K.A_PYW]])
-    assert rep.acc[K.A_COLL] >= 50_000
-    assert rep.acc[K.A_RECENTRE] > 10  # the window followed the needle, velocities kept
+    impulse = np.array([rep.acc[L.A_PXW], rep.acc[L.A_PYW]])
+    assert rep.acc[L.A_COLL] >= 50_000
+    assert rep.acc[L.A_RECENTRE] > 10  # the window followed the needle, velocities kept
     assert abs(e1 - e0) / e0 < 1e-12
     scale = math.sqrt(2 * e0)  # momentum scale
-    assert np.all(np.abs(p1 - p0 - impulse) < 1e-11 * scale * math.sqrt(rep.acc[K.A_WALLS]))
-    assert rep.acc[K.A_ANOM] == 0
+    assert np.all(np.abs(p1 - p0 - impulse) < 1e-11 * scale * math.sqrt(rep.acc[L.A_WALLS]))
+    assert rep.acc[L.A_ANOM] == 0
 
 
 def test_collision_rule_matches_reference_and_conserves():
@@ -62,17 +63,17 @@ def test_collision_rule_matches_reference_and_conserves():
         g = (v1 - v2) @ n + lam * om
         side = 1 if g > 0 else -1  # approaching from that side
         fs = rep.fs
-        fs[K.S_X:K.S_Y + 1] = 0.0
-        fs[K.S_VX], fs[K.S_VY], fs[K.S_TH], fs[K.S_OM], fs[K.S_TN] = v1[0], v1[1], theta, om, 0.0
-        rep.fpt[0, K.PX:K.PY + 1] = lam * u
-        rep.fpt[0, K.PVX:K.PVY + 1] = v2
-        rep.fpt[0, K.PT] = 0.0
-        rep.ipt[0, K.SIDE] = side
-        K._collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
+        fs[L.S_X:L.S_Y + 1] = 0.0
+        fs[L.S_VX], fs[L.S_VY], fs[L.S_TH], fs[L.S_OM], fs[L.S_TN] = v1[0], v1[1], theta, om, 0.0
+        rep.fpt[0, L.PX:L.PY + 1] = lam * u
+        rep.fpt[0, L.PVX:L.PVY + 1] = v2
+        rep.fpt[0, L.PT] = 0.0
+        rep.ipt[0, L.SIDE] = side
+        EV.collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
         r1, rom, r2 = collide(v1, om, v2, theta, lam, alpha, m, 1.0, inertia)
-        w1 = np.array([fs[K.S_VX], fs[K.S_VY]])
-        w2 = rep.fpt[0, K.PVX:K.PVY + 1].copy()
-        wom = fs[K.S_OM]
+        w1 = np.array([fs[L.S_VX], fs[L.S_VY]])
+        w2 = rep.fpt[0, L.PVX:L.PVY + 1].copy()
+        wom = fs[L.S_OM]
         np.testing.assert_allclose([*w1, wom], [*r1, rom], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(w2, r2, rtol=1e-12, atol=1e-12)
         # conservation laws of the kernel's own output (M = 1, needle centre at the origin)
@@ -178,7 +179,7 @@ def test_no_point_crosses_the_needle_pymunk():
     prev = None
     checked = 0
     on_segment = 0
-    c0 = rep.acc[K.A_COLL] + rep.acc[K.A_REG]
+    c0 = rep.acc[L.A_COLL] + rep.acc[L.A_REG]
     for _ in range(4000):
         t += 2e-3
         rep.advance(10**9, t_stop=t)
@@ -201,7 +202,7 @@ def test_no_point_crosses_the_needle_pymunk():
                     checked += 1
                     assert np.sign(y) == np.sign(prev[i]), f"point {i} crossed the needle at t={t}"
         prev = local
-    assert rep.acc[K.A_COLL] + rep.acc[K.A_REG] - c0 > 50
+    assert rep.acc[L.A_COLL] + rep.acc[L.A_REG] - c0 > 50
     assert checked > 1000 and on_segment > 0
 
 

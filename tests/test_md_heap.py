@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md import _heap as H
 
 
 def test_heap_random_updates_match_reference():
@@ -13,12 +13,12 @@ def test_heap_random_updates_match_reference():
         hkey = np.empty(n)
         hid = np.empty(n, np.int64)
         hpos = np.empty(n, np.int64)
-        K.heap_build(hkey, hid, hpos, keys.copy())
+        H.heap_build(hkey, hid, hpos, keys.copy())
         ref = keys.copy()
         for _ in range(3000):
             i = int(rng.integers(n))
             key = np.inf if rng.random() < 0.05 else float(rng.uniform(-5, 15))
-            K.heap_update(hkey, hid, hpos, i, key)
+            H.heap_update(hkey, hid, hpos, i, key)
             ref[i] = key
             assert hkey[0] == ref.min()
             assert ref[hid[0]] == ref.min()

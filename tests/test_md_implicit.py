@@ -1,4 +1,4 @@
-"""The implicit far bath of the MD (explicit_md._implicit): backward rejection against a
+"""The implicit far bath of the MD (explicit_md._bath_implicit): backward rejection against a
 plain time-stepping replay, self-consistency of the tracked set, injected flux (rate and
 distribution), equilibrium inside R, growth of the slots, and the mode switch."""
 
@@ -9,8 +9,8 @@ import pytest
 from scipy import stats
 
 from needlebath import explicit_md
-from needlebath.explicit_md import _implicit as KI
-from needlebath.explicit_md import _kernel as K
+from needlebath.explicit_md import _bath_implicit as IB
+from needlebath.explicit_md import _layout as L
 from needlebath.explicit_md import plan as md
 from needlebath.explicit_md import Replica
 from needlebath.scene import InputError, Scene
@@ -56,19 +56,19 @@ def replay_reference(x, y, vx, vy, t, epochs, R, hb, dt):
 
 
 def kernel_state(epochs, shift, origin, R, hb):
-    fs = np.zeros(K.NFS)
-    fs[K.S_ORIGIN] = origin
-    fs[K.S_SHIFTX], fs[K.S_SHIFTY] = shift
-    fp = np.zeros(KI.NFP_IMP)
-    fp[KI.P_RIN] = R
-    fp[K.P_HALFBOX] = hb
-    ep = np.zeros((KI.EPOCHS, KI.EP_COLS))
-    cnt = np.zeros(4, dtype=np.int64)
+    fs = np.zeros(L.NFS)
+    fs[L.S_ORIGIN] = origin
+    fs[L.S_SHIFTX], fs[L.S_SHIFTY] = shift
+    fp = np.zeros(L.NFP)
+    fp[L.P_RIN] = R
+    fp[L.P_HALFBOX] = hb
+    ep = np.zeros((L.EPOCHS, L.NEP))
+    cnt = np.zeros(L.NCNT, dtype=np.int64)
     for cx, cy, T0 in epochs:  # as the event loop's re-centrings write the ring
-        fs[K.S_SHIFTX], fs[K.S_SHIFTY] = cx + shift[0], cy + shift[1]
-        KI._push_epoch(T0 - origin, fs, cnt, ep)
-    fs[K.S_SHIFTX], fs[K.S_SHIFTY] = shift
-    assert fs[KI.S_REACH] >= max(math.hypot(cx, cy) for cx, cy, _ in epochs) - 1e-12
+        fs[L.S_SHIFTX], fs[L.S_SHIFTY] = cx + shift[0], cy + shift[1]
+        IB.push_epoch(T0 - origin, fs, cnt, ep)
+    fs[L.S_SHIFTX], fs[L.S_SHIFTY] = shift
+    assert fs[L.S_REACH] >= max(math.hypot(cx, cy) for cx, cy, _ in epochs) - 1e-12
     return fs, fp, ep, cnt
 
 
@@ -105,8 +105,8 @@ def test_backward_rejection_matches_plain_replay(n_cases, epochs_range, spacing,
         epochs = [(centres[k, 0], centres[k, 1], starts[k]) for k in range(ne)]
         shift = tuple(rng.normal(0, 50, 2))
         fs, fp, ep, cnt = kernel_state(epochs, shift, 40.0, R, hb)
-        acc = np.zeros(K.NACC)
-        got = KI.tracked_before(x, y, vx, vy, t - 40.0, fs, fp, acc, cnt, ep)
+        acc = np.zeros(L.NACC)
+        got = IB.tracked_before(x, y, vx, vy, t - 40.0, fs, fp, acc, cnt, ep)
         ref = replay_reference(x, y, vx, vy, t, epochs, R, hb, 2e-3)
         mismatch += got != ref
         tracked += ref
@@ -123,20 +123,20 @@ def test_every_straight_tracked_point_is_recognised_as_tracked(seed):
     rep = Replica(Scene(0.7, density=1.0), 10.0, "thermal", np.random.SeedSequence(seed), 0.01,
                   far_bath="implicit")
     checked = 0
-    while rep.cnt[KI.C_NEPOCH] < KI.EPOCHS - 2:
+    while rep.cnt[L.C_NEPOCH] < L.EPOCHS - 2:
         rep.advance(4)
-        t = rep.fs[K.S_T]
-        for i in np.flatnonzero(rep.ipt[:, KI.KIND] != KI.FREE):
-            if rep.ipt[i, K.HIT]:
+        t = rep.fs[L.S_T]
+        for i in np.flatnonzero(rep.ipt[:, L.KIND] != L.FREE):
+            if rep.ipt[i, L.HIT]:
                 continue
-            dt = t - rep.fpt[i, K.PT]
-            x = rep.fpt[i, K.PX] + rep.fpt[i, K.PVX] * dt
-            y = rep.fpt[i, K.PY] + rep.fpt[i, K.PVY] * dt
-            assert KI.tracked_before(x, y, rep.fpt[i, K.PVX], rep.fpt[i, K.PVY], t, rep.fs, rep.fp,
+            dt = t - rep.fpt[i, L.PT]
+            x = rep.fpt[i, L.PX] + rep.fpt[i, L.PVX] * dt
+            y = rep.fpt[i, L.PY] + rep.fpt[i, L.PVY] * dt
+            assert IB.tracked_before(x, y, rep.fpt[i, L.PVX], rep.fpt[i, L.PVY], t, rep.fs, rep.fp,
                                      rep.acc, rep.cnt, rep.epochs), i
             checked += 1
     assert checked > 300
-    assert rep.acc[K.A_ANOM] == 0
+    assert rep.acc[L.A_ANOM] == 0
 
 
 def test_injected_flux_rate_and_distribution():
@@ -148,11 +148,11 @@ def test_injected_flux_rate_and_distribution():
     rep = Replica(Scene(1.0, mass_ratio=m, density=n, temperature=T), 10.0, "thermal",
                   np.random.SeedSequence(4), 0.0, far_bath="implicit")
     rep.advance(4000)
-    rate = n * 2 * math.pi * rep.fp[KI.P_RIN] * math.sqrt(T / (2 * math.pi * m))
-    expected = rate * rep.acc[K.A_TIME]
-    count = rep.acc[KI.A_INJ]
+    rate = n * 2 * math.pi * rep.fp[L.P_RIN] * math.sqrt(T / (2 * math.pi * m))
+    expected = rate * rep.acc[L.A_TIME]
+    count = rep.acc[L.A_INJ]
     assert abs(count - expected) <= 4 * math.sqrt(expected)  # k = 4
-    k = int(rep.acc[K.A_REEMN])
+    k = int(rep.acc[L.A_REEMN])
     assert k >= 3000
     v = rep.reem[:k] / math.sqrt(T / m)
     assert stats.kstest(v[:, 0], stats.rayleigh.cdf).pvalue > 1e-3
@@ -208,7 +208,7 @@ def test_cost_per_collision_does_not_grow_with_the_box():
     for box in (10.0, 40.0):
         rep = Replica(s, box, "thermal", np.random.SeedSequence(2), 0.01, far_bath="implicit")
         rep.advance(3000)
-        ev[box] = rep.acc[K.A_EVENTS] / rep.acc[K.A_COLL]
+        ev[box] = rep.acc[L.A_EVENTS] / rep.acc[L.A_COLL]
     assert abs(ev[40.0] / ev[10.0] - 1) < 0.05
 
 
@@ -233,17 +233,17 @@ def test_confinement_disk_exit_time():
     """conf_time: the needle centre reaches |X| = W_c at the predicted time, and stays
     inside before it (plain sampling of the straight path), for random states in the disk."""
     rng = np.random.default_rng(5)
-    fp = np.zeros(KI.NFP_IMP)
-    fp[K.P_WCONF] = w = 0.7
+    fp = np.zeros(L.NFP)
+    fp[L.P_WCONF] = w = 0.7
     for _ in range(500):
-        fs = np.zeros(K.NFS)
+        fs = np.zeros(L.NFS)
         r, ph = w * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
-        fs[K.S_X], fs[K.S_Y] = r * math.cos(ph), r * math.sin(ph)
-        fs[K.S_VX], fs[K.S_VY] = rng.normal(0, 1, 2) * rng.choice([1e-3, 1.0, 30.0])
-        fs[K.S_TN] = t0 = rng.uniform(0, 10)
-        KI.conf_time(t0, fs, fp)
-        tau = fs[K.S_TCONF] - t0
-        path = lambda s: math.hypot(fs[K.S_X] + fs[K.S_VX] * s, fs[K.S_Y] + fs[K.S_VY] * s)
+        fs[L.S_X], fs[L.S_Y] = r * math.cos(ph), r * math.sin(ph)
+        fs[L.S_VX], fs[L.S_VY] = rng.normal(0, 1, 2) * rng.choice([1e-3, 1.0, 30.0])
+        fs[L.S_TN] = t0 = rng.uniform(0, 10)
+        IB.conf_time(fs, fp)
+        tau = fs[L.S_TCONF] - t0
+        path = lambda s: math.hypot(fs[L.S_X] + fs[L.S_VX] * s, fs[L.S_Y] + fs[L.S_VY] * s)
         assert abs(path(tau) - w) < 1e-9
         assert all(path(s) <= w + 1e-12 for s in np.linspace(0, tau, 50))
 
@@ -257,13 +257,13 @@ def test_live_list_holds_exactly_the_tracked_slots():
         rep.advance(500)
         if k == 2:
             rep._grow()
-        nl = rep.cnt[KI.C_NLIVE]
-        live = rep.freel[:nl, KI.F_LIVE]
-        assert sorted(live) == sorted(np.flatnonzero(rep.ipt[:, KI.KIND] != KI.FREE))
-        assert np.array_equal(rep.freel[live, KI.F_LPOS], np.arange(nl))
-        free = np.flatnonzero(rep.ipt[:, KI.KIND] == KI.FREE)
-        assert np.all(rep.freel[free, KI.F_LPOS] == -1)
-        assert rep.cnt[KI.C_NFREE] + nl == rep.fpt.shape[0]
+        nl = rep.cnt[L.C_NLIVE]
+        live = rep.freel[:nl, L.F_LIVE]
+        assert sorted(live) == sorted(np.flatnonzero(rep.ipt[:, L.KIND] != L.FREE))
+        assert np.array_equal(rep.freel[live, L.F_LPOS], np.arange(nl))
+        free = np.flatnonzero(rep.ipt[:, L.KIND] == L.FREE)
+        assert np.all(rep.freel[free, L.F_LPOS] == -1)
+        assert rep.cnt[L.C_NFREE] + nl == rep.fpt.shape[0]
 
 
 def test_dilute_bath_geometry_and_equilibrium():
@@ -278,7 +278,7 @@ def test_dilute_bath_geometry_and_equilibrium():
     assert r5 <= 2.5 + 1e-12
     rep = Replica(Scene(1.0, density=0.02), 20.0, "thermal", np.random.SeedSequence(2), 0.0,
                   far_bath="implicit")
-    assert rep.fp[K.P_RACT] > rep.fp[KI.P_RIN] + rep.fp[K.P_WCONF]
+    assert rep.fp[L.P_RACT] > rep.fp[L.P_RIN] + rep.fp[L.P_WCONF]
     r = explicit_md.run(Scene(1.0, density=0.02), 60_000, replicas=8, seed=6)
     b = r.bath
     # rings of width L/2 (k = 4 error bars, no allowance)

@@ -1,0 +1,225 @@
+"""Layout of the MD kernels' state arrays: every index, what the field holds and its units.
+
+Private module. A replica's state is a set of plain numpy arrays (so that it survives
+between kernel calls and each piece can be tested alone); this module is the one place
+that says what each column holds. Indices are numbered by :class:`_Fields` in the order
+written, so a field is added by adding one line, and the fields that only one far-bath
+mode uses follow the shared ones. Numba reads these module-level integers as compile-time
+constants.
+
+Units: reduced units M = L = k_B = 1 (PHYSICS.md); lengths in L, masses in M, the bath
+temperature T in M L^2 per time unit squared, velocities in L per time unit, the time unit
+that of the scene (L sqrt(M/T) at T = 1). Positions are in *window coordinates*: relative
+to the current window centre, which the re-centrings move onto the needle (its absolute
+position is S_SHIFTX, S_SHIFTY). Times are counted from the time origin S_ORIGIN, which
+the kernels move forward now and then (``rebase``) to keep them small.
+
+Arrays of a replica (N slots of bath points):
+
+* ``fpt`` (N, NPF) float64 and ``ipt`` (N, NPI) int64: one bath point per row;
+* ``fs`` (NFS,) float64: the needle and the times of the global events;
+* ``fp`` (NFP,) float64 and ``ip`` (NIP,) int64: parameters, set by the Replica;
+* ``acc`` (NACC,) float64: time integrals and counters, reset after the burn-in;
+* ``cnt`` (NCNT,) int64: sizes of the lists below;
+* ``hkey``, ``hid``, ``hpos`` (N,): the event heap (``_heap``), ``alist``, ``apos`` (N,): the
+  list of active points and each point's position in it (-1 if inactive);
+* implicit far bath: ``freel`` (N, NFREEL) int64, the slot lists, and ``epochs``
+  (EPOCHS, NEP) float64, the ring of the last EPOCHS re-centrings.
+"""
+
+from __future__ import annotations
+
+class _Fields:
+    """Consecutive indices of one array, each given with what its field holds."""
+
+    def __init__(self, array: str):
+        self.array = array
+        self.doc: list[str] = []
+
+    def __call__(self, doc: str) -> int:
+        self.doc.append(doc)
+        return len(self.doc) - 1
+
+    @property
+    def size(self) -> int:
+        return len(self.doc)
+
+
+_FPT = _Fields("fpt[i, :]: point floats")
+PX = _FPT("x of the point at time PT (L, window coordinates)")
+PY = _FPT("y of the point at time PT (L, window coordinates)")
+PVX = _FPT("x velocity of the point")
+PVY = _FPT("y velocity of the point")
+PT = _FPT("time at which (PX, PY) holds (the point is advanced lazily)")
+PTW = _FPT("time at which the straight line leaves the point's region: the window wall "
+           "(explicit far bath; escapees), the rim of R (inner points of the implicit far bath)")
+PTC = _FPT("time of the point's last contact with the needle")
+# the implicit far bath's own
+PTE = _FPT("implicit: time at which an escapee's line enters the current R (inf if never)")
+NPF = _FPT.size
+
+_IPT = _Fields("ipt[i, :]: point ints")
+ACT = _IPT("1 if active: within R_act of the needle, re-examined at every needle velocity change")
+IND = _IPT("1 if inside the needle's disk |r| <= L/2 (contact prediction on)")
+SIDE = _IPT("side of the needle the point is on, +1 (d > 0) or -1, read once at disk entry")
+EVT = _IPT("kind of the point's pending event (EV_*)")
+HIT = _IPT("1 if the point has hit the needle since it left a wall (its next collision is a "
+           "recollision)")
+CONT = _IPT("1 during a sustained contact (the last contact left the pair slower than v_c)")
+WALLID = _IPT("which wall PTW refers to (0: an x wall, 1: a y wall)")
+# the implicit far bath's own
+KIND = _IPT("implicit: what the slot holds (FREE, INNER, ESCAPEE)")
+NPI = _IPT.size
+
+_FS = _Fields("fs[:]: the needle and the global event times")
+S_X = _FS("x of the needle centre at time S_TN (L, window coordinates)")
+S_Y = _FS("y of the needle centre at time S_TN (L, window coordinates)")
+S_VX = _FS("x velocity of the needle centre")
+S_VY = _FS("y velocity of the needle centre")
+S_TH = _FS("needle angle theta at time S_TN (rad; axis u = (cos theta, sin theta))")
+S_OM = _FS("needle angular velocity omega (rad per time unit)")
+S_TN = _FS("time at which the needle state holds")
+S_T = _FS("current time of the event loop")
+S_ORIGIN = _FS("absolute time of the time origin (moved forward by ``rebase``)")
+S_CAP = _FS("needle speed cap c assumed by the wake-up times")
+S_TCONF = _FS("time at which the needle centre leaves its confinement region (a re-centring)")
+S_TSAMP = _FS("time of the next needle histogram sample")
+S_TBATH = _FS("time of the next bath profile sample")
+S_SHIFTX = _FS("absolute x of the window centre (L)")
+S_SHIFTY = _FS("absolute y of the window centre (L)")
+S_EXC = _FS("needle displacement beyond c times the time since the last re-plan, int (|V| - c)+ dt (L)")
+S_TEXC = _FS("time at which S_EXC would use up the slack P_SLACK (a re-plan)")
+# the implicit far bath's own
+S_TINJ = _FS("implicit: time of the next injection attempt at the rim of R")
+S_RATE = _FS("implicit: injection rate n 2 pi R_in sqrt(T / (2 pi m)) (per time unit)")
+S_REACH = _FS("implicit: bound on max |c_e - c| over the epochs kept (L; bounds the backward scan)")
+NFS = _FS.size
+
+_FP = _Fields("fp[:]: float parameters")
+P_HALFBOX = _FP("half-side B/2 of the window (L)")
+P_HALF = _FP("half-length of the needle, L/2")
+P_M = _FP("bath point mass m (M)")
+P_I = _FP("needle moment of inertia I (M L^2)")
+P_ALPHA = _FP("normal restitution alpha")
+P_VC = _FP("collapse speed v_c: no contact leaves the pair separating slower (alpha < 1)")
+P_T = _FP("bath temperature T")
+P_RACT = _FP("radius R_act of the active zone around the needle centre (L)")
+P_RWAKE = _FP("wake-up radius R_wake (L)")
+P_WCONF = _FP("confinement of the needle centre: half-side W of the square |X|, |Y| <= W "
+              "(explicit), radius W_c of the disk |X| <= W_c (implicit) (L)")
+P_DTS = _FP("time between needle histogram samples")
+P_DTB = _FP("time between bath profile samples")
+P_EPS = _FP("|side d| below which a receding point sits on the root just processed (L)")
+P_HVMAX = _FP("range of the velocity histograms, [-P_HVMAX, P_HVMAX]")
+P_HWMAX = _FP("range of the omega histogram, [-P_HWMAX, P_HWMAX]")
+P_RMAX = _FP("outer radius of the bath profile around the needle (L)")
+P_REBASE = _FP("time after which the time origin is moved to the current time")
+P_CAP0 = _FP("speed cap in units of the needle's measured rms speed per component")
+P_SLACK = _FP("slack R_wake - L/2 - 0.05 the wake-up times leave for the excess S_EXC (L; inf: "
+              "no wake-ups)")
+P_WSQ = _FP("half-side of the square of the wake-up test, W + R_wake (L; inf: no square)")
+# the implicit far bath's own
+P_RIN = _FP("implicit: radius R_in of the disk R around the window centre (L)")
+P_DENS = _FP("implicit: bath density n (points per L^2)")
+P_NMC = _FP("implicit: Monte Carlo candidates per bath profile sample")
+NFP = _FP.size
+
+_IP = _Fields("ip[:]: int parameters")
+I_WALLS = _IP("walls: 0 thermal, 1 specular")
+I_HIST = _IP("1: sample the needle histograms")
+I_NBIN = _IP("bins of each needle histogram")
+I_NRB = _IP("radial bins of the bath profile")
+I_BATH = _IP("1: sample the bath profile")
+I_NX = _IP("bins of the slab profile across the window (explicit)")
+# the implicit far bath's own
+I_MARGIN = _IP("implicit: free slots kept before each event (fewer: the loop returns -2)")
+NIP = _IP.size
+
+_ACC = _Fields("acc[:]: time integrals (over the needle's free flights) and counters")
+A_TIME = _ACC("simulated time")
+A_V2 = _ACC("int |V|^2 dt")
+A_W2 = _ACC("int omega^2 dt")
+A_COLL = _ACC("needle-point collisions (hops not counted)")
+A_RECOLL = _ACC("recollisions: collisions with a point that hit the needle since its last wall")
+A_CONTACT = _ACC("time spent in sustained contacts")
+A_EVENTS = _ACC("point events processed")
+A_WALLS = _ACC("wall events (implicit: escapees deleted at the wall)")
+A_WAKES = _ACC("wake-up events")
+A_REPLAN = _ACC("re-plans of every point (speed cap)")
+A_RECENTRE = _ACC("re-centrings")
+A_ANOM = _ACC("anomalies (contact off the segment, unknown event, no free slot): tests assert 0")
+A_PXW = _ACC("x momentum given to the points by the walls (M L per time unit)")
+A_PYW = _ACC("y momentum given to the points by the walls")
+A_REG = _ACC("hops of sustained contacts (contacts raised to v_c arriving slower than 2 v_c)")
+A_BATHN = _ACC("bath profile samples")
+A_HISTN = _ACC("needle histogram samples")
+A_REEMN = _ACC("re-emitted (implicit: injected) velocities kept in ``reem``")
+A_RESCAN = _ACC("suspended contact searches resumed")
+A_ENTER = _ACC("entries into the needle's disk")
+A_VN2 = _ACC("int (V.n)^2 dt, normal component")
+A_VA2 = _ACC("int (V.u)^2 dt, axial component")
+A_NOTAPP = _ACC("contacts reported with side g <= 0 at roundoff level")
+A_EWALL = _ACC("energy given to the points by the walls")
+# the implicit far bath's own
+A_INJ = _ACC("implicit: injection attempts")
+A_INJREJ = _ACC("implicit: injection candidates rejected (path tracked)")
+A_FILL = _ACC("implicit: fill candidates at re-centrings (in the new part of R)")
+A_FILLREJ = _ACC("implicit: fill candidates rejected")
+A_LEAVE = _ACC("implicit: inner points that left R (became escapees)")
+A_REENTER = _ACC("implicit: escapees that entered R again")
+A_LOOKBACK = _ACC("implicit: candidates whose path was in reach before the oldest epoch kept")
+NACC = _ACC.size
+
+_CNT = _Fields("cnt[:]: list sizes")
+C_NACT = _CNT("active points (length of alist)")
+C_NFREE = _CNT("implicit: free slots (length of the free stack)")
+C_NEPOCH = _CNT("implicit: epochs started since the start (the ring keeps the last EPOCHS)")
+C_NLIVE = _CNT("implicit: tracked points (length of the live list)")
+NCNT = _CNT.size
+
+_FREEL = _Fields("freel[:, k]: slot lists of the implicit far bath")
+F_FREE = _FREEL("the stack of free slots (first cnt[C_NFREE] rows)")
+F_LIVE = _FREEL("the list of tracked slots (first cnt[C_NLIVE] rows)")
+F_LPOS = _FREEL("each slot's position in the live list (-1 if free)")
+NFREEL = _FREEL.size
+
+_EP = _Fields("epochs[k % EPOCHS, :]: epoch k of the implicit far bath (between two re-centrings)")
+EP_X = _EP("absolute x of the centre of R during the epoch (L)")
+EP_Y = _EP("absolute y of the centre of R during the epoch (L)")
+EP_T0 = _EP("absolute start time of the epoch")
+EP_RAD = _EP("in the first row of a block of BLOCK epochs: max distance of the block's centres "
+             "from its first one (L)")
+NEP = _EP.size
+#: Epochs kept in the ring, and epochs per block of its index (the backward scan skips whole
+#: blocks the path never came near).
+EPOCHS = 1024
+BLOCK = 16
+
+_EV = _Fields("ipt[i, EVT]: a point's pending event")
+EV_WALL = _EV("the point's line leaves its region at PTW (see PTW)")
+EV_WAKE = _EV("an inactive point may have come within R_wake of the needle: activate if within R_act")
+EV_ENTER = _EV("an active point enters the needle's disk")
+EV_EXIT = _EV("a point leaves the needle's disk with no contact before")
+EV_CONTACT = _EV("a contact with the needle")
+EV_DEACT = _EV("an active point leaves the active zone with no disk entry ahead")
+EV_RESCAN = _EV("a contact search suspended after MAXIT steps resumes")
+EV_NONE = _EV("no event (a free slot, keyed +inf)")
+# the implicit far bath's own
+EV_REENTER = _EV("implicit: an escapee's line enters R (it is an inner point again)")
+NEV = _EV.size
+
+_G = _Fields("global events of the loop, in the order ties between them are broken")
+G_STOP = _G("the stop time of the call")
+G_HIST = _G("a needle histogram sample (S_TSAMP)")
+G_BATH = _G("a bath profile sample (S_TBATH)")
+G_INJECT = _G("implicit: an injection attempt at the rim of R (S_TINJ)")
+G_REPLAN = _G("a re-plan of every point: the needle's excess displacement used up the slack (S_TEXC)")
+G_RECENTRE = _G("a re-centring: the needle centre leaves its confinement (S_TCONF)")
+NG = _G.size
+
+_KIND = _Fields("ipt[i, KIND]: what a slot of the implicit far bath holds")
+FREE = _KIND("nothing (its event is EV_NONE, keyed +inf)")
+INNER = _KIND("a bath point inside R, with the whole machinery (wake-ups, active zone, contacts); "
+              "PTW: the time it leaves R")
+ESCAPEE = _KIND("a point that left R; PTW: its wall time, where it is deleted; PTE: its re-entry")
+NKIND = _KIND.size
