@@ -25,8 +25,7 @@ from ._schedule import (advance_point, exc_time, needle_at, place_at_start, sche
                         shift_origin)
 
 _jit = jit(error_model="python")
-#: the handlers of the loop's hot path are inlined into it (numba IR): a call between
-#: compiled functions costs an atomic incref and decref of every array it passes
+#: small scalar helpers are inlined into their callers (numba IR)
 _inline = jit(error_model="python", inline="always")
 
 
@@ -130,6 +129,16 @@ def wall_hit(i, fp, ip, acc, fpt, ipt, vn, vt):
     ipt[i, CONT] = 0
 
 
+@_inline
+def _wrap(x, hb):
+    """x moved by one box side 2 hb into [-hb, hb] if it is outside, and whether it moved."""
+    if x > hb:
+        return x - 2.0 * hb, True
+    if x < -hb:
+        return x + 2.0 * hb, True
+    return x, False
+
+
 @_jit
 def recentre(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, rng):
     """Shift the window (and the origin of coordinates) onto the needle centre.
@@ -145,24 +154,11 @@ def recentre(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, rng):
     hb = fp[P_HALFBOX]
     for i in range(fpt.shape[0]):
         advance_point(i, t, fpt)
-        x = fpt[i, PX] - sx
-        y = fpt[i, PY] - sy
-        moved = False
-        if x > hb:
-            x -= 2.0 * hb
-            moved = True
-        elif x < -hb:
-            x += 2.0 * hb
-            moved = True
-        if y > hb:
-            y -= 2.0 * hb
-            moved = True
-        elif y < -hb:
-            y += 2.0 * hb
-            moved = True
+        x, moved_x = _wrap(fpt[i, PX] - sx, hb)
+        y, moved_y = _wrap(fpt[i, PY] - sy, hb)
         fpt[i, PX] = x
         fpt[i, PY] = y
-        if moved:
+        if moved_x or moved_y:
             ipt[i, HIT] = 0
             ipt[i, CONT] = 0
             if ip[I_WALLS] == 0:

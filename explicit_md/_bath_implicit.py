@@ -76,9 +76,6 @@ from ._schedule import (advance_point, deactivate, needle_at, place_at_start, sc
 INF = math.inf
 
 _jit = jit(error_model="python")
-#: the handlers of the loop's hot path are inlined into it (numba IR): a call between
-#: compiled functions costs an atomic incref and decref of every array it passes
-_inline = jit(error_model="python", inline="always")
 
 
 # ---- the disk R and the confinement disk --------------------------------------------------

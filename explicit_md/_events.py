@@ -45,8 +45,7 @@ from ._schedule import (advance_needle, advance_point, deactivate, enter_disk, e
                         schedule, set_wall, update_cap, wake_now)
 
 _jit = jit(error_model="python")
-#: the handlers of the loop's hot path are inlined into it (numba IR): a call between
-#: compiled functions costs an atomic incref and decref of every array it passes
+#: inlined into the loop (numba IR)
 _inline = jit(error_model="python", inline="always")
 
 
@@ -201,9 +200,9 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
     ``barea`` and ``rng_mc`` (the stream of the Monte Carlo part of the bath profile) the
     implicit mode's; the other mode passes arrays it never reads.
 
-    The handlers of the point events are called from here, each at most one call deep
-    before the scheduling of the point: a call between compiled functions that can raise
-    costs an atomic incref and decref of every array it passes.
+    The point events are handled here, calling the same kernels for the same work whatever
+    the mode: a call between compiled functions costs atomic reference-count updates of
+    the arrays it passes, so no handler adds a level of calls to the hot path.
     """
     start = acc[A_COLL]
     events = 0

@@ -19,7 +19,7 @@ __all__ = ["cone_wake", "wall_time", "square_exit", "disk_exit", "chord", "close
 INF = math.inf
 
 _jit = jit(error_model="python")
-#: small helpers are inlined into their callers (numba IR), not compiled on their own
+#: small scalar helpers are inlined into their callers (numba IR)
 _inline = jit(error_model="python", inline="always")
 
 

@@ -39,8 +39,8 @@ from ._layout import (ACT, A_REPLAN, A_TIME, A_V2, A_VA2, A_VN2, A_W2, C_NACT, E
 INF = math.inf
 
 _jit = jit(error_model="python")
-#: the handlers of the loop's hot path are inlined into it (numba IR): a call between
-#: compiled functions costs an atomic incref and decref of every array it passes
+#: inlined into its callers (numba IR): in the event loop that updates the reference counts
+#: of fewer arrays than a call does
 _inline = jit(error_model="python", inline="always")
 
 
