@@ -25,11 +25,12 @@ from ._schedule import (advance_point, exc_time, needle_at, place_at_start, sche
                         shift_origin)
 
 _jit = jit(error_model="python")
-#: small scalar helpers are inlined into their callers (numba IR)
+#: small or rarely called helpers are inlined into their callers (numba IR) instead of being
+#: compiled on their own
 _inline = jit(error_model="python", inline="always")
 
 
-@_jit
+@_inline
 def maxwell(i, fp, fpt, rng):
     """A Maxwellian velocity at the bath temperature for point i: each component N(0, T/m)."""
     sig = math.sqrt(fp[P_T] / fp[P_M])
@@ -37,7 +38,7 @@ def maxwell(i, fp, fpt, rng):
     fpt[i, PVY] = sig * rand_normal(rng)
 
 
-@_jit
+@_inline
 def init_points(fs, fp, fpt, ipt, alist, apos, cnt, rng):
     """Equilibrium start of the bath: every point uniform in the window with a Maxwellian
     velocity (the needle at the origin with angle S_TH)."""
@@ -56,7 +57,7 @@ def init_points(fs, fp, fpt, ipt, alist, apos, cnt, rng):
         place_at_start(i, fpt[i, PX], fpt[i, PY], cs, sn, fp, ipt, alist, apos, cnt)
 
 
-@_jit
+@_inline
 def conf_time(fs, fp):
     """S_TCONF: when the needle centre leaves the confinement square |X|, |Y| <= W."""
     fs[S_TCONF] = fs[S_TN] + square_exit(fs[S_X], fs[S_Y], fs[S_VX], fs[S_VY], fp[P_WCONF])
@@ -85,43 +86,30 @@ def reemission(ip, rng, sig):
 
 @_jit
 def wall_hit(i, fp, ip, acc, fpt, ipt, vn, vt):
-    """Point i reaches the wall WALLID: placed on it, then re-emitted inwards with the normal
-    and tangential speeds (vn, vt) of ``reemission`` (thermal walls) or reflected (specular
-    walls). acc records the momentum and energy the walls
-    give; the recollision and contact flags are cleared. The caller plans the point's next
-    wall and event."""
+    """Point i reaches the wall WALLID: placed on it (the other coordinate clamped into the
+    window), then re-emitted inwards with the normal and tangential speeds (vn, vt) of
+    ``reemission`` (thermal walls) or reflected (specular walls). acc records the momentum
+    and energy the walls give; the recollision and contact flags are cleared. The caller
+    plans the point's next wall and event."""
     hb = fp[P_HALFBOX]
     m = fp[P_M]
     acc[A_WALLS] += 1.0
     vx0 = fpt[i, PVX]
     vy0 = fpt[i, PVY]
     wid = ipt[i, WALLID]
-    if wid == 0:
-        s = 1.0 if vx0 > 0.0 else -1.0
-        fpt[i, PX] = s * hb
-        if fpt[i, PY] > hb:
-            fpt[i, PY] = hb
-        elif fpt[i, PY] < -hb:
-            fpt[i, PY] = -hb
-    else:
-        s = 1.0 if vy0 > 0.0 else -1.0
-        fpt[i, PY] = s * hb
-        if fpt[i, PX] > hb:
-            fpt[i, PX] = hb
-        elif fpt[i, PX] < -hb:
-            fpt[i, PX] = -hb
+    # coordinate and velocity component normal (n) and tangential (t) to the wall
+    pn, pt, vn_, vt_ = (PX, PY, PVX, PVY) if wid == 0 else (PY, PX, PVY, PVX)
+    s = 1.0 if fpt[i, vn_] > 0.0 else -1.0
+    fpt[i, pn] = s * hb
+    if fpt[i, pt] > hb:
+        fpt[i, pt] = hb
+    elif fpt[i, pt] < -hb:
+        fpt[i, pt] = -hb
     if ip[I_WALLS] == 0:
-        if wid == 0:
-            fpt[i, PVX] = -s * vn
-            fpt[i, PVY] = vt
-        else:
-            fpt[i, PVY] = -s * vn
-            fpt[i, PVX] = vt
+        fpt[i, vn_] = -s * vn
+        fpt[i, vt_] = vt
     else:
-        if wid == 0:
-            fpt[i, PVX] = -vx0
-        else:
-            fpt[i, PVY] = -vy0
+        fpt[i, vn_] = -fpt[i, vn_]
     acc[A_PXW] += m * (fpt[i, PVX] - vx0)
     acc[A_PYW] += m * (fpt[i, PVY] - vy0)
     acc[A_EWALL] += 0.5 * m * (fpt[i, PVX] ** 2 + fpt[i, PVY] ** 2 - vx0 * vx0 - vy0 * vy0)

@@ -76,22 +76,25 @@ from ._schedule import (advance_point, deactivate, needle_at, place_at_start, sc
 INF = math.inf
 
 _jit = jit(error_model="python")
+#: small or rarely called helpers are inlined into their callers (numba IR) instead of being
+#: compiled on their own
+_inline = jit(error_model="python", inline="always")
 
 
 # ---- the disk R and the confinement disk --------------------------------------------------
-@_jit
+@_inline
 def conf_time(fs, fp):
     """S_TCONF: when the needle centre leaves the confinement disk |X| <= W_c."""
     fs[S_TCONF] = fs[S_TN] + disk_exit(fs[S_X], fs[S_Y], fs[S_VX], fs[S_VY], fp[P_WCONF])
 
 
-@_jit
+@_inline
 def set_rim(i, t, fp, fpt):
     """PTW of inner point i (at time t): when its line leaves the disk R."""
     fpt[i, PTW] = t + disk_exit(fpt[i, PX], fpt[i, PY], fpt[i, PVX], fpt[i, PVY], fp[P_RIN])
 
 
-@_jit
+@_inline
 def entry_time(i, t, fp, fpt):
     """PTE of escapee i (at time t, outside R): when its line enters R; inf if never."""
     tin, tout = chord(fpt[i, PX], fpt[i, PY], fpt[i, PVX], fpt[i, PVY], 0.0, 0.0, fp[P_RIN], t)
@@ -144,7 +147,7 @@ def to_escapee(i, t, fp, fpt, ipt, alist, apos, cnt):
     set_wall(i, t, fp, fpt, ipt)
 
 
-@_jit
+@_inline
 def reenter(i, t, acc, fp, fpt, ipt):
     """Escapee i is inside R at time t: an inner point again (it keeps its recollision flag
     HIT); the caller wakes it (``_schedule.wake_now``) and plans its next event."""
@@ -379,13 +382,13 @@ def poisson(lam, rng):
     return total
 
 
-@_jit
+@_inline
 def rand_exp(rng):
     """Standard exponential variate, -ln U."""
     return -math.log(rand_open(rng))
 
 
-@_jit
+@_inline
 def uniform_in_disk(R, rng):
     """A point uniform in the disk of radius R about the origin: r = R sqrt(U), angle 2 pi U."""
     rr = R * math.sqrt(rand_open(rng))
@@ -393,7 +396,7 @@ def uniform_in_disk(R, rng):
     return rr * math.cos(ph), rr * math.sin(ph)
 
 
-@_jit
+@_inline
 def fill_mean(fp):
     """Mean number of bath points in R: n pi R_in^2."""
     return fp[P_DENS] * math.pi * fp[P_RIN] * fp[P_RIN]
@@ -441,7 +444,7 @@ def inject(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, e
         acc[A_INJREJ] += 1.0
 
 
-@_jit
+@_inline
 def init_points(fs, fp, acc, fpt, ipt, alist, apos, cnt, freel, epochs, rng):
     """Equilibrium start of the tracked bath: a Poisson sample of points uniform in R with
     Maxwellian velocities (the rest of the bath is implicit and at equilibrium), the
@@ -537,7 +540,7 @@ def recentre(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel,
     acc[A_RECENTRE] += 1.0
 
 
-@_jit
+@_inline
 def rebase(t0, fs, fpt):
     """The implicit far bath's own times, after ``_schedule.rebase`` shifted the origin of
     time to t0: the next injection and the escapees' re-entry times."""

@@ -45,7 +45,8 @@ from ._schedule import (advance_needle, advance_point, deactivate, enter_disk, e
                         schedule, set_wall, update_cap, wake_now)
 
 _jit = jit(error_model="python")
-#: inlined into the loop (numba IR)
+#: small or rarely called helpers are inlined into their callers (numba IR) instead of being
+#: compiled on their own
 _inline = jit(error_model="python", inline="always")
 
 
@@ -132,7 +133,7 @@ def hist_sample(ts, fs, fp, ip, acc, hist, hmom):
 
 
 # ---- what depends on the far bath ---------------------------------------------------------
-@_jit
+@_inline
 def conf_time(fs, fp, explicit, implicit):
     """S_TCONF: when the needle centre leaves its confinement (square or disk)."""
     if explicit is not None:
@@ -141,7 +142,7 @@ def conf_time(fs, fp, explicit, implicit):
         IB.conf_time(fs, fp)
 
 
-@_jit
+@_inline
 def reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit):
     """Every point whose events depend on the needle moved to t and planned anew."""
     if explicit is not None:

@@ -19,7 +19,8 @@ __all__ = ["cone_wake", "wall_time", "square_exit", "disk_exit", "chord", "close
 INF = math.inf
 
 _jit = jit(error_model="python")
-#: small scalar helpers are inlined into their callers (numba IR)
+#: small or rarely called helpers are inlined into their callers (numba IR) instead of being
+#: compiled on their own
 _inline = jit(error_model="python", inline="always")
 
 
@@ -137,7 +138,7 @@ def disk_exit(x, y, vx, vy, r):
     return tau if tau > 0.0 else 0.0
 
 
-@_jit
+@_inline
 def chord(x, y, vx, vy, cx, cy, R, t):
     """Times (tin, tout) at which the line p(tau) = (x, y) + v (tau - t) enters and leaves
     the disk |p - c| < R; (inf, inf) if it misses, (-inf, inf) if it is at rest inside."""
@@ -157,7 +158,7 @@ def chord(x, y, vx, vy, cx, cy, R, t):
     return t + (-b - sq) / A, t + (-b + sq) / A
 
 
-@_jit
+@_inline
 def closest2(x, y, vx, vy, v2, cx, cy, lo, hi):
     """Squared smallest distance from (cx, cy) of the path (x, y) + v s, s in [lo, hi]
     (v2 = |v|^2)."""
@@ -173,7 +174,7 @@ def closest2(x, y, vx, vy, v2, cx, cy, lo, hi):
     return qx * qx + qy * qy
 
 
-@_jit
+@_inline
 def wall_after(x, y, vx, vy, t, tau, cx, cy, hb):
     """Time at which the line through (x, y) at time t reaches the wall of the window of
     half-side hb around c, from its position at time tau."""

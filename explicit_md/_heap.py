@@ -15,6 +15,9 @@ from needlebath._numba import jit
 __all__ = ["heap_update", "heap_build", "heap_reset"]
 
 _jit = jit(error_model="python")
+#: small or rarely called helpers are inlined into their callers (numba IR) instead of being
+#: compiled on their own
+_inline = jit(error_model="python", inline="always")
 
 
 @_jit
@@ -54,7 +57,7 @@ def heap_update(hkey, hid, hpos, i, key):
     hpos[i] = k
 
 
-@_jit
+@_inline
 def heap_reset(hkey, hid, hpos):
     """Every point keyed +inf, point i at position i (a valid heap)."""
     for i in range(hkey.shape[0]):

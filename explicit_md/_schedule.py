@@ -39,13 +39,13 @@ from ._layout import (ACT, A_REPLAN, A_TIME, A_V2, A_VA2, A_VN2, A_W2, C_NACT, E
 INF = math.inf
 
 _jit = jit(error_model="python")
-#: inlined into its callers (numba IR): in the event loop that updates the reference counts
-#: of fewer arrays than a call does
+#: small or rarely called helpers are inlined into their callers (numba IR) instead of being
+#: compiled on their own
 _inline = jit(error_model="python", inline="always")
 
 
 # ---- the needle and the points in free flight -------------------------------------------
-@_jit
+@_inline
 def needle_at(fs, t):
     """Needle centre (x, y) and angle theta at time t (free flight from S_TN)."""
     dt = t - fs[S_TN]
@@ -112,7 +112,7 @@ def set_wall(i, t, fp, fpt, ipt):
 
 
 # ---- the active zone ----------------------------------------------------------------------
-@_jit
+@_inline
 def activate(i, alist, apos, nact):
     """Append point i to the list of active points; returns the new length."""
     alist[nact] = i
@@ -120,7 +120,7 @@ def activate(i, alist, apos, nact):
     return nact + 1
 
 
-@_jit
+@_inline
 def deactivate(i, alist, apos, nact):
     """Remove point i from the list of active points; returns the new length."""
     k = apos[i]
@@ -145,7 +145,7 @@ def wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt):
         cnt[C_NACT] = activate(i, alist, apos, cnt[C_NACT])
 
 
-@_jit
+@_inline
 def place_at_start(i, x, y, cs, sn, fp, ipt, alist, apos, cnt):
     """Mark point i at (x, y) at the start, the needle at the origin with axis (cs, sn):
     active within R_act, inside the needle's disk within L/2 (on the side sign(d))."""
@@ -247,7 +247,7 @@ def schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos):
 
 
 # ---- the speed cap and the excess displacement --------------------------------------------
-@_jit
+@_inline
 def exc_time(fs, fp):
     """S_TEXC: when the needle's excess displacement S_EXC (beyond c times the elapsed
     time) would use up the slack R_wake - L/2 - 0.05 the wake-up times leave (a re-plan)."""
@@ -258,7 +258,7 @@ def exc_time(fs, fp):
         fs[S_TEXC] = INF
 
 
-@_jit
+@_inline
 def update_cap(t, fs, fp, acc):
     """Move the needle to t and set the speed cap c to P_CAP0 times its measured rms speed
     per component (sqrt(T) before 20 time units), at least 0.05 sqrt(T); S_EXC restarts."""
@@ -273,7 +273,7 @@ def update_cap(t, fs, fp, acc):
 
 
 # ---- origins of space and time ------------------------------------------------------------
-@_jit
+@_inline
 def shift_origin(t, fs, acc):
     """Move the needle to t and the origin of window coordinates onto its centre; returns
     the shift (sx, sy) (L), added to S_SHIFTX, S_SHIFTY. Points keep their coordinates."""
