@@ -339,9 +339,9 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
 
 @_jit
 def set_needle(vx, vy, om, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit):
-    """Give the needle the velocity (vx, vy) and angular velocity om at the current time
-    S_T and plan every point anew (the implicit mode by a re-plan, which also sets the
-    speed cap from the needle's measured speed)."""
+    """Give the needle the velocity (vx, vy) (L per time unit) and angular velocity om (rad
+    per time unit) at the current time S_T and plan every point anew (the implicit mode by
+    a re-plan, which also sets the speed cap from the needle's measured speed)."""
     t = fs[S_T]
     advance_needle(t, fs, acc)
     fs[S_VX] = vx
