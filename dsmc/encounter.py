@@ -69,7 +69,7 @@ Sustained contact, two collapse models (``collapse``):
 Each encounter has a budget of contacts; one that reaches it is ended there (the point is
 released where it is), counted in ``capped_encounters`` and reported.
 
-Counting. With hops, as the MD's event kernel does (``explicit_md._kernel._collide``): a
+Counting. With hops, as the MD's event kernel does (``explicit_md._events.collide``): a
 contact is a *hop* (the MD's A_REG) when the regularisation raised it and it arrived slower
 than 2 v_c, otherwise a *collision* (A_COLL). With slides, every contact is a collision (the
 contact that starts a slide included) and a slide is not one. A collision is a

@@ -93,7 +93,7 @@ class EncounterResult(DSMCResult):
     ``cost.collisions_per_second`` is per wall second. Per-replica ratios are pooled with
     :func:`needlebath.dsmc.analysis.replica_estimate` (error bar: the replica standard
     error; NaN with one replica). The contact counters follow the MD's definitions
-    (``explicit_md._kernel._collide``): a *hop* is a contact raised to v_c that arrived
+    (``explicit_md._events.collide``): a *hop* is a contact raised to v_c that arrived
     slower than 2 v_c; every other contact is a *collision*, and a *recollision* when the
     point already touched the needle. With ``collapse="slide"`` there are no hops: every
     contact is a collision, and a sliding phase (``slides_per_collision``) is not one.

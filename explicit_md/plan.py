@@ -44,7 +44,7 @@ SNAPSHOTS = 2048
 #: Re-emitted velocities kept per replica for the statistical test of the walls.
 REEMIT_KEEP = 4000
 #: Far-bath modes: "explicit" simulates every point of the window; "implicit" only the
-#: points inside the disk R around the centre and the escapees (explicit_md._implicit).
+#: points inside the disk R around the centre and the escapees (explicit_md._bath_implicit).
 FAR_BATHS = ("implicit", "explicit")
 #: Default far-bath mode (thermal walls; specular walls run "explicit"). The implicit
 #: mode costs about the same per collision in any window, and less than the explicit one

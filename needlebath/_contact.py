@@ -1,7 +1,7 @@
 """The needle-point contact, shared by the explicit MD and the encounter operator (numba).
 
 One implementation of each piece that a two-body needle-point motion needs (PHYSICS.md,
-"Collision rule" and "Explicit event-driven MD"); :mod:`needlebath.explicit_md._kernel`
+"Collision rule" and "Explicit event-driven MD"); :mod:`needlebath.explicit_md._events`
 and :mod:`needlebath.dsmc.encounter` both import them, so the MD at vanishing density and
 the dilute-limit encounter operator follow the same motion, contact by contact.
 
