@@ -80,7 +80,8 @@ has infinitely many bounces, so the collisions counted grow like log(1/v_s)/log(
 per collapse with slides (like log(1/v_c) with hops) and recollision_fraction depends on
 the collapse model and its speed, except with slides at alpha = 0 (every contact leaves
 zero separation: v_s plays no part) and at alpha = 1 (no collapse). The ``collisions`` of
-:func:`needlebath.dsmc.run` with this operator are encounters with at least one contact.
+:func:`needlebath.dsmc.run` are collisions in that sense, as in every method; the
+``encounters`` of its cost are the entries with at least one contact.
 """
 
 from __future__ import annotations
@@ -101,7 +102,7 @@ __all__ = ["run_chunk", "relax_replica", "encounter", "new_tally", "PARAM_SIZE",
 L = K.L
 M = K.M
 HALF = 0.5 * L
-#: Extra parameters after the contact DSMC's (dsmc.kernel.P_*), which the time-grid
+#: Extra parameters after the contact DSMC's (dsmc.contact.P_*), which the time-grid
 #: bookkeeping (kernel._add_flight) reads.
 P_VC = K.PARAM_SIZE          # collapse speed v_c (velocity units), the hop floor of COLLAPSE_HOPS
 P_BUDGET = K.PARAM_SIZE + 1  # contact budget of one encounter
@@ -331,13 +332,15 @@ def _constants(params):
 
 @jit()
 def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_collisions, max_time):
-    """Run encounters until ``max_collisions`` more have at least one contact, or the time
-    reaches ``max_time``; the arrays are those of ``dsmc.kernel.run_chunk`` plus ``tally``.
+    """Run encounters until they have made ``max_collisions`` more collisions (contacts
+    that are not hops; the encounter that reaches the count is finished), or the time
+    reaches ``max_time``; the arrays are those of ``dsmc.contact.run_chunk`` plus ``tally``.
+    Returns the collisions made.
 
     A wait that would end after ``max_time`` is cut there (its part before ``max_time`` is
     accumulated, the entry is dropped): the entries are a Poisson process of constant
     rate during a wait, so restarting the thinning at ``max_time`` changes nothing in law.
-    counts[C_COLL] counts encounters with a contact, counts[C_CAND] thinning candidates.
+    counts[C_COLL] counts collisions, counts[C_CAND] thinning candidates.
     The orientation in ``state`` is used only by the histogram samples on the time grid:
     after each encounter it is redrawn uniform (the orientation at a typical time of the
     dilute limit is independent of v and omega) and turns at omega during the wait.
@@ -365,7 +368,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
         cut = time + wait > max_time
         if cut:
             wait = max_time - time
-        # the time integrals exactly as dsmc.kernel.run_chunk accumulates a flight, written
+        # the time integrals exactly as dsmc.contact.run_chunk accumulates a flight, written
         # out in both loops: one inline helper returning the five sums made the contact
         # kernel 25 % slower (8.2 -> 6.3 Mcoll/s on one core, measured in one run)
         e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
@@ -388,11 +391,11 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
             state[K.S_THETA0] = np.fmod(state[K.S_THETA0] + omega * wait, _TWO_PI)
             break
         time += wait
+        before = tally[X_COLL]
         vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
                                                       budget, collapse, vs, tally, rng)
         state[K.S_THETA0] = _TWO_PI * uniform(rng)
-        if contacts > 0:
-            done += 1
+        done += int(tally[X_COLL] - before)
     acc[K.A_ET] = s_et
     acc[K.A_ER] = s_er
     acc[K.A_ET2] = s_et2
@@ -410,11 +413,10 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
 
 @jit()
 def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally):
-    """As ``dsmc.kernel.relax_replica`` with the encounter operator: add E_T/T, (E_T/T)^2,
+    """As ``dsmc.contact.relax_replica`` with the encounter operator: add E_T/T, (E_T/T)^2,
     E_R/T, (E_R/T)^2 of one replica at the sorted ``times`` to the ensemble sums (the state
-    at t is the one after every encounter before t). Returns (collisions, candidates), the
-    collisions being encounters with a contact; collisions = -1 when a wait could not be
-    drawn."""
+    at t is the one after every encounter before t). Returns (collisions, candidates);
+    collisions = -1 when a wait could not be drawn."""
     n, m, inertia, alpha, vc, budget, collapse, vs, sd, inv_temp, mean_u = _constants(params)
     vx = state[K.S_VX]
     vy = state[K.S_VY]
@@ -438,10 +440,10 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
             sum_r[j] += x_r
             sum_r2[j] += x_r * x_r
             j += 1
+        before = tally[X_COLL]
         vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
                                                       budget, collapse, vs, tally, rng)
-        if contacts > 0:
-            ncoll += 1
+        ncoll += int(tally[X_COLL] - before)
     state[K.S_VX] = vx
     state[K.S_VY] = vy
     state[K.S_OMEGA] = omega

@@ -151,10 +151,11 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_ex
         return K.new_arrays(nbins) + ((E.new_tally(),) if encounter else ())
 
     def step(arrays, chunk, max_time):
+        """At most ``chunk`` collisions (an encounter is finished: it may make a few more);
+        returns the collisions made."""
         if encounter:
-            E.run_chunk(st, rng_state, params, *arrays, chunk, max_time)
-        else:
-            K.run_chunk(st, rng_state, params, *arrays, chunk, max_time, frozen)
+            return E.run_chunk(st, rng_state, params, *arrays, chunk, max_time)
+        return K.run_chunk(st, rng_state, params, *arrays, chunk, max_time, frozen)
 
     arrays = fresh()
     # burn-in: the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
@@ -173,11 +174,10 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_ex
     left = collisions
     while left > 0:
         tracker.check()
-        chunk = min(CHUNK, left)
-        step(arrays, chunk, math.inf)
+        done = step(arrays, min(CHUNK, left), math.inf)
         _kernel_check(arrays[1], scene, index, "measurement")
-        left -= chunk
-        tracker.update(index, burn_expected + collisions - left)
+        left -= done
+        tracker.update(index, burn_expected + collisions - max(left, 0))
     return arrays, burn_collisions, _time.thread_time() - t_cpu, burn_capped
 
 
@@ -186,16 +186,17 @@ def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operato
 
     Replica i starts from the Maxwellian at ``start`` drawn from ``states[i]`` and adds
     E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 at the sorted times ``t_abs`` (absolute units).
-    Returns (sums of shape (4, len(t_abs)), collisions, candidates).
+    Returns (sums of shape (4, len(t_abs)), collisions, candidates, encounter tallies or None).
     """
     sums = np.zeros((4, t_abs.size))
     coll = cand = 0
+    tally = E.new_tally() if operator == "encounter" else None
     for i in indices:
         tracker.check()
         rng = private(states[i])
         st = initial_state(rng, scene, *start)
         if operator == "encounter":
-            c, nc = E.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], E.new_tally())
+            c, nc = E.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], tally)
         else:
             c, nc = K.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
         if c < 0:
@@ -205,4 +206,4 @@ def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operato
         coll += c
         cand += nc
     tracker.update(slot, len(indices))
-    return sums, coll, cand
+    return sums, coll, cand, tally

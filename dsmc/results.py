@@ -89,9 +89,9 @@ class EncounterResult(DSMCResult):
 
     An *encounter* is the entry of a fresh point into the disk of radius L/2 around the
     needle centre, followed to its exit; ``cost.collisions`` (the ``collisions`` argument
-    of :func:`run`) counts the encounters with at least one contact, and
-    ``cost.collisions_per_second`` is per wall second. Per-replica ratios are pooled with
-    :func:`needlebath.dsmc.analysis.replica_estimate` (error bar: the replica standard
+    of :func:`run`) counts its contacts that are not hops, ``cost.encounters`` the
+    entries with at least one contact. Per-replica ratios are pooled with
+    :func:`needlebath.stats.replica_estimate` (error bar: the replica standard
     error; NaN with one replica). The contact counters follow the MD's definitions
     (``explicit_md._events.collide``): a *hop* is a contact raised to v_c that arrived
     slower than 2 v_c; every other contact is a *collision*, and a *recollision* when the
@@ -109,8 +109,9 @@ class EncounterResult(DSMCResult):
     """v_s of the sliding model, units of sqrt(T/M); 0 with ``collapse="hops"``."""
     contact_budget: int = 0
     """Contacts allowed in one encounter."""
-    encounters: int = 0
-    """Entries into the disk (after burn-in, all replicas), with or without a contact."""
+    entries: int = 0
+    """Entries of points into the disk (after burn-in, all replicas), with or without a
+    contact (``cost.encounters`` counts those with a contact)."""
     contacts_per_encounter: Estimate = Estimate(math.nan, math.nan)
     """Contacts (hops included) per encounter with at least one contact (per collision)."""
     contacts_per_entry: Estimate = Estimate(math.nan, math.nan)

@@ -116,8 +116,9 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scene : Scene
         Restitution, mass ratio m/M, inertia I/(M L^2), bath density n L^2, temperature T.
     collisions : int
-        Total accepted collisions over all replicas after burn-in (split evenly); with the
-        encounter operator, encounters with at least one contact.
+        Total collisions (needle-point contacts that are not hops) over all replicas after
+        burn-in, split evenly; with the encounter operator a replica finishes the encounter
+        that reaches its share.
     replicas : int
         Independent replicas (<= 10000); replica i draws from
         ``SeedSequence(seed).spawn(replicas)[i]``.
@@ -234,7 +235,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     g_t = acc[:, K.A_ET] / t_run
     g_r = 2.0 * acc[:, K.A_ER] / t_run
     by_replicas = {"gamma_T": replica_estimate(g_t, t_run), "gamma_R": replica_estimate(g_r, t_run)}
-    auto = _autocorrelation(outs, acc, t_run, time_unit, collisions / float(t_run.sum()))
+    auto = _autocorrelation(outs, acc, t_run, time_unit, float(counts[:, K.C_COLL].sum() / t_run.sum()))
     estimates, error_bars, warnings = {}, {}, []
     for name in ("gamma_T", "gamma_R"):
         rep, a = by_replicas[name], auto[name]
@@ -253,8 +254,14 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
                  "rule": rule, "relaxation_time_source": plan["source"],
                  "start": list(g0), "start_rule": start_rule}
     hist = _histograms(scene, outs, counts) if histograms else None
-    candidates = int(counts[:, K.C_CAND].sum())
-    cost = Cost(collisions=int(counts[:, K.C_COLL].sum()), candidates=candidates, wall_seconds=wall,
+    collisions_done = int(counts[:, K.C_COLL].sum())
+    events = int(counts[:, K.C_CAND].sum())
+    if operator == "encounter":
+        tally = np.array([o[0][5] for o in outs]).sum(0)
+        encounters, hops, events = int(tally[E.X_HIT]), int(tally[E.X_HOPS]), events + int(tally[E.X_CONTACTS])
+    else:
+        encounters, hops = collisions_done, 0
+    cost = Cost(collisions=collisions_done, encounters=encounters, hops=hops, events=events, wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=float(sum(o[2] for o in outs)))
     fields = dict(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
                   autocorrelation_time=auto, burn_in=burn_info, histograms=hist,
@@ -325,7 +332,7 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse=
     with np.errstate(divide="ignore", invalid="ignore"):
         overlap = scene.density * t_run / tal[:, E.X_DURATION]
     return {
-        "encounters": int(entries.sum()),
+        "entries": int(entries.sum()),
         "contacts_per_encounter": ratio(tal[:, E.X_CONTACTS], hit),
         "contacts_per_entry": ratio(tal[:, E.X_CONTACTS], entries),
         "recollision_fraction": ratio(tal[:, E.X_RECOLL], coll),
@@ -381,7 +388,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Ensemble size; replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``.
     seed, workers, rate, operator, collapse_speed, contact_budget, collapse, snap_speed
         As in :func:`run` (with ``operator="encounter"`` the ensemble follows the dilute
-        limit; ``cost.collisions`` then counts encounters with a contact).
+        limit).
     progress : callable or None
         Called with the fraction of replicas done (0..1) from the calling thread.
 
@@ -423,14 +430,17 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         return R.relax_replicas(states, batches[b], scene, params, frozen, t_abs, g0, operator, tracker, b)
 
     total = np.zeros((4, t.size))
+    tallies = E.new_tally()
     coll = cand = 0
     t0, c0 = _time.perf_counter(), _time.process_time()
     # a bounded window of batches in flight, merged in batch order (the sums do not depend
     # on the number of workers)
-    for sums, c, nc in replica_map(task, range(len(batches)), workers, tracker, window=2 * workers):
+    for sums, c, nc, tally in replica_map(task, range(len(batches)), workers, tracker, window=2 * workers):
         total += sums
         coll += c
         cand += nc
+        if tally is not None:
+            tallies += tally
     wall = _time.perf_counter() - t0
     mean_t = total[0] / replicas
     mean_r = total[2] / replicas
@@ -441,7 +451,11 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         et, er = np.sqrt(var_t / replicas), 2.0 * np.sqrt(var_r / replicas)
     else:
         et = er = np.full(t.size, np.nan)
-    cost = Cost(collisions=int(coll), candidates=int(cand), wall_seconds=wall,
+    if operator == "encounter":
+        encounters, hops, events = int(tallies[E.X_HIT]), int(tallies[E.X_HOPS]), int(cand + tallies[E.X_CONTACTS])
+    else:
+        encounters, hops, events = int(coll), 0, int(cand)
+    cost = Cost(collisions=int(coll), encounters=encounters, hops=hops, events=events, wall_seconds=wall,
                 compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
     extra = {} if operator == "contact" else {"collapse": model, "collapse_speed": vc, "snap_speed": vs,
                                               "contact_budget": budget}

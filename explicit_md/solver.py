@@ -329,7 +329,7 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
     reem = None
     if walls == "thermal":
         reem = np.concatenate([r.reem[: int(r.acc[K.A_REEMN])] for r in reps])
-    cost = Cost(collisions=ncoll, candidates=int(events), wall_seconds=cost_wall,
+    cost = Cost(collisions=ncoll, hops=int(A[:, K.A_REG].sum()), events=int(events), wall_seconds=cost_wall,
                 compile_seconds=compile_seconds, cpu_seconds=cost_cpu)
     prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, replicas=replicas,
                          collisions=collisions,
@@ -471,7 +471,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         with ThreadPoolExecutor(max_workers=min(workers, replicas)) as pool:
             list(pool.map(one, range(replicas)))
     sq = math.sqrt(replicas)
-    cost = Cost(collisions=int(work[:, 0].sum()), candidates=int(work[:, 1].sum()),
+    cost = Cost(collisions=int(work[:, 0].sum()), events=int(work[:, 1].sum()),
                 wall_seconds=time.perf_counter() - t0, compile_seconds=compile_seconds,
                 cpu_seconds=time.process_time() - c0)
     prov = Provenance.of("md", seed, task="relax", replicas=replicas, gamma_T0=g0[0], gamma_R0=g0[1],

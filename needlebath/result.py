@@ -73,12 +73,26 @@ class Histogram(NamedTuple):
 
 @dataclasses.dataclass(frozen=True)
 class Cost:
-    """What a result cost to compute."""
+    """What a result cost to compute, counted the same way by every method (all replicas,
+    burn-in excluded).
+
+    The words mean the same in every method, record and chart (README, "Vocabulary"):
+    a *collision* is a needle-point contact that is not a hop; an *encounter* is one
+    two-body encounter with at least one contact (a disk passage of a point, in the MD and
+    the encounter operator; one collision, in the contact operator); a *hop* is a contact
+    of the v_c regularisation of a sustained contact; *events* are every event the method
+    processed (thinning candidates and contacts, or the MD's heap and global events).
+    """
 
     collisions: int = 0
-    """Accepted needle-point collisions (all replicas, burn-in excluded)."""
-    candidates: int = 0
-    """Proposed events (thinning candidates in the DSMC, events of any kind in the MD)."""
+    """Needle-point contacts, hops not counted (``--collisions N`` counts these)."""
+    encounters: int = 0
+    """Two-body encounters with at least one contact (= collisions for the contact operator)."""
+    hops: int = 0
+    """Regularised contacts of sustained contacts (the v_c floor; 0 without it)."""
+    events: int = 0
+    """Every event processed: thinning candidates (and contacts, for the encounter
+    operator), or the MD's heap and global events."""
     wall_seconds: float = 0.0
     """Wall-clock seconds of the simulation itself, compilation excluded."""
     compile_seconds: float = 0.0
@@ -145,7 +159,8 @@ def _head(scene, provenance: Provenance, cost: Cost | None, task: str | None = N
 
 def _tail(provenance: Provenance, cost: Cost | None) -> dict:
     cost = cost or Cost()
-    return {"collisions": cost.collisions, "candidates": cost.candidates, "wall_seconds": cost.wall_seconds,
+    return {"collisions": cost.collisions, "encounters": cost.encounters, "hops": cost.hops, "events": cost.events,
+            "wall_seconds": cost.wall_seconds,
             "cpu_seconds": cost.cpu_seconds, "compile_seconds": cost.compile_seconds,
             "collisions_per_second": cost.collisions_per_second, "seed": provenance.seed,
             "version": provenance.version, "parameters": dict(provenance.parameters)}
@@ -207,7 +222,7 @@ class Relaxation:
     scene: Any = None
     """The :class:`needlebath.Scene`."""
     cost: Cost = Cost()
-    """Collisions, candidates (or events) and seconds, over the whole ensemble."""
+    """Collisions, encounters, hops, events and seconds, over the whole ensemble."""
     provenance: Provenance = Provenance("")
     """Method, root seed, version and parameters (gamma_T0, gamma_R0, ...)."""
 

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _same(a, b):
     assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
     assert np.array_equal(a.replica_gamma_T, b.replica_gamma_T)
-    assert a.cost.collisions == b.cost.collisions and a.cost.candidates == b.cost.candidates
+    assert a.cost.collisions == b.cost.collisions and a.cost.events == b.cost.events
 
 
 def test_same_seed_same_numbers_whatever_the_workers(monkeypatch):
@@ -91,12 +91,12 @@ def test_result_record_and_cost():
     d = r.to_dict()
     json.dumps(d, allow_nan=False)
     for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
-                "collisions_per_second", "compile_seconds", "cpu_seconds", "candidates",
+                "collisions_per_second", "compile_seconds", "cpu_seconds", "events", "encounters", "hops",
                 "autocorrelation_time", "burn_in", "replicas", "rate", "workers", "scene", "seed", "version"):
         assert key in d, key
     assert d["collisions"] == 200_000 and d["rate"] == "exact" and d["replicas"] == 2
     assert d["autocorrelation_time"]["gamma_T"]["collisions"] > 0
-    assert r.cost.candidates > r.cost.collisions
+    assert r.cost.events > r.cost.collisions
     assert r.burn_in["time"] > 0 and r.burn_in["collisions"] > 0
     assert seen and seen[-1] == 1.0
     p = dict(r.provenance.parameters)

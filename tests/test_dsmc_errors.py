@@ -216,7 +216,7 @@ def test_temperature_only_scales_velocities_bit_exactly():
     b = dsmc.run(Scene(0.5, mass_ratio=2.0, temperature=4.0), 60_000, replicas=2, seed=5)
     assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
     assert a.collision_frequency == b.collision_frequency
-    assert a.burn_in["time"] == b.burn_in["time"] and a.cost.candidates == b.cost.candidates
+    assert a.burn_in["time"] == b.burn_in["time"] and a.cost.events == b.cost.events
     assert a.autocorrelation_time["gamma_R"].time == b.autocorrelation_time["gamma_R"].time
 
 

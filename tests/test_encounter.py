@@ -196,7 +196,7 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
     tal = E.new_tally()
     acc = arrays[0]
     for _ in range(80):
-        assert E.run_chunk(st, rng, p, *arrays, tal, 1, math.inf) == 1
+        assert E.run_chunk(st, rng, p, *arrays, tal, 1, math.inf) >= 1  # one encounter with a collision
         ref.next_collision()
         np.testing.assert_allclose([st[K.S_VX], st[K.S_VY], st[K.S_OMEGA]], [*ref.v, ref.omega],
                                    rtol=0, atol=1e-8)
@@ -208,7 +208,7 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
         ref.v, ref.omega = np.array([st[K.S_VX], st[K.S_VY]]), float(st[K.S_OMEGA])
         ref.time, ref.sum_et, ref.sum_er = float(st[K.S_TIME]), float(acc[K.A_ET]), float(acc[K.A_ER])
     assert (tal[E.X_ENTRIES], tal[E.X_HIT], tal[E.X_COLL], tal[E.X_RECOLL], tal[E.X_HOPS], tal[E.X_CONTACTS]) == \
-        (ref.entries, 80, ref.collisions, ref.recollisions, ref.hops, ref.contacts)
+        (ref.entries, ref.hits, ref.collisions, ref.recollisions, ref.hops, ref.contacts)
     assert ref.recollisions > 0 and ref.entries > 80  # recollisions and misses were exercised
 
 
@@ -239,7 +239,9 @@ def test_result_fields_json_and_provenance():
 
     r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, operator="encounter", workers=1)
     d = r.to_dict()
-    assert d["operator"] == "encounter" and d["collisions"] == 20_000 == r.cost.collisions
+    # the budget counts collisions; a replica finishes the encounter that reaches its share
+    assert d["operator"] == "encounter" and 20_000 <= d["collisions"] == r.cost.collisions < 20_100
+    assert r.cost.encounters < r.cost.collisions < r.cost.events and r.cost.hops == 0
     for name in ("contacts_per_encounter", "recollision_fraction", "hops_per_collision", "slides_per_collision",
                  "miss_fraction", "encounter_time", "overlap_density"):
         assert math.isfinite(d[name]) and math.isfinite(d[name + "_err"]), name
@@ -251,9 +253,9 @@ def test_result_fields_json_and_provenance():
     assert dict(r.provenance.parameters)["operator"] == "encounter"
     # an entry misses about a third of the time; every encounter with a contact has >= 1
     assert 0.2 < r.miss_fraction.value < 0.6 and r.contacts_per_encounter.value >= 1.0
-    assert r.encounters > r.cost.collisions
+    assert r.entries > r.cost.encounters
     # Little's law, pooled over replicas: n* = n T_run / (entries tau_e), from the other fields
-    pooled = r.scene.density * r.diagnostics["simulated_time"] / (r.encounters * r.encounter_time.value)
+    pooled = r.scene.density * r.diagnostics["simulated_time"] / (r.entries * r.encounter_time.value)
     assert r.overlap_density.value == pytest.approx(pooled, rel=1e-12)
     c = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, workers=1)
     assert c.to_dict()["operator"] == "contact" and type(c) is dsmc.DSMCResult
@@ -264,7 +266,7 @@ def test_same_seed_same_result_whatever_the_workers():
     a = dsmc.run(Scene(0.3, density=0.2), 30_000, workers=1, **kw)
     b = dsmc.run(Scene(0.3, density=0.2), 30_000, workers=2, **kw)
     assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
-    assert a.recollision_fraction == b.recollision_fraction and a.encounters == b.encounters
+    assert a.recollision_fraction == b.recollision_fraction and a.entries == b.entries
 
 
 def test_the_contact_budget_caps_an_encounter_and_is_reported():

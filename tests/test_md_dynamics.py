@@ -368,7 +368,7 @@ def test_relax_records_its_cost_and_provenance():
     scene = Scene(0.5, density=0.5)
     rel = explicit_md.relax(scene, 2.0, 0.5, [0.0, 0.5, 1.0], replicas=4, seed=7)
     assert rel.replicas == 4 and rel.scene == scene
-    assert rel.cost.collisions > 0 and rel.cost.candidates > rel.cost.collisions
+    assert rel.cost.collisions > 0 and rel.cost.events > rel.cost.collisions
     assert rel.cost.wall_seconds > 0 and rel.provenance.seed == 7
     d = rel.to_dict()
     assert d["method"] == "md" and d["task"] == "relax" and d["collisions"] == rel.cost.collisions

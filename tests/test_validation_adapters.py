@@ -81,7 +81,7 @@ def test_relax_adapter_runs_and_records_its_fields(method, scene, opts):
         assert all(e > 0 for e in rec["gamma_T_err"][1:])
         assert rec["cpu_seconds"] > 0
     if method != "theory":  # both ensembles record what they simulated
-        assert rec["collisions"] > 0 and rec["candidates"] >= rec["collisions"]
+        assert rec["collisions"] > 0 and rec["events"] >= rec["collisions"]
     if method == "dsmc":
         assert rec["parameters"]["operator"] == opts.get("operator", "contact")
 

@@ -120,7 +120,7 @@ def _print_text(r):
           f"{r.burn_in_collisions:.4g} in all), from gamma = ({b['start'][0]:.4g}, {b['start'][1]:.4g})")
     if op == "encounter":
         print(f"  encounter operator (dilute limit), v_c = {r.collapse_speed:g} sqrt(T/M), "
-              f"contact budget {r.contact_budget}: {r.encounters:.4g} entries into the disk")
+              f"contact budget {r.contact_budget}: {r.entries:.4g} entries into the disk")
         for name, label, unit in (("contacts_per_encounter", "contacts per encounter (with a contact)", ""),
                                   ("recollision_fraction", "recollision fraction", ""),
                                   ("hops_per_collision", "hops per collision", ""),
@@ -135,7 +135,8 @@ def _print_text(r):
                   f"{value_error(h.excess_kurtosis, 3)}")
     for w in r.warnings:
         print(f"  warning: {w}")
-    print(f"  {c.collisions:.4g} collisions ({c.candidates / max(c.collisions, 1):.2f} candidates each), "
+    print(f"  {c.collisions:.4g} collisions in {c.encounters:.4g} encounters ({c.events / max(c.collisions, 1):.2f} "
+          f"events each), "
           f"{r.replicas} replicas, {r.workers} workers: {c.wall_seconds:.2f} s "
           f"({c.collisions_per_second / 1e6:.2f} Mcoll/s; compile {c.compile_seconds:.2f} s), "
           f"seed {r.provenance.seed}, needlebath {r.provenance.version}")

@@ -52,7 +52,8 @@ class EncounterReference:
     Parameters: the scene's numbers (density n, mass ratio m, inertia I, restitution,
     temperature T), v_c, the initial needle state and a generator state (uint64[4])
     shared with nothing else. Attributes ``v``, ``omega``, ``time``, ``sum_et``,
-    ``sum_er`` (time integrals of M v^2/(2T) and I omega^2/(2T)), ``entries``,
+    ``sum_er`` (time integrals of M v^2/(2T) and I omega^2/(2T)), ``entries``, ``hits``
+    (entries with a contact),
     ``collisions``, ``recollisions``, ``hops``, ``contacts``.
     """
 
@@ -65,7 +66,7 @@ class EncounterReference:
         self.rng = PyXoshiro(rng_state)
         self.grid = grid
         self.time = self.sum_et = self.sum_er = 0.0
-        self.entries = self.collisions = self.recollisions = self.hops = self.contacts = 0
+        self.entries = self.hits = self.collisions = self.recollisions = self.hops = self.contacts = 0
         self.theta0 = 0.0
 
     def _candidate(self, speed, sd, mean_u):
@@ -81,7 +82,8 @@ class EncounterReference:
         return np.array([s * math.cos(phi), s * math.sin(phi)]), s
 
     def next_collision(self):
-        """Advance to the end of the next encounter with at least one contact."""
+        """Advance to the end of the next encounter with at least one collision (a contact
+        that is not a hop); returns its contacts."""
         r = self.rng
         sd = math.sqrt(self.temp / self.m)
         mean_u = sd * math.sqrt(0.5 * math.pi)
@@ -114,5 +116,6 @@ class EncounterReference:
             self.collisions += ncoll
             # a recollision: a collision after any earlier contact of the same point
             self.recollisions += ncoll - (1 if kinds and kinds[0] == "collision" else 0)
-            if contacts:
+            self.hits += 1 if contacts else 0
+            if ncoll:
                 return contacts

@@ -46,7 +46,7 @@ def analyse(st, get) -> Analysis:
         if not is_ok(r):
             failures[(i, j)] = "missing" if r is None else f"failed ({r.get('failure')})"
             continue
-        n = r.get("collisions") or 0
+        n = r.get("encounters") or 0  # CPU per encounter: the cost of one two-body encounter
         us = 1e6 * (r.get("cpu_seconds") or 0.0) / n if n else math.nan
         cost[i, j] = us
         cell = {"index": (i, j), "cpu_us": us,
