@@ -43,7 +43,8 @@ def main(argv=None) -> int:
     from needlebath.scene import Scene
     t_import = time.perf_counter() - t0
     t0 = time.perf_counter()
-    md._warm_up()
+    for mode in ("implicit", "explicit"):
+        md._warm_up(mode)
     t_compile = time.perf_counter() - t0
 
     scene = Scene(args.alpha, mass_ratio=1.0, inertia=1 / 12, density=args.density)

@@ -11,7 +11,7 @@ import time as _time
 
 import numpy as np
 
-from needlebath._rng import PyXoshiro, seed_states
+from needlebath._rng import maxwellian_start, seed_states
 from needlebath.dsmc import contact as K
 from needlebath.dsmc import encounter as E
 from needlebath.scene import M, InputError, Scene
@@ -72,17 +72,13 @@ def private(a):
 
 
 def initial_state(rng_state, scene, gamma_T, gamma_R):
-    """Maxwellian needle at (gamma_T, gamma_R), uniform orientation, drawn from the
-    replica's own stream (advances ``rng_state`` in place)."""
-    py = PyXoshiro(rng_state)
+    """The kernels' state of a needle drawn from the Maxwellian at (gamma_T, gamma_R) with a
+    uniform orientation (:func:`needlebath._rng.maxwellian_start`, from the replica's own
+    stream, advanced in place)."""
     st = private(np.zeros(K.STATE_SIZE))
-    sv = math.sqrt(gamma_T * scene.temperature / M)
-    st[K.S_VX] = sv * py.normal()
-    st[K.S_VY] = sv * py.normal()
-    st[K.S_OMEGA] = math.sqrt(gamma_R * scene.temperature / scene.inertia) * py.normal()
-    st[K.S_THETA] = 2.0 * math.pi * py.uniform()
+    st[K.S_VX], st[K.S_VY], st[K.S_OMEGA], st[K.S_THETA] = maxwellian_start(
+        rng_state, scene.temperature, M, scene.inertia, gamma_T, gamma_R)
     st[K.S_THETA0] = st[K.S_THETA]
-    rng_state[:4] = np.array(py.s, dtype=np.uint64)
     return st
 
 
@@ -133,15 +129,17 @@ def _kernel_check(counts, scene, index, phase):
 
 
 
-def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_expected, start, index, tracker,
-                operator="contact"):
-    """Burn-in to exactly ``burn_time``, then ``collisions`` collisions, in chunks.
+def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_collisions, burn_expected, start,
+                index, tracker, operator="contact"):
+    """Burn-in, then ``collisions`` collisions, in chunks.
 
-    Returns (accumulators, burn-in collisions, CPU seconds, burn-in capped encounters);
-    with the encounter operator the accumulators end with the encounter tallies
-    (``encounter.X_*``). Chunks bound the time between two reports to ``tracker`` (slot
-    ``index``: burn-in collisions, up to ``burn_expected``, plus measured ones), where the
-    replica also learns that the run was stopped."""
+    The burn-in lasts exactly ``burn_time`` (absolute time units) when ``burn_collisions``
+    is None, else ``burn_collisions`` collisions. Returns (accumulators, burn-in
+    collisions, burn-in time, CPU seconds, burn-in capped encounters); with the encounter
+    operator the accumulators end with the encounter tallies (``encounter.X_*``). Chunks
+    bound the time between two reports to ``tracker`` (slot ``index``: burn-in
+    collisions, up to ``burn_expected``, plus measured ones), where the replica also learns
+    that the run was stopped."""
     t_cpu = _time.thread_time()
     st = initial_state(rng_state, scene, *start)
     nbins = HIST_BINS if params[K.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
@@ -158,13 +156,21 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_ex
         return K.run_chunk(st, rng_state, params, *arrays, chunk, max_time, frozen)
 
     arrays = fresh()
-    # burn-in: the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
-    while st[K.S_TIME] < burn_time:
-        tracker.check()
-        step(arrays, CHUNK, burn_time)
-        _kernel_check(arrays[1], scene, index, "burn-in")
-        tracker.update(index, min(int(arrays[1][K.C_COLL]), burn_expected))
-    burn_collisions = int(arrays[1][K.C_COLL])
+    if burn_collisions is None:
+        # the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
+        while st[K.S_TIME] < burn_time:
+            tracker.check()
+            step(arrays, CHUNK, burn_time)
+            _kernel_check(arrays[1], scene, index, "burn-in")
+            tracker.update(index, min(int(arrays[1][K.C_COLL]), burn_expected))
+    else:
+        while arrays[1][K.C_COLL] < burn_collisions:
+            tracker.check()
+            step(arrays, min(CHUNK, burn_collisions - int(arrays[1][K.C_COLL])), math.inf)
+            _kernel_check(arrays[1], scene, index, "burn-in")
+            tracker.update(index, min(int(arrays[1][K.C_COLL]), burn_expected))
+    burned = int(arrays[1][K.C_COLL])
+    burned_time = float(st[K.S_TIME])
     burn_capped = int(arrays[5][E.X_CAPPED]) if encounter else 0
     burn_expected = tracker.done[index]
     st[K.S_TIME] = 0.0
@@ -178,7 +184,7 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_ex
         _kernel_check(arrays[1], scene, index, "measurement")
         left -= done
         tracker.update(index, burn_expected + collisions - max(left, 0))
-    return arrays, burn_collisions, _time.thread_time() - t_cpu, burn_capped
+    return arrays, burned, burned_time, _time.thread_time() - t_cpu, burn_capped
 
 
 def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operator, tracker, slot):

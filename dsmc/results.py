@@ -50,11 +50,16 @@ class DSMCResult(SteadyResult):
     provenance: Provenance
     autocorrelation_time: dict
     """``{"gamma_T": AutocorrelationTime, "gamma_R": AutocorrelationTime}``."""
-    burn_in: dict
-    """Burn-in per replica: ``time`` (L sqrt(M/T)), ``collisions`` (mean per replica),
-    ``total_collisions`` (all replicas; not in ``cost.collisions``), ``expected_collisions``
-    (the up-front estimate), ``relaxation_time`` and how it was chosen (``rule``,
-    ``relaxation_time_source``), ``start`` gammas and ``start_rule``."""
+    burn_in_time: float
+    """Simulated time discarded at the start of each replica (mean over replicas), in units
+    of L sqrt(M/T)."""
+    burn_in_collisions: float
+    """Collisions discarded at the start of each replica (mean over replicas; not in
+    ``cost.collisions``)."""
+    burn_in_plan: dict
+    """How the burn-in was chosen: ``rule``, ``expected_collisions`` (the up-front estimate
+    per replica), ``total_collisions`` (all replicas), ``relaxation_time`` and its
+    ``relaxation_time_source``, the ``start`` gammas and ``start_rule``."""
     histograms: dict | None
     """``{"v_normal", "v_axial", "omega"}`` -> Histogram, or None."""
     replicas: int
@@ -74,12 +79,6 @@ class DSMCResult(SteadyResult):
     """Collision operator: ``contact`` (the paper's equation) or ``encounter`` (its dilute limit)."""
 
     record_omit = ("replica_gamma_T", "replica_gamma_R")
-    record_extra = ("burn_in_collisions",)
-
-    @property
-    def burn_in_collisions(self) -> int:
-        """Collisions spent in burn-in, all replicas (not in ``cost.collisions``)."""
-        return int(self.burn_in.get("total_collisions", 0))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -23,8 +23,8 @@ from needlebath.dsmc import encounter as E
 from needlebath.dsmc import plan as P
 from needlebath.dsmc import replica as R
 from needlebath.dsmc.results import AutocorrelationTime, DSMCRelaxation, DSMCResult, EncounterResult
-from needlebath.limits import (MAX_COLLISIONS, MAX_REPLICAS, check_count, check_progress, check_seed,
-                               check_start, check_times, check_workers)
+from needlebath.limits import (MAX_COLLISIONS, MAX_REPLICAS, check_collapse_speed, check_count, check_progress,
+                               check_seed, check_start, check_times, check_workers)
 from needlebath.parallel import Tracker, replica_map
 from needlebath.result import Cost, Estimate, Provenance
 from needlebath.scene import L, M, InputError, Scene, check_number
@@ -88,26 +88,20 @@ def _encounter_options(scene, operator, collapse_speed, contact_budget, collapse
         if collapse_speed is not None:
             raise InputError("collapse_speed is the hop floor of collapse='hops'; collapse='slide' takes "
                              "snap_speed")
-        vs = check_number("snap_speed", DEFAULT_SNAP_SPEED if snap_speed is None else snap_speed,
-                          low=0.0, high=1.0, low_open=False)
-        if vs == 0.0 and 0.0 < scene.alpha < 1.0:
-            raise InputError("snap_speed must be > 0 when 0 < restitution < 1: without it a collapsing "
-                             "bounce sequence has infinitely many contacts")
+        # at alpha = 0 no bounce is left to snap: v_s = 0 is allowed there
+        vs = check_collapse_speed(DEFAULT_SNAP_SPEED if snap_speed is None else snap_speed,
+                                  scene.alpha if scene.alpha > 0.0 else 1.0, "snap_speed")
         return collapse, 0.0, vs, budget
     if snap_speed is not None:
         raise InputError("snap_speed belongs to collapse='slide'; collapse='hops' takes collapse_speed")
-    vc = check_number("collapse_speed", DEFAULT_COLLAPSE_SPEED if collapse_speed is None else collapse_speed,
-                      low=0.0, high=1.0, low_open=False)
-    if vc == 0.0 and scene.alpha < 1.0:
-        raise InputError("collapse_speed must be > 0 when restitution < 1: without it an inelastic "
-                         "collapse has infinitely many contacts")
+    vc = check_collapse_speed(DEFAULT_COLLAPSE_SPEED if collapse_speed is None else collapse_speed, scene.alpha)
     return collapse, vc, 0.0, budget
 
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         rate: str = "exact", operator: str = "contact", histograms: bool = False, progress=None,
-        start: tuple[float, float] | None = None, burn_in: float | None = None,
-        collapse_speed: float | None = None, contact_budget: int | None = None,
+        start: tuple[float, float] | None = None, burn_in_time: float | None = None,
+        burn_in_collisions: int | None = None, collapse_speed: float | None = None, contact_budget: int | None = None,
         collapse: str | None = None, snap_speed: float | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
@@ -143,12 +137,15 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     start : (gamma_T0, gamma_R0) or None
         Temperatures of the initial Maxwellian (default: the Gaussian theory's stationary
         ones, :func:`needlebath.dsmc.plan.burn_in_plan`).
-    burn_in : float or None
+    burn_in_time : float or None
         Simulated time discarded at the start of each replica, in units of L sqrt(M/T);
-        averaging starts exactly there. None (default): the plan's (10 slowest relaxation
-        times of the linearised Gaussian energy balance or rotation times, at least 1000
-        collisions). Burn-ins estimated above 1e9 collisions per replica are refused with
-        an InputError naming the reason.
+        averaging starts exactly there.
+    burn_in_collisions : int or None
+        Or: collisions discarded at the start of each replica. At most one of the two;
+        neither (default): the plan's burn-in time (10 slowest relaxation times of the
+        linearised Gaussian energy balance or rotation times, at least 1000 collisions).
+        Burn-ins estimated above 1e9 collisions per replica are refused with an
+        InputError naming the reason.
     collapse_speed : float or None
         Encounter operator, ``collapse="hops"`` only: v_c of the hop regularisation, units
         of sqrt(T/M) (> 0 when alpha < 1; None: ``DEFAULT_COLLAPSE_SPEED``, the MD's default).
@@ -195,16 +192,24 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         g0 = check_start(*start, names=("start gamma_T", "start gamma_R"))
         start_rule = "given"
     tau_relax = plan["relaxation_time"]
-    if burn_in is None:
+    burn_collisions = None
+    if burn_in_time is not None and burn_in_collisions is not None:
+        raise InputError("give burn_in_time or burn_in_collisions, not both")
+    if burn_in_time is None and burn_in_collisions is None:
         burn_time = plan["time"]
         rule = (f"{P.BURN_IN_RELAXATION_TIMES:g} x max(slowest decay time of the linearised Gaussian "
                 f"energy balance, sqrt(I/(gamma_R T))), at least {P.MIN_BURN_IN_COLLISIONS} collisions, "
                 "per replica") if operator == "contact" else (
                 f"{P.BURN_IN_RELAXATION_TIMES:g} x the slowest decay time of the linearised Gaussian energy "
                 f"balance (contact theory), at least {P.MIN_BURN_IN_COLLISIONS} collisions, per replica")
+    elif burn_in_time is not None:
+        burn_time = time_unit * check_number("burn_in_time", burn_in_time, low=0.0, low_open=False,
+                                             unit="L sqrt(M/T)")
+        rule = "given time"
     else:
-        burn_time = time_unit * check_number("burn_in", burn_in, low=0.0, low_open=False, unit="L sqrt(M/T)")
-        rule = "given"
+        burn_collisions = check_count("burn_in_collisions", burn_in_collisions, 0, P.MAX_BURN_IN_COLLISIONS)
+        burn_time = burn_collisions / plan["nu"]  # its expected duration, for the feasibility check
+        rule = "given collisions"
     burn_expected = P.check_feasible(scene, plan, burn_time, operator)
     scales = P.time_scales(scene, *plan["start"])
     compile_seconds = R.warm(rate, operator=operator)
@@ -220,8 +225,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     tracker = Tracker(replicas, collisions + replicas * burn_each, progress, workers == 1 or replicas == 1)
 
     def task(i):
-        return R.run_replica(R.private(states[i]), scene, params, frozen, per[i], burn_time, burn_each, g0,
-                             i, tracker, operator)
+        return R.run_replica(R.private(states[i]), scene, params, frozen, per[i], burn_time, burn_collisions,
+                             burn_each, g0, i, tracker, operator)
 
     t0 = _time.perf_counter()
     outs = list(replica_map(task, range(replicas), workers, tracker))
@@ -246,13 +251,12 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         warnings.extend(warn)
 
     nu = replica_estimate(counts[:, K.C_COLL] / t_run * time_unit, t_run)
-    burn_collisions = [o[1] for o in outs]
-    burn_info = {"time": burn_time / time_unit, "collisions": float(np.mean(burn_collisions)),
-                 "total_collisions": int(np.sum(burn_collisions)),
-                 "expected_collisions": float(burn_expected),
-                 "relaxation_time": tau_relax / time_unit,
-                 "rule": rule, "relaxation_time_source": plan["source"],
-                 "start": list(g0), "start_rule": start_rule}
+    burned = np.array([o[1] for o in outs], dtype=float)
+    plan_info = {"rule": rule, "expected_collisions": float(burn_expected),
+                 "total_collisions": int(burned.sum()), "relaxation_time": tau_relax / time_unit,
+                 "relaxation_time_source": plan["source"], "start": list(g0), "start_rule": start_rule}
+    burn_in_time_mean = float(np.mean([o[2] for o in outs])) / time_unit
+    given_time = burn_time / time_unit if burn_collisions is None else None
     hist = _histograms(scene, outs, counts) if histograms else None
     collisions_done = int(counts[:, K.C_COLL].sum())
     events = int(counts[:, K.C_CAND].sum())
@@ -262,18 +266,21 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     else:
         encounters, hops = collisions_done, 0
     cost = Cost(collisions=collisions_done, encounters=encounters, hops=hops, events=events, wall_seconds=wall,
-                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[2] for o in outs)))
+                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)))
     fields = dict(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
-                  autocorrelation_time=auto, burn_in=burn_info, histograms=hist,
+                  autocorrelation_time=auto, burn_in_time=burn_in_time_mean,
+                  burn_in_collisions=float(burned.mean()), burn_in_plan=plan_info, histograms=hist,
                   replicas=replicas, rate=rate, workers=workers,
                   replica_gamma_T=g_t, replica_gamma_R=g_r, collision_frequency=nu,
                   error_bars=error_bars, operator=operator)
     if operator == "contact":
         prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
-                             burn_in=burn_info["time"], start=list(g0), operator=operator)
+                             burn_in_time=given_time, burn_in_collisions=burn_collisions, start=list(g0),
+                             operator=operator)
         return DSMCResult(provenance=prov, warnings=tuple(warnings), **fields)
     prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
-                         burn_in=burn_info["time"], start=list(g0), operator=operator,
+                         burn_in_time=given_time, burn_in_collisions=burn_collisions, start=list(g0),
+                         operator=operator,
                          collapse=model, collapse_speed=vc, snap_speed=vs, contact_budget=budget)
     enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, model)
     return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse=model, collapse_speed=vc,
@@ -347,7 +354,7 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse=
             "not_approaching_contacts": int(tal[:, E.X_NOTAPP].sum()),
             "anomalies": int(tal[:, E.X_ANOM].sum()),
             "encounter_time_hit": float(tal[:, E.X_DURATION_HIT].sum() / time_unit / max(hit.sum(), 1.0)),
-            "burn_in_capped_encounters": int(sum(o[3] for o in outs)),
+            "burn_in_capped_encounters": int(sum(o[4] for o in outs)),
             "simulated_time": float(t_run.sum() / time_unit),
             **({"slides": int(tal[:, E.X_SLIDES].sum()), "tip_exits": int(tal[:, E.X_TIP_EXITS].sum()),
                 "lift_offs": int(tal[:, E.X_LIFT_OFFS].sum()), "releases": int(tal[:, E.X_RELEASES].sum()),

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from needlebath._contact import DEFAULT_COLLAPSE_SPEED
+from needlebath.limits import MAX_REPLICAS, check_collapse_speed, check_count, check_workers
 from needlebath.scene import InputError, Scene, check_number
 
 __all__ = ["DEFAULT_BOX", "MIN_BOX", "DEFAULT_COLLAPSE_SPEED", "DEFAULT_FAR_BATH", "FAR_BATHS", "default_burn_in"]
@@ -62,19 +62,12 @@ DILUTE = 0.1
 PROFILE_RANGE = 2.5
 
 
-def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_speed, min_replicas=1):
+def check_inputs(scene, replicas, workers, box, walls, collapse_speed, min_replicas=1):
+    """(replicas, workers, box, v_c) of a run, checked; InputError otherwise."""
     if not isinstance(scene, Scene):
         raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
-    for name, value, low, high in (("collisions", collisions, 1, 10**12),
-                                   ("replicas", replicas, min_replicas, 100_000),
-                                   ("workers", workers, 1, 1024)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            if isinstance(value, float) and math.isfinite(value) and value == int(value):
-                value = int(value)
-            else:
-                raise InputError(f"{name} must be a whole number, got {value!r}")
-        if not low <= value <= high:
-            raise InputError(f"{name} must be in [{low}, {high:g}], got {value}")
+    replicas = check_count("replicas", replicas, min_replicas, MAX_REPLICAS)
+    workers = check_workers(workers)
     if walls not in ("thermal", "specular"):
         raise InputError(f"walls must be 'thermal' or 'specular', got {walls!r}")
     box = DEFAULT_BOX if box is None else check_number("box (units of L)", box, low=MIN_BOX,
@@ -86,11 +79,8 @@ def _check_inputs(scene, collisions, replicas, workers, box, walls, collapse_spe
     if npts < 0.5:
         raise InputError(f"density x box^2 = {npts:.3g}: the window holds no bath point; "
                          f"use a larger box or density")
-    vc = check_number("collapse_speed", collapse_speed, low=0.0, high=1.0, low_open=False)
-    if vc == 0.0 and scene.restitution < 1.0:
-        raise InputError("collapse_speed must be > 0 when restitution < 1: without it an "
-                         "inelastic collapse on the needle's leading face would stall the run")
-    return int(collisions), int(replicas), int(workers), box, vc
+    vc = check_collapse_speed(collapse_speed, scene.restitution)
+    return replicas, workers, box, vc
 
 
 def default_burn_in(scene: Scene, box: float) -> int:

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from needlebath._rng import streams_of
 from needlebath.scene import Scene
 
 from . import _events as EV
@@ -29,8 +30,10 @@ class Replica:
     box : float
         Window side in units of L.
     walls : {"thermal", "specular"}
-    seed : numpy.random.SeedSequence
-        The replica's own stream.
+    seed : numpy.random.SeedSequence or numpy.ndarray
+        The replica's own streams: generator states of shape (2, 4) (dynamics, bath-profile
+        Monte Carlo; :func:`needlebath._rng.replica_streams`), or a SeedSequence to draw them
+        from (:func:`needlebath._rng.streams_of`).
     collapse_speed : float
         Regularisation speed v_c (units of sqrt(T/M)).
     histograms, bath : bool
@@ -121,11 +124,8 @@ class Replica:
         self.cnt = np.zeros(L.NCNT, dtype=np.int64)
         # the dynamics' stream, and a second one for the Monte Carlo part of the implicit
         # bath profile (so the dynamics does not depend on whether the profile is sampled)
-        state = seed.generate_state(8, dtype=np.uint64)
-        self.rng, self.rng_mc = state[:4].copy(), state[4:].copy()
-        for s in (self.rng, self.rng_mc):
-            if not s.any():  # xoshiro's one forbidden state
-                s[0] = 1
+        streams = seed if isinstance(seed, np.ndarray) else streams_of(seed, 2)
+        self.rng, self.rng_mc = streams[0].copy(), streams[1].copy()
         self.hist = np.zeros((3, HIST_BINS))
         self.hmom = np.zeros((3, 2))
         self.bathr = np.zeros((BATH_BINS, 2))

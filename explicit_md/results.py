@@ -57,8 +57,11 @@ class MDResult(SteadyResult):
     """``implicit`` (only the points near the needle are simulated) or ``explicit``."""
     collapse_speed: float
     """Regularisation speed v_c of inelastic collapse (units of sqrt(T/M))."""
-    burn_in: int
-    """Needle collisions discarded per replica before averaging."""
+    burn_in_time: float
+    """Simulated time discarded per replica before averaging (mean over replicas), units
+    of L sqrt(M/T)."""
+    burn_in_collisions: float
+    """Collisions discarded per replica before averaging (mean over replicas)."""
     recollision_fraction: Estimate
     """Fraction of collisions (hops excluded) with points that already hit the needle since
     their last wall contact: the bounces of a collapse sequence and two-body recollisions."""

@@ -21,15 +21,15 @@ depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal wa
 ``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
-free flights (PHYSICS.md: averages at collisions are biased). Error bars follow the
-DSMC's rule (``dsmc.solver``): the standard error over independent replicas with at
-least :data:`needlebath.stats.FEW_REPLICAS` replicas; with fewer, the larger of it and the pooled
-Flyvbjerg-Petersen blocking error of each replica's own time series (one replica: the
-blocking error alone). The series is :data:`SNAPSHOTS` consecutive stretches of equal
-numbers of collisions per replica; the time average is a ratio (integral of v^2 over
-the simulated time), so blocking is applied to its linearisation
-z_k = (a_k - gamma t_k) / <t_k> (a_k, t_k: the stretch's integral and duration), whose
-mean has the ratio's variance to first order (``_blocking_error``).
+free flights (PHYSICS.md: averages at collisions are biased), pooled over the replicas
+(each replica's ratio weighted by its denominator: its simulated time, or its collisions).
+Error bars follow the one rule of :func:`needlebath.stats.choose_error_bar`: the standard
+error over independent replicas with at least :data:`needlebath.stats.FEW_REPLICAS`
+replicas; with fewer, the larger of it and the pooled Flyvbjerg-Petersen blocking error of
+each replica's own time series (one replica: the blocking error alone). The series is
+:data:`SNAPSHOTS` consecutive stretches of equal numbers of collisions per replica; the
+time average is a ratio, so blocking is applied to its linearisation
+(:func:`needlebath.stats.ratio_blocking_error`).
 
 Inelastic collapse (PHYSICS.md) is regularised with a named parameter
 ``collapse_speed`` v_c (for alpha < 1): a collision leaves the pair separating with
@@ -43,50 +43,52 @@ needle during a sustained contact is an ordinary collision of the needle alone; 
 sliding point is then met again at once by the needle's new motion (a hop), which
 is the hard-body limit of a simultaneous contact. The bias of the regularisation
 (energy given to contacts slower than v_c, and the hop approximation of sliding)
-vanishes as v_c -> 0; it is measured in ``tests/test_md_slow.py`` (no effect within
-0.3 % for v_c from 0.04 to 0.0025 at alpha = 0.5, M = m, n L^2 = 1).
+vanishes as v_c -> 0 (``tests/test_md_slow.py``; README states the measured bias).
 """
 
 from __future__ import annotations
 
 import math
-import threading
 import time
-import warnings
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from needlebath.result import Cost, EnsembleRelaxation, Estimate, Histogram, Provenance
-from needlebath.limits import check_times
-from needlebath.scene import InputError, Scene, check_number
-
-from needlebath.stats import blocking, blocking_plateau, choose_error_bar
+from needlebath._rng import maxwellian_start, replica_streams
+from needlebath.limits import MAX_COLLISIONS, check_count, check_progress, check_seed, check_start, check_times
+from needlebath.parallel import Tracker, replica_map
+from needlebath.result import Cost, EnsembleRelaxation, Estimate, Provenance
+from needlebath.scene import M, InputError, Scene, check_number
+from needlebath.stats import choose_error_bar, histogram, pooled_error, ratio_blocking_error, replica_estimate
 
 from . import _layout as K
 from .plan import (BATH_BINS, BOX_BINS, DEFAULT_COLLAPSE_SPEED, HIST_BINS, HIST_RANGE, MIN_BOX, R_INNER,
-                   SNAPSHOTS, _check_far_bath, _check_inputs, _profile_range, default_burn_in)
+                   SNAPSHOTS, _check_far_bath, _profile_range, check_inputs, default_burn_in)
 from .replica import Replica
 from .results import BathProfile, MDResult
 
 __all__ = ["run", "relax"]
 
-
-def _nan_stats(x, sq):
-    if np.all(np.isnan(x)):
-        return np.full(x.shape[1], np.nan), np.full(x.shape[1], np.nan)
-    return np.nanmean(x, 0), np.nanstd(x, 0, ddof=1) / sq
+#: Dynamics and bath-profile Monte Carlo: the generator streams of one replica.
+STREAMS = 2
 
 
-def _stats(values: np.ndarray) -> Estimate:
-    v = np.asarray(values, dtype=float)
-    return Estimate(float(v.mean()), float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.nan)
+def _spread(x):
+    """Mean over replicas (axis 0) of a per-replica profile and its standard error, bin by
+    bin over the replicas where the bin is defined (NaN where none is, or one for the error)."""
+    x = np.asarray(x, dtype=float)
+    ok = np.isfinite(x)
+    k = ok.sum(0)
+    total = np.where(ok, x, 0.0).sum(0)
+    mean = np.divide(total, k, out=np.full(x.shape[1], np.nan), where=k > 0)
+    dev2 = np.where(ok, (x - mean) ** 2, 0.0).sum(0)
+    err = np.sqrt(np.divide(dev2, k * (k - 1.0), out=np.full(x.shape[1], np.nan), where=k > 1))
+    return mean, err
 
 
-def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int = 1,
+def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         box: float | None = None, walls: str = "thermal", histograms: bool = False,
-        progress=None, collapse_speed: float = DEFAULT_COLLAPSE_SPEED, burn_in: int | None = None,
-        bath: bool = True, far_bath: str | None = None) -> MDResult:
+        progress=None, collapse_speed: float = DEFAULT_COLLAPSE_SPEED, burn_in_time: float | None = None,
+        burn_in_collisions: int | None = None, bath: bool = True, far_bath: str | None = None) -> MDResult:
     """Event-driven MD of the needle in an explicit bath; temperatures with error bars.
 
     Parameters
@@ -94,19 +96,20 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scene : Scene
         Restitution, mass ratio m/M, inertia I/(M L^2), density n L^2, temperature T.
     collisions : int
-        Needle-point collisions to average over, total over replicas, after burn-in
-        (every collision counts, including the hops of a sustained contact).
+        Needle-point collisions (contacts that are not hops) to average over, total over
+        replicas, after burn-in.
     replicas : int
-        Independent replicas (>= 1). Replica i uses
-        ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``. Error bars: the replica
-        standard error with >= :data:`needlebath.stats.FEW_REPLICAS` replicas; with fewer, the larger of
-        it and the pooled blocking error (one replica: blocking alone; ``error_bars``
-        says which, ``warnings`` when the two disagree or blocking found no plateau).
+        Independent replicas (>= 1); replica i draws from
+        ``SeedSequence(seed).spawn(replicas)[i]`` (:func:`needlebath._rng.replica_streams`).
+        Error bars: the replica standard error with >= :data:`needlebath.stats.FEW_REPLICAS`
+        replicas; with fewer, the larger of it and the pooled blocking error (one replica:
+        blocking alone; ``error_bars`` says which, ``warnings`` when the two disagree or
+        blocking found no plateau).
     seed : int
         Root seed.
-    workers : int
-        Threads running replicas concurrently (the kernels release the GIL); the result
-        does not depend on it.
+    workers : int or None
+        Threads running replicas concurrently (the kernels release the GIL; None: every
+        core this process may use); the result does not depend on it.
     box : float, optional
         Side of the square bath window in units of L (default :data:`DEFAULT_BOX`,
         at least :data:`MIN_BOX`). The window follows the needle.
@@ -117,76 +120,68 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     histograms : bool
         Sample the needle's normal/axial velocity and omega on a uniform time grid.
     progress : callable, optional
-        Called with the fraction done (0..1).
+        Called with the fraction done (0..1) from the calling thread.
     collapse_speed : float
         Regularisation speed v_c of inelastic collapse, units of sqrt(T/M) (module doc).
-    burn_in : int, optional
-        Collisions discarded per replica (default :func:`default_burn_in`).
+    burn_in_time : float, optional
+        Simulated time discarded per replica, units of L sqrt(M/T).
+    burn_in_collisions : int, optional
+        Or: collisions discarded per replica. At most one of the two; neither (default):
+        :func:`needlebath.explicit_md.plan.default_burn_in` collisions.
     bath : bool
         Sample the bath density/temperature profiles (O(N) per sample, spaced in time).
     far_bath : {"implicit", "explicit"}, optional
         Default: :data:`DEFAULT_FAR_BATH` where it applies (thermal walls and box >= 2
         R_INNER), otherwise ``explicit``; the mode that ran is recorded in the result.
         ``explicit``: every point of the window is simulated (cost per collision grows
-        like the box side). ``implicit``: only the points inside a disk of radius
-        :data:`R_INNER` around the window centre (which contains the needle's
-        confinement disk, radius :data:`CONFINE_IMPLICIT`, plus L/2) and the points
-        that left it, until they reach the wall; fresh equilibrium points are injected
-        at the disk's boundary with the equilibrium inward flux (module
-        ``explicit_md._bath_implicit``). Thermal walls only. The bath profiles, out to
-        min(B/4, R_INNER + W_c) from the needle, count the tracked points and add the
-        untracked bath outside R by Monte Carlo (``_bath_implicit.sample_bath``); the
-        slab profile across the window is not sampled (NaN).
+        like the box side). ``implicit``: only the points that can still meet the needle
+        (module doc, ``explicit_md._bath_implicit``); thermal walls only; the slab profile
+        across the window is not sampled (NaN).
 
     Returns
     -------
     MDResult
     """
-    collisions, replicas, workers, box, vc = _check_inputs(scene, collisions, replicas, workers,
-                                                           box, walls, collapse_speed)
+    replicas, workers, box, vc = check_inputs(scene, replicas, workers, box, walls, collapse_speed)
+    collisions = check_count("collisions", collisions, replicas, MAX_COLLISIONS)
+    seed = check_seed(seed)
+    check_progress(progress)
     far_bath = _check_far_bath(far_bath, walls, box)
-    if collisions < replicas:
-        raise InputError(f"collisions ({collisions}) must be at least the number of replicas ({replicas})")
-    if burn_in is None:
-        burn_in = default_burn_in(scene, box)
-    elif isinstance(burn_in, bool) or not isinstance(burn_in, (int, np.integer)) or burn_in < 0:
-        raise InputError(f"burn_in must be a non-negative whole number, got {burn_in!r}")
+    if burn_in_time is not None and burn_in_collisions is not None:
+        raise InputError("give burn_in_time or burn_in_collisions, not both")
+    burn_time = None if burn_in_time is None else check_number(
+        "burn_in_time", burn_in_time, low=0.0, low_open=False, unit="L sqrt(M/T)") * math.sqrt(M / scene.temperature)
+    if burn_in_time is None:
+        burn_coll = default_burn_in(scene, box) if burn_in_collisions is None else \
+            check_count("burn_in_collisions", burn_in_collisions, 0, MAX_COLLISIONS)
+        burn_expected = burn_coll
+    else:
+        burn_coll = None
+        rate = float(scene.density * math.sqrt(2.0 * scene.temperature / math.pi)
+                     * math.sqrt(1.0 / scene.mass_ratio + 1.0))  # the Boltzmann rate, for progress only
+        burn_expected = int(burn_time * rate) + 1
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
-    seeds = np.random.SeedSequence(seed).spawn(replicas)
+    streams = replica_streams(seed, replicas, STREAMS)
 
     t_compile = time.perf_counter()
-    _warm_up()
+    _warm_up(far_bath)
     compile_seconds = time.perf_counter() - t_compile
-
-    lock = threading.Lock()
-    done = [0] * replicas
-    total = sum(per) + burn_in * replicas
-
-    def report(i, k):
-        if progress is None:
-            return
-        with lock:
-            done[i] = k
-            progress(sum(done) / total)
+    tracker = Tracker(replicas, sum(per) + burn_expected * replicas, progress, workers == 1 or replicas == 1)
 
     def one(i):
-        t0 = time.perf_counter()
         c0 = time.thread_time()
-        rep = Replica(scene, box, walls, seeds[i], vc, histograms=histograms, bath=bath,
-                      far_bath=far_bath)
-        chunk = max(1000, min(200_000, (per[i] + burn_in) // 50 + 1))
-        sofar = 0
-
-        def advance(n):  # in chunks, reporting progress
-            nonlocal sofar
-            while n > 0:
-                step = min(chunk, n)
-                rep.advance(step)
-                n -= step
-                sofar += step
-                report(i, sofar)
-
-        advance(burn_in)
+        rep = Replica(scene, box, walls, streams[i], vc, histograms=histograms, bath=bath, far_bath=far_bath)
+        chunk = max(1000, min(200_000, (per[i] + burn_expected) // 50 + 1))
+        # burn-in, in chunks (progress counts at most the expected burn-in)
+        if burn_time is None:
+            for k in range(0, burn_coll, chunk):
+                rep.advance(min(chunk, burn_coll - k))
+                tracker.update(i, min(k + chunk, burn_coll))
+        else:
+            while rep.time < burn_time:
+                rep.advance(chunk, t_stop=burn_time)
+                tracker.update(i, min(rep.acc[K.A_COLL], burn_expected))
+        burned = (float(rep.acc[K.A_COLL]), rep.time)
         rep.reset_statistics()
         # production in SNAPSHOTS stretches of (nearly) equal collision counts; the
         # accumulators after each stretch give the series for the blocking error
@@ -194,64 +189,91 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         bounds = [per[i] * k // nsnap for k in range(nsnap + 1)]
         snaps = np.empty((nsnap, len(_SERIES_COLS)))
         for k in range(nsnap):
-            advance(bounds[k + 1] - bounds[k])
+            left = bounds[k + 1] - bounds[k]
+            while left > 0:
+                step = min(chunk, left)
+                rep.advance(step)
+                left -= step
+                tracker.update(i, burn_expected + bounds[k + 1] - left)
             snaps[k] = rep.acc[_SERIES_COLS]
-        rep.snapshots = snaps
-        return rep, time.perf_counter() - t0, time.thread_time() - c0
+        return rep, snaps, burned, time.thread_time() - c0
 
     t0 = time.perf_counter()
-    if workers == 1 or replicas == 1:
-        outs = [one(i) for i in range(replicas)]
-    else:
-        with ThreadPoolExecutor(max_workers=min(workers, replicas)) as pool:
-            outs = list(pool.map(one, range(replicas)))
+    outs = list(replica_map(one, range(replicas), workers, tracker))
     wall = time.perf_counter() - t0
-    reps = [o[0] for o in outs]
-    with warnings.catch_warnings():
-        if replicas == 1:  # the spreads of the profiles and histograms over one replica are NaN
-            warnings.simplefilter("ignore", RuntimeWarning)
-        return _collect(scene, reps, seed=seed, box=box, walls=walls, far_bath=far_bath, vc=vc,
-                        burn_in=burn_in, histograms=histograms, bath=bath, replicas=replicas,
-                        collisions=collisions, cost_wall=wall, cost_cpu=sum(o[2] for o in outs),
-                        compile_seconds=compile_seconds)
+    if progress is not None:
+        progress(1.0)
+    given = {"burn_in_time": burn_in_time} if burn_in_time is not None else {"burn_in_collisions": burn_coll}
+    return _collect(scene, outs, seed=seed, box=box, walls=walls, far_bath=far_bath, vc=vc, histograms=histograms,
+                    bath=bath, replicas=replicas, collisions=collisions, cost_wall=wall,
+                    compile_seconds=compile_seconds, burn_in=given)
 
 
-_WARM = False
+_WARM = set()
 
 
-def _warm_up():
-    """Compile (or load from cache) the kernels once, on a tiny system, so that the cost
-    of compilation is reported apart from the simulation."""
-    global _WARM
-    if _WARM:
+def _warm_up(far_bath):
+    """Compile (or load from cache) the kernels of one far-bath mode once, on a tiny
+    system, so that the cost of compilation is reported apart from the simulation."""
+    if far_bath in _WARM:
         return
-    rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", np.random.SeedSequence(0), 0.01,
-                  histograms=True, bath=True)
+    seq = np.random.SeedSequence(0)
+    if far_bath == "implicit":
+        rep = Replica(Scene(0.5, density=0.2), 2 * R_INNER, "thermal", seq, 0.01,
+                      histograms=True, bath=True, far_bath="implicit")
+        rep.advance(5)
+        rep._grow()
+    else:
+        rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", seq, 0.01, histograms=True, bath=True)
     rep.advance(5)
-    rep = Replica(Scene(0.5, density=0.2), 2 * R_INNER, "thermal", np.random.SeedSequence(0), 0.01,
-                  histograms=True, bath=True, far_bath="implicit")
-    rep.advance(5)
-    rep._grow()
-    rep.advance(5)
-    _WARM = True
+    rep.set_needle(0.1, 0.2, 0.3)
+    _WARM.add(far_bath)
 
 
-def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms, bath, replicas, collisions,
-             cost_wall, cost_cpu, compile_seconds) -> MDResult:
+#: Accumulator columns kept after each production stretch (for the blocking errors).
+_SERIES_COLS = [K.A_TIME, K.A_V2, K.A_W2, K.A_VN2, K.A_VA2, K.A_COLL, K.A_RECOLL, K.A_CONTACT, K.A_REG]
+
+
+def _estimate(name, A, snaps, num, den, scale, warnings, error_bars):
+    """One ratio quantity, scale * sum(acc[num]) / sum(acc[den]), pooled over replicas (each
+    replica's ratio weighted by its denominator) with the error bar of the one rule."""
+    a, d = A[:, num], A[:, den]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rep = replica_estimate(scale * a / d, d) if d.sum() > 0 else Estimate(math.nan, math.nan)
+    blk = []
+    for s in snaps:
+        inc = np.diff(s, axis=0, prepend=0.0)
+        blk.append(ratio_blocking_error(inc[:, _SERIES_COLS.index(num)], inc[:, _SERIES_COLS.index(den)]))
+    if all(math.isfinite(b[0]) for b in blk):
+        err_b = scale * pooled_error([b[0] for b in blk], d)
+        dof_b, conv = sum(b[1] for b in blk), all(b[2] for b in blk)
+    else:
+        err_b, dof_b, conv = math.nan, 0, False
+    est, info, warn = choose_error_bar(name, rep.value, rep.error, err_b, dof_b, conv, A.shape[0])
+    error_bars[name] = info
+    warnings.extend(warn)
+    return est
+
+
+def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, replicas, collisions,
+             cost_wall, compile_seconds, burn_in) -> MDResult:
+    reps = [o[0] for o in outs]
+    snaps = [o[1] for o in outs]
     T = scene.temperature
     I = scene.inertia
     A = np.array([r.acc for r in reps])
     ttot = A[:, K.A_TIME]
-    gT = 0.5 * A[:, K.A_V2] / ttot / T
-    gR = I * A[:, K.A_W2] / ttot / T
-    gN = A[:, K.A_VN2] / ttot / T
-    gA = A[:, K.A_VA2] / ttot / T
     coll = A[:, K.A_COLL]
-    recoll = A[:, K.A_RECOLL] / coll
-    contact = A[:, K.A_CONTACT] / ttot
-    reg = A[:, K.A_REG] / coll
     ncoll = int(coll.sum())
     events = float(A[:, K.A_EVENTS].sum())
+    est, error_bars, warnings = {}, {}, []
+    for name, num, den, scale in (
+            ("gamma_T", K.A_V2, K.A_TIME, 0.5 * M / T), ("gamma_R", K.A_W2, K.A_TIME, I / T),
+            ("gamma_normal", K.A_VN2, K.A_TIME, M / T), ("gamma_axial", K.A_VA2, K.A_TIME, M / T),
+            ("recollision_fraction", K.A_RECOLL, K.A_COLL, 1.0),
+            ("contact_time_fraction", K.A_CONTACT, K.A_TIME, 1.0),
+            ("hops_per_collision", K.A_REG, K.A_COLL, 1.0)):
+        est[name] = _estimate(name, A, snaps, num, den, scale, warnings, error_bars)
     diagnostics = {
         "events_per_collision": events / max(ncoll, 1),
         "wall_events_per_collision": float(A[:, K.A_WALLS].sum()) / max(ncoll, 1),
@@ -269,19 +291,12 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
     }
     hists = None
     if histograms:
-        hists = {}
-        edges_v = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T)
+        edges_v = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T / M)
         edges_w = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T / I)
-        for k, name in enumerate(("v_normal", "v_axial", "omega")):
-            edges = edges_v if k < 2 else edges_w
-            width = np.diff(edges)
-            dens = np.array([r.hist[k] / max(r.acc[K.A_HISTN], 1) / width for r in reps])
-            m2 = np.array([r.hmom[k, 0] / max(r.acc[K.A_HISTN], 1) for r in reps])
-            m4 = np.array([r.hmom[k, 1] / max(r.acc[K.A_HISTN], 1) for r in reps])
-            kurt = m4 / m2 ** 2 - 3.0
-            hists[name] = Histogram(edges, dens.mean(axis=0),
-                                    dens.std(axis=0, ddof=1) / math.sqrt(len(reps)),
-                                    _stats(m2), _stats(kurt))
+        samples = A[:, K.A_HISTN]
+        hists = {name: histogram(edges_v if k < 2 else edges_w, [r.hist[k] for r in reps], samples,
+                                 [r.hmom[k] for r in reps])
+                 for k, name in enumerate(("v_normal", "v_axial", "omega"))}
     if far_bath == "implicit":
         tt = float(ttot.sum())
         diagnostics.update({
@@ -299,110 +314,58 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
             "explicit_disk_radius": float(reps[0].fp[K.P_RIN]),
             "confinement_radius": float(reps[0].fp[K.P_WCONF]),
         })
-    profile = None
-    if bath:
-        n = scene.density
-        rmax = _profile_range(box, far_bath == "implicit")
-        redges = np.linspace(0, rmax, BATH_BINS + 1)
-        if far_bath == "implicit":
-            # tracked points plus the Monte Carlo integral of the untracked bath, over
-            # the time-integrated area of each annulus (see _bath_implicit.sample_bath)
-            dens = np.array([r.bathr[:, 0] / np.maximum(r.barea, 1e-300) / n for r in reps])
-        else:
-            area = np.pi * np.diff(redges ** 2)
-            dens = np.array([r.bathr[:, 0] / max(r.acc[K.A_BATHN], 1) / area / n for r in reps])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            temp = np.array([r.bathr[:, 1] / r.bathr[:, 0] / T for r in reps])
-        xedges = np.linspace(-0.5 * box, 0.5 * box, BOX_BINS + 1)
-        sl = box * np.diff(xedges)
-        bd = np.array([r.bathx[:, 0] / max(r.acc[K.A_BATHN], 1) / sl / n for r in reps])
-        if far_bath == "implicit":
-            bd = np.full_like(bd, np.nan)
-            bt = np.full_like(bd, np.nan)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            bt = np.array([r.bathx[:, 1] / r.bathx[:, 0] / T for r in reps])
-        sq = math.sqrt(len(reps))
-        profile = BathProfile(0.5 * (redges[1:] + redges[:-1]), dens.mean(0), dens.std(0, ddof=1) / sq,
-                              np.nanmean(temp, 0), np.nanstd(temp, 0, ddof=1) / sq,
-                              0.5 * (xedges[1:] + xedges[:-1]), bd.mean(0), bd.std(0, ddof=1) / sq,
-                              *_nan_stats(bt, sq))
+    profile = _bath_profile(scene, reps, A, box, far_bath) if bath else None
     reem = None
     if walls == "thermal":
         reem = np.concatenate([r.reem[: int(r.acc[K.A_REEMN])] for r in reps])
     cost = Cost(collisions=ncoll, hops=int(A[:, K.A_REG].sum()), events=int(events), wall_seconds=cost_wall,
-                compile_seconds=compile_seconds, cpu_seconds=cost_cpu)
+                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)))
     prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, replicas=replicas,
-                         collisions=collisions,
-                         collapse_speed=vc, burn_in=burn_in)
-    est, error_bars, warnings = {}, {}, []
-    for name, values, num, den, scale in (
-            ("gamma_T", gT, K.A_V2, K.A_TIME, 0.5 / T), ("gamma_R", gR, K.A_W2, K.A_TIME, I / T),
-            ("gamma_normal", gN, K.A_VN2, K.A_TIME, 1.0 / T), ("gamma_axial", gA, K.A_VA2, K.A_TIME, 1.0 / T),
-            ("recollision_fraction", recoll, K.A_RECOLL, K.A_COLL, 1.0),
-            ("contact_time_fraction", contact, K.A_CONTACT, K.A_TIME, 1.0),
-            ("hops_per_collision", reg, K.A_REG, K.A_COLL, 1.0)):
-        blk = [_blocking_error(r.snapshots, _SERIES_COLS.index(num), _SERIES_COLS.index(den), scale)
-               for r in reps] if all(hasattr(r, "snapshots") for r in reps) else []
-        est[name], error_bars[name], warn = _error_bar(name, values, blk)
-        warnings.extend(warn)
+                         collisions=collisions, collapse_speed=vc, **burn_in)
+    burned = np.array([o[2] for o in outs])
     return MDResult(scene=scene, gamma_T=est["gamma_T"], gamma_R=est["gamma_R"], cost=cost, provenance=prov,
-                    box=box, walls=walls, far_bath=far_bath, collapse_speed=vc, burn_in=burn_in,
+                    box=box, walls=walls, far_bath=far_bath, collapse_speed=vc,
+                    burn_in_time=float(burned[:, 1].mean() / math.sqrt(M / T)),
+                    burn_in_collisions=float(burned[:, 0].mean()),
                     recollision_fraction=est["recollision_fraction"],
                     contact_time_fraction=est["contact_time_fraction"],
                     hops_per_collision=est["hops_per_collision"], gamma_normal=est["gamma_normal"],
                     gamma_axial=est["gamma_axial"],
                     bath=profile, histograms=hists, reemitted=reem, diagnostics=diagnostics,
-                    replica_gamma_T=gT, replica_gamma_R=gR, error_bars=error_bars,
-                    warnings=tuple(warnings))
+                    replica_gamma_T=0.5 * M * A[:, K.A_V2] / ttot / T, replica_gamma_R=I * A[:, K.A_W2] / ttot / T,
+                    error_bars=error_bars, warnings=tuple(warnings))
 
 
-#: Accumulator columns kept after each production stretch (for the blocking errors).
-_SERIES_COLS = [K.A_TIME, K.A_V2, K.A_W2, K.A_VN2, K.A_VA2, K.A_COLL, K.A_RECOLL, K.A_CONTACT, K.A_REG]
-
-
-def _blocking_error(snapshots, num, den, scale):
-    """Blocking standard error of one replica's ratio estimate scale * sum(a) / sum(t).
-
-    ``snapshots`` holds the cumulative accumulators after each production stretch
-    (shape (k, len(_SERIES_COLS))); a_k, t_k are the stretch increments of columns
-    ``num`` and ``den``. The ratio r = sum a / sum t has, to first order, the variance of
-    the mean of z_k = (a_k - r t_k) / mean(t), which Flyvbjerg-Petersen blocking
-    (``dsmc.analysis.blocking``, read off by ``blocking_plateau``) estimates with the
-    stretches' correlations. Returns (error, degrees_of_freedom, converged); NaN error
-    when the series is too short for a plateau (fewer than 32 blocks at every level).
-    """
-    inc = np.diff(snapshots, axis=0, prepend=0.0)
-    a, t = inc[:, num], inc[:, den]
-    if t.sum() <= 0.0:
-        return math.nan, 0, False
-    r = a.sum() / t.sum()
-    z = (a - r * t) / t.mean()
-    levels = blocking(z)
-    vom, level, ok = blocking_plateau(levels)
-    if not math.isfinite(vom):
-        return math.nan, 0, False
-    return scale * math.sqrt(vom), int(levels["n_blocks"][level]) - 1, ok
-
-
-def _error_bar(name, values, blk):
-    """Reported estimate of one quantity and its error bar, by the DSMC's rule
-    (:func:`needlebath.stats.choose_error_bar`). The value is the plain mean over
-    replicas, whose pooled blocking variance is sum(err_r^2) / R^2."""
-    v = np.asarray(values, dtype=float)
-    R = v.size
-    err_r = float(v.std(ddof=1) / math.sqrt(R)) if R > 1 else math.nan
-    errs = [b[0] for b in blk]
-    if blk and all(math.isfinite(e) for e in errs):
-        err_b = math.sqrt(sum(e * e for e in errs)) / R
-        dof_b = sum(b[1] for b in blk)
-        conv = all(b[2] for b in blk)
+def _bath_profile(scene, reps, A, box, far_bath) -> BathProfile:
+    """Density and temperature of the bath against the distance from the needle, and across
+    the window in slabs (explicit far bath only), each the mean over replicas with its
+    standard error."""
+    n, T = scene.density, scene.temperature
+    rmax = _profile_range(box, far_bath == "implicit")
+    redges = np.linspace(0, rmax, BATH_BINS + 1)
+    samples = np.maximum(A[:, K.A_BATHN], 1.0)
+    if far_bath == "implicit":
+        # tracked points plus the Monte Carlo integral of the untracked bath, over the
+        # time-integrated area of each annulus (see _bath_implicit.sample_bath)
+        dens = np.array([r.bathr[:, 0] / np.maximum(r.barea, 1e-300) / n for r in reps])
     else:
-        err_b, dof_b, conv = math.nan, 0, False
-    return choose_error_bar(name, float(v.mean()), err_r, err_b, dof_b, conv, R)
+        area = np.pi * np.diff(redges ** 2)
+        dens = np.array([r.bathr[:, 0] / s / area / n for r, s in zip(reps, samples)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        temp = np.array([r.bathr[:, 1] / r.bathr[:, 0] / T for r in reps])
+        xedges = np.linspace(-0.5 * box, 0.5 * box, BOX_BINS + 1)
+        slab = box * np.diff(xedges)
+        bd = np.array([r.bathx[:, 0] / s / slab / n for r, s in zip(reps, samples)])
+        bt = np.array([r.bathx[:, 1] / r.bathx[:, 0] / T for r in reps])
+    if far_bath == "implicit":  # no slab profile: the window is not simulated
+        bd = np.full_like(bd, np.nan)
+        bt = np.full_like(bt, np.nan)
+    return BathProfile(0.5 * (redges[1:] + redges[:-1]), *_spread(dens), *_spread(temp),
+                       0.5 * (xedges[1:] + xedges[:-1]), *_spread(bd), *_spread(bt))
 
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
-          workers: int = 1, box: float | None = None, walls: str = "thermal",
+          workers: int | None = 1, box: float | None = None, walls: str = "thermal",
           collapse_speed: float = DEFAULT_COLLAPSE_SPEED, progress=None,
           far_bath: str | None = None) -> EnsembleRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) of a needle started from Maxwellians at
@@ -412,13 +375,14 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     ----------
     scene : Scene
     gamma_T0, gamma_R0 : float
-        Initial temperature ratios of the needle (> 0).
+        Initial temperature ratios of the needle (gamma_T0 > 0, gamma_R0 >= 0).
     times : array_like
         Non-decreasing times >= 0, units of L sqrt(M/T).
     replicas : int
-        Ensemble size (>= 2); replica i uses ``SeedSequence(seed).spawn(replicas)[i]``.
+        Ensemble size (>= 2); replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``,
+        its needle's start too (:func:`needlebath._rng.maxwellian_start`).
     seed, workers, box, walls, collapse_speed, progress, far_bath
-        As in :func:`run`.
+        As in :func:`run` (``progress``: the fraction of replicas done).
 
     Returns
     -------
@@ -427,55 +391,42 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         the scene, the ensemble size, the cost (needle collisions and events over the
         ensemble) and the provenance (seed, version, parameters).
     """
-    _, replicas, workers, box, vc = _check_inputs(scene, 1, replicas, workers, box, walls, collapse_speed,
-                                                  min_replicas=2)
+    replicas, workers, box, vc = check_inputs(scene, replicas, workers, box, walls, collapse_speed, min_replicas=2)
+    seed = check_seed(seed)
+    check_progress(progress)
     far_bath = _check_far_bath(far_bath, walls, box)
-    g0 = [check_number(name, g, low=0.0, high=1e6) for name, g in (("gamma_T0", gamma_T0),
-                                                                   ("gamma_R0", gamma_R0))]
+    g0 = check_start(gamma_T0, gamma_R0)
     t = check_times(times)
     t_compile = time.perf_counter()
-    _warm_up()
+    _warm_up(far_bath)
     compile_seconds = time.perf_counter() - t_compile
     t0, c0 = time.perf_counter(), time.process_time()
     T = scene.temperature
-    tu = math.sqrt(1.0 / T)  # L sqrt(M/T)
-    seeds = np.random.SeedSequence(seed).spawn(replicas)
-    eT = np.zeros((replicas, t.size))
-    eR = np.zeros((replicas, t.size))
-    work = np.zeros((replicas, 2))  # needle collisions, events
-    lock = threading.Lock()
-    done = [0]
+    tu = math.sqrt(M / T)  # L sqrt(M/T)
+    streams = replica_streams(seed, replicas, STREAMS)
+    tracker = Tracker(replicas, replicas, progress, workers == 1 or replicas == 1)
 
     def one(i):
-        bath_seed, needle_seed = seeds[i].spawn(2)
-        rep = Replica(scene, box, walls, bath_seed, vc, bath=False, far_bath=far_bath)
-        rng = np.random.default_rng(needle_seed)
-        vx, vy = rng.normal(0.0, math.sqrt(g0[0] * T), 2)
-        om = rng.normal(0.0, math.sqrt(g0[1] * T / scene.inertia))
+        rep = Replica(scene, box, walls, streams[i], vc, bath=False, far_bath=far_bath)
+        vx, vy, om, _ = maxwellian_start(rep.rng, T, M, scene.inertia, *g0)
         rep.set_needle(vx, vy, om)
+        e = np.empty((2, t.size))
         for k, tk in enumerate(t):
+            tracker.check()
             rep.advance(10**12, t_stop=tk * tu)
             fs = rep.fs
-            eT[i, k] = 0.5 * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) / T
-            eR[i, k] = scene.inertia * fs[K.S_OM] ** 2 / T
-        work[i] = rep.acc[K.A_COLL], rep.acc[K.A_EVENTS]
-        if progress is not None:
-            with lock:
-                done[0] += 1
-                progress(done[0] / replicas)
+            e[0, k] = 0.5 * M * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) / T
+            e[1, k] = scene.inertia * fs[K.S_OM] ** 2 / T
+        tracker.update(i, 1)
+        return e, rep.acc[K.A_COLL], rep.acc[K.A_REG], rep.acc[K.A_EVENTS]
 
-    if workers == 1:
-        for i in range(replicas):
-            one(i)
-    else:
-        with ThreadPoolExecutor(max_workers=min(workers, replicas)) as pool:
-            list(pool.map(one, range(replicas)))
+    outs = list(replica_map(one, range(replicas), workers, tracker))
+    e = np.array([o[0] for o in outs])  # (replicas, 2, times)
     sq = math.sqrt(replicas)
-    cost = Cost(collisions=int(work[:, 0].sum()), events=int(work[:, 1].sum()),
-                wall_seconds=time.perf_counter() - t0, compile_seconds=compile_seconds,
-                cpu_seconds=time.process_time() - c0)
+    cost = Cost(collisions=int(sum(o[1] for o in outs)), hops=int(sum(o[2] for o in outs)),
+                events=int(sum(o[3] for o in outs)), wall_seconds=time.perf_counter() - t0,
+                compile_seconds=compile_seconds, cpu_seconds=time.process_time() - c0)
     prov = Provenance.of("md", seed, task="relax", replicas=replicas, gamma_T0=g0[0], gamma_R0=g0[1],
                          box=box, walls=walls, collapse_speed=vc, far_bath=far_bath)
-    return EnsembleRelaxation(t, eT.mean(0), eR.mean(0), eT.std(0, ddof=1) / sq, eR.std(0, ddof=1) / sq,
-                              scene=scene, replicas=replicas, cost=cost, provenance=prov)
-
+    return EnsembleRelaxation(t, e[:, 0].mean(0), e[:, 1].mean(0), e[:, 0].std(0, ddof=1) / sq,
+                              e[:, 1].std(0, ddof=1) / sq, scene=scene, replicas=replicas, cost=cost, provenance=prov)

@@ -6,9 +6,10 @@ Shared by the DSMC (:mod:`needlebath.dsmc`, both collision operators) and the ex
 (:mod:`needlebath.explicit_md`).
 
 Why our own generator: the numba kernels run without the GIL inside threads, and each
-replica must draw its own reproducible stream. Replica i is seeded from the 256-bit state
-of ``numpy.random.SeedSequence(seed).spawn(replicas)[i]``, so its numbers do not depend on
-how many workers ran it. The plain-Python twin (:class:`PyXoshiro`) draws the bit-identical
+replica must draw its own reproducible stream. Replica i of every method is seeded from
+``numpy.random.SeedSequence(seed).spawn(replicas)[i]`` (:func:`replica_streams`), so its
+numbers do not depend on how many workers ran it; its starting needle is drawn from the
+same stream (:func:`maxwellian_start`). The plain-Python twin (:class:`PyXoshiro`) draws the bit-identical
 stream, which lets the plain reference DSMC be checked against the kernel step by step.
 
 A generator state is a ``numpy.uint64`` array of the four xoshiro words. Normal and
@@ -25,8 +26,8 @@ import numpy as np
 
 from needlebath._numba import jit
 
-__all__ = ["seed_states", "PyXoshiro", "STATE_WORDS", "next_u64", "uniform", "uniform_open",
-           "exponential", "normal", "normal_box_muller"]
+__all__ = ["replica_streams", "streams_of", "seed_states", "maxwellian_start", "PyXoshiro", "STATE_WORDS",
+           "next_u64", "uniform", "uniform_open", "exponential", "normal", "normal_box_muller"]
 
 #: Length of a generator state array (the 4 xoshiro words).
 STATE_WORDS = 4
@@ -34,19 +35,46 @@ _MASK = (1 << 64) - 1
 _TWO_M53 = 2.0 ** -53
 
 
-def seed_states(seed: int, replicas: int) -> np.ndarray:
-    """Generator states for ``replicas`` independent streams, shape (replicas, 4), uint64.
+def streams_of(seq: np.random.SeedSequence, streams: int = 1) -> np.ndarray:
+    """``streams`` generator states drawn from one SeedSequence, shape (streams, 4), uint64:
+    the words of ``seq.generate_state(4 streams)`` in order (so stream 0 does not depend on
+    how many streams are drawn)."""
+    words = seq.generate_state(STATE_WORDS * streams, dtype=np.uint64).reshape(streams, STATE_WORDS)
+    for w in words:
+        if not w.any():  # the all-zero state is the one fixed point of xoshiro
+            w[0] = np.uint64(0x9E3779B97F4A7C15)
+    return words
 
-    Replica i gets the state drawn from ``SeedSequence(seed).spawn(replicas)[i]``.
+
+def replica_streams(seed: int, replicas: int, streams: int = 1) -> np.ndarray:
+    """The generator states of every replica of a run, shape (replicas, streams, 4), uint64.
+
+    Replica i's streams come from ``SeedSequence(seed).spawn(replicas)[i]``
+    (:func:`streams_of`), so its numbers depend on the root seed and i alone, never on the
+    number of workers. Every method seeds its replicas here: the DSMC one stream, the MD
+    two (the dynamics, and the Monte Carlo of its bath profile).
     """
-    children = np.random.SeedSequence(seed).spawn(replicas)
-    out = np.zeros((replicas, STATE_WORDS), dtype=np.uint64)
-    for i, child in enumerate(children):
-        words = child.generate_state(4, dtype=np.uint64)
-        if not words.any():  # the all-zero state is the one fixed point of xoshiro
-            words[0] = np.uint64(0x9E3779B97F4A7C15)
-        out[i] = words
-    return out
+    return np.stack([streams_of(child, streams) for child in np.random.SeedSequence(seed).spawn(replicas)])
+
+
+def seed_states(seed: int, replicas: int) -> np.ndarray:
+    """One generator state per replica, shape (replicas, 4): stream 0 of :func:`replica_streams`."""
+    return replica_streams(seed, replicas, 1)[:, 0].copy()
+
+
+def maxwellian_start(state, temperature, mass, inertia, gamma_T, gamma_R):
+    """A needle drawn from the Maxwellian at (gamma_T, gamma_R) with a uniform orientation,
+    from the generator state ``state`` (advanced in place, plain Python: called once per
+    replica). Returns (vx, vy, omega, theta); velocities ~ N(0, gamma_T T/M) per component,
+    omega ~ N(0, gamma_R T/I), theta uniform in [0, 2 pi)."""
+    py = PyXoshiro(state)
+    sv = math.sqrt(gamma_T * temperature / mass)
+    vx = sv * py.normal()
+    vy = sv * py.normal()
+    omega = math.sqrt(gamma_R * temperature / inertia) * py.normal()
+    theta = 2.0 * math.pi * py.uniform()
+    state[:4] = np.array(py.s, dtype=np.uint64)
+    return vx, vy, omega, theta
 
 
 def _ziggurat(f, finv, r, v, layers=256):

@@ -16,7 +16,8 @@ import numpy as np
 from needlebath.scene import InputError, check_number
 
 __all__ = ["MAX_COLLISIONS", "MAX_REPLICAS", "MAX_WORKERS", "MAX_TIMES", "MAX_GAMMA", "MAX_GRID",
-           "check_count", "check_seed", "check_workers", "check_start", "check_times", "check_progress"]
+           "check_count", "check_seed", "check_workers", "check_start", "check_times", "check_progress",
+           "check_collapse_speed"]
 
 #: Largest collision count of one call (beyond it a run would take days).
 MAX_COLLISIONS = 10**12
@@ -93,3 +94,14 @@ def check_times(times, *, max_size=MAX_TIMES):
     if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) < 0):
         raise InputError("times must be finite, >= 0 and non-decreasing")
     return t
+
+
+def check_collapse_speed(value, restitution: float, name: str = "collapse_speed") -> float:
+    """The v_c of the hop regularisation (or the v_s of the sliding phase), in sqrt(T/M):
+    in [0, 1], and > 0 when the collisions are inelastic (without it a collapsing bounce
+    sequence has infinitely many contacts)."""
+    v = check_number(name, value, low=0.0, high=1.0, low_open=False, high_open=False)
+    if v == 0.0 and restitution < 1.0:
+        raise InputError(f"{name} must be > 0 when restitution < 1: without it a collapsing bounce sequence "
+                         "has infinitely many contacts")
+    return v

@@ -111,8 +111,10 @@ def test_md_help_defaults_are_what_a_run_uses():
     run = _cli("md", "--collisions", "400", "--json")
     assert run.returncode == 0, run.stderr
     rec = json.loads(run.stdout)
-    # md does not record --workers (threads; the result does not depend on them)
-    checked = _check_run("md", help_text, rec, overridden={"--collisions"}, special={"--workers"} | RELAX_OPTIONS)
+    # md does not record --workers (threads; the result does not depend on them); the
+    # burn-in's default depends on the scene (explicit_md.plan.default_burn_in)
+    checked = _check_run("md", help_text, rec, overridden={"--collisions"},
+                         special={"--workers", "--burn-in-collisions", "--burn-in-time"} | RELAX_OPTIONS)
     assert {"--alpha", "--box", "--far-bath", "--collapse-speed", "--walls", "--replicas"} <= checked
     assert stated_default(help_options(help_text)["--workers"]) == "1"
     assert stated_default(help_options(help_text)["--collisions"]) == "1e6"
@@ -126,15 +128,15 @@ def test_dsmc_help_defaults_are_what_a_run_uses():
     rec = json.loads(run.stdout)
     opts = help_options(help_text)
     # resolved inside the package, stated in words: checked against the record below
-    special = {"--workers", "--burn-in", "--collapse-speed", "--contact-budget"} | RELAX_OPTIONS
+    special = {"--workers", "--burn-in-time", "--burn-in-collisions", "--collapse", "--collapse-speed", "--snap-speed", "--contact-budget"} | RELAX_OPTIONS
     checked = _check_run("dsmc", help_text, rec, overridden={"--collisions"}, special=special)
     assert {"--alpha", "--rate", "--replicas", "--seed"} <= checked
     assert stated_default(opts["--workers"]) == "all cores"
     assert rec["workers"] == len(os.sched_getaffinity(0))
-    m = re.search(r"default: (\S+) slowest relaxation times .* at least (\d+) collisions", opts["--burn-in"])
-    assert m, opts["--burn-in"]
-    assert rec["burn_in"]["rule"].startswith(f"{m.group(1)} x max(") and f"at least {m.group(2)} collisions" \
-        in rec["burn_in"]["rule"]
+    m = re.search(r"default: (\S+) slowest relaxation times .* at least (\d+) collisions", opts["--burn-in-time"])
+    assert m, opts["--burn-in-time"]
+    assert rec["burn_in_plan"]["rule"].startswith(f"{m.group(1)} x max(") and f"at least {m.group(2)} collisions" \
+        in rec["burn_in_plan"]["rule"]
     assert stated_default(opts["--collisions"]) == "1e7" and _subparser("dsmc").get_default("collisions") == 10**7
 
 

@@ -78,7 +78,7 @@ def test_relax_same_seed_same_numbers_on_one_and_two_workers(capsys, argv):
     ["dsmc", "--relax", "--gamma-T0", "0"], ["dsmc", "--relax", "--gamma-R0", "-1"],
     ["dsmc", "--relax", "--t-max", "0"], ["dsmc", "--relax", "--t-max", "1e300"],
     ["dsmc", "--relax", "--points", "1"], ["dsmc", "--relax", "--histograms"],
-    ["dsmc", "--relax", "--burn-in", "3"], ["dsmc", "--gamma-T0", "2"], ["dsmc", "--t-max", "2"],
+    ["dsmc", "--relax", "--burn-in-time", "3"], ["dsmc", "--gamma-T0", "2"], ["dsmc", "--t-max", "2"],
     ["dsmc", "--relax", "--replicas", "0"], ["dsmc", "--relax", "--operator", "encounter", "--rate", "frozen"],
     ["md", "--relax", "--gamma-T0", "1e300"], ["md", "--relax", "--replicas", "1", "--t-max", "1"],
     ["md", "--relax", "--box", "1"], ["md", "--relax", "--walls", "specular", "--far-bath", "implicit"],

@@ -59,7 +59,9 @@ def test_same_seed_same_numbers_whatever_the_workers(monkeypatch):
     ({"seed": -1}, "seed"),
     ({"seed": 1.5}, "seed"),
     ({"start": (float("nan"), 1.0)}, "gamma_T"),
-    ({"burn_in": -1.0}, "burn_in"),
+    ({"burn_in_time": -1.0}, "burn_in_time"),
+    ({"burn_in_collisions": -1}, "burn_in_collisions"),
+    ({"burn_in_time": 1.0, "burn_in_collisions": 10}, "not both"),
     ({"progress": 3}, "progress"),
     ({"histograms": "yes"}, "histograms"),
     ({"collisions": 150, "replicas": 2, "histograms": True}, "histograms"),
@@ -92,12 +94,12 @@ def test_result_record_and_cost():
     json.dumps(d, allow_nan=False)
     for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
                 "collisions_per_second", "compile_seconds", "cpu_seconds", "events", "encounters", "hops",
-                "autocorrelation_time", "burn_in", "replicas", "rate", "workers", "scene", "seed", "version"):
+                "autocorrelation_time", "burn_in_time", "burn_in_collisions", "burn_in_plan", "replicas", "rate", "workers", "scene", "seed", "version"):
         assert key in d, key
     assert d["collisions"] == 200_000 and d["rate"] == "exact" and d["replicas"] == 2
     assert d["autocorrelation_time"]["gamma_T"]["collisions"] > 0
     assert r.cost.events > r.cost.collisions
-    assert r.burn_in["time"] > 0 and r.burn_in["collisions"] > 0
+    assert r.burn_in_time > 0 and r.burn_in_collisions > 0
     assert seen and seen[-1] == 1.0
     p = dict(r.provenance.parameters)
     assert p["rate"] == "exact" and p["replicas"] == 2 and p["collisions"] == 200_000
@@ -224,7 +226,7 @@ def test_cli_text_and_json(capsys):
     ["--collisions", "-5"], ["--collisions", "1e13"], ["--collisions", "nan"], ["--rate", "magic"],
     ["--replicas", "0"], ["--alpha", "1.5"], ["--alpha", "nan"], ["--inertia", "-1"],
     ["--collisions", "3", "--replicas", "4"],
-    ["--burn-in", "-1"], ["--burn-in", "nan"], ["--burn-in", "1e13"], ["--density", "1e300"],
+    ["--burn-in-time", "-1"], ["--burn-in-time", "nan"], ["--burn-in-time", "1e13"], ["--density", "1e300"],
     ["--density", "1e-16"], ["--inertia", "1e8"], ["--replicas", "20000"],
 ])
 def test_cli_bad_input_one_line_exit_2(argv, capsys):
@@ -237,15 +239,15 @@ def test_cli_bad_input_one_line_exit_2(argv, capsys):
 
 
 def test_cli_one_replica_burn_in_and_error_bar_source(capsys):
-    assert main(["dsmc", "--collisions", "1e5", "--replicas", "1", "--burn-in", "20", "--seed", "2"]) == 0
+    assert main(["dsmc", "--collisions", "1e5", "--replicas", "1", "--burn-in-time", "20", "--seed", "2"]) == 0
     text = capsys.readouterr().out
     assert "nan" not in text and "n/a (one replica)" in text
     assert "blocking error" in text and "burn-in per replica: 20 L sqrt(M/T)" in text
     assert "+- 0.0000 " not in text and "+- 0.00000 " not in text
-    assert main(["dsmc", "--collisions", "1e5", "--replicas", "1", "--burn-in", "20", "--seed", "2",
+    assert main(["dsmc", "--collisions", "1e5", "--replicas", "1", "--burn-in-time", "20", "--seed", "2",
                  "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert d["burn_in"]["time"] == 20.0 and d["burn_in_collisions"] > 0
+    assert d["burn_in_time"] == 20.0 and d["burn_in_collisions"] > 0
     assert d["error_bars"]["gamma_T"]["method"] == "blocking"
 
 

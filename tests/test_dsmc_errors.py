@@ -59,8 +59,8 @@ def test_stationary_result_does_not_depend_on_the_start(start):
     theory's state) within k = 4 combined error bars (~0.1 %). Measured: -2.2 and +0.2
     sigma from (3, 0.1), +0.9 and -0.2 from (0.05, 2)."""
     r = dsmc.run(Scene(0.5), 4_000_000, replicas=16, seed=31, start=start)
-    assert r.burn_in["start"] == list(start) and r.burn_in["start_rule"] == "given"
-    assert r.burn_in["rule"] != "given"  # the automatic burn-in
+    assert r.burn_in_plan["start"] == list(start) and r.burn_in_plan["start_rule"] == "given"
+    assert not r.burn_in_plan["rule"].startswith("given")  # the automatic burn-in
     for q in ("gamma_T", "gamma_R"):
         est = getattr(r, q)
         ref, ref_err = REGRESSION_REF[q]
@@ -82,7 +82,7 @@ def test_error_bar_record_and_disagreement_warning():
                 == (not 0.5 <= ratio <= 2.0))
     d = r.to_dict()
     assert d["error_bars"]["gamma_T"]["method"] == r.error_bars["gamma_T"]["method"]
-    assert isinstance(d["warnings"], list) and d["burn_in_collisions"] == r.burn_in["total_collisions"]
+    assert isinstance(d["warnings"], list) and d["burn_in_collisions"] == r.burn_in_collisions == r.burn_in_plan["total_collisions"] / r.replicas
     # with many replicas the replica error is reported as is
     r16 = dsmc.run(Scene(0.5), 320_000, replicas=16, seed=2, workers=2)
     assert r16.error_bars["gamma_T"]["method"] == "replicas"
@@ -110,8 +110,8 @@ def test_burn_in_uses_the_slowest_mode_and_starts_stationary():
     assert ens.gamma_T_err[0] < 0.012 * th.gamma_T
     assert abs(ens.gamma_T[0] - th.gamma_T) <= 4 * ens.gamma_T_err[0] + 0.01 * th.gamma_T  # k = 4
     r = dsmc.run(scene, 40_000, replicas=2, seed=1)
-    assert r.burn_in["start"] == [th.gamma_T, th.gamma_R]
-    assert r.burn_in["total_collisions"] >= 2 * dsmc_plan.MIN_BURN_IN_COLLISIONS * 0.9
+    assert r.burn_in_plan["start"] == [th.gamma_T, th.gamma_R]
+    assert r.burn_in_plan["total_collisions"] >= 2 * dsmc_plan.MIN_BURN_IN_COLLISIONS * 0.9
 
 
 @pytest.mark.parametrize("scene, why", [
@@ -126,11 +126,11 @@ def test_absurd_burn_in_or_tiny_density_is_refused(scene, why):
 
 
 def test_given_burn_in_is_counted_and_checked():
-    r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=3, burn_in=50.0)
-    assert r.burn_in["time"] == 50.0 and r.burn_in["rule"] == "given"
+    r = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=3, burn_in_time=50.0)
+    assert r.burn_in_time == 50.0 and r.burn_in_plan["rule"] == "given time"
     assert r.cost.collisions == 20_000 and r.burn_in_collisions > 0
     with pytest.raises(InputError, match="burn-in would need"):
-        dsmc.run(Scene(0.5), 1000, replicas=1, burn_in=1e12)
+        dsmc.run(Scene(0.5), 1000, replicas=1, burn_in_time=1e12)
 
 
 def test_burn_in_ends_exactly_at_burn_time():
@@ -216,7 +216,7 @@ def test_temperature_only_scales_velocities_bit_exactly():
     b = dsmc.run(Scene(0.5, mass_ratio=2.0, temperature=4.0), 60_000, replicas=2, seed=5)
     assert a.gamma_T == b.gamma_T and a.gamma_R == b.gamma_R
     assert a.collision_frequency == b.collision_frequency
-    assert a.burn_in["time"] == b.burn_in["time"] and a.cost.events == b.cost.events
+    assert a.burn_in_time == b.burn_in_time and a.cost.events == b.cost.events
     assert a.autocorrelation_time["gamma_R"].time == b.autocorrelation_time["gamma_R"].time
 
 
@@ -236,7 +236,7 @@ def test_fully_inelastic_needle_matches_theory():
         est = getattr(r, q)
         assert abs(est.value - getattr(th, q)) <= 4 * est.error + 0.005 * getattr(th, q)  # k = 4 + 0.5 %
     disk = dsmc.run(Scene(0.0, inertia=1e6), 2_000_000, replicas=8, seed=10, workers=2,
-                    histograms=True, burn_in=30.0)
+                    histograms=True, burn_in_time=30.0)
     expect = 1.0 / (2.0 + 1.0)  # (1+alpha) M / (2M + (1-alpha) m), Martin & Piasecki
     var = disk.histograms["v_normal"].variance  # M = T = 1: the variance is gamma
     assert abs(var.value - expect) <= 4 * var.error  # k = 4
@@ -250,4 +250,4 @@ def test_progress_advances_per_chunk_and_counts_burn_in(monkeypatch):
     assert len(seen) >= 6 and seen == sorted(seen) and seen[-1] == 1.0
     # the burn-in (>= 1000 collisions) is part of the total: the first report is during it
     # or just after it, below 1000 / 31000 of the measured work
-    assert seen[0] <= (r.burn_in["collisions"] + 5000) / (30_000 + r.burn_in["collisions"]) + 1e-12
+    assert seen[0] <= (r.burn_in_collisions + 5000) / (30_000 + r.burn_in_collisions) + 1e-12

@@ -55,7 +55,7 @@ def test_non_rotating_needle_is_a_disk_tracer():
     alpha, m = 0.3, 2.0
     expect = (1 + alpha) / (2 + (1 - alpha) * m)
     r = dsmc.run(Scene(alpha, mass_ratio=m, inertia=1e6), 2_000_000, replicas=8, seed=4, workers=2,
-                 histograms=True, burn_in=30.0)
+                 histograms=True, burn_in_time=30.0)
     var = r.histograms["v_normal"].variance
     assert _close(var, expect, 4)  # k = 4   (M = T = 1: variance = gamma)
     assert var.error < 0.01 * expect

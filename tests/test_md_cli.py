@@ -14,7 +14,7 @@ def test_md_json(capsys):
     d = json.loads(capsys.readouterr().out)
     for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
                 "collisions_per_second", "recollision_fraction", "contact_time_fraction", "bath",
-                "scene", "seed", "version", "box", "walls", "burn_in"):
+                "scene", "seed", "version", "box", "walls", "burn_in_time", "burn_in_collisions"):
         assert key in d, key
     assert d["seed"] == 5 and d["scene"]["restitution"] == 0.8 and d["scene"]["density"] == 0.5
     assert d["walls"] == "thermal" and d["box"] == 20.0 and d["far_bath"] == "implicit"

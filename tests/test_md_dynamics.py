@@ -234,7 +234,7 @@ def test_result_record():
     d = r.to_dict()
     for key in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions", "wall_seconds",
                 "collisions_per_second", "recollision_fraction", "contact_time_fraction", "box",
-                "walls", "burn_in", "bath", "seed", "version", "scene"):
+                "walls", "burn_in_time", "burn_in_collisions", "bath", "seed", "version", "scene"):
         assert key in d
     assert d["parameters"]["collapse_speed"] == 0.01 and d["method"] == "md"
     assert d["collisions"] >= 3000
@@ -312,7 +312,7 @@ def _coverage(replicas, seeds=60, collisions=4000):
     z = []
     for s in range(seeds):
         r = explicit_md.run(Scene(1.0, density=1.0), collisions, replicas=replicas, seed=1000 + s,
-                            burn_in=100, bath=False)
+                            burn_in_collisions=100, bath=False)
         z += [(r.gamma_T.value - 1.0) / r.gamma_T.error, (r.gamma_R.value - 1.0) / r.gamma_R.error]
     z = np.abs(np.array(z))
     return int(np.sum(z > 2.0)), float(np.sqrt(np.mean(z ** 2)))
@@ -341,7 +341,10 @@ def test_one_replica_gives_a_blocking_error():
     # with >= 10 replicas the error is the replica standard error
     r10 = explicit_md.run(Scene(0.5, mass_ratio=1.0, density=1.0), 10_000, replicas=10, seed=7, bath=False)
     assert r10.error_bars["gamma_T"]["method"] == "replicas"
-    assert r10.gamma_T.error == pytest.approx(np.std(r10.replica_gamma_T, ddof=1) / math.sqrt(10), rel=1e-12)
+    # the replica standard error of the time-weighted mean (replicas of equal collision counts
+    # last about equally long: within a few % of the plain standard error)
+    assert r10.gamma_T.error == pytest.approx(np.std(r10.replica_gamma_T, ddof=1) / math.sqrt(10), rel=0.05)
+    assert r10.error_bars["gamma_T"]["replica_error"] == r10.gamma_T.error
 
 
 def test_progress_is_reported_up_to_one():

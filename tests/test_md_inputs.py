@@ -20,7 +20,8 @@ from needlebath.scene import InputError, Scene
     ({"collapse_speed": -0.1}, "collapse_speed"),
     ({"collapse_speed": float("nan")}, "collapse_speed"),
     ({"collapse_speed": 0.0}, "collapse_speed"),
-    ({"burn_in": -1}, "burn_in"),
+    ({"burn_in_collisions": -1}, "burn_in_collisions"),
+    ({"burn_in_time": -1.0}, "burn_in_time"),
     ({"box": 5000.0}, "bath points"),
 ])
 def test_bad_keywords(kwargs, match):
@@ -59,5 +60,5 @@ def test_relax_needs_two_replicas():
 
 
 def test_elastic_needle_accepts_no_regularisation():
-    r = explicit_md.run(Scene(1.0, density=0.5), 1000, replicas=2, collapse_speed=0.0, burn_in=0)
-    assert r.cost.collisions == 1000 and r.burn_in == 0
+    r = explicit_md.run(Scene(1.0, density=0.5), 1000, replicas=2, collapse_speed=0.0, burn_in_collisions=0)
+    assert r.cost.collisions == 1000 and r.burn_in_collisions == 0

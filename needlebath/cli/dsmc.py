@@ -11,7 +11,7 @@ from needlebath.cli.output import print_json, scene_text, value_error
 def add_parser(subparsers):
     from needlebath.cli.relaxation import replicas_default
     # the help states the solver's own constants, so that they cannot drift
-    from needlebath._contact import DEFAULT_COLLAPSE_SPEED
+    from needlebath._contact import DEFAULT_COLLAPSE_SPEED, DEFAULT_SNAP_SPEED
     from needlebath.dsmc import encounter, plan, relax, solver
     from needlebath.limits import MAX_REPLICAS
 
@@ -37,16 +37,25 @@ def add_parser(subparsers):
                    help="collision operator: contact (default; the paper's Boltzmann equation, one contact "
                         "per collision) or encounter (its exact dilute limit: every contact of the two-body "
                         "encounter with a point entering the needle's disk)")
+    p.add_argument("--collapse", choices=tuple(encounter.COLLAPSE_MODELS), default=None,
+                   help="encounter operator: how a sustained contact is followed: slide (the exact sliding "
+                        "phase) or hops (the MD's regularisation, elastic hops at v_c) (default slide, or hops "
+                        "when --collapse-speed is given)")
     p.add_argument("--collapse-speed", type=number, default=None,
-                   help="encounter operator: v_c of the collapse regularisation in sqrt(T/M) (default "
+                   help="encounter operator, --collapse hops: v_c of the hop regularisation in sqrt(T/M) (default "
                         f"{DEFAULT_COLLAPSE_SPEED:g}, the MD's)")
+    p.add_argument("--snap-speed", type=number, default=None,
+                   help="encounter operator, --collapse slide: v_s in sqrt(T/M), below which a bounce is snapped "
+                        f"to a slide (default {DEFAULT_SNAP_SPEED:g})")
     p.add_argument("--contact-budget", type=count("contact-budget", high=solver.MAX_CONTACT_BUDGET),
                    default=None, help="encounter operator: contacts allowed per encounter (default "
                                       f"{encounter.DEFAULT_CONTACT_BUDGET:g}; capped encounters are counted)")
-    p.add_argument("--burn-in", type=number, default=None,
+    p.add_argument("--burn-in-time", type=number, default=None,
                    help="simulated time discarded per replica, in L sqrt(M/T) (default: "
                         f"{plan.BURN_IN_RELAXATION_TIMES:g} slowest relaxation times of the Gaussian "
                         f"theory, at least {plan.MIN_BURN_IN_COLLISIONS} collisions; not with --relax)")
+    p.add_argument("--burn-in-collisions", type=count("burn-in-collisions", low=0), default=None,
+                   help="or: collisions discarded per replica (default: the burn-in time above; not with --relax)")
     p.add_argument("--histograms", action="store_true",
                    help="also sample the v.u_perp, v.u and omega distributions (not with --relax)")
     add_relax_arguments(p)
@@ -60,8 +69,8 @@ def run(args) -> int:
     from needlebath.cli.progress import Progress
 
     scene = scene_from_args(args)
-    encounter = dict(operator=args.operator, collapse_speed=args.collapse_speed,
-                     contact_budget=args.contact_budget)
+    encounter = dict(operator=args.operator, collapse=args.collapse, collapse_speed=args.collapse_speed,
+                     snap_speed=args.snap_speed, contact_budget=args.contact_budget)
     if args.relax:
         return _run_relax(args, scene, encounter)
     refuse_relax_options(args)
@@ -69,7 +78,8 @@ def run(args) -> int:
     with Progress("dsmc", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
         result = dsmc.run(scene, args.collisions, replicas=replicas, seed=args.seed,
                           workers=args.workers, rate=args.rate, histograms=args.histograms,
-                          progress=bar, burn_in=args.burn_in, **encounter)
+                          progress=bar, burn_in_time=args.burn_in_time,
+                          burn_in_collisions=args.burn_in_collisions, **encounter)
     if args.json:
         print_json(result.to_dict())
         return 0
@@ -81,7 +91,9 @@ def _run_relax(args, scene, encounter) -> int:
     from needlebath import dsmc
     from needlebath.cli import relaxation
 
-    for flag, given in (("--burn-in", args.burn_in is not None), ("--histograms", args.histograms)):
+    for flag, given in (("--burn-in-time", args.burn_in_time is not None),
+                        ("--burn-in-collisions", args.burn_in_collisions is not None),
+                        ("--histograms", args.histograms)):
         if given:
             raise InputError(f"{flag} does not apply with --relax (the ensemble starts from --gamma-T0, --gamma-R0)")
     g_T0, g_R0 = relaxation.initial_state(args)
@@ -115,11 +127,13 @@ def _print_text(r):
         note = "" if a.converged else "  (run too short for its correlation time: lower bound)"
         print(f"  autocorrelation time of {name}: {a.time:.3g} L sqrt(M/T) = {a.collisions:.3g} collisions, "
               f"{a.independent_samples:.3g} independent samples{note}")
-    b = r.burn_in
-    print(f"  burn-in per replica: {b['time']:.3g} L sqrt(M/T) ({b['collisions']:.0f} collisions, "
-          f"{r.burn_in_collisions:.4g} in all), from gamma = ({b['start'][0]:.4g}, {b['start'][1]:.4g})")
+    b = r.burn_in_plan
+    print(f"  burn-in per replica: {r.burn_in_time:.3g} L sqrt(M/T), {r.burn_in_collisions:.0f} collisions "
+          f"({b['rule']}), from gamma = ({b['start'][0]:.4g}, {b['start'][1]:.4g})")
     if op == "encounter":
-        print(f"  encounter operator (dilute limit), v_c = {r.collapse_speed:g} sqrt(T/M), "
+        model = (f"exact sliding phase, v_s = {r.snap_speed:g}" if r.collapse == "slide"
+                 else f"hops, v_c = {r.collapse_speed:g}")
+        print(f"  encounter operator (dilute limit), {model} sqrt(T/M), "
               f"contact budget {r.contact_budget}: {r.entries:.4g} entries into the disk")
         for name, label, unit in (("contacts_per_encounter", "contacts per encounter (with a contact)", ""),
                                   ("recollision_fraction", "recollision fraction", ""),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from needlebath.cli.args import (add_quiet_argument, add_relax_arguments, add_scene_arguments,
+from needlebath.cli.args import (InputError, add_quiet_argument, add_relax_arguments, add_scene_arguments,
                                  add_seed_argument, add_workers_argument, count, number, refuse_relax_options,
                                  scene_from_args)
 from needlebath.cli.output import print_json, scene_text
@@ -49,6 +49,12 @@ def add_parser(subparsers):
     p.add_argument("--collapse-speed", type=number, default=None,
                    help="regularisation speed v_c of inelastic collapse in sqrt(T/M) "
                         f"(default {md.DEFAULT_COLLAPSE_SPEED:g})")
+    p.add_argument("--burn-in-collisions", type=count("burn-in-collisions", low=0), default=None,
+                   help="collisions discarded per replica (default: enough for the needle's energy to relax "
+                        "and the window's bath to be renewed; not with --relax)")
+    p.add_argument("--burn-in-time", type=number, default=None,
+                   help="or: simulated time discarded per replica, in L sqrt(M/T) (default: none, the burn-in is "
+                        "counted in collisions; not with --relax)")
     add_relax_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON record")
     add_quiet_argument(p)
@@ -77,7 +83,8 @@ def run(args) -> int:
     kwargs = _bath_options(args)
     kwargs.setdefault("replicas", 4)
     with Progress("md", total=args.collisions, unit="coll", quiet=args.quiet) as bar:
-        result = explicit_md.run(scene, args.collisions, progress=bar, **kwargs)
+        result = explicit_md.run(scene, args.collisions, progress=bar, burn_in_time=args.burn_in_time,
+                                 burn_in_collisions=args.burn_in_collisions, **kwargs)
     if args.json:
         d = result.to_dict()
         d.pop("histograms", None)
@@ -102,7 +109,8 @@ def run(args) -> int:
                      f"at r = {b.radii[-1]:.2g} L: n/n0 = {b.density[-1]:.3f}, T/T0 = {b.temperature[-1]:.3f}")
     lines.append(f"  {r.cost.collisions} collisions in {r.cost.wall_seconds:.1f} s "
                  f"({r.cost.collisions_per_second:.3g}/s, compile {r.cost.compile_seconds:.1f} s), "
-                 f"burn-in {r.burn_in} per replica, {r.provenance.parameters and dict(r.provenance.parameters)['replicas']} replicas, "
+                 f"burn-in {r.burn_in_collisions:.0f} collisions ({r.burn_in_time:.3g} L sqrt(M/T)) per replica, "
+                 f"{dict(r.provenance.parameters)['replicas']} replicas, "
                  f"seed {r.provenance.seed}, needlebath {r.provenance.version}")
     print("\n".join(lines))
     return 0
@@ -113,6 +121,10 @@ def _run_relax(args, scene) -> int:
     from needlebath.cli import relaxation
     from needlebath.cli.progress import Progress
 
+    for flag, given in (("--burn-in-time", args.burn_in_time is not None),
+                        ("--burn-in-collisions", args.burn_in_collisions is not None)):
+        if given:
+            raise InputError(f"{flag} does not apply with --relax (the ensemble starts from --gamma-T0, --gamma-R0)")
     g_T0, g_R0 = relaxation.initial_state(args)
     times, _ = relaxation.time_grid(args, scene, g_T0, g_R0)
     with Progress("md --relax", unit="replicas", quiet=args.quiet) as bar:
