@@ -1,0 +1,74 @@
+"""The equilibrium flux of bath points into the needle's disk, and of their kinetic energy,
+at a given needle velocity: the denominators of the MD's arrival measures (numba).
+
+A disk of diameter L moving at velocity v through an equilibrium bath (density n, a
+two-dimensional Maxwellian of thermal speed sd = sqrt(T/m) per component) takes in points
+at the rate n L E|u - v| and kinetic energy at the rate n L E[|u - v| m u^2/2]. With
+w = u - v ~ N(-v, sd^2), polar coordinates (r, phi) about w = 0 and s = |v| / sd, the angle
+integrals are Bessel functions, so that (exp(-r^2/2 - s r cos(phi) - s^2/2) integrated over
+phi is 2 pi exp(-(r - s)^2/2) i0e(r s), and with a cos(phi) factor -2 pi ... i1e(r s)):
+
+    f1(s) = E|w| / sd          = int_0^inf r^2 exp(-(r - s)^2/2) i0e(r s) dr,
+    E|w|^3 / sd^3              = int_0^inf r^4 exp(-(r - s)^2/2) i0e(r s) dr,
+    E[|w| w.v] / sd^3          = -s int_0^inf r^3 exp(-(r - s)^2/2) i1e(r s) dr,
+    f2(s) = E[|w| |u|^2] / sd^3 = E|w|^3/sd^3 + 2 E[|w| w.v]/sd^3 + s^2 f1(s)
+
+(u = w + v). The checks: f1(0) = sqrt(pi/2) and f2(0) = 3 sqrt(pi/2) (the moments of the
+two-dimensional Maxwell speed); f1(s) -> s and f2(s) -> 2 s as s -> inf. The integrals are
+taken once, by Gauss-Legendre quadrature over [max(0, s - 14), s + 14] (the integrands
+are smooth and negligible beyond), on a grid of s; the kernels interpolate the table
+linearly (:func:`flux_moments`), the asymptotic forms beyond its end.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import i0e, i1e
+
+from needlebath._numba import jit
+
+__all__ = ["flux_integrals", "flux_moments", "S_MAX", "S_STEP"]
+
+#: The table's grid of s = |v| / sd: 0 to S_MAX in steps of S_STEP.
+S_MAX = 60.0
+S_STEP = 0.01
+_NODES = 160
+
+
+def flux_integrals(s):
+    """(f1, f2) of the module docstring at the speeds ``s`` = |v| / sd (array), by
+    quadrature (plain numpy; the reference of the table)."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    x, wq = np.polynomial.legendre.leggauss(_NODES)
+    lo = np.maximum(0.0, s - 14.0)[:, None]
+    hi = (s + 14.0)[:, None]
+    r = lo + 0.5 * (x[None, :] + 1.0) * (hi - lo)
+    w = 0.5 * wq[None, :] * (hi - lo)
+    g = np.exp(-0.5 * (r - s[:, None]) ** 2)
+    rs = r * s[:, None]
+    b0 = i0e(rs)
+    b1 = i1e(rs)
+    f1 = np.sum(w * r ** 2 * g * b0, axis=1)
+    m3 = np.sum(w * r ** 4 * g * b0, axis=1)
+    cross = -s * np.sum(w * r ** 3 * g * b1, axis=1)
+    f2 = m3 + 2.0 * cross + s * s * f1
+    return f1, f2
+
+
+_GRID = np.arange(0.0, S_MAX + 0.5 * S_STEP, S_STEP)
+_F1, _F2 = flux_integrals(_GRID)
+_NGRID = _GRID.size
+
+
+@jit(inline="always")
+def flux_moments(s):
+    """(f1(s), f2(s)) by linear interpolation in the table (relative error below 1e-5), and
+    by the asymptotic forms f1 = s + 1/(2s), f2 = 2s + 2/s beyond S_MAX."""
+    x = s / S_STEP
+    k = int(x)
+    if k >= _NGRID - 1:
+        return s + 0.5 / s, 2.0 * s + 2.0 / s
+    t = x - k
+    return _F1[k] + t * (_F1[k + 1] - _F1[k]), _F2[k] + t * (_F2[k + 1] - _F2[k])
