@@ -322,6 +322,16 @@ def _add_flight(e_t, e_r, duration, theta0, vx, vy, omega, state, params, counts
     state[S_BINR] = bin_r
 
 
+@_jit(inline="always")
+def _constants(params):
+    """The scene's constants as the kernels use them: n L^2, m/M, I/(M L^2), alpha, the
+    bath's normal-velocity spread sd = sqrt(T/m), 1/T (energies are accumulated in units of
+    T: no overflow of E^2 for any T) and E|Y| = sd sqrt(2/pi)."""
+    m = params[P_M]
+    sd = math.sqrt(params[P_T] / m)
+    return params[P_N], m, params[P_I], params[P_ALPHA], sd, 1.0 / params[P_T], sd * _SQRT_2_OVER_PI
+
+
 # --- kernels -------------------------------------------------------------------------
 
 @_jit()
@@ -342,13 +352,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
     a single number. On a non-finite state or a runaway flight, counts[C_ERROR] is set
     (ERR_NONFINITE, ERR_CANDIDATES) and the kernel returns at once, state unchanged.
     """
-    n = params[P_N]
-    m = params[P_M]
-    inertia = params[P_I]
-    alpha = params[P_ALPHA]
-    sd = math.sqrt(params[P_T] / m)
-    inv_temp = 1.0 / params[P_T]  # energies in units of T: no overflow of E^2 for any T
-    mean_abs_y = sd * _SQRT_2_OVER_PI
+    n, m, inertia, alpha, sd, inv_temp, mean_abs_y = _constants(params)
     vx = state[S_VX]
     vy = state[S_VY]
     omega = state[S_OMEGA]
@@ -379,6 +383,8 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
             theta = theta_start + omega * flight
             if abs(theta) > THETA_WRAP:
                 theta = np.fmod(theta, _TWO_PI)
+        # kept on purpose as a twin of dsmc.encounter.run_chunk's accumulation of a wait:
+        # one shared inline helper returning the five sums slowed this loop by 25 %
         e_t = 0.5 * M * (vx * vx + vy * vy) * inv_temp
         e_r = 0.5 * inertia * omega * omega * inv_temp
         s_et += e_t * flight
@@ -427,13 +433,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, froze
     candidates); collisions = -1 when a flight could not be drawn (non-finite state or
     runaway thinning), the sums then incomplete.
     """
-    n = params[P_N]
-    m = params[P_M]
-    inertia = params[P_I]
-    alpha = params[P_ALPHA]
-    sd = math.sqrt(params[P_T] / m)
-    inv_temp = 1.0 / params[P_T]
-    mean_abs_y = sd * _SQRT_2_OVER_PI
+    n, m, inertia, alpha, sd, inv_temp, mean_abs_y = _constants(params)
     vx = state[S_VX]
     vy = state[S_VY]
     omega = state[S_OMEGA]
