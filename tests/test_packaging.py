@@ -45,3 +45,22 @@ def test_python_dash_m_needlebath_runs_the_cli(tmp_path):
     assert out.returncode == 0 and "usage: needlebath" in out.stdout, out.stderr
     for command in ("theory", "dsmc", "md", "sweep", "validate", "baseline", "regress"):
         assert command in out.stdout
+
+
+def test_every_package_folder_is_listed_for_installation():
+    """A non-editable install (README's `pip install .`) ships only the packages pyproject lists;
+    a sub-package left out imports in a development checkout and fails in a user's."""
+    import re
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "pyproject.toml").read_text()
+    listed = set(re.findall(r'"(needlebath(?:\.\w+)*)"', text.split("[tool.setuptools]", 1)[1]
+                            .split("[tool.setuptools.package-dir]", 1)[0]))
+    folders = {"needlebath": "needlebath", "theory": "needlebath.theory", "dsmc": "needlebath.dsmc",
+               "explicit_md": "needlebath.explicit_md", "validation": "needlebath.validation"}
+    found = set()
+    for folder, name in folders.items():
+        for init in (root / folder).rglob("__init__.py"):
+            rel = init.parent.relative_to(root / folder).parts
+            found.add(".".join((name,) + rel))
+    assert found - listed == set(), f"package folders not in pyproject's packages: {sorted(found - listed)}"
