@@ -17,12 +17,11 @@ from needlebath._numba import jit
 from needlebath._rng import normal_box_muller as rand_normal
 from needlebath._rng import uniform_open as rand_open
 
-from ._geometry import square_exit
 from ._layout import (A_BATHN, A_EWALL, A_PXW, A_PYW, A_RECENTRE, A_WALLS, CONT, HIT, I_NRB, I_NX,
                       I_WALLS, NPI, PT, PTC, PVX, PVY, PX, PY, P_HALFBOX, P_M, P_RMAX, P_T,
-                      P_WCONF, S_EXC, S_TCONF, S_TH, S_TN, S_VX, S_VY, S_X, S_Y, WALLID)
-from ._schedule import (advance_point, exc_time, needle_at, place_at_start, schedule, set_wall,
-                        shift_origin)
+                      S_EXC, S_TH, WALLID)
+from ._schedule import (advance_point, conf_time, exc_time, needle_at, place_at_start, schedule,
+                        set_wall, shift_origin)
 
 _jit = jit(error_model="python")
 #: small or rarely called helpers are inlined into their callers (numba IR) instead of being
@@ -55,12 +54,6 @@ def init_points(fs, fp, fpt, ipt, alist, apos, cnt, rng):
             ipt[i, k] = 0
         apos[i] = -1
         place_at_start(i, fpt[i, PX], fpt[i, PY], cs, sn, fp, ipt, alist, apos, cnt)
-
-
-@_inline
-def conf_time(fs, fp):
-    """S_TCONF: when the needle centre leaves the confinement square |X|, |Y| <= W."""
-    fs[S_TCONF] = fs[S_TN] + square_exit(fs[S_X], fs[S_Y], fs[S_VX], fs[S_VY], fp[P_WCONF])
 
 
 @_jit

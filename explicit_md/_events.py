@@ -5,19 +5,20 @@ Private module; the public wrapper is :class:`explicit_md.Replica`, which owns t
 (layout in ``_layout``) and runs :func:`run` in chunks. The far bath is a compile-time
 choice, as the DSMC's rate is: the kernels that depend on it take one flag per far-bath
 mode, ``explicit`` (``_bath_explicit``: every point of the window) and ``implicit``
-(``_bath_implicit``: only the points that may meet the needle), the flag of the mode that
+(``_bath_implicit``: only the points inside the needle's disk or that have touched the
+needle, the needle-disk bath), the flag of the mode that
 runs 1 and the others None. numba prunes the branches ``if <flag> is not None`` of the
 modes whose flag is None when it compiles, so each mode runs its own specialised machine
 code and no other mode's kernel is compiled for it.
 
 The loop takes the earliest of the next point event (the top of the heap, ``_heap``; the
 events are planned by ``_schedule``) and the next global event (``_next_global``: stop
-time, needle histogram sample, bath profile sample, injection at the rim of R (implicit),
-re-plan of every point, re-centring of the window). A point event is one of ``_layout``'s
-EV_*: a wall (re-emission, or in the implicit mode leaving R or deletion at the wall), a
-wake-up, an entry into or exit from the needle's disk or the active zone, a resumed
-contact search, a re-entry into R (implicit), or a contact (``collide``, PHYSICS.md
-collision rule), after which every active point is re-examined.
+time, needle histogram sample, bath profile sample, a fresh entry into the needle's disk
+(implicit), re-plan of every point, re-centring of the window). A point event is one of
+``_layout``'s EV_*: a wall (re-emission; implicit: deletion), a wake-up, an entry into or
+exit from the needle's disk (implicit: an untouched point is forgotten there) or the
+active zone, a resumed contact search, or a contact (``collide``, PHYSICS.md collision
+rule), after which every active point is re-examined.
 """
 
 from __future__ import annotations
@@ -32,17 +33,16 @@ from needlebath._rng import uniform_open as rand_open
 from . import _bath_explicit as EB
 from . import _bath_implicit as IB
 from ._heap import heap_reset
-from ._layout import (ACT, A_ANOM, A_COLL, A_CONTACT, A_ENTER, A_EVENTS, A_HISTN, A_LEAVE,
-                      A_NOTAPP, A_RECOLL, A_REEMN, A_REG, A_RESCAN, A_WAKES, A_WALLS, CONT, C_NACT,
-                      C_NFREE, ESCAPEE, EVT, EV_CONTACT, EV_DEACT, EV_ENTER, EV_EXIT, EV_REENTER,
-                      EV_RESCAN, EV_WAKE, EV_WALL, G_BATH, G_HIST, G_INJECT, G_RECENTRE, G_REPLAN,
-                      G_STOP, HIT, IND, I_BATH, I_HIST, I_MARGIN, I_NBIN, I_WALLS, KIND, PTC, PVX,
-                      PVY, PX, PY, P_ALPHA, P_CAP0, P_DTB, P_DTS, P_HALF, P_HVMAX, P_HWMAX, P_I,
-                      P_M, P_REBASE, P_T, P_VC, SIDE, S_CAP, S_EXC, S_OM, S_ORIGIN, S_RATE,
-                      S_SHIFTX, S_SHIFTY, S_T, S_TBATH, S_TCONF, S_TEXC, S_TH, S_TINJ, S_TN,
-                      S_TSAMP, S_VX, S_VY, S_X, S_Y)
-from ._schedule import (advance_needle, advance_point, deactivate, enter_disk, exc_time, rebase,
-                        schedule, set_wall, update_cap, wake_now)
+from ._layout import (ACT, A_ANOM, A_COLL, A_CONTACT, A_EVENTS, A_HISTN, A_NOTAPP, A_RECOLL,
+                      A_REEMN, A_REG, A_RESCAN, A_WAKES, A_WALLS, CONT, C_NACT, C_NFREE, C_NIN, EVT,
+                      EV_CONTACT, EV_DEACT, EV_ENTER, EV_EXIT, EV_RESCAN, EV_WAKE, EV_WALL, G_BATH,
+                      G_ENTRY, G_HIST, G_RECENTRE, G_REPLAN, G_STOP, HIT, IND, I_BATH, I_HIST,
+                      I_MARGIN, I_NBIN, I_WALLS, PHIT, PTC, PVX, PVY, PX, PY, P_ALPHA, P_CAP0,
+                      P_DTB, P_DTS, P_HALF, P_HVMAX, P_HWMAX, P_I, P_M, P_REBASE, P_T, P_VC, SIDE,
+                      S_CAP, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY, S_T, S_TBATH, S_TCONF, S_TEXC,
+                      S_TENTRY, S_TH, S_TN, S_TSAMP, S_VX, S_VY, S_X, S_Y)
+from ._schedule import (advance_needle, advance_point, conf_time, deactivate, disk_entered,
+                        disk_left, exc_time, rebase, schedule, set_wall, update_cap, wake_now)
 
 _jit = jit(error_model="python")
 #: small or rarely called helpers are inlined into their callers (numba IR) instead of being
@@ -93,6 +93,7 @@ def collide(i, t, fs, fp, acc, fpt, ipt):
     fs[S_OM] += lam * J / inertia
     fpt[i, PVX] -= J * nx / m
     fpt[i, PVY] -= J * ny / m
+    ipt[i, PHIT] = 1
     if hop:
         acc[A_REG] += 1.0
     else:
@@ -134,15 +135,6 @@ def hist_sample(ts, fs, fp, ip, acc, hist, hmom):
 
 # ---- what depends on the far bath ---------------------------------------------------------
 @_inline
-def conf_time(fs, fp, explicit, implicit):
-    """S_TCONF: when the needle centre leaves its confinement (square or disk)."""
-    if explicit is not None:
-        EB.conf_time(fs, fp)
-    if implicit is not None:
-        IB.conf_time(fs, fp)
-
-
-@_inline
 def reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit):
     """Every point whose events depend on the needle moved to t and planned anew."""
     if explicit is not None:
@@ -176,9 +168,9 @@ def _next_global(fs, tstop, hist_on, bath_on, implicit):
         tg = fs[S_TBATH]
         g = G_BATH
     if implicit is not None:
-        if fs[S_TINJ] < tg:
-            tg = fs[S_TINJ]
-            g = G_INJECT
+        if fs[S_TENTRY] < tg:
+            tg = fs[S_TENTRY]
+            g = G_ENTRY
     if fs[S_TEXC] < tg:
         tg = fs[S_TEXC]
         g = G_REPLAN
@@ -190,16 +182,17 @@ def _next_global(fs, tstop, hist_on, bath_on, implicit):
 
 # ---- the loop -----------------------------------------------------------------------------
 @_jit
-def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng, rng_mc,
-        hist, hmom, bath, bathx, barea, reem, target, t_stop, max_events, explicit, implicit):
+def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, flights, rng,
+        rng_mc, hist, hmom, bath, bathx, barea, reem, target, t_stop, max_events, explicit,
+        implicit):
     """Run the event loop until ``target`` more needle collisions, or time ``t_stop`` (in
     the absolute time of the run).
 
     Returns 0 (target reached), 1 (t_stop reached), -1 (``max_events`` point events done)
     or, in the implicit mode, -2 (fewer free slots than I_MARGIN: grow the arrays and call
     again). ``bathx`` (the slab profile) is the explicit mode's, ``freel``, ``epochs``,
-    ``barea`` and ``rng_mc`` (the stream of the Monte Carlo part of the bath profile) the
-    implicit mode's; the other mode passes arrays it never reads.
+    ``flights``, ``barea`` and ``rng_mc`` (the stream of the Monte Carlo part of the bath
+    profile) the implicit mode's; the other mode passes arrays it never reads.
 
     The point events are handled here, calling the same kernels for the same work whatever
     the mode: a call between compiled functions costs atomic reference-count updates of
@@ -232,13 +225,13 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
                 if explicit is not None:
                     EB.sample_bath(tg, fs, fp, ip, acc, fpt, bath, bathx)
                 if implicit is not None:
-                    IB.sample_bath(tg, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs, rng_mc)
+                    IB.sample_bath(tg, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs,
+                                   flights, rng_mc)
                 fs[S_TBATH] += fp[P_DTB]
-            elif g == G_INJECT:
+            elif g == G_ENTRY:
                 if implicit is not None:
-                    IB.inject(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel,
-                              epochs, rng, reem)
-                    fs[S_TINJ] += IB.rand_exp(rng) / fs[S_RATE]
+                    IB.fresh_entry(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt,
+                                   freel, epochs, flights, rng)
             elif g == G_REPLAN:
                 replan(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
             else:
@@ -246,7 +239,7 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
                     EB.recentre(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, rng)
                 if implicit is not None:
                     IB.recentre(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel,
-                                epochs, rng)
+                                epochs)
             continue
         events += 1
         if events > max_events:
@@ -270,17 +263,10 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
                 EB.wall_hit(i, fp, ip, acc, fpt, ipt, vn, vt)
                 set_wall(i, t, fp, fpt, ipt)
             if implicit is not None:
-                if ipt[i, KIND] == ESCAPEE:
-                    # the window wall re-emits a fresh point: it belongs to the implicit bath
-                    acc[A_WALLS] += 1.0
-                    IB.delete(i, ipt, hkey, hid, hpos, cnt, freel)
-                    again = False
-                else:
-                    acc[A_LEAVE] += 1.0
-                    IB.to_escapee(i, t, fp, fpt, ipt, alist, apos, cnt)
-        elif implicit is not None and ev == EV_REENTER:
-            IB.reenter(i, t, acc, fp, fpt, ipt)
-            wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
+                # a touched point: the window wall re-emits a fresh line (the implicit bath's)
+                acc[A_WALLS] += 1.0
+                IB.delete(i, ipt, hkey, hid, hpos, alist, apos, cnt, freel)
+                again = False
         elif ev == EV_WAKE:
             acc[A_WAKES] += 1.0
             wake_now(i, t, fs, fp, fpt, ipt, alist, apos, cnt)
@@ -290,76 +276,71 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
             ipt[i, CONT] = 0
             cnt[C_NACT] = deactivate(i, alist, apos, cnt[C_NACT])
         elif ev == EV_ENTER:
-            acc[A_ENTER] += 1.0
-            enter_disk(i, t, fs, fpt, ipt)
-            ipt[i, IND] = 1
+            disk_entered(i, t, fs, fp, acc, fpt, ipt, cnt)
         elif ev == EV_EXIT:
-            ipt[i, IND] = 0
-            ipt[i, CONT] = 0
+            disk_left(i, acc, fpt, ipt, cnt)
+            if implicit is not None:
+                if IB.forget(i, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
+                    again = False
         elif ev == EV_RESCAN:
             acc[A_RESCAN] += 1.0
         elif ev == EV_CONTACT:
             again = False
             collide(i, t, fs, fp, acc, fpt, ipt)
-            if explicit is not None:
-                set_wall(i, t, fp, fpt, ipt)
-                EB.conf_time(fs, fp)
-            if implicit is not None:
-                IB.set_rim(i, t, fp, fpt)
-                IB.conf_time(fs, fp)
+            set_wall(i, t, fp, fpt, ipt)
+            conf_time(fs, fp)
             exc_time(fs, fp)
+            if implicit is not None:
+                # a new flight: in the ring of the backward check, and a new entry rate
+                IB.push_flight(t, fs, cnt, flights)
+                IB.draw_entry(t, fs, fp, acc, rng)
             if ipt[i, ACT] == 0:
-                if explicit is not None:
-                    schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
-                if implicit is not None:
-                    IB.schedule_slot(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
+                schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
             # the needle's velocity changed: every active point is re-examined
             for k in range(cnt[C_NACT]):
-                if explicit is not None:
-                    schedule(alist[k], t, fs, fp, fpt, ipt, hkey, hid, hpos)
-                if implicit is not None:
-                    IB.schedule_slot(alist[k], t, fs, fp, fpt, ipt, hkey, hid, hpos)
+                schedule(alist[k], t, fs, fp, fpt, ipt, hkey, hid, hpos)
             if t > fp[P_REBASE]:
                 rebase(t, fs, fpt, hkey)
                 if implicit is not None:
-                    IB.rebase(t, fs, fpt)
+                    IB.rebase(t, fs)
             if acc[A_COLL] - start >= target:
                 status = 0
                 break
         else:
             acc[A_ANOM] += 1.0
         if again:
-            if explicit is not None:
-                schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
-            if implicit is not None:
-                IB.schedule_slot(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
+            schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
     acc[A_EVENTS] += events
     return status
 
 
 @_jit
-def set_needle(vx, vy, om, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit):
+def set_needle(vx, vy, om, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, flights, rng,
+               explicit, implicit):
     """Give the needle the velocity (vx, vy) (L per time unit) and angular velocity om (rad
     per time unit) at the current time S_T and plan every point anew (the implicit mode by
-    a re-plan, which also sets the speed cap from the needle's measured speed)."""
+    a re-plan, which also sets the speed cap from the needle's measured speed; a new flight
+    and the next fresh entry for the new velocity)."""
     t = fs[S_T]
     advance_needle(t, fs, acc)
     fs[S_VX] = vx
     fs[S_VY] = vy
     fs[S_OM] = om
     fs[S_EXC] = 0.0
-    conf_time(fs, fp, explicit, implicit)
+    conf_time(fs, fp)
     if explicit is not None:
         EB.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos)
         exc_time(fs, fp)
     if implicit is not None:
+        IB.push_flight(t, fs, cnt, flights)
+        IB.draw_entry(t, fs, fp, acc, rng)
         replan(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
 
 
 # ---- the start ----------------------------------------------------------------------------
 @_jit
-def init(fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, rng, explicit,
-         implicit):
+def init(fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, flights, rng,
+         explicit, implicit):
     """Equilibrium start: the needle at the origin with a Maxwellian velocity and angular
     velocity at the bath temperature (V ~ N(0, T/M) per component, theta uniform,
     omega ~ N(0, T/I)), the bath points of the far-bath mode (``init_points``), every
@@ -382,10 +363,11 @@ def init(fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs
     fs[S_SHIFTY] = 0.0
     heap_reset(hkey, hid, hpos)
     cnt[C_NACT] = 0
+    cnt[C_NIN] = 0
     if explicit is not None:
         EB.init_points(fs, fp, fpt, ipt, alist, apos, cnt, rng)
     if implicit is not None:
-        IB.init_points(fs, fp, acc, fpt, ipt, alist, apos, cnt, freel, epochs, rng)
-    conf_time(fs, fp, explicit, implicit)
+        IB.init_points(fs, fp, acc, fpt, ipt, alist, apos, cnt, freel, epochs, flights, rng)
+    conf_time(fs, fp)
     reschedule(0.0, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
     exc_time(fs, fp)

@@ -23,8 +23,9 @@ Arrays of a replica (N slots of bath points):
 * ``cnt`` (NCNT,) int64: sizes of the lists below;
 * ``hkey``, ``hid``, ``hpos`` (N,): the event heap (``_heap``), ``alist``, ``apos`` (N,): the
   list of active points and each point's position in it (-1 if inactive);
-* implicit far bath: ``freel`` (N, NFREEL) int64, the slot lists, and ``epochs``
-  (EPOCHS, NEP) float64, the ring of the last EPOCHS re-centrings.
+* implicit far bath: ``freel`` (N, NFREEL) int64, the slot lists, ``epochs`` (EPOCHS, NEP)
+  float64, the ring of the last EPOCHS windows (re-centrings), and ``flights`` (FLIGHTS, NFL)
+  float64, the ring of the needle's last FLIGHTS free flights.
 """
 
 from __future__ import annotations
@@ -51,11 +52,10 @@ PY = _FPT("y of the point at time PT (L, window coordinates)")
 PVX = _FPT("x velocity of the point")
 PVY = _FPT("y velocity of the point")
 PT = _FPT("time at which (PX, PY) holds (the point is advanced lazily)")
-PTW = _FPT("time at which the straight line leaves the point's region: the window wall "
-           "(explicit far bath; escapees), the rim of R (inner points of the implicit far bath)")
+PTW = _FPT("time at which the straight line reaches the window wall (re-emission; implicit: "
+           "deletion)")
 PTC = _FPT("time of the point's last contact with the needle")
-# the implicit far bath's own
-PTE = _FPT("implicit: time at which an escapee's line enters the current R (inf if never)")
+PENT = _FPT("entries into the needle's disk (A_ENTER) before the point's last entry")
 NPF = _FPT.size
 
 _IPT = _Fields("ipt[i, :]: point ints")
@@ -67,8 +67,10 @@ HIT = _IPT("1 if the point has hit the needle since it left a wall (its next col
            "recollision)")
 CONT = _IPT("1 during a sustained contact (the last contact left the pair slower than v_c)")
 WALLID = _IPT("which wall PTW refers to (0: an x wall, 1: a y wall)")
+PHIT = _IPT("1 if the point has hit the needle during its current passage through the disk")
+CROWD = _IPT("1 if another point was inside the disk when the point last entered it")
 # the implicit far bath's own
-KIND = _IPT("implicit: what the slot holds (FREE, INNER, ESCAPEE)")
+KIND = _IPT("implicit: what the slot holds (FREE, TRACKED)")
 NPI = _IPT.size
 
 _FS = _Fields("fs[:]: the needle and the global event times")
@@ -90,9 +92,10 @@ S_SHIFTY = _FS("absolute y of the window centre (L)")
 S_EXC = _FS("needle displacement beyond c times the time since the last re-plan, int (|V| - c)+ dt (L)")
 S_TEXC = _FS("time at which S_EXC would use up the slack P_SLACK (a re-plan)")
 # the implicit far bath's own
-S_TINJ = _FS("implicit: time of the next injection attempt at the rim of R")
-S_RATE = _FS("implicit: injection rate n 2 pi R_in sqrt(T / (2 pi m)) (per time unit)")
-S_REACH = _FS("implicit: bound on max |c_e - c| over the epochs kept (L; bounds the backward scan)")
+S_TENTRY = _FS("implicit: time of the next fresh entry into the needle's disk (drawn at the "
+               "needle's last velocity change)")
+S_EUX = _FS("implicit: x velocity of the point of that fresh entry")
+S_EUY = _FS("implicit: y velocity of the point of that fresh entry")
 NFS = _FS.size
 
 _FP = _Fields("fp[:]: float parameters")
@@ -105,8 +108,7 @@ P_VC = _FP("collapse speed v_c: no contact leaves the pair separating slower (al
 P_T = _FP("bath temperature T")
 P_RACT = _FP("radius R_act of the active zone around the needle centre (L)")
 P_RWAKE = _FP("wake-up radius R_wake (L)")
-P_WCONF = _FP("confinement of the needle centre: half-side W of the square |X|, |Y| <= W "
-              "(explicit), radius W_c of the disk |X| <= W_c (implicit) (L)")
+P_WCONF = _FP("confinement of the needle centre: half-side W of the square |X|, |Y| <= W (L)")
 P_DTS = _FP("time between needle histogram samples")
 P_DTB = _FP("time between bath profile samples")
 P_EPS = _FP("|side d| below which a receding point sits on the root just processed (L)")
@@ -119,7 +121,6 @@ P_SLACK = _FP("slack R_wake - L/2 - 0.05 the wake-up times leave for the excess 
               "no wake-ups)")
 P_WSQ = _FP("half-side of the square of the wake-up test, W + R_wake (L; inf: no square)")
 # the implicit far bath's own
-P_RIN = _FP("implicit: radius R_in of the disk R around the window centre (L)")
 P_DENS = _FP("implicit: bath density n (points per L^2)")
 P_NMC = _FP("implicit: Monte Carlo candidates per bath profile sample")
 NFP = _FP.size
@@ -143,7 +144,7 @@ A_COLL = _ACC("needle-point collisions (hops not counted)")
 A_RECOLL = _ACC("recollisions: collisions with a point that hit the needle since its last wall")
 A_CONTACT = _ACC("time spent in sustained contacts")
 A_EVENTS = _ACC("point events processed")
-A_WALLS = _ACC("wall events (implicit: escapees deleted at the wall)")
+A_WALLS = _ACC("wall events (implicit: touched points deleted at the wall)")
 A_WAKES = _ACC("wake-up events")
 A_REPLAN = _ACC("re-plans of every point (speed cap)")
 A_RECENTRE = _ACC("re-centrings")
@@ -153,28 +154,41 @@ A_PYW = _ACC("y momentum given to the points by the walls")
 A_REG = _ACC("hops of sustained contacts (contacts raised to v_c arriving slower than 2 v_c)")
 A_BATHN = _ACC("bath profile samples")
 A_HISTN = _ACC("needle histogram samples")
-A_REEMN = _ACC("re-emitted (implicit: injected) velocities kept in ``reem``")
+A_REEMN = _ACC("re-emitted velocities kept in ``reem`` (explicit)")
 A_RESCAN = _ACC("suspended contact searches resumed")
 A_ENTER = _ACC("entries into the needle's disk")
+A_ENTER_RET = _ACC("returning entries: of points that hit the needle since their emission "
+                   "(since their last wall; the others are fresh)")
+A_EKIN_FRESH = _ACC("sum over fresh entries of the point's kinetic energy m u^2/2 (M L^2 per "
+                    "time unit squared)")
+A_EKIN_RET = _ACC("sum over returning entries of m u^2/2")
+A_INSIDE = _ACC("sum over entries of the points already inside the disk")
+A_CROWDED = _ACC("entries with at least one other point inside the disk")
+A_PASSAGES = _ACC("passages through the disk completed (exits)")
+A_ENCOUNTERS = _ACC("encounters: completed passages with at least one contact (hops included)")
+A_OVERLAPPED = _ACC("completed passages during which another point was inside the disk")
 A_VN2 = _ACC("int (V.n)^2 dt, normal component")
 A_VA2 = _ACC("int (V.u)^2 dt, axial component")
 A_NOTAPP = _ACC("contacts reported with side g <= 0 at roundoff level")
 A_EWALL = _ACC("energy given to the points by the walls")
 # the implicit far bath's own
-A_INJ = _ACC("implicit: injection attempts")
-A_INJREJ = _ACC("implicit: injection candidates rejected (path tracked)")
-A_FILL = _ACC("implicit: fill candidates at re-centrings (in the new part of R)")
-A_FILLREJ = _ACC("implicit: fill candidates rejected")
-A_LEAVE = _ACC("implicit: inner points that left R (became escapees)")
-A_REENTER = _ACC("implicit: escapees that entered R again")
-A_LOOKBACK = _ACC("implicit: candidates whose path was in reach before the oldest epoch kept")
+A_FRESH = _ACC("implicit: fresh-entry candidates (accepted by the thinning)")
+A_FRESHREJ = _ACC("implicit: fresh-entry candidates rejected by the backward check (the line had "
+                  "touched the needle since its emission)")
+A_FORGET = _ACC("implicit: untouched points forgotten as they left the disk")
+A_RECDEL = _ACC("implicit: touched points deleted at a re-centring (outside the new window)")
+A_TRACE = _ACC("implicit: past flights examined by the backward checks of the fresh entries")
+A_LOOKBACK = _ACC("implicit: fresh entries whose backward check needed windows or flights older "
+                  "than the rings keep (accepted)")
 NACC = _ACC.size
 
 _CNT = _Fields("cnt[:]: list sizes")
 C_NACT = _CNT("active points (length of alist)")
+C_NIN = _CNT("points inside the needle's disk")
 C_NFREE = _CNT("implicit: free slots (length of the free stack)")
-C_NEPOCH = _CNT("implicit: epochs started since the start (the ring keeps the last EPOCHS)")
+C_NEPOCH = _CNT("implicit: windows since the start (the ring keeps the last EPOCHS)")
 C_NLIVE = _CNT("implicit: tracked points (length of the live list)")
+C_NFLIGHT = _CNT("implicit: needle flights since the start (the ring keeps the last FLIGHTS)")
 NCNT = _CNT.size
 
 _FREEL = _Fields("freel[:, k]: slot lists of the implicit far bath")
@@ -183,17 +197,25 @@ F_LIVE = _FREEL("the list of tracked slots (first cnt[C_NLIVE] rows)")
 F_LPOS = _FREEL("each slot's position in the live list (-1 if free)")
 NFREEL = _FREEL.size
 
-_EP = _Fields("epochs[k % EPOCHS, :]: epoch k of the implicit far bath (between two re-centrings)")
-EP_X = _EP("absolute x of the centre of R during the epoch (L)")
-EP_Y = _EP("absolute y of the centre of R during the epoch (L)")
-EP_T0 = _EP("absolute start time of the epoch")
-EP_RAD = _EP("in the first row of a block of BLOCK epochs: max distance of the block's centres "
-             "from its first one (L)")
+_EP = _Fields("epochs[k % EPOCHS, :]: window k of the implicit far bath (between two re-centrings)")
+EP_X = _EP("absolute x of the window centre (L)")
+EP_Y = _EP("absolute y of the window centre (L)")
+EP_T0 = _EP("absolute time from which the window holds")
 NEP = _EP.size
-#: Epochs kept in the ring, and epochs per block of its index (the backward scan skips whole
-#: blocks the path never came near).
-EPOCHS = 1024
-BLOCK = 16
+#: Windows kept in the ring (a power of two).
+EPOCHS = 4096
+
+_FL = _Fields("flights[k % FLIGHTS, :]: free flight k of the needle (between two velocity changes)")
+FL_T0 = _FL("absolute start time of the flight")
+FL_X = _FL("absolute x of the needle centre at FL_T0 (L)")
+FL_Y = _FL("absolute y of the needle centre at FL_T0 (L)")
+FL_VX = _FL("x velocity of the needle centre")
+FL_VY = _FL("y velocity of the needle centre")
+FL_TH = _FL("needle angle at FL_T0 (rad)")
+FL_OM = _FL("needle angular velocity (rad per time unit)")
+NFL = _FL.size
+#: Flights kept in the ring (a power of two).
+FLIGHTS = 16384
 
 _EV = _Fields("ipt[i, EVT]: a point's pending event")
 EV_WALL = _EV("the point's line leaves its region at PTW (see PTW)")
@@ -204,22 +226,19 @@ EV_CONTACT = _EV("a contact with the needle")
 EV_DEACT = _EV("an active point leaves the active zone with no disk entry ahead")
 EV_RESCAN = _EV("a contact search suspended after MAXIT steps resumes")
 EV_NONE = _EV("no event (a free slot, keyed +inf)")
-# the implicit far bath's own
-EV_REENTER = _EV("implicit: an escapee's line enters R (it is an inner point again)")
 NEV = _EV.size
 
 _G = _Fields("global events of the loop, in the order ties between them are broken")
 G_STOP = _G("the stop time of the call")
 G_HIST = _G("a needle histogram sample (S_TSAMP)")
 G_BATH = _G("a bath profile sample (S_TBATH)")
-G_INJECT = _G("implicit: an injection attempt at the rim of R (S_TINJ)")
+G_ENTRY = _G("implicit: a fresh point enters the needle's disk (S_TENTRY)")
 G_REPLAN = _G("a re-plan of every point: the needle's excess displacement used up the slack (S_TEXC)")
 G_RECENTRE = _G("a re-centring: the needle centre leaves its confinement (S_TCONF)")
 NG = _G.size
 
 _KIND = _Fields("ipt[i, KIND]: what a slot of the implicit far bath holds")
 FREE = _KIND("nothing (its event is EV_NONE, keyed +inf)")
-INNER = _KIND("a bath point inside R, with the whole machinery (wake-ups, active zone, contacts); "
-              "PTW: the time it leaves R")
-ESCAPEE = _KIND("a point that left R; PTW: its wall time, where it is deleted; PTE: its re-entry")
+TRACKED = _KIND("a point inside the needle's disk, or one that has touched the needle since its "
+                "emission (until the window wall)")
 NKIND = _KIND.size

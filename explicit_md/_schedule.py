@@ -28,12 +28,14 @@ import math
 from needlebath._contact import chord_exit, entry_side, first_contact
 from needlebath._numba import jit
 
-from ._geometry import cone_wake, wall_time
+from ._geometry import cone_wake, square_exit, wall_time
 from ._heap import heap_update
-from ._layout import (ACT, A_REPLAN, A_TIME, A_V2, A_VA2, A_VN2, A_W2, C_NACT, EVT, EV_CONTACT,
-                      EV_DEACT, EV_ENTER, EV_EXIT, EV_RESCAN, EV_WAKE, EV_WALL, IND, PT, PTC, PTW,
-                      PVX, PVY, PX, PY, P_CAP0, P_EPS, P_HALF, P_HALFBOX, P_RACT, P_RWAKE, P_SLACK,
-                      P_T, P_WSQ, SIDE, S_CAP, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY, S_T,
+from ._layout import (ACT, A_EKIN_FRESH, A_EKIN_RET, A_ENCOUNTERS, A_ENTER, A_ENTER_RET, A_CROWDED,
+                      A_INSIDE, A_OVERLAPPED, A_PASSAGES, A_REPLAN, A_TIME, A_V2, A_VA2, A_VN2, A_W2,
+                      CONT, CROWD, C_NACT, C_NIN, EVT, EV_CONTACT, EV_DEACT, EV_ENTER, EV_EXIT,
+                      EV_RESCAN, EV_WAKE, EV_WALL, HIT, IND, PENT, PHIT, PT, PTC, PTW, PVX, PVY, PX,
+                      PY, P_CAP0, P_EPS, P_HALF, P_HALFBOX, P_M, P_RACT, P_RWAKE, P_SLACK, P_T,
+                      P_WCONF, P_WSQ, SIDE, S_CAP, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY, S_T,
                       S_TBATH, S_TCONF, S_TEXC, S_TH, S_TN, S_TSAMP, S_VX, S_VY, S_X, S_Y, WALLID)
 
 INF = math.inf
@@ -155,6 +157,7 @@ def place_at_start(i, x, y, cs, sn, fp, ipt, alist, apos, cnt):
         cnt[C_NACT] = activate(i, alist, apos, cnt[C_NACT])
         if r2 < fp[P_HALF] ** 2:
             ipt[i, IND] = 1
+            cnt[C_NIN] += 1
             d = y * cs - x * sn
             ipt[i, SIDE] = 1 if d > 0.0 else -1
 
@@ -171,6 +174,51 @@ def enter_disk(i, t, fs, fpt, ipt):
     dy = fpt[i, PY] - yn
     ipt[i, SIDE] = entry_side(dx, dy, fpt[i, PVX] - fs[S_VX], fpt[i, PVY] - fs[S_VY],
                               math.cos(th), math.sin(th), fs[S_OM])
+
+
+@_jit
+def disk_entered(i, t, fs, fp, acc, fpt, ipt, cnt):
+    """Point i crosses into the needle's disk at time t: its side (``enter_disk``), and the
+    counters of entries: fresh or returning (it has hit the needle since its emission), its
+    kinetic energy m u^2/2, the points already inside."""
+    enter_disk(i, t, fs, fpt, ipt)
+    ipt[i, IND] = 1
+    e = 0.5 * fp[P_M] * (fpt[i, PVX] ** 2 + fpt[i, PVY] ** 2)
+    if ipt[i, HIT] != 0:
+        acc[A_ENTER_RET] += 1.0
+        acc[A_EKIN_RET] += e
+    else:
+        acc[A_EKIN_FRESH] += e
+    nin = cnt[C_NIN]
+    acc[A_INSIDE] += nin
+    ipt[i, CROWD] = 1 if nin > 0 else 0
+    if nin > 0:
+        acc[A_CROWDED] += 1.0
+    fpt[i, PENT] = acc[A_ENTER]
+    acc[A_ENTER] += 1.0
+    ipt[i, PHIT] = 0
+    cnt[C_NIN] = nin + 1
+
+
+@_inline
+def disk_left(i, acc, fpt, ipt, cnt):
+    """Point i leaves the needle's disk: a completed passage, an encounter if it had a
+    contact, overlapped if another point was inside at its entry or entered since."""
+    ipt[i, IND] = 0
+    ipt[i, CONT] = 0
+    cnt[C_NIN] -= 1
+    acc[A_PASSAGES] += 1.0
+    if ipt[i, PHIT] != 0:
+        acc[A_ENCOUNTERS] += 1.0
+    if ipt[i, CROWD] != 0 or acc[A_ENTER] > fpt[i, PENT] + 1.0:
+        acc[A_OVERLAPPED] += 1.0
+    ipt[i, PHIT] = 0
+
+
+@_inline
+def conf_time(fs, fp):
+    """S_TCONF: when the needle centre leaves the confinement square |X|, |Y| <= W."""
+    fs[S_TCONF] = fs[S_TN] + square_exit(fs[S_X], fs[S_Y], fs[S_VX], fs[S_VY], fp[P_WCONF])
 
 
 # ---- the next event of a point ------------------------------------------------------------

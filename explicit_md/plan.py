@@ -44,20 +44,17 @@ SNAPSHOTS = 2048
 #: Re-emitted velocities kept per replica for the statistical test of the walls.
 REEMIT_KEEP = 4000
 #: Far-bath modes: "explicit" simulates every point of the window; "implicit" only the
-#: points inside the disk R around the centre and the escapees (explicit_md._bath_implicit).
+#: points inside the needle's disk and those that have touched the needle, until the window's
+#: wall (the needle-disk bath, explicit_md._bath_implicit).
 FAR_BATHS = ("implicit", "explicit")
 #: Default far-bath mode (thermal walls; specular walls run "explicit"). The implicit
 #: mode costs about the same per collision in any window, and less than the explicit one
 #: already in a 10 L window (benchmarks/bench_md.py).
 DEFAULT_FAR_BATH = "implicit"
-#: Implicit far bath: radius W_c of the needle's confinement disk and radius R_in of the
-#: explicit region R for n L^2 >= DILUTE (W_c + L/2 = 1.2 L < R_in: the needle's disk stays
-#: in R; R_in + W_c = 1.92 L < R_ACTIVE: every point in R is active). Small is fast: the
-#: events per collision grow with R_in, re-centrings with 1/W_c (_implicit_geometry).
-CONFINE_IMPLICIT = 0.7
-R_INNER = 1.22
-#: Below this density the confinement radius grows like n^(-1/2) (see _implicit_geometry).
-DILUTE = 0.1
+#: Implicit far bath below this density: every tracked point is active (re-examined after
+#: each needle collision; no wake-ups, no re-plans). There are few of them, and in a dilute
+#: bath the needle's long flights would need many re-plans (benchmarks/bench_md.py).
+ALL_ACTIVE_BELOW = 0.5
 #: Outer radius of the implicit mode's bath profile (units of L; at most B/4).
 PROFILE_RANGE = 2.5
 
@@ -108,28 +105,16 @@ def default_burn_in(scene: Scene, box: float) -> int:
     return int(max(500.0, relax, crossing))
 
 
-def _implicit_geometry(density, box):
-    """(W_c, R_in) of the implicit far bath: the radius of the needle's confinement disk
-    and of the explicit region R. W_c = CONFINE_IMPLICIT for n L^2 >= DILUTE and grows like
-    n^(-1/2) below: the needle flies farther between collisions in a dilute bath, and a
-    re-centring costs about as much as an event (at n L^2 = 0.01: 2.2 L, 25 instead of 81
-    re-centrings per collision, half the cost). R_in - W_c = R_INNER - CONFINE_IMPLICIT
-    (0.52 L: the needle's disk stays in R) and R lies inside the window."""
-    w = CONFINE_IMPLICIT * math.sqrt(max(1.0, DILUTE / density))
-    w = min(w, 0.5 * box - (R_INNER - CONFINE_IMPLICIT))
-    return w, w + (R_INNER - CONFINE_IMPLICIT)
-
-
 def _profile_range(box, implicit):
     """Outer radius of the bath profile: B/4 (annuli inside the window), and in the implicit
-    mode at most :data:`PROFILE_RANGE` (the part of an annulus outside R is integrated by
-    Monte Carlo, at a cost that grows with its area)."""
+    mode at most :data:`PROFILE_RANGE` (the untracked bath outside the needle's disk is
+    integrated by Monte Carlo, at a cost that grows with the area)."""
     return min(0.25 * box, PROFILE_RANGE) if implicit else 0.25 * box
 
 
 def _check_far_bath(far_bath, walls, box):
     if far_bath is None:
-        if DEFAULT_FAR_BATH == "implicit" and walls == "thermal" and box >= 2 * R_INNER:
+        if DEFAULT_FAR_BATH == "implicit" and walls == "thermal":
             return "implicit"
         return "explicit"
     if far_bath not in FAR_BATHS:
@@ -138,8 +123,5 @@ def _check_far_bath(far_bath, walls, box):
         if walls != "thermal":
             raise InputError("far_bath='implicit' needs thermal walls; use far_bath='explicit' "
                              "with specular walls")
-        if box < 2 * R_INNER:
-            raise InputError(f"far_bath='implicit' needs box >= {2 * R_INNER:g} L (the window must "
-                             f"contain the explicit disk of radius {R_INNER:g} L), got {box:g}")
     return far_bath
 

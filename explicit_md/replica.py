@@ -12,9 +12,8 @@ from needlebath.scene import Scene
 from . import _events as EV
 from . import _layout as L
 from ._heap import heap_build
-from .plan import (BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, NEEDLE_SPEED_CAP, NEEDLE_SPEED_CAP_LARGE,
-                   PROFILE_RANGE, R_ACTIVE, R_INNER, R_WAKE, REEMIT_KEEP, _check_far_bath, _implicit_geometry,
-                   _profile_range)
+from .plan import (ALL_ACTIVE_BELOW, BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, NEEDLE_SPEED_CAP, NEEDLE_SPEED_CAP_LARGE,
+                   PROFILE_RANGE, R_ACTIVE, R_WAKE, REEMIT_KEEP, _check_far_bath, _profile_range)
 
 __all__ = ["Replica"]
 
@@ -36,8 +35,9 @@ class Replica:
     histograms, bath : bool
         Whether to sample the needle velocity histograms / the bath profiles.
     far_bath : {"explicit", "implicit"}
-        Every point of the window simulated, or only those near the needle (see
-        :func:`run`; default here ``explicit``, the low-level tests' reference).
+        Every point of the window simulated, or only those inside the needle's disk and
+        those that have touched the needle (the needle-disk bath, ``_bath_implicit``;
+        default here ``explicit``, the low-level tests' reference).
     """
 
     def __init__(self, scene: Scene, box: float, walls: str, seed, collapse_speed: float,
@@ -49,15 +49,17 @@ class Replica:
         self.implicit = far_bath == "implicit"
         self.far_bath = far_bath
         if self.implicit:
-            w_conf, r_in = _implicit_geometry(scene.density, box)
-            n_points = max(64, int(4 * scene.density * math.pi * r_in ** 2 + 64))
-            if r_active is None:  # every point in R active
-                r_active = max(R_ACTIVE, r_in + w_conf + 0.08)
+            # slots: the points inside the needle's disk and the touched ones (the arrays
+            # grow when they run short)
+            n_points = 64 if n_points is None else n_points
+            if r_active is None and scene.density < ALL_ACTIVE_BELOW:
+                r_active = math.inf
         r_active = R_ACTIVE if r_active is None else r_active
         r_wake = R_WAKE if r_wake is None else r_wake
         if cap is None:
+            # the implicit mode tracks few points: re-plans are cheap
             npts0 = n_points if n_points is not None else scene.density * box * box
-            cap = NEEDLE_SPEED_CAP if npts0 <= 1000 else NEEDLE_SPEED_CAP_LARGE
+            cap = NEEDLE_SPEED_CAP if self.implicit or npts0 <= 1000 else NEEDLE_SPEED_CAP_LARGE
         T = scene.temperature
         n = scene.density
         self.scene = scene
@@ -74,12 +76,10 @@ class Replica:
         fp[L.P_T] = T
         fp[L.P_RACT] = r_active
         fp[L.P_RWAKE] = r_wake
-        fp[L.P_WCONF] = w_conf if self.implicit else 0.25 * box
+        fp[L.P_WCONF] = 0.25 * box
         # the wake-up test's square (_geometry.cone_wake): the confinement square widened by
-        # R_wake. The implicit mode does without it (no use inside R, and then a re-centring
-        # leaves every wake-up time valid: _bath_implicit.recentre re-plans only what R changes)
-        fp[L.P_WSQ] = math.inf if self.implicit else fp[L.P_WCONF] + r_wake
-        fp[L.P_RIN] = r_in if self.implicit else R_INNER
+        # R_wake
+        fp[L.P_WSQ] = fp[L.P_WCONF] + r_wake
         fp[L.P_DENS] = n
         # Monte Carlo candidates per profile sample for the untracked bath outside R: half
         # the number of bath points in the profile disk (then their noise is comparable
@@ -89,10 +89,11 @@ class Replica:
         # a bath-profile sample costs O(N): one every N/20 time units costs ~ 20 point
         # evaluations per unit time (~ 15 per needle collision at n L^2 = 1), whatever N.
         # Implicit: the tracked points plus P_NMC Monte Carlo candidates, one sample every
-        # 4 time units at least (the bath within the profile range is renewed in ~2.5)
+        # 4 time units at least (the bath within the profile range is renewed in ~2.5), and
+        # in a dilute bath one every 1/n (about one per needle collision)
         if bath_dt is None:
             if self.implicit:
-                bath_dt = max(4.0, n * math.pi * PROFILE_RANGE ** 2 / 5.0) / math.sqrt(T)
+                bath_dt = max(4.0, 1.0 / n, n * math.pi * PROFILE_RANGE ** 2 / 5.0) / math.sqrt(T)
             else:
                 bath_dt = max(0.5, npts / 20.0) / math.sqrt(T)
         fp[L.P_DTB] = bath_dt
@@ -102,11 +103,8 @@ class Replica:
         fp[L.P_RMAX] = _profile_range(box, self.implicit)
         fp[L.P_REBASE] = 256.0
         fp[L.P_CAP0] = cap
-        fp[L.P_SLACK] = r_wake - 0.5 - 0.05
-        if self.implicit and r_in + w_conf < r_active:
-            # every point in R is within R_act of the needle, hence active (contact and
-            # disk-entry times are exact): no wake-up times, nothing for a re-plan to fix
-            fp[L.P_SLACK] = math.inf
+        # no wake-ups when every point is active
+        fp[L.P_SLACK] = r_wake - 0.5 - 0.05 if math.isfinite(r_active) else math.inf
         ip = np.zeros(L.NIP, dtype=np.int64)
         ip[L.I_WALLS] = 0 if walls == "thermal" else 1
         ip[L.I_HIST] = 1 if histograms else 0
@@ -138,17 +136,20 @@ class Replica:
         self._modes = (None, 1) if self.implicit else (1, None)
         self.freel = np.zeros((0, L.NFREEL), dtype=np.int64)
         self.epochs = np.zeros((0, L.NEP))
+        self.flights = np.zeros((0, L.NFL))
         if self.implicit:
-            # free slots kept before an event: a re-centring's fill adds at most a Poisson
-            # number of mean n pi R_in^2 (+ 8 standard deviations)
-            mean = n * math.pi * r_in ** 2
-            ip[L.I_MARGIN] = int(mean + 8 * math.sqrt(mean) + 8)
-            self.n_points = npts = max(npts, 2 * ip[L.I_MARGIN])
+            # free slots kept before an event (a fresh entry adds one point); the start fills
+            # the needle's disk with a Poisson number of mean n pi/4 (+ 8 standard deviations)
+            ip[L.I_MARGIN] = 4
+            mean = n * math.pi / 4
+            self.n_points = npts = max(npts, int(mean + 8 * math.sqrt(mean) + 16))
             self._alloc(npts)
             self.freel = np.zeros((npts, L.NFREEL), dtype=np.int64)
             self.epochs = np.zeros((L.EPOCHS, L.NEP))
+            self.flights = np.zeros((L.FLIGHTS, L.NFL))
         EV.init(self.fs, fp, self.acc, self.fpt, self.ipt, self.hkey, self.hid, self.hpos,
-                self.alist, self.apos, self.cnt, self.freel, self.epochs, self.rng, *self._modes)
+                self.alist, self.apos, self.cnt, self.freel, self.epochs, self.flights, self.rng,
+                *self._modes)
 
     def _alloc(self, npts):
         self.fpt = np.zeros((npts, L.NPF))
@@ -210,7 +211,7 @@ class Replica:
             budget = max_events - int(self.acc[L.A_EVENTS] - ev0)
             status = EV.run(self.fs, self.fp, self.ip, self.acc, self.fpt, self.ipt, self.hkey,
                             self.hid, self.hpos, self.alist, self.apos, self.cnt, self.freel,
-                            self.epochs, self.rng, self.rng_mc, self.hist, self.hmom, self.bathr,
+                            self.epochs, self.flights, self.rng, self.rng_mc, self.hist, self.hmom, self.bathr,
                             self.bathx, self.barea, self.reem, float(left), float(t_stop),
                             int(max(budget, 0)), *self._modes)
             if status != -2:  # -2: the implicit mode needs more slots
@@ -226,7 +227,8 @@ class Replica:
     def set_needle(self, vx: float, vy: float, omega: float) -> None:
         """Give the needle a new velocity and angular velocity now (re-plans every point)."""
         EV.set_needle(float(vx), float(vy), float(omega), self.fs, self.fp, self.acc, self.fpt, self.ipt,
-                      self.hkey, self.hid, self.hpos, self.cnt, self.freel, *self._modes)
+                      self.hkey, self.hid, self.hpos, self.cnt, self.freel, self.flights, self.rng,
+                      *self._modes)
 
     def reset_statistics(self) -> None:
         """Forget all averages (end of burn-in); the dynamical state is kept."""
@@ -249,7 +251,7 @@ class Replica:
 
     def points(self, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Positions (N, 2) and velocities (N, 2) of the simulated points at absolute time t
-        (default now; the implicit mode: inner points and escapees)."""
+        (default now; the implicit mode: the tracked points)."""
         tr = (self.time if t is None else t) - self.fs[L.S_ORIGIN]
         fpt = self.fpt[self.ipt[:, L.KIND] != L.FREE] if self.implicit else self.fpt
         dt = tr - fpt[:, L.PT]

@@ -6,18 +6,16 @@ thermal (flux-weighted re-emission at the bath temperature T, PHYSICS.md) or spe
 (for conservation tests). Points do not interact with each other; needle-point
 collisions follow the rule of PHYSICS.md with restitution alpha. The window is
 re-centred on the needle whenever the needle centre has moved a quarter of a box
-side from the window's centre (implicit mode: :data:`CONFINE_IMPLICIT`), so the needle
-never comes near a wall however far it drifts.
+side from the window's centre, so the needle never comes near a wall however far it
+drifts.
 
 Far bath (``far_bath``). Bath points do not interact with each other, and a thermally
-re-emitted point is a fresh equilibrium point, so with ``"implicit"`` only the
-points inside a disk R of radius :data:`R_INNER` around the window centre (which
-contains the needle's confinement disk of radius :data:`CONFINE_IMPLICIT` plus L/2)
-are simulated, together with those that left R until they reach the wall; fresh points
-are injected at the boundary of R with the equilibrium inward flux, and filled into the
-newly covered part of R at a re-centring, except those whose straight backward path is
-one the simulation tracks (``explicit_md._bath_implicit``). The cost per collision then hardly
-depends on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal walls.
+re-emitted point is a fresh equilibrium point, so with ``"implicit"`` (the needle-disk
+bath) only the points inside the needle's disk of radius L/2 are simulated, together with
+those that have touched the needle, until the window's wall; fresh points enter the disk
+with the equilibrium flux, except those whose straight line would have touched the needle
+since it entered the window (``explicit_md._bath_implicit``). The cost per collision then
+does not depend on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with thermal walls.
 ``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
@@ -64,8 +62,7 @@ from needlebath.scene import InputError, Scene, check_number
 from needlebath.stats import blocking, blocking_plateau, choose_error_bar
 
 from . import _layout as K
-from .plan import (BATH_BINS, BOX_BINS, DEFAULT_COLLAPSE_SPEED, HIST_BINS, HIST_RANGE, MIN_BOX, R_INNER,
-                   SNAPSHOTS, _check_far_bath, _check_inputs, _profile_range, default_burn_in)
+from .plan import (BATH_BINS, BOX_BINS, DEFAULT_COLLAPSE_SPEED, HIST_BINS, HIST_RANGE, MIN_BOX, SNAPSHOTS, _check_far_bath, _check_inputs, _profile_range, default_burn_in)
 from .replica import Replica
 from .results import BathProfile, MDResult
 
@@ -125,18 +122,17 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     bath : bool
         Sample the bath density/temperature profiles (O(N) per sample, spaced in time).
     far_bath : {"implicit", "explicit"}, optional
-        Default: :data:`DEFAULT_FAR_BATH` where it applies (thermal walls and box >= 2
-        R_INNER), otherwise ``explicit``; the mode that ran is recorded in the result.
-        ``explicit``: every point of the window is simulated (cost per collision grows
-        like the box side). ``implicit``: only the points inside a disk of radius
-        :data:`R_INNER` around the window centre (which contains the needle's
-        confinement disk, radius :data:`CONFINE_IMPLICIT`, plus L/2) and the points
-        that left it, until they reach the wall; fresh equilibrium points are injected
-        at the disk's boundary with the equilibrium inward flux (module
+        Default: :data:`DEFAULT_FAR_BATH` where it applies (thermal walls), otherwise
+        ``explicit``; the mode that ran is recorded in the result. ``explicit``: every
+        point of the window is simulated (cost per collision grows like the box side).
+        ``implicit``: the same model, simulating only the points inside the needle's disk
+        of radius L/2 and the points that have touched the needle, until they reach the
+        wall; fresh equilibrium points enter the disk with the equilibrium flux unless
+        their line has touched the needle since it entered the window (module
         ``explicit_md._bath_implicit``). Thermal walls only. The bath profiles, out to
-        min(B/4, R_INNER + W_c) from the needle, count the tracked points and add the
-        untracked bath outside R by Monte Carlo (``_bath_implicit.sample_bath``); the
-        slab profile across the window is not sampled (NaN).
+        min(B/4, :data:`PROFILE_RANGE`) from the needle, count the tracked points and add
+        the untracked bath by Monte Carlo (``_bath_implicit.sample_bath``); the slab
+        profile across the window is not sampled (NaN).
 
     Returns
     -------
@@ -228,7 +224,7 @@ def _warm_up():
     rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", np.random.SeedSequence(0), 0.01,
                   histograms=True, bath=True)
     rep.advance(5)
-    rep = Replica(Scene(0.5, density=0.2), 2 * R_INNER, "thermal", np.random.SeedSequence(0), 0.01,
+    rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", np.random.SeedSequence(0), 0.01,
                   histograms=True, bath=True, far_bath="implicit")
     rep.advance(5)
     rep._grow()
@@ -286,18 +282,14 @@ def _collect(scene, reps, *, seed, box, walls, far_bath, vc, burn_in, histograms
         tt = float(ttot.sum())
         diagnostics.update({
             "tracked_points_at_end": [r.tracked for r in reps],
-            "injections_per_unit_time": float(A[:, K.A_INJ].sum()) / tt,
-            "injection_rate_expected": float(reps[0].fs[K.S_RATE]),
-            "injections_rejected_fraction": float(A[:, K.A_INJREJ].sum()) / max(float(A[:, K.A_INJ].sum()), 1),
-            "fill_points_per_recentring": float(A[:, K.A_FILL].sum()) / max(float(A[:, K.A_RECENTRE].sum()), 1),
-            "fill_rejected_fraction": float(A[:, K.A_FILLREJ].sum()) / max(float(A[:, K.A_FILL].sum()), 1),
-            "escapes_per_collision": float(A[:, K.A_LEAVE].sum()) / max(ncoll, 1),
-            "reentries_per_collision": float(A[:, K.A_REENTER].sum()) / max(ncoll, 1),
+            "fresh_entries_per_unit_time": float(A[:, K.A_FRESH].sum()) / tt,
+            "fresh_entries_rejected_fraction": float(A[:, K.A_FRESHREJ].sum())
+            / max(float(A[:, K.A_FRESH].sum()), 1),
+            "flights_examined_per_fresh_entry": float(A[:, K.A_TRACE].sum())
+            / max(float(A[:, K.A_FRESH].sum()), 1),
             "lookback_overflows": int(A[:, K.A_LOOKBACK].sum()),
             "lookback_overflow_fraction": float(A[:, K.A_LOOKBACK].sum())
-            / max(float(A[:, K.A_INJ].sum() + A[:, K.A_FILL].sum()), 1),
-            "explicit_disk_radius": float(reps[0].fp[K.P_RIN]),
-            "confinement_radius": float(reps[0].fp[K.P_WCONF]),
+            / max(float(A[:, K.A_FRESH].sum()), 1),
         })
     profile = None
     if bath:
