@@ -60,9 +60,9 @@ from needlebath._rng import uniform, uniform_open as rand_open
 from ._heap import heap_update
 from ._layout import (ACT, A_ANOM, A_BATHN, A_FORGET, A_FRESH, A_FRESHREJ, A_LOOKBACK, A_RECDEL,
                       A_RECENTRE, A_TRACE, C_NACT, C_NEPOCH, C_NFLIGHT, C_NFREE, C_NLIVE, EPOCHS,
-                      EP_T0, EP_X, EP_Y, EVT, EV_NONE, EV_WALL, FLIGHTS, FL_OM, FL_T0, FL_TH,
-                      FL_VX, FL_VY, FL_X, FL_Y, FREE, F_FREE, F_LIVE, F_LPOS, HIT, IND, I_NRB, KIND,
-                      NPI, PT, PTC, PTW, PVX, PVY, PX, PY, P_DENS, P_EPS, P_HALF, P_HALFBOX, P_M,
+                      EP_T0, EP_X, EP_Y, EVT, EV_NONE, EV_WALL, FBLOCK, FLIGHTS, FL_BX0, FL_BX1,
+                      FL_BY0, FL_BY1, FL_OM, FL_T0, FL_TH, FL_VX, FL_VY, FL_X, FL_Y, FREE, F_FREE,
+                      F_LIVE, F_LPOS, HIT, IND, I_NRB, KIND, NPI, PT, PTC, PTW, PVX, PVY, PX, PY, P_DENS, P_EPS, P_HALF, P_HALFBOX, P_M,
                       P_NMC, P_RMAX, P_T, S_EUX, S_EUY, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY,
                       S_TENTRY, S_TH, S_TN, S_VX, S_VY, S_X, S_Y, TRACKED)
 from ._schedule import (activate, advance_point, conf_time, deactivate, disk_entered, exc_time,
@@ -146,19 +146,42 @@ def push_epoch(t, fs, cnt, epochs):
     cnt[C_NEPOCH] += 1
 
 
+@_inline
+def _box_add(flights, r, x, y):
+    """Widen the bounding box of the block whose first flight is row r to hold (x, y)."""
+    flights[r, FL_BX0] = min(flights[r, FL_BX0], x)
+    flights[r, FL_BX1] = max(flights[r, FL_BX1], x)
+    flights[r, FL_BY0] = min(flights[r, FL_BY0], y)
+    flights[r, FL_BY1] = max(flights[r, FL_BY1], y)
+
+
 @_jit
 def push_flight(t, fs, cnt, flights):
     """A new needle flight from time t (the needle state in fs holds at t): absolute start
-    time and centre, velocity, angle and angular velocity."""
-    k = cnt[C_NFLIGHT] % FLIGHTS
+    time and centre, velocity, angle and angular velocity. The needle centre is straight
+    within a flight, so the bounding box of its flights' end points holds its whole path:
+    the start of flight j ends flight j - 1, and both blocks' boxes hold it."""
+    j = cnt[C_NFLIGHT]
+    k = j % FLIGHTS
+    x = fs[S_X] + fs[S_SHIFTX]
+    y = fs[S_Y] + fs[S_SHIFTY]
     flights[k, FL_T0] = t + fs[S_ORIGIN]
-    flights[k, FL_X] = fs[S_X] + fs[S_SHIFTX]
-    flights[k, FL_Y] = fs[S_Y] + fs[S_SHIFTY]
+    flights[k, FL_X] = x
+    flights[k, FL_Y] = y
     flights[k, FL_VX] = fs[S_VX]
     flights[k, FL_VY] = fs[S_VY]
     flights[k, FL_TH] = fs[S_TH]
     flights[k, FL_OM] = fs[S_OM]
-    cnt[C_NFLIGHT] += 1
+    if j % FBLOCK == 0:
+        flights[k, FL_BX0] = x
+        flights[k, FL_BX1] = x
+        flights[k, FL_BY0] = y
+        flights[k, FL_BY1] = y
+        if j > 0:
+            _box_add(flights, (j - FBLOCK) % FLIGHTS, x, y)
+    else:
+        _box_add(flights, (j - j % FBLOCK) % FLIGHTS, x, y)
+    cnt[C_NFLIGHT] = j + 1
 
 
 # ---- the backward check -------------------------------------------------------------------
@@ -227,6 +250,29 @@ def _relative(xa, ya, ux, uy, ta, flights, r):
     return T0, px, py, wx, wy, T0 + (-b - sq) / A, T0 + (-b + sq) / A
 
 
+@_inline
+def _box_missed(xa, ya, ux, uy, ta, lo, hi, flights, r, half):
+    """Whether the line stays outside the bounding box of the block whose first flight is
+    row r, widened by half, over the absolute times [lo, hi] (slab test)."""
+    for k in range(2):
+        q = xa if k == 0 else ya
+        v = ux if k == 0 else uy
+        b0 = (flights[r, FL_BX0] if k == 0 else flights[r, FL_BY0]) - half
+        b1 = (flights[r, FL_BX1] if k == 0 else flights[r, FL_BY1]) + half
+        # q(tau) = q + v (tau - ta) in (b0, b1)
+        if v == 0.0:
+            if q <= b0 or q >= b1:
+                return True
+        else:
+            s0 = ta + (b0 - q) / v
+            s1 = ta + (b1 - q) / v
+            if s0 > s1:
+                s0, s1 = s1, s0
+            lo = max(lo, s0)
+            hi = min(hi, s1)
+    return not lo < hi
+
+
 @_jit
 def _passage_touches(xa, ya, ux, uy, ta, ts, j0, j1, tend1, flights, half, eps):
     """Whether the passage of the line through the disk that starts at ts (absolute) in
@@ -290,6 +336,16 @@ def line_touched(x, y, ux, uy, t, current, fs, fp, acc, cnt, epochs, flights):
         if j < oldest:
             lookback = True
             break
+        if jlast < 0 and j % FBLOCK == FBLOCK - 1 and j < nf - 1:
+            # a whole block of ended flights: skipped if the line never comes near it
+            j0 = j - FBLOCK + 1
+            r0 = j0 % FLIGHTS
+            if j0 >= oldest and _box_missed(xa, ya, ux, uy, ta, max(flights[r0, FL_T0], te), tend,
+                                            flights, r0, half):
+                examined += 1
+                tend = flights[r0, FL_T0]
+                j = j0 - 1
+                continue
         r = j % FLIGHTS
         T0, px, py, wx, wy, s1, s2 = _relative(xa, ya, ux, uy, ta, flights, r)
         examined += 1

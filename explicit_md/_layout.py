@@ -213,9 +213,16 @@ FL_VX = _FL("x velocity of the needle centre")
 FL_VY = _FL("y velocity of the needle centre")
 FL_TH = _FL("needle angle at FL_T0 (rad)")
 FL_OM = _FL("needle angular velocity (rad per time unit)")
+FL_BX0 = _FL("in the first flight of a block of FBLOCK: smallest absolute x of the needle centre "
+             "over the block's flights (L)")
+FL_BX1 = _FL("in the first flight of a block: largest x over the block's flights")
+FL_BY0 = _FL("in the first flight of a block: smallest y over the block's flights")
+FL_BY1 = _FL("in the first flight of a block: largest y over the block's flights")
 NFL = _FL.size
-#: Flights kept in the ring (a power of two).
+#: Flights kept in the ring (a power of two), and flights per block of its index (the
+#: backward check skips whole blocks whose needle positions the line never came near).
 FLIGHTS = 16384
+FBLOCK = 16
 
 _EV = _Fields("ipt[i, EVT]: a point's pending event")
 EV_WALL = _EV("the point's line leaves its region at PTW (see PTW)")

@@ -31,6 +31,7 @@ R_WAKE = 1.25
 #: A low cap means few wake-ups but frequent O(N) re-plans: low for small windows.
 NEEDLE_SPEED_CAP = 1.5
 NEEDLE_SPEED_CAP_LARGE = 2.5  # windows with more than 1000 points
+NEEDLE_SPEED_CAP_IMPLICIT = 2.0  # the needle-disk bath (few tracked points)
 #: Histogram ranges (in sqrt(T/M) for velocities, sqrt(T/I) for omega) and bins.
 HIST_RANGE = 6.0
 HIST_BINS = 60

@@ -12,7 +12,8 @@ from needlebath.scene import Scene
 from . import _events as EV
 from . import _layout as L
 from ._heap import heap_build
-from .plan import (ALL_ACTIVE_BELOW, BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, NEEDLE_SPEED_CAP, NEEDLE_SPEED_CAP_LARGE,
+from .plan import (ALL_ACTIVE_BELOW, BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, NEEDLE_SPEED_CAP,
+                   NEEDLE_SPEED_CAP_IMPLICIT, NEEDLE_SPEED_CAP_LARGE,
                    PROFILE_RANGE, R_ACTIVE, R_WAKE, REEMIT_KEEP, _check_far_bath, _profile_range)
 
 __all__ = ["Replica"]
@@ -57,9 +58,9 @@ class Replica:
         r_active = R_ACTIVE if r_active is None else r_active
         r_wake = R_WAKE if r_wake is None else r_wake
         if cap is None:
-            # the implicit mode tracks few points: re-plans are cheap
             npts0 = n_points if n_points is not None else scene.density * box * box
-            cap = NEEDLE_SPEED_CAP if self.implicit or npts0 <= 1000 else NEEDLE_SPEED_CAP_LARGE
+            cap = NEEDLE_SPEED_CAP if npts0 <= 1000 else NEEDLE_SPEED_CAP_LARGE
+            cap = NEEDLE_SPEED_CAP_IMPLICIT if self.implicit else cap
         T = scene.temperature
         n = scene.density
         self.scene = scene
