@@ -148,10 +148,8 @@ def test_implicit_far_bath_agrees_with_explicit_window(alpha, density):
 
 def test_implicit_elastic_equipartition_and_equilibrium_edge_long():
     """alpha = 1, implicit: gamma_T = gamma_R = 1 within k = 4, and the bath in the outer
-    annuli of the profile (r > 1.5 L, across the edge of R) has density n and temperature T
-    within k = 4. (A profile of the inner points alone, normalised by each annulus's area
-    inside R, fails here: 0.25 % low near the edge of R, because the centre of R is a past
-    position of the needle; the profile adds the bath outside R by Monte Carlo.)"""
+    annuli of the profile (r > 1.5 L, where it is mostly the Monte Carlo integral of the
+    untracked present lines) has density n and temperature T within k = 4."""
     r = explicit_md.run(Scene(1.0, mass_ratio=1.0, inertia=1 / 12, density=1.0), 2_000_000,
                         replicas=8, seed=1, far_bath="implicit")
     assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
@@ -163,15 +161,15 @@ def test_implicit_elastic_equipartition_and_equilibrium_edge_long():
 
 
 def test_dilute_implicit_bath_agrees_with_explicit_window():
-    """n L^2 = 0.03, where the implicit bath's confinement disk is enlarged (1.28 L):
+    """n L^2 = 0.03, where every tracked point of the implicit bath is active (no wake-ups):
     gamma_T, gamma_R and the recollision fraction agree with the explicit window of the
-    same side (20 L, 12 points) within k = 4 combined error bars. Measured: gamma_T
-    0.5536(12) against 0.5536(8), gamma_R 0.4445(8) against 0.4410(11), recollisions
-    40.99(5) % against 41.11(5) %."""
+    same side (20 L, 12 points) within k = 4 combined error bars. Measured (the bath of
+    the previous build): gamma_T 0.5536(12) against 0.5536(8), gamma_R 0.4445(8) against
+    0.4410(11), recollisions 40.99(5) % against 41.11(5) %."""
     s = Scene(0.5, density=0.03)
     imp = explicit_md.run(s, 1_000_000, replicas=8, seed=3, far_bath="implicit")
     exp = explicit_md.run(s, 1_000_000, replicas=8, seed=4, far_bath="explicit")
-    assert imp.diagnostics["confinement_radius"] > 1.2
+    assert imp.diagnostics["wakeups_per_collision"] == 0
     assert _combined(imp.gamma_T, exp.gamma_T) <= 4  # k = 4
     assert _combined(imp.gamma_R, exp.gamma_R) <= 4  # k = 4
     assert _combined(imp.recollision_fraction, exp.recollision_fraction) <= 4  # k = 4
