@@ -93,8 +93,9 @@ import numpy as np
 from needlebath._contact import (BOUNCE, CONTACT_EPS, RELEASE, SLIDE, TIP_EXIT, chord_exit, contact_impulse,
                                  contact_lever, entry_side, first_contact, release_time, slide_contact, slide_end,
                                  slide_pair_state)
+from needlebath._arrivals import next_entry
 from needlebath._numba import jit
-from needlebath._rng import exponential, normal, uniform
+from needlebath._rng import uniform
 from needlebath.dsmc import contact as K
 
 __all__ = ["run_chunk", "relax_replica", "encounter", "new_tally", "PARAM_SIZE", "DEFAULT_CONTACT_BUDGET"]
@@ -266,47 +267,6 @@ def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally, c
 
 
 @jit(inline="always")
-def _entry_candidate(speed, sd, mean_u, rng):
-    """A point velocity from the mixture ~ (|v| + |u|) phi(u): with weight |v| the
-    Maxwellian, with weight E|u| = sd sqrt(pi/2) the density ~ |u| phi(u) (speed sd chi_3,
-    direction uniform). Returns (ux, uy, |u|)."""
-    if uniform(rng) * (speed + mean_u) < speed:
-        ux = sd * normal(rng)
-        uy = sd * normal(rng)
-        return ux, uy, math.sqrt(ux * ux + uy * uy)
-    a = normal(rng)
-    c = normal(rng)
-    d = normal(rng)
-    u = sd * math.sqrt(a * a + c * c + d * d)
-    phi = _TWO_PI * uniform(rng)
-    return u * math.cos(phi), u * math.sin(phi), u
-
-
-@jit(inline="always")
-def _next_entry(vx, vy, n, sd, mean_u, rng):
-    """Wait to the next entry by thinning at the constant rate n L (|v| + E|u|).
-
-    Returns (wait, ux, uy, candidates); wait is NaN when it cannot be drawn (non-finite
-    state), candidates < 0 when more than MAX_CANDIDATES were needed."""
-    speed = math.sqrt(vx * vx + vy * vy)
-    inv_rate = 1.0 / (n * L * (speed + mean_u))
-    if not inv_rate < _INF:
-        return math.nan, 0.0, 0.0, 0
-    wait = 0.0
-    cand = 0
-    while True:
-        cand += 1
-        if cand > K.MAX_CANDIDATES:
-            return math.nan, 0.0, 0.0, -cand
-        wait += exponential(rng) * inv_rate
-        ux, uy, u = _entry_candidate(speed, sd, mean_u, rng)
-        rx = ux - vx
-        ry = uy - vy
-        if uniform(rng) * (speed + u) < math.sqrt(rx * rx + ry * ry):
-            return wait, ux, uy, cand
-
-
-@jit(inline="always")
 def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, collapse, vs, tally, rng):
     """A fresh orientation and impact parameter, then the encounter."""
     th = _TWO_PI * uniform(rng)
@@ -360,7 +320,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     done = 0
     cand = 0
     while done < max_collisions and time < max_time:
-        wait, ux, uy, nc = _next_entry(vx, vy, n, sd, mean_u, rng)
+        wait, ux, uy, nc = next_entry(vx, vy, n * L, sd, mean_u, rng)
         if not wait < _INF or not omega - omega == 0.0:
             counts[K.C_ERROR] = K.ERR_CANDIDATES if nc < 0 else K.ERR_NONFINITE
             break
@@ -426,7 +386,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     ncoll = 0
     cand = 0
     while j < nt:
-        wait, ux, uy, nc = _next_entry(vx, vy, n, sd, mean_u, rng)
+        wait, ux, uy, nc = next_entry(vx, vy, n * L, sd, mean_u, rng)
         if not wait < _INF or not omega - omega == 0.0:
             return -1, cand
         cand += nc

@@ -22,7 +22,6 @@ linearly (:func:`flux_moments`), the asymptotic forms beyond its end.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy.special import i0e, i1e
