@@ -317,7 +317,8 @@ def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, r
     reem = None
     if walls == "thermal":
         reem = np.concatenate([r.reem[: int(r.acc[K.A_REEMN])] for r in reps])
-    cost = Cost(collisions=ncoll, hops=int(A[:, K.A_REG].sum()), events=int(events), wall_seconds=cost_wall,
+    cost = Cost(collisions=ncoll, encounters=int(A[:, K.A_ENCOUNTERS].sum()), hops=int(A[:, K.A_REG].sum()),
+                events=int(events), wall_seconds=cost_wall,
                 compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)))
     prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, replicas=replicas,
                          collisions=collisions, collapse_speed=vc, **burn_in)

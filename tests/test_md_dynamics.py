@@ -407,3 +407,18 @@ def test_cooled_wake_falls_off_like_one_over_r():
     mean = float(np.sum(prod * w) / w.sum())
     assert np.all(np.abs(prod - mean) <= 4 * np.hypot(err, 1.0 / math.sqrt(w.sum()))), (prod, err)  # k = 4
     assert prod[-1] > 4 * err[-1]  # the wake is there at 2.25 L (k = 4)
+
+
+@pytest.mark.parametrize("far_bath", ["implicit", "explicit"])
+def test_cost_counts_encounters(far_bath):
+    """Cost.encounters counts passages through the needle's disk with at least one contact.
+    Every collision is the first of its encounter or a recollision, and a recollision is
+    either within the encounter or by a point that comes back (a new encounter), so
+    1 - encounters / collisions <= recollision_fraction, with equality up to the returning
+    points (measured at alpha = 0.5, n L^2 = 0.1: 0.413 against 0.418)."""
+    r = explicit_md.run(Scene(0.5, density=0.1), 40_000, replicas=2, seed=3, far_bath=far_bath, box=8.0,
+                        bath=False)
+    c, e = r.cost.collisions, r.cost.encounters
+    assert 0 < e <= c
+    gap = r.recollision_fraction.value - (1 - e / c)
+    assert -1e-12 <= gap < 0.02
