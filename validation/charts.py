@@ -19,7 +19,7 @@ from matplotlib.patches import Patch  # noqa: E402
 
 __all__ = ["temperatures", "residuals", "ladder_residuals", "histogram", "density_breakdown",
            "contact_diagnostics", "relaxation", "frozen_rate", "work_precision", "stability_map",
-           "value_map", "png_bytes", "new_figure", "CATEGORIES", "STYLE"]
+           "value_map", "verdict_grid", "verdict_limit", "png_bytes", "new_figure", "CATEGORIES", "STYLE"]
 
 _CONTACT = dict(color="tab:blue", marker="o")
 _ENCOUNTER = dict(color="tab:green", marker="D")
@@ -455,4 +455,134 @@ def value_map(values, xvalues, yvalues, *, xlabel, ylabel="restitution alpha", c
     ax.legend(handles=handles, fontsize=6.5, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=2)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
+    return ax
+
+
+#: Steps of the verdict figures' colour range (% of the lower rung); beyond the last, colours clip.
+VERDICT_STEPS = (1.0, 3.0, 10.0, 30.0, 100.0)
+_MISSING = "0.86"
+
+
+def verdict_limit(values, steps=VERDICT_STEPS) -> float:
+    """The half-range of a symmetric colour scale: the first step >= every finite |value| (%)."""
+    v = np.abs(np.array([x for x in values if x is not None], dtype=float))
+    top = float(np.nanmax(v[np.isfinite(v)])) if np.isfinite(v).any() else 0.0
+    return next((s for s in steps if s >= top), steps[-1])
+
+
+def _cell_text(c) -> str:
+    """``+1.23% 4.1σ``: the difference and its size in combined error bars."""
+    value = f"{c.value:+.2f}%" if abs(c.value) < 10 else f"{c.value:+.1f}%"
+    sigma = f"{abs(c.sigma):.1f}σ" if np.isfinite(c.sigma) else "∞σ"
+    return f"{value} {sigma}"
+
+
+def verdict_grid(matrix, *, vmax=None, linthresh=0.1, ax=None, title=None):
+    """The ladder's verdict on a study: scenes down, neighbouring rungs' differences across.
+
+    Each cell is coloured by the signed difference upper − lower in % of the lower rung (red
+    above, blue below, on a symmetric log scale that is linear within ±``linthresh`` %, so
+    that differences of 0.1 % stay visible next to tens of %; beyond ±``vmax`` the colours
+    clip), and carries its value and its size in combined error bars; a black frame marks
+    the cells within ``matrix.k`` combined error bars, grey hatched cells are missing (a
+    rung holds no result; the cell says which). Columns with ``parts`` (the density column
+    split into bath | remainder) are drawn as sub-columns; a scene without the split fills
+    the column with its whole difference.
+
+    Parameters
+    ----------
+    matrix : validation.ladder.VerdictMatrix
+        ``scenes``, ``columns`` (``quantity``, ``approximation``, ``parts``, ``title``),
+        ``cells``, ``k`` and ``breaks`` (rows drawn after a dark line: a new needle).
+    vmax : float, optional
+        Half-range of the colour scale in % (default :func:`verdict_limit` of the cells).
+    linthresh : float
+        Half-width in % of the linear part of the colour scale.
+
+    Each cell patch has the gid ``"cell i j p"`` (scene, column, part) and each mark
+    ``"within i j p"``, so that what was drawn can be read back.
+    """
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import SymLogNorm
+    from matplotlib.patches import Rectangle
+
+    cols, rows = matrix.columns, matrix.scenes
+    widths = [max(1, len(c.parts)) for c in cols]
+    gap = 0.35  # between the quantities
+    lefts, x = [], 0.0
+    for j, c in enumerate(cols):
+        if j and c.quantity != cols[j - 1].quantity:
+            x += gap
+        lefts.append(x)
+        x += widths[j]
+    if ax is None:
+        _, axes = new_figure(size=(3.2 + 1.2 * x, 2.2 + 0.3 * len(rows)))
+        ax = axes[0, 0]
+    values = [c.value for line in matrix.cells for cell in line for c in cell]
+    vmax = verdict_limit(values) if vmax is None else vmax
+    norm = SymLogNorm(linthresh=linthresh, linscale=0.6, vmin=-vmax, vmax=vmax, base=10)
+    cmap = plt.get_cmap("RdBu_r")
+    for i, line in enumerate(matrix.cells):
+        for j, cell in enumerate(line):
+            w = widths[j] / len(cell)
+            for p, c in enumerate(cell):
+                x0 = lefts[j] + p * w
+                if c.missing:
+                    ax.add_patch(Rectangle((x0, i), w, 1, facecolor=_MISSING, edgecolor="white", hatch="xx",
+                                           lw=0.8, gid=f"cell {i} {j} {p}"))
+                    ax.text(x0 + w / 2, i + 0.5, c.missing, ha="center", va="center", fontsize=6.5,
+                            color="0.3", style="italic")
+                    continue
+                face = cmap(norm(np.clip(c.value, -vmax, vmax)))
+                ax.add_patch(Rectangle((x0, i), w, 1, facecolor=face, edgecolor="white", lw=0.8,
+                                       gid=f"cell {i} {j} {p}"))
+                if c.within:  # washed out by white hatching: no difference resolved
+                    ax.add_patch(Rectangle((x0, i), w, 1, fill=False, hatch="//", edgecolor=(1, 1, 1, 0.85), lw=0,
+                                           gid=f"within {i} {j} {p}"))
+                dark = 0.2126 * face[0] + 0.7152 * face[1] + 0.0722 * face[2] < 0.45
+                ax.text(x0 + w / 2, i + 0.5, _cell_text(c), ha="center", va="center", fontsize=6.5,
+                        color="white" if dark else "black")
+    ticks, labels = [], []
+    for j, c in enumerate(cols):
+        head = c.title.replace(" (", "\n(")
+        if c.parts:
+            for p, part in enumerate(c.parts):
+                ticks.append(lefts[j] + p + 0.5)
+                labels.append(f"{head}:\n{part}")
+        else:
+            ticks.append(lefts[j] + widths[j] / 2)
+            labels.append(head)
+    for i in matrix.breaks:
+        ax.axhline(i, color="0.15", lw=1.6)
+    ax.set_xlim(0, x)
+    ax.set_ylim(len(rows), 0)
+    ax.xaxis.tick_top()
+    ax.set_xticks(ticks, labels, fontsize=6.5)
+    ax.tick_params(axis="x", length=0)
+    ax.set_yticks(np.arange(len(rows)) + 0.5, rows, fontsize=7)
+    for q in dict.fromkeys(c.quantity for c in cols):
+        js = [j for j, c in enumerate(cols) if c.quantity == q]
+        mid = (lefts[js[0]] + lefts[js[-1]] + widths[js[-1]]) / 2
+        ax.text(mid, len(rows) + 0.15, {"gamma_T": "gamma_T (translational)", "gamma_R": "gamma_R (rotational)"}.get(q, q),
+                ha="center", va="top", fontsize=8.5, weight="bold")
+    ax.set_xlabel("upper − lower rung of each pair, for gamma_T (left) and gamma_R (right); cell: the difference in "
+                  "% of the lower rung and in combined error bars σ", fontsize=7.5, labelpad=18)
+    ax.set_ylabel("scene")
+    for side in ax.spines.values():
+        side.set_visible(False)
+    clipped = any(np.isfinite(v) and abs(v) > vmax for v in values)
+    ax.figure.colorbar(ScalarMappable(norm, cmap), ax=ax, fraction=0.04, pad=0.02,
+                       extend="both" if clipped else "neither",
+                       ticks=[t for t in (-100, -30, -10, -3, -1, -0.3, -0.1, 0, 0.1, 0.3, 1, 3, 10, 30, 100)
+                              if abs(t) <= vmax],
+                       format="%g", label=f"upper − lower (% of lower rung)\nsymmetric log scale, linear within ±{linthresh:g} %"
+                       ).ax.tick_params(labelsize=7)
+    ax.legend(handles=[Patch(facecolor=cmap(0.75), edgecolor="white", hatch="//",
+                             label=f"hatched white: within k = {matrix.k:g} combined error bars"),
+                       Patch(facecolor=cmap(0.75), edgecolor="white", label="solid: differ beyond k"),
+                       Patch(facecolor=_MISSING, edgecolor="white", hatch="xx", label="missing: a rung holds no result")],
+              fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.07 - 0.6 / max(len(rows), 1)), ncol=3,
+              frameon=False)
+    if title:
+        ax.set_title(title, fontsize=9)
     return ax

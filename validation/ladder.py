@@ -17,21 +17,25 @@ Each neighbouring pair therefore measures one approximation, and the report name
 for a gap only through the pair that isolates it (:data:`PAIRS`); the three differences add
 up to the theory-to-MD gap (:func:`attribute`). Everything here works on records (the flat
 dicts of :func:`needlebath.result.record`): :func:`compare` two of them, judge a scene
-(:func:`verdict`, :func:`pair_cell`), split a gap (:func:`attribute`), fit the leading
-density correction (:func:`density_slope`), and the one-line texts of those numbers.
+(:func:`verdict`, :func:`pair_cell`), lay a study's judged scenes out as the verdict figure's
+grid (:func:`verdict_matrix`), split a gap (:func:`attribute`), fit the leading density
+correction (:func:`density_slope`), and the one-line texts of those numbers.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from needlebath.validation.points import RUNGS
 
 __all__ = ["K_AGREE", "RUNGS", "RUNG_LABEL", "PAIRS", "PAIR_KEY", "PAIR_TITLE", "ONE_PERCENT", "QUANTITIES",
-           "VERDICT_HEADER", "VERDICT_TITLES", "is_ok", "compare", "value_text", "scene_label", "pair_cell", "verdict",
-           "verdict_cells", "attribute", "attribution_text", "density_slope", "pair_counts", "study_summary"]
+           "VERDICT_HEADER", "VERDICT_TITLES", "DENSITY_PARTS", "is_ok", "compare", "value_text",
+           "scene_label", "pair_cell", "verdict", "verdict_cells", "VerdictCell", "VerdictColumn", "VerdictMatrix",
+           "difference_cell", "verdict_matrix", "attribute", "attribution_text", "density_slope", "pair_counts", "study_summary"]
 
 #: Agreement threshold in combined error bars for verdicts and maps.
 K_AGREE = 3.0
@@ -61,8 +65,12 @@ def compare(a: dict, b: dict, quantity: str):
     ex, ey = a.get(f"{quantity}_err") or 0.0, b.get(f"{quantity}_err") or 0.0
     err = math.hypot(ex, ey)
     diff = x - y
-    dev = diff / err if err > 0 else (0.0 if diff == 0 else math.copysign(math.inf, diff))
-    return diff, err, dev, diff / y if y else math.nan
+    return diff, err, _sigma(diff, err), diff / y if y else math.nan
+
+
+def _sigma(diff, err) -> float:
+    """A difference in units of its error bar (0 for 0 ± 0, ±inf for a nonzero one with no error)."""
+    return diff / err if err > 0 else (0.0 if diff == 0 else math.copysign(math.inf, diff))
 
 
 def value_text(rec, q) -> str:
@@ -277,6 +285,136 @@ def verdict_cells(scene: dict, recs: dict, density: bool = False) -> list:
     text, _ = verdict(recs)
     return ([scene_label(scene, density)] + [value_text(recs.get(m), q) for m in RUNGS for q, _ in QUANTITIES]
             + [pair_cell(recs.get(hi), recs.get(lo)) for hi, lo, _ in PAIRS] + [text])
+
+
+#: The two parts of MD − encounter that a density study may carry (a row's ``split``): the effect of
+#: the changed bath the needle meets, and what is left of the difference.
+DENSITY_PARTS = ("bath", "remainder")
+
+
+class VerdictCell(NamedTuple):
+    """One cell of the verdict figure: one difference between neighbouring rungs, one quantity."""
+
+    value: float    #: upper − lower, in % of the lower rung's value (NaN when missing)
+    err: float      #: its combined error bar, in the same % (NaN when missing)
+    sigma: float    #: value / err: the difference in combined error bars (±inf for a zero error bar)
+    within: bool    #: |sigma| <= k: no difference resolved at k combined error bars
+    missing: str    #: why the cell holds no difference (``"no MD"``, ``"MD failed"``); empty when it does
+
+
+class VerdictColumn(NamedTuple):
+    """One column of the verdict figure: a neighbouring pair of rungs (:data:`PAIRS`) and a quantity."""
+
+    quantity: str        #: ``gamma_T`` or ``gamma_R``
+    approximation: str   #: the approximation the pair measures (a name of :data:`PAIRS`)
+    parts: tuple         #: sub-columns (:data:`DENSITY_PARTS` for a split density column), () for one
+    title: str           #: the column's header (:data:`PAIR_TITLE`)
+
+
+@dataclasses.dataclass(frozen=True)
+class VerdictMatrix:
+    """A study's judged scenes as a grid: scenes down, pairs of rungs across (per quantity).
+
+    ``cells[i][j]`` is a tuple of :class:`VerdictCell` for scene ``i`` and column ``j``: one
+    cell that fills the column, or, when the column has ``parts`` and the scene carries a
+    split, one cell per part in the order of ``parts``.
+    """
+
+    scenes: tuple     #: one label per scene, top to bottom
+    columns: tuple    #: :class:`VerdictColumn` per column, left to right (quantities grouped)
+    cells: tuple      #: ``cells[i][j]``: tuple of :class:`VerdictCell`
+    k: float = K_AGREE  #: the agreement threshold of ``within``, in combined error bars
+    breaks: tuple = ()  #: rows that start a new needle, when a needle has several rows (MD densities)
+
+
+def _absent(rec, r) -> str:
+    """Why rung ``r``'s record holds no result ('' when it does)."""
+    if is_ok(rec):
+        return ""
+    return f"no {RUNG_LABEL[r]}" if rec is None else f"{RUNG_LABEL[r]} failed"
+
+
+def _cell(diff, err, ref, k) -> VerdictCell:
+    """A difference ``diff`` ± ``err`` (in gamma) as a cell in % of the reference value ``ref``."""
+    sigma = _sigma(diff, err)
+    return VerdictCell(100 * diff / ref, 100 * err / abs(ref), sigma, abs(sigma) <= k, "")
+
+
+def _gap(why) -> VerdictCell:
+    return VerdictCell(math.nan, math.nan, math.nan, False, why)
+
+
+def difference_cell(upper, lower, quantity: str, upper_rung: str, lower_rung: str,
+                    k: float = K_AGREE) -> VerdictCell:
+    """upper − lower for ``quantity`` as a verdict-figure cell (% of lower, combined error bars)."""
+    why = _absent(upper, upper_rung) or _absent(lower, lower_rung)
+    if why:
+        return _gap(why)
+    if not lower[quantity]:
+        return _gap(f"{RUNG_LABEL[lower_rung]} {quantity} = 0")
+    diff, err, _, _ = compare(upper, lower, quantity)
+    return _cell(diff, err, lower[quantity], k)
+
+
+def _part_cells(split, encounter, quantity, k) -> tuple:
+    """The split density cells of one scene: each part's difference in gamma, in % of the encounter value."""
+    out = []
+    for part in DENSITY_PARTS:
+        entry = (split.get(part) or {}).get(quantity)
+        if not is_ok(encounter):
+            out.append(_gap(_absent(encounter, "encounter")))
+        elif entry is None or entry.get("value") is None:
+            out.append(_gap(f"no {part}"))
+        elif not encounter[quantity]:
+            out.append(_gap(f"encounter {quantity} = 0"))
+        else:
+            out.append(_cell(float(entry["value"]), float(entry.get("err") or 0.0), encounter[quantity], k))
+    return tuple(out)
+
+
+def verdict_matrix(rows, k: float = K_AGREE) -> VerdictMatrix:
+    """The grid the verdict figure draws from a study's judged scenes.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The study's ladder rows, each ``{"scene", "recs", "cells"}`` (``Analysis.ladder``;
+        the label is the verdict table's scene cell), optionally with ``split``:
+        ``{"bath": {"gamma_T": {"value", "err"}, "gamma_R": {...}}, "remainder": {...}}``,
+        the parts of MD − encounter as differences in gamma.
+    k : float
+        Agreement threshold in combined error bars.
+
+    Returns
+    -------
+    VerdictMatrix
+        Rows: the scenes in the order given, with ``breaks`` where a new needle starts (when a
+        needle has several rows, e.g. the MD at several densities). Columns: for gamma_T then
+        gamma_R, each pair of :data:`PAIRS` (upper − lower in % of the lower rung). The density
+        column has the sub-columns :data:`DENSITY_PARTS` (in % of the encounter value) when any
+        scene carries a split; a scene without one then fills the column with its whole
+        MD − encounter.
+    """
+    split = any(row.get("split") for row in rows)
+    columns = tuple(VerdictColumn(q, name, DENSITY_PARTS if split and hi == "md" else (), PAIR_TITLE[name])
+                    for q, _ in QUANTITIES for hi, lo, name in PAIRS)
+    rungs = {name: (hi, lo) for hi, lo, name in PAIRS}
+    grid = []
+    for row in rows:
+        recs, line = row["recs"], []
+        for col in columns:
+            hi, lo = rungs[col.approximation]
+            if col.parts and row.get("split"):
+                line.append(_part_cells(row["split"], recs.get("encounter"), col.quantity, k))
+            else:
+                line.append((difference_cell(recs.get(hi), recs.get(lo), col.quantity, hi, lo, k),))
+        grid.append(tuple(line))
+    labels = tuple(row["cells"][0] if row.get("cells") else scene_label(row["scene"]) for row in rows)
+    needles = [tuple(sorted((key, v) for key, v in row["scene"].items() if key != "density")) for row in rows]
+    breaks = tuple(i for i in range(1, len(rows)) if needles[i] != needles[i - 1])
+    if len(breaks) == len(rows) - 1:  # one row per needle: nothing to group
+        breaks = ()
+    return VerdictMatrix(labels, columns, tuple(grid), k, breaks)
 
 
 def pair_counts(rows):

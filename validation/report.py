@@ -1,8 +1,10 @@
 """The report writer: one self-contained HTML page and a Markdown twin, plus PNG files.
 
-A report is a list of :class:`Section`; each holds text, tables and figures. The HTML
-embeds every figure as a base64 PNG and carries its own CSS, so it reads offline; the
-Markdown links the PNG files written beside it. Both say the same things.
+A report is a list of :class:`Section`; each holds text, tables and figures (in the order
+its ``order`` names). The HTML embeds every figure as a base64 PNG and carries its own CSS,
+so it reads offline, and folds the tables marked ``folded`` (``<details>``, the caption as
+the summary); the Markdown links the PNG files written beside it and shows every table
+whole. Both say the same things.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ class Table:
     header: list
     rows: list
     caption: str = ""
+    folded: bool = False   # HTML: folded under its caption (Markdown: whole)
 
 
 @dataclasses.dataclass
@@ -36,6 +39,7 @@ class Section:
     tables: list = dataclasses.field(default_factory=list)
     figures: list = dataclasses.field(default_factory=list)
     anchor: str = ""
+    order: tuple = ("text", "tables", "figures")              # the order of the three in the section
 
 
 _CSS = """
@@ -48,7 +52,7 @@ td:first-child,th:first-child{text-align:left}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.9em;color:#444}.caption{font-size:.9em;color:#444;margin:.2em 0}
 .ok{color:#1a7f37}.bad{color:#b3261e}code{background:#f6f6f6;padding:0 3px}
-nav a{margin-right:1em}
+nav a{margin-right:1em}details{margin:.4em 0}summary{cursor:pointer;font-size:.95em;color:#333}
 """
 
 
@@ -61,16 +65,20 @@ def _markdown(title, intro, sections) -> str:
     out += [p + "\n" for p in intro]
     for s in sections:
         out += [f"## {s.title}", ""]
-        out += [p + "\n" for p in s.text]
-        for t in s.tables:
-            if t.caption:
-                out += [f"*{t.caption}*", ""]
-            out.append("| " + " | ".join(_md_cell(h) for h in t.header) + " |")
-            out.append("|" + "|".join("---" for _ in t.header) + "|")
-            out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
-            out.append("")
-        for f in s.figures:
-            out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
+        for part in s.order:
+            if part == "text":
+                out += [p + "\n" for p in s.text]
+            elif part == "tables":
+                for t in s.tables:
+                    if t.caption:
+                        out += [f"*{t.caption}*", ""]
+                    out.append("| " + " | ".join(_md_cell(h) for h in t.header) + " |")
+                    out.append("|" + "|".join("---" for _ in t.header) + "|")
+                    out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
+                    out.append("")
+            else:
+                for f in s.figures:
+                    out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
     return "\n".join(out) + "\n"
 
 
@@ -83,6 +91,16 @@ def _cell_html(c) -> str:
     return f"<td>{text}</td>"
 
 
+def _table_html(t) -> str:
+    """A table with its caption above it, or, when ``folded``, under a ``<details>`` with the caption as summary."""
+    body = ("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in t.header) + "</tr>\n"
+            + "\n".join("<tr>" + "".join(_cell_html(c) for c in row) + "</tr>" for row in t.rows) + "\n</table>")
+    if t.folded:
+        return f"<details><summary>{html.escape(t.caption or 'table')}</summary>\n{body}\n</details>"
+    head = f'<p class="caption"><em>{html.escape(t.caption)}</em></p>\n' if t.caption else ""
+    return head + body
+
+
 def _html(title, intro, sections) -> str:
     out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
@@ -92,17 +110,16 @@ def _html(title, intro, sections) -> str:
                                  for i, s in enumerate(sections)) + "</nav>")
     for i, s in enumerate(sections):
         out.append(f'<h2 id="{s.anchor or i}">{html.escape(s.title)}</h2>')
-        out += [f"<p>{html.escape(p)}</p>" for p in s.text]
-        for t in s.tables:
-            if t.caption:
-                out.append(f'<p class="caption"><em>{html.escape(t.caption)}</em></p>')
-            out.append("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in t.header) + "</tr>")
-            out += ["<tr>" + "".join(_cell_html(c) for c in row) + "</tr>" for row in t.rows]
-            out.append("</table>")
-        for f in s.figures:
-            data = base64.b64encode(f.png).decode("ascii")
-            out.append(f'<figure><img alt="{html.escape(f.caption)}" src="data:image/png;base64,{data}">'
-                       f"<figcaption>{html.escape(f.caption)}</figcaption></figure>")
+        for part in s.order:
+            if part == "text":
+                out += [f"<p>{html.escape(p)}</p>" for p in s.text]
+            elif part == "tables":
+                out += [_table_html(t) for t in s.tables]
+            else:
+                for f in s.figures:
+                    data = base64.b64encode(f.png).decode("ascii")
+                    out.append(f'<figure><img alt="{html.escape(f.caption)}" src="data:image/png;base64,{data}">'
+                               f"<figcaption>{html.escape(f.caption)}</figcaption></figure>")
     out.append("</body></html>")
     return "\n".join(out) + "\n"
 

@@ -25,10 +25,11 @@ from needlebath.result import VERSION, jsonable
 from needlebath.scene import InputError, Scene
 from needlebath.validation.budget import Budget
 from needlebath.validation.executors import die_with_parent, output_lock, run_points
-from needlebath.validation.ladder import (K_AGREE, PAIR_KEY, PAIR_TITLE, PAIRS, RUNG_LABEL, RUNGS, VERDICT_HEADER,
-                                          VERDICT_TITLES, pair_counts, study_summary)
+from needlebath.validation import charts
+from needlebath.validation.ladder import (DENSITY_PARTS, K_AGREE, PAIR_KEY, PAIR_TITLE, PAIRS, RUNG_LABEL, RUNGS,
+                                          VERDICT_HEADER, VERDICT_TITLES, pair_counts, study_summary, verdict_matrix)
 from needlebath.validation.points import point_key, rung
-from needlebath.validation.report import Section, Table, write_report
+from needlebath.validation.report import Figure, Section, Table, write_report
 from needlebath.validation.studies import all_studies
 
 __all__ = ["run_validation", "analyse"]
@@ -199,6 +200,37 @@ def _merge(summary: dict, contribution: dict) -> None:
             summary[key] = value
 
 
+def verdict_figures(rows, titles, notes) -> list:
+    """One verdict figure per study with judged scenes (:func:`charts.verdict_grid`), on one colour scale.
+
+    ``rows``: the ladder rows of every study (each with its ``study``); ``titles``: study
+    name -> title. A figure that cannot be drawn is left out and named in ``notes``.
+    """
+    matrices = {study: verdict_matrix([r for r in rows if r["study"] == study])
+                for study in dict.fromkeys(r["study"] for r in rows)}
+    vmax = charts.verdict_limit([c.value for m in matrices.values() for line in m.cells for cell in line
+                                 for c in cell])
+    figures = []
+    for study, m in matrices.items():
+        split = any(c.parts for c in m.columns)
+        caption = (f"{titles.get(study, study)}: the ladder's verdict on each scene (rows). Each column is one pair of "
+                   f"neighbouring rungs, so one approximation, for gamma_T (left) and gamma_R (right): upper − lower in "
+                   f"% of the lower rung, red above, blue below, on a symmetric log scale linear within ±0.1 % and "
+                   f"clipped at ±{vmax:g} % (the same scale in every verdict figure); each cell gives the difference "
+                   f"and its size in combined error bars σ. White hatching: within k = {m.k:g} combined error bars "
+                   f"(no difference resolved); grey crossed: missing (the cell names the rung without a result).")
+        if split:
+            caption += (f" The density column is split into {' and '.join(DENSITY_PARTS)}: the effect of the changed "
+                        f"bath the needle meets, and what is left of MD − encounter, both in % of the encounter value; "
+                        f"a scene without the split fills the column with its whole MD − encounter.")
+        try:
+            ax = charts.verdict_grid(m, vmax=vmax, title=titles.get(study, study))
+            figures.append(Figure(f"verdict_{study}.png", charts.png_bytes(ax), caption))
+        except Exception as exc:  # one broken chart must not lose the whole report
+            notes.append(f"verdict figure of {study}: {type(exc).__name__}: {exc}")
+    return figures
+
+
 def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> dict:
     """Numbers, charts, tables and verdicts of every (module, study) from the records; writes the report."""
     get = lambda p: by_key.get(point_key(p))  # noqa: E731 - the record of a point, or None
@@ -237,14 +269,16 @@ def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> di
     agree = sum(1 for r in rows if r["cells"][-1].startswith("agree"))
     differ = sum(1 for r in rows if r["cells"][-1].startswith("differ"))
     summary_rows, attribution = study_summary(rows)
-    top = Section("Verdict", anchor="verdict", text=[
+    titles = {st.name: st.title for _, st in studies}
+    top = Section("Verdict", anchor="verdict", order=("figures", "text", "tables"),
+                  figures=verdict_figures(rows, titles, notes), text=[
         "The methods form a ladder; each rung drops one approximation of the rung before it: the theory (the "
         "paper's contact operator with a Gaussian ansatz), the contact DSMC (the paper's equation solved exactly: "
         "drops the Gaussian ansatz), the encounter DSMC (the exact dilute limit: drops the single-contact "
         "collision, i.e. recollisions, chatter and sliding with the same point), and the MD at bath density n (the "
         "physical system: drops the dilute limit, i.e. depletion, a cold neighbourhood, overlapping encounters). "
-        "Each column below compares one neighbouring pair, so it measures one approximation; a gap is attributed "
-        "to a cause only through the pair that isolates it.",
+        "Each column of the figures above and of the tables below compares one neighbouring pair, so it measures "
+        "one approximation; a gap is attributed to a cause only through the pair that isolates it.",
         f"Over the scenes: {agree} agree on every rung within k = {K_AGREE:g} combined error bars, {differ} differ, "
         f"{len(rows) - agree - differ} cannot be compared. "
         + " ".join(f"{PAIR_TITLE[name]}: agree on {a} of {n}." for name, (a, n) in counts.items())]
@@ -255,8 +289,11 @@ def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> di
                       "Summary by study. The split: over the scenes whose gap MD − theory exceeds k error bars, "
                       "each approximation's share of the summed gap, each scene counted with the sign of its own "
                       "gap (% of it, error bars from every record's error, shared records counted once); the three "
-                      "shares add up to 100 %"),
-                Table(["study"] + VERDICT_TITLES, [[r["study"]] + r["cells"] for r in rows], "Every scene")])
+                      "shares add up to 100 %")]
+        + [Table(VERDICT_TITLES, [r["cells"] for r in rows if r["study"] == study],
+                 f"{titles.get(study, study)}: every scene in words "
+                 f"({sum(r['study'] == study for r in rows)} scenes)", folded=True)
+           for study in dict.fromkeys(r["study"] for r in rows)])
     if missing:
         by = {}
         for m in missing:
