@@ -67,7 +67,8 @@ def _random_encounters(rng, count, omega_scale=math.sqrt(12.0)):
 
 def test_one_implementation_of_the_contact_and_the_generator():
     """The MD and the encounter operator call the same first-contact search, side-on-entry
-    rule and contact rule; the DSMC and the MD draw from the same generator."""
+    rule and contact rule, and draw fresh entries into the needle's disk from the same arrival
+    process; the DSMC and the MD draw from the same generator."""
     from needlebath import _contact, _rng
     from needlebath.explicit_md import _bath_implicit as IB
     from needlebath.explicit_md import _events as EV
@@ -79,7 +80,10 @@ def test_one_implementation_of_the_contact_and_the_generator():
         assert getattr(E, name) is getattr(_contact, name)
     assert EV.rand_open is _rng.uniform_open
     assert EV.rand_normal is _rng.normal_box_muller is IB.rand_normal
-    assert _rng.normal is E.normal and K.uniform is _rng.uniform
+    from needlebath import _arrivals
+
+    assert E.next_entry is _arrivals.next_entry and IB.next_entry is _arrivals.next_entry
+    assert _rng.normal is _arrivals.normal and K.uniform is _rng.uniform
 
 
 @pytest.mark.parametrize("alpha", [1.0, 0.5, 0.2])

@@ -107,10 +107,12 @@ def test_elastic_thermal_walls_equipartition():
 def test_reemitted_velocities_are_flux_weighted():
     """Thermal walls: normal component Rayleigh (density ~ v exp(-m v^2 / 2T)), tangential
     Gaussian N(0, T/m). KS tests at significance 1e-3 with a fixed seed; a plain
-    Maxwellian normal component (the classic mistake) is rejected."""
+    Maxwellian normal component (the classic mistake) is rejected. The explicit window: the
+    needle-disk bath re-emits nothing at the wall (a point that reaches it is dropped, and
+    the fresh entries into the needle's disk stand for the lines the wall emits)."""
     m = 2.0
     r = explicit_md.run(Scene(0.7, mass_ratio=m, density=1.0, temperature=1.5), 6000, replicas=2,
-                        seed=8, bath=False)
+                        seed=8, bath=False, far_bath="explicit")
     v = r.reemitted
     assert len(v) >= 5000
     sig = math.sqrt(1.5 / m)
@@ -248,15 +250,15 @@ def test_heavy_needle_agrees_with_the_dilute_encounter_limit():
     """m/M = 0.01, I = 1/12 in a dilute bath (n L^2 = 0.1). A light point on the leading
     face of the turning needle is struck again (~5 % of the collisions), which the
     paper's Boltzmann equation (contact DSMC) omits and the dilute limit of the MD, the
-    encounter operator, keeps. The MD (4e5 collisions, error bars ~1.2 %) agrees with the
-    encounter DSMC within k = 4 combined error bars (~5 %; the old comparison with the
+    encounter operator, keeps. The MD (8e5 collisions, error bars ~0.8 %) agrees with the
+    encounter DSMC within k = 4 combined error bars (~4 %; the old comparison with the
     contact DSMC at 8e4 collisions allowed ~15 %), and so do their recollision fractions;
     the contact DSMC's gamma_R is higher than the encounter's (measured +5.1 %, 6.3
     combined error bars: the deficit tests/test_md_slow.py measures for the MD)."""
     from needlebath import dsmc
 
     s = Scene(0.5, mass_ratio=0.01, density=0.1)
-    r = explicit_md.run(s, 400_000, replicas=8, seed=2)
+    r = explicit_md.run(s, 800_000, replicas=8, seed=2)
     # the MD's own collapse model (hops at its v_c), so that the recollision counts mean the same
     enc = dsmc.run(s, 2_000_000, replicas=8, seed=2, operator="encounter", collapse="hops")
     con = dsmc.run(s, 2_000_000, replicas=8, seed=2)
@@ -306,7 +308,7 @@ def test_relax_inputs_and_workers():
         explicit_md.relax(Scene(0.7), -1.0, 1.0, [1.0])
 
 
-def _coverage(replicas, seeds=60, collisions=4000):
+def _coverage(replicas, seeds=120, collisions=4000):
     """|value - 1| / error of gamma_T and gamma_R over many short elastic runs (alpha = 1,
     M = m, n L^2 = 1: the exact answer is 1), the fraction beyond k = 2 and the rms."""
     z = []
@@ -322,13 +324,14 @@ def _coverage(replicas, seeds=60, collisions=4000):
 def test_error_bars_cover(replicas):
     """Coverage of the MD error bars (the DSMC's few-replica rule: blocking alone for one
     replica, the larger of the replica and blocking errors for four). 60 seeds x 2
-    quantities: a correct error bar leaves 4.6 % of the intervals beyond k = 2 (5.5 of
-    120, binomial sd 2.3) and an rms |z| of 1 (sd ~ 0.07). Measured: 6 misses, rms 0.98
-    (R = 1); 4 misses, rms 1.00 (R = 4); the plain replica error at R = 4 (t with 3
-    degrees of freedom) misses 18."""
+    quantities: a correct error bar leaves 4.6 % of the intervals beyond k = 2 (11 of
+    240, binomial sd 3.2) and an rms |z| of 1 (sd ~ 0.05). Measured over 600 seeds at
+    R = 1 (4000 collisions): 5.5 % misses, rms 1.07 (the needle-disk bath; 6.6 %, 1.08
+    with the previous implicit bath); the plain replica error at R = 4 (t with 3 degrees of
+    freedom) misses about 15 %."""
     misses, rms = _coverage(replicas)
-    assert misses <= 12  # k = 2 intervals: at most 10 % of 120 (binomial 2.9 sd above 5.5)
-    assert 0.75 < rms < 1.3  # ~4 sd of the rms of 120 unit normals
+    assert misses <= 24  # k = 2 intervals: at most 10 % of 240 (binomial 4 sd above 11)
+    assert 0.8 < rms < 1.25  # 4-5 sd (0.046) of the rms of 240 unit normals
 
 
 def test_one_replica_gives_a_blocking_error():
