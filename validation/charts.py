@@ -19,7 +19,7 @@ from matplotlib.patches import Patch  # noqa: E402
 
 __all__ = ["temperatures", "residuals", "ladder_residuals", "histogram", "density_breakdown",
            "contact_diagnostics", "relaxation", "frozen_rate", "work_precision", "stability_map",
-           "value_map", "verdict_grid", "verdict_limit", "png_bytes", "new_figure", "CATEGORIES", "STYLE"]
+           "value_map", "verdict_grid", "verdict_limit", "VERDICT_LINEAR", "png_bytes", "new_figure", "CATEGORIES", "STYLE"]
 
 _CONTACT = dict(color="tab:blue", marker="o")
 _ENCOUNTER = dict(color="tab:green", marker="D")
@@ -458,8 +458,11 @@ def value_map(values, xvalues, yvalues, *, xlabel, ylabel="restitution alpha", c
     return ax
 
 
-#: Steps of the verdict figures' colour range (% of the lower rung); beyond the last, colours clip.
-VERDICT_STEPS = (1.0, 3.0, 10.0, 30.0, 100.0)
+#: Steps of the verdict figures' colour range (% of the lower rung); beyond the last, colours clip
+#: (the cells' texts keep the whole value).
+VERDICT_STEPS = (1.0, 3.0, 10.0, 30.0)
+#: Half-width (%) of the linear part of the verdict figures' symmetric log colour scale.
+VERDICT_LINEAR = 0.1
 _MISSING = "0.86"
 
 
@@ -471,20 +474,21 @@ def verdict_limit(values, steps=VERDICT_STEPS) -> float:
 
 
 def _cell_text(c) -> str:
-    """``+1.23% 4.1σ``: the difference and its size in combined error bars."""
-    value = f"{c.value:+.2f}%" if abs(c.value) < 10 else f"{c.value:+.1f}%"
+    """``+1.23% 4.1σ``: the difference and its size in combined error bars, ``≈`` first when within k."""
+    value = f"{c.value:+.2f}%" if abs(round(c.value, 2)) < 10 else f"{c.value:+.1f}%"
     sigma = f"{abs(c.sigma):.1f}σ" if np.isfinite(c.sigma) else "∞σ"
-    return f"{value} {sigma}"
+    return f"{'≈ ' if c.within else ''}{value} {sigma}"
 
 
-def verdict_grid(matrix, *, vmax=None, linthresh=0.1, ax=None, title=None):
+def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=None):
     """The ladder's verdict on a study: scenes down, neighbouring rungs' differences across.
 
     Each cell is coloured by the signed difference upper − lower in % of the lower rung (red
     above, blue below, on a symmetric log scale that is linear within ±``linthresh`` %, so
     that differences of 0.1 % stay visible next to tens of %; beyond ±``vmax`` the colours
-    clip), and carries its value and its size in combined error bars; a black frame marks
-    the cells within ``matrix.k`` combined error bars, grey hatched cells are missing (a
+    clip), and carries its value and its size in combined error bars; the cells within
+    ``matrix.k`` combined error bars are marked ``≈`` and washed out by white hatching, grey
+    crossed cells are missing (a
     rung holds no result; the cell says which). Columns with ``parts`` (the density column
     split into bath | remainder) are drawn as sub-columns; a scene without the split fills
     the column with its whole difference.
@@ -575,10 +579,11 @@ def verdict_grid(matrix, *, vmax=None, linthresh=0.1, ax=None, title=None):
                        extend="both" if clipped else "neither",
                        ticks=[t for t in (-100, -30, -10, -3, -1, -0.3, -0.1, 0, 0.1, 0.3, 1, 3, 10, 30, 100)
                               if abs(t) <= vmax],
-                       format="%g", label=f"upper − lower (% of lower rung)\nsymmetric log scale, linear within ±{linthresh:g} %"
+                       format="%g", label=f"upper − lower (% of lower rung)\nsymmetric log scale, linear within ±{linthresh:g} %,"
+                       f"\nclipped at ±{vmax:g} %"
                        ).ax.tick_params(labelsize=7)
     ax.legend(handles=[Patch(facecolor=cmap(0.75), edgecolor="white", hatch="//",
-                             label=f"hatched white: within k = {matrix.k:g} combined error bars"),
+                             label=f"≈, hatched: within k = {matrix.k:g} combined error bars"),
                        Patch(facecolor=cmap(0.75), edgecolor="white", label="solid: differ beyond k"),
                        Patch(facecolor=_MISSING, edgecolor="white", hatch="xx", label="missing: a rung holds no result")],
               fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.07 - 0.6 / max(len(rows), 1)), ncol=3,

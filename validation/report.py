@@ -1,10 +1,11 @@
 """The report writer: one self-contained HTML page and a Markdown twin, plus PNG files.
 
-A report is a list of :class:`Section`; each holds text, tables and figures (in the order
-its ``order`` names). The HTML embeds every figure as a base64 PNG and carries its own CSS,
-so it reads offline, and folds the tables marked ``folded`` (``<details>``, the caption as
-the summary); the Markdown links the PNG files written beside it and shows every table
-whole. Both say the same things.
+A report is a list of :class:`Section`; each holds text, then figures, then tables (a section
+of ``level`` 3 is a subsection of the section before it, left out of the contents). The HTML
+embeds every figure as a base64 PNG (linked to its PNG file beside the page) and carries its
+own CSS, so it reads offline, and folds the tables marked ``folded`` (``<details>``, the
+caption as the summary); the Markdown links the PNG files written beside it and shows every
+table whole. Both say the same things.
 """
 
 from __future__ import annotations
@@ -39,13 +40,13 @@ class Section:
     tables: list = dataclasses.field(default_factory=list)
     figures: list = dataclasses.field(default_factory=list)
     anchor: str = ""
-    order: tuple = ("text", "tables", "figures")              # the order of the three in the section
+    level: int = 2         # 2: a section (in the contents); 3: a subsection of the section before it
 
 
 _CSS = """
 body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
-h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
+h1{font-size:1.6em}h3{font-size:1.05em;margin-top:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
 table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.85em}
 th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#f3f3f3}
 td:first-child,th:first-child{text-align:left}
@@ -64,21 +65,17 @@ def _markdown(title, intro, sections) -> str:
     out = [f"# {title}", ""]
     out += [p + "\n" for p in intro]
     for s in sections:
-        out += [f"## {s.title}", ""]
-        for part in s.order:
-            if part == "text":
-                out += [p + "\n" for p in s.text]
-            elif part == "tables":
-                for t in s.tables:
-                    if t.caption:
-                        out += [f"*{t.caption}*", ""]
-                    out.append("| " + " | ".join(_md_cell(h) for h in t.header) + " |")
-                    out.append("|" + "|".join("---" for _ in t.header) + "|")
-                    out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
-                    out.append("")
-            else:
-                for f in s.figures:
-                    out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
+        out += [f"{'#' * s.level} {s.title}", ""]
+        out += [p + "\n" for p in s.text]
+        for f in s.figures:
+            out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
+        for t in s.tables:
+            if t.caption:
+                out += [f"*{t.caption}*", ""]
+            out.append("| " + " | ".join(_md_cell(h) for h in t.header) + " |")
+            out.append("|" + "|".join("---" for _ in t.header) + "|")
+            out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
+            out.append("")
     return "\n".join(out) + "\n"
 
 
@@ -107,19 +104,16 @@ def _html(title, intro, sections) -> str:
            f"<h1>{html.escape(title)}</h1>"]
     out += [f"<p>{html.escape(p)}</p>" for p in intro]
     out.append("<nav>" + "".join(f'<a href="#{s.anchor or i}">{html.escape(s.title)}</a>'
-                                 for i, s in enumerate(sections)) + "</nav>")
+                                 for i, s in enumerate(sections) if s.level <= 2) + "</nav>")
     for i, s in enumerate(sections):
-        out.append(f'<h2 id="{s.anchor or i}">{html.escape(s.title)}</h2>')
-        for part in s.order:
-            if part == "text":
-                out += [f"<p>{html.escape(p)}</p>" for p in s.text]
-            elif part == "tables":
-                out += [_table_html(t) for t in s.tables]
-            else:
-                for f in s.figures:
-                    data = base64.b64encode(f.png).decode("ascii")
-                    out.append(f'<figure><img alt="{html.escape(f.caption)}" src="data:image/png;base64,{data}">'
-                               f"<figcaption>{html.escape(f.caption)}</figcaption></figure>")
+        out.append(f'<h{s.level} id="{s.anchor or i}">{html.escape(s.title)}</h{s.level}>')
+        out += [f"<p>{html.escape(p)}</p>" for p in s.text]
+        for f in s.figures:
+            data = base64.b64encode(f.png).decode("ascii")
+            out.append(f'<figure><a href="{html.escape(f.filename)}"><img alt="{html.escape(f.caption)}" '
+                       f'src="data:image/png;base64,{data}"></a><figcaption>{html.escape(f.caption)}</figcaption>'
+                       f"</figure>")
+        out += [_table_html(t) for t in s.tables]
     out.append("</body></html>")
     return "\n".join(out) + "\n"
 

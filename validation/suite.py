@@ -200,8 +200,8 @@ def _merge(summary: dict, contribution: dict) -> None:
             summary[key] = value
 
 
-def verdict_figures(rows, titles, notes) -> list:
-    """One verdict figure per study with judged scenes (:func:`charts.verdict_grid`), on one colour scale.
+def verdict_figures(rows, titles, notes) -> dict:
+    """Study name -> its verdict figure (:func:`charts.verdict_grid`), every figure on one colour scale.
 
     ``rows``: the ladder rows of every study (each with its ``study``); ``titles``: study
     name -> title. A figure that cannot be drawn is left out and named in ``notes``.
@@ -210,25 +210,38 @@ def verdict_figures(rows, titles, notes) -> list:
                 for study in dict.fromkeys(r["study"] for r in rows)}
     vmax = charts.verdict_limit([c.value for m in matrices.values() for line in m.cells for cell in line
                                  for c in cell])
-    figures = []
+    figures = {}
     for study, m in matrices.items():
-        split = any(c.parts for c in m.columns)
         caption = (f"{titles.get(study, study)}: the ladder's verdict on each scene (rows). Each column is one pair of "
                    f"neighbouring rungs, so one approximation, for gamma_T (left) and gamma_R (right): upper − lower in "
-                   f"% of the lower rung, red above, blue below, on a symmetric log scale linear within ±0.1 % and "
-                   f"clipped at ±{vmax:g} % (the same scale in every verdict figure); each cell gives the difference "
-                   f"and its size in combined error bars σ. White hatching: within k = {m.k:g} combined error bars "
-                   f"(no difference resolved); grey crossed: missing (the cell names the rung without a result).")
-        if split:
+                   f"% of the lower rung, red above, blue below, on a symmetric log scale linear within "
+                   f"±{charts.VERDICT_LINEAR:g} % and clipped at ±{vmax:g} % (the same scale in every verdict figure); "
+                   f"each cell gives the difference and its size in combined error bars σ. Marked ≈ and framed: within "
+                   f"k = {m.k:g} combined error bars (no difference resolved); grey crossed: missing (the cell names "
+                   f"the rung without a result).")
+        if any(c.parts for c in m.columns):
             caption += (f" The density column is split into {' and '.join(DENSITY_PARTS)}: the effect of the changed "
                         f"bath the needle meets, and what is left of MD − encounter, both in % of the encounter value; "
                         f"a scene without the split fills the column with its whole MD − encounter.")
         try:
             ax = charts.verdict_grid(m, vmax=vmax, title=titles.get(study, study))
-            figures.append(Figure(f"verdict_{study}.png", charts.png_bytes(ax), caption))
+            figures[study] = Figure(f"verdict_{study}.png", charts.png_bytes(ax), caption)
         except Exception as exc:  # one broken chart must not lose the whole report
             notes.append(f"verdict figure of {study}: {type(exc).__name__}: {exc}")
     return figures
+
+
+def verdict_sections(rows, titles, notes) -> list:
+    """One subsection of the verdict per study with judged scenes: its figure, then its table in words (folded)."""
+    figures = verdict_figures(rows, titles, notes)
+    out = []
+    for study in dict.fromkeys(r["study"] for r in rows):
+        cells = [r["cells"] for r in rows if r["study"] == study]
+        out.append(Section(f"Verdict: {titles.get(study, study)}", anchor=f"verdict-{study}", level=3,
+                           figures=[figures[study]] if study in figures else [],
+                           tables=[Table(VERDICT_TITLES, cells, f"{titles.get(study, study)}: every scene in words "
+                                         f"({len(cells)} scenes, {len(VERDICT_TITLES)} columns)", folded=True)]))
+    return out
 
 
 def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> dict:
@@ -270,14 +283,13 @@ def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> di
     differ = sum(1 for r in rows if r["cells"][-1].startswith("differ"))
     summary_rows, attribution = study_summary(rows)
     titles = {st.name: st.title for _, st in studies}
-    top = Section("Verdict", anchor="verdict", order=("figures", "text", "tables"),
-                  figures=verdict_figures(rows, titles, notes), text=[
+    top = Section("Verdict", anchor="verdict", text=[
         "The methods form a ladder; each rung drops one approximation of the rung before it: the theory (the "
         "paper's contact operator with a Gaussian ansatz), the contact DSMC (the paper's equation solved exactly: "
         "drops the Gaussian ansatz), the encounter DSMC (the exact dilute limit: drops the single-contact "
         "collision, i.e. recollisions, chatter and sliding with the same point), and the MD at bath density n (the "
         "physical system: drops the dilute limit, i.e. depletion, a cold neighbourhood, overlapping encounters). "
-        "Each column of the figures above and of the tables below compares one neighbouring pair, so it measures "
+        "Each column of the figures and of the tables below compares one neighbouring pair, so it measures "
         "one approximation; a gap is attributed to a cause only through the pair that isolates it.",
         f"Over the scenes: {agree} agree on every rung within k = {K_AGREE:g} combined error bars, {differ} differ, "
         f"{len(rows) - agree - differ} cannot be compared. "
@@ -289,18 +301,14 @@ def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> di
                       "Summary by study. The split: over the scenes whose gap MD − theory exceeds k error bars, "
                       "each approximation's share of the summed gap, each scene counted with the sign of its own "
                       "gap (% of it, error bars from every record's error, shared records counted once); the three "
-                      "shares add up to 100 %")]
-        + [Table(VERDICT_TITLES, [r["cells"] for r in rows if r["study"] == study],
-                 f"{titles.get(study, study)}: every scene in words "
-                 f"({sum(r['study'] == study for r in rows)} scenes)", folded=True)
-           for study in dict.fromkeys(r["study"] for r in rows)])
+                      "shares add up to 100 %")])
     if missing:
         by = {}
         for m in missing:
             by.setdefault((m["method"], m["task"], m["reason"]), set()).add(m["study"])
         top.text.append("Missing: " + "; ".join(f"{meth} ({task}) in {', '.join(sorted(s))} — {why}"
                                                  for (meth, task, why), s in sorted(by.items())) + ".")
-    sections = [top] + fig_sections
+    sections = [top] + verdict_sections(rows, titles, notes) + fig_sections
     intro = [f"needlebath {VERSION}, budget '{budget.name}', root seed {seed}, "
              f"{datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}, {platform.node()} "
              f"({platform.machine()}, Python {platform.python_version()}). Every number below is in results.json "
