@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from needlebath.validation import charts
-from needlebath.validation.ladder import K_AGREE, PAIRS, attribute, density_slope, pair_cell, verdict
+from needlebath.validation.ladder import K_AGREE, PAIRS, attribute, density_slope, pair_cell, verdict, verdict_matrix
 from needlebath.validation.suite import run_validation
 
 from test_validation_report import DENSITY_T, RECOLLISION_R, RECOLLISION_T, TINY, fakes  # noqa: F401
@@ -200,3 +200,84 @@ def test_quick_pipeline_on_stand_ins_shows_the_ladder(fakes, tmp_path):  # noqa:
     assert "alpha = 0.9" in res["validity"]["mass_ratio"]["headline"]
     assert res["work_precision_dilute"]["least_cpu"]["1%"] is not None
     assert RECOLLISION_T and RECOLLISION_R  # the constants the expectations above are built from
+
+
+# --- the verdict figure's grid ----------------------------------------------------------------
+
+def _needle(density, **recs):
+    return {"scene": {"restitution": 0.5, "mass_ratio": 1.0, "inertia": 1 / 12, "density": density},
+            "recs": recs, "cells": [f"n={density:g}"]}
+
+
+def test_verdict_matrix_holds_signed_percent_and_within_k_marks():
+    th, d = _rec(0.50, 0.0, 0.40, 0.0), _rec(0.505, 0.001, 0.401, 0.001)
+    e = _rec(0.50, 0.0, 0.401, 0.0)
+    rows = [_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.52, 0.004, 0.397, 0.002)),
+            _needle(0.3, theory=th, dsmc=d, encounter=e, md=None),
+            _needle(1.0, theory=th, dsmc=d, encounter=e, md={"status": "failed", "gamma_T": None})]
+    m = verdict_matrix(rows)
+    assert [(c.quantity, c.approximation, c.parts) for c in m.columns] == [
+        ("gamma_T", "Gaussian ansatz", ()), ("gamma_T", "recollisions", ()), ("gamma_T", "density", ()),
+        ("gamma_R", "Gaussian ansatz", ()), ("gamma_R", "recollisions", ()), ("gamma_R", "density", ())]
+    assert m.scenes == ("n=0.1", "n=0.3", "n=1") and m.k == K_AGREE and m.breaks == ()
+    want = [  # (value %, err %, sigma, within): upper − lower over the lower value, by hand
+        (1.0, 0.2, 5.0, False),                       # DSMC − theory γT: +0.005 ± 0.001 on 0.50
+        (-0.5 / 0.505, 0.1 / 0.505, -5.0, False),     # encounter − DSMC γT: -0.005 ± 0.001 on 0.505
+        (4.0, 0.8, 5.0, False),                       # MD − encounter γT: +0.02 ± 0.004 on 0.50
+        (0.25, 0.25, 1.0, True),                      # DSMC − theory γR: +0.001 ± 0.001 on 0.40
+        (0.0, 0.1 / 0.401, 0.0, True),                # encounter − DSMC γR: 0 ± 0.001
+        (-0.4 / 0.401, 0.2 / 0.401, -2.0, True)]      # MD − encounter γR: -0.004 ± 0.002 on 0.401
+    for j, (value, err, sigma, within) in enumerate(want):
+        (c,) = m.cells[0][j]
+        assert (c.value, c.err, c.sigma) == pytest.approx((value, err, sigma), rel=1e-9, abs=1e-12), j
+        assert c.within is within and c.missing == "", j
+    for i, why in ((1, "no MD"), (2, "MD failed")):   # the MD column of each quantity, and only it
+        assert [cell[0].missing for cell in m.cells[i]] == ["", "", why, "", "", why]
+        assert math.isnan(m.cells[i][2][0].value) and not m.cells[i][2][0].within
+
+
+def test_verdict_matrix_splits_the_density_column_where_a_row_carries_the_split():
+    th, d, e = _rec(0.50, 0.0, 0.40, 0.0), _rec(0.50, 0.001, 0.40, 0.001), _rec(0.50, 0.001, 0.40, 0.001)
+    split = {"bath": {"gamma_T": {"value": 0.015, "err": 0.001}, "gamma_R": {"value": -0.002, "err": 0.001}},
+             "remainder": {"gamma_T": {"value": 0.005, "err": 0.002}}}             # no remainder of γR
+    rows = [_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.52, 0.001, 0.398, 0.001)),
+            dict(_needle(0.3, theory=th, dsmc=d, encounter=e, md=_rec(0.52, 0.001, 0.398, 0.001)), split=split),
+            dict(_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.51, 0.001, 0.40, 0.001)),
+                 scene={"restitution": 0.9, "mass_ratio": 1.0, "inertia": 1 / 12, "density": 0.1})]
+    m = verdict_matrix(rows)
+    assert [c.parts for c in m.columns] == [(), (), ("bath", "remainder")] * 2
+    assert m.breaks == (2,)                           # a new needle starts at the third row
+    bath, rest = m.cells[1][2]                        # γT: 0.015 ± 0.001 and 0.005 ± 0.002 on 0.50
+    assert (bath.value, bath.err, bath.sigma, bath.within) == pytest.approx((3.0, 0.2, 15.0, False))
+    assert (rest.value, rest.err, rest.sigma, rest.within) == pytest.approx((1.0, 0.4, 2.5, True))
+    bath, rest = m.cells[1][5]                        # γR: -0.002 ± 0.001 on 0.40; the remainder is missing
+    assert (bath.value, bath.sigma, bath.within) == pytest.approx((-0.5, -2.0, True))
+    assert rest.missing == "no remainder"
+    (whole,) = m.cells[0][2]                          # no split: the whole MD − encounter, 0.02 ± hypot(0.001, 0.001)
+    assert (whole.value, whole.sigma) == pytest.approx((4.0, 0.02 / math.hypot(0.001, 0.001)))
+    gone = verdict_matrix([dict(rows[1], recs=dict(rows[1]["recs"], encounter=None))])
+    assert [c.missing for c in gone.cells[0][2]] == ["no encounter DSMC"] * 2
+
+
+def test_verdict_grid_draws_sub_columns_marks_and_missing_cells():
+    th, d, e = _rec(0.50, 0.0, 0.40, 0.0), _rec(0.50, 0.001, 0.40, 0.001), _rec(0.55, 0.001, 0.40, 0.001)
+    split = {p: {q: {"value": 0.01, "err": 0.001} for q in ("gamma_T", "gamma_R")} for p in ("bath", "remainder")}
+    rows = [dict(_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.57, 0.001, 0.42, 0.001)), split=split),
+            _needle(0.3, theory=th, dsmc=d, encounter=e, md=None)]
+    ax = charts.verdict_grid(verdict_matrix(rows), vmax=3.0)
+    cells = {p.get_gid(): p for p in ax.patches if (p.get_gid() or "").startswith("cell")}
+    marks = {p.get_gid() for p in ax.patches if (p.get_gid() or "").startswith("within")}
+    # 2 rows x (2 whole columns + the density column) x 2 quantities; the split row's density in two halves
+    assert len(cells) == 2 * 2 * 3 + 2
+    for j in (2, 5):
+        assert cells[f"cell 0 {j} 0"].get_width() == pytest.approx(1.0) == cells[f"cell 0 {j} 1"].get_width()
+        assert cells[f"cell 1 {j} 0"].get_width() == pytest.approx(2.0) and cells[f"cell 1 {j} 0"].get_hatch() == "xx"
+    # within k = 3: DSMC − theory (0 σ in γT and γR) and encounter − DSMC in γR, in both rows; nothing else
+    assert marks == {f"within {i} {j} 0" for i in (0, 1) for j in (0, 3, 4)}
+    texts = [t.get_text() for t in ax.texts]
+    # encounter − DSMC γT: +0.05 on 0.50 over hypot(0.001, 0.001); a part: 0.01 on 0.55 over 0.001
+    assert texts.count("no MD") == 2 and "+10.0% 35.4σ" in texts and "+1.82% 10.0σ" in texts
+    assert "≈ +0.00% 0.0σ" in texts
+    bar = ax.figure.axes[-1]
+    assert "clipped at ±3 %" in bar.get_ylabel()
+    assert charts.png_bytes(ax)[:4] == b"\x89PNG"

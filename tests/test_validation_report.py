@@ -19,8 +19,9 @@ import pytest
 from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
 from needlebath.validation import budget
 from needlebath.validation import points as runner
-from needlebath.validation.ladder import K_AGREE, verdict
-from needlebath.validation.suite import run_validation
+from needlebath.validation.ladder import K_AGREE, VERDICT_TITLES, verdict
+from needlebath.validation.report import Figure, Section, Table, write_report
+from needlebath.validation.suite import run_validation, verdict_sections
 
 
 def _gauss(scene):
@@ -126,6 +127,44 @@ def test_verdict_states_k_and_the_difference():
     assert text.startswith("differ") and "+1.43%" in text and "+10.0σ" in text and "md missing" in text
 
 
+def test_report_shows_figures_then_tables_folded_in_html_and_whole_in_markdown(tmp_path):
+    png = b"\x89PNG\r\n\x1a\n" + b"0" * 16
+    rows = [[f"scene {i}", f"cell {i}"] for i in range(30)]
+    sections = [Section("Top", text=["words"], tables=[Table(["a", "b"], [["1", "2"]], "plain")]),
+                Section("Sub", anchor="sub", level=3, figures=[Figure("sub.png", png, "the picture")],
+                        tables=[Table(["scene", "cell"], rows, "every scene", folded=True)])]
+    write_report(tmp_path, "title", ["intro"], sections)
+    html = (tmp_path / "report.html").read_text()
+    md = (tmp_path / "report.md").read_text()
+    sub = html[html.index('<h3 id="sub">'):]
+    assert sub.index('<a href="sub.png"><img') < sub.index("<details><summary>every scene</summary>")
+    folded = sub[sub.index("<details>"):sub.index("</details>")]
+    assert folded.count("<tr>") == 31 and "scene 29" in folded        # header and all 30 rows, inside
+    assert html.count("<details>") == 1                                 # the plain table is not folded
+    assert '<a href="#sub">' not in html                                # a subsection is not in the contents
+    assert "<details>" not in md and "### Sub" in md
+    assert md.index("![the picture](sub.png)") < md.index("*every scene*")
+    assert all(f"| scene {i} | cell {i} |" in md for i in range(30))
+
+
+def test_verdict_sections_draw_each_study_split_or_not():
+    def rec(g):
+        return {"status": "ok", "gamma_T": g, "gamma_T_err": 0.001, "gamma_R": g, "gamma_R_err": 0.001}
+    split = {p: {q: {"value": 0.01, "err": 0.001} for q in ("gamma_T", "gamma_R")} for p in ("bath", "remainder")}
+    recs = {"theory": rec(0.5), "dsmc": rec(0.5), "encounter": rec(0.51), "md": rec(0.53)}
+    rows = [{"study": "plain", "scene": {"restitution": 0.5}, "recs": recs, "cells": ["a"] + ["-"] * 12},
+            {"study": "dense", "scene": {"restitution": 0.5}, "recs": recs, "cells": ["b"] + ["-"] * 12,
+             "split": split}]
+    notes = []
+    secs = verdict_sections(rows, {"plain": "Plain study", "dense": "Density study"}, notes)
+    assert not notes and [s.title for s in secs] == ["Verdict: Plain study", "Verdict: Density study"]
+    for s, split_ in zip(secs, (False, True)):
+        (fig,) = s.figures
+        (table,) = s.tables
+        assert fig.png[:4] == b"\x89PNG" and table.folded and table.header == VERDICT_TITLES
+        assert ("split into bath and remainder" in fig.caption) is split_
+
+
 def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
     import needlebath.validation.executors
     computed = []                                     # every point computation, counted
@@ -147,6 +186,15 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG", name
         assert f"({name})" in md
     assert len(pngs) == md.count("![")                 # the same figures in both
+    # the verdict opens with one figure per study, each followed by its table: folded in the HTML, whole in the md
+    verdict_studies = list(dict.fromkeys(v["study"] for v in json.loads((tmp_path / "results.json").read_text())["verdict"]))
+    assert "fig2" in verdict_studies and "density" in verdict_studies
+    for study in verdict_studies:
+        assert (tmp_path / f"verdict_{study}.png").read_bytes()[:4] == b"\x89PNG", study
+        part = html[html.index(f'<h3 id="verdict-{study}">'):]
+        part = part[:part.index("<h", 4)]
+        assert part.index(f'<a href="verdict_{study}.png"><img') < part.index("<details><summary>") < part.index("<table>")
+    assert html.index('<h3 id="verdict-') < html.index('<h2 id="fig2">')
     res = json.loads((tmp_path / "results.json").read_text())
     assert res["k"] == K_AGREE and res["verdict"] and res["work_precision"]
     # the stand-in MD drifts by 0.02 n; at n = 1 with 1000 collisions (err ~0.016) ... and stalls at alpha=0
@@ -157,6 +205,7 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
     assert "Missing: md (relax)" in md
     for v in res["verdict"]:
         assert v["verdict"].split(" ")[0] in ("agree", "differ:", "no")
+        assert f"| {v['scene']} | {v['theory γT']} |" in md                # every scene's row, whole, in report.md
     pt = res["studies"]["fig2"]["points"][0]
     for key in ("gamma_T", "gamma_T_err", "scene", "method", "seed", "version", "wall_seconds", "cpu_seconds"):
         assert key in pt

@@ -202,7 +202,8 @@ def render(st, a) -> Rendering:
                         f"n L² ≤ {n['n_max']:g} and the encounter limit as the point n = 0 (its error counted once); "
                         f"'intercept − limit' tests that the MD extrapolates to the encounter limit")
     verdicts = Table(VERDICT_TITLES, [row["cells"] for row in a.ladder],
-                     "The MD at each density against the rungs below it (which do not depend on the density)")
+                     "The MD at each density against the rungs below it (which do not depend on the density; the "
+                     "verdict figure: Verdict above)", folded=True)
     diagnostics = Table(["needle", "n L²", "recollision fraction", "hops per collision", "contact time fraction",
                          "contacts per encounter", "miss fraction", "encounter time", "overlap density",
                          "capped encounters"], _diagnostic_rows(n["diagnostics"]),

@@ -150,7 +150,8 @@ def render(st, a) -> Rendering:
                f"DSMC − theory the Gaussian ansatz, encounter − contact DSMC the single-contact collision "
                f"(recollisions, chatter, sliding with the same point), MD − encounter the finite density.")
     fig = ladder_figure(f"{st.name}.png", st.title, caption, n["chart"], xlabel, xlog)
-    tables = [Table(VERDICT_TITLES, [row["cells"] for row in a.ladder], "Each rung against the rung before it"),
+    tables = [Table(VERDICT_TITLES, [row["cells"] for row in a.ladder],
+                    "Each rung against the rung before it (the verdict figure: Verdict above)", folded=True),
               Table(["scene", "γT: MD − theory and its split", "γR: MD − theory and its split"],
                     [[scene_label(sc)] + [attribution_text(att) for att in atts] for sc, atts in n["attribution"]],
                     "How much of each scene's theory-to-MD gap each approximation accounts for "
