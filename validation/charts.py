@@ -464,6 +464,8 @@ VERDICT_STEPS = (1.0, 3.0, 10.0, 30.0)
 #: Half-width (%) of the linear part of the verdict figures' symmetric log colour scale.
 VERDICT_LINEAR = 0.1
 _MISSING = "0.86"
+#: How far a verdict cell within k error bars is washed towards white (0: not at all, 1: white).
+_WASH = 0.6
 
 
 def verdict_limit(values, steps=VERDICT_STEPS) -> float:
@@ -480,6 +482,13 @@ def _cell_text(c) -> str:
     return f"{'≈ ' if c.within else ''}{value} {sigma}"
 
 
+def _washed(rgba, within: bool):
+    """A verdict cell's colour: ``rgba``, or washed towards white (by :data:`_WASH`) when ``within``."""
+    if not within:
+        return rgba
+    return tuple(_WASH + (1 - _WASH) * v for v in rgba[:3]) + (1.0,)
+
+
 def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=None):
     """The ladder's verdict on a study: scenes down, neighbouring rungs' differences across.
 
@@ -487,7 +496,7 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
     above, blue below, on a symmetric log scale that is linear within ±``linthresh`` %, so
     that differences of 0.1 % stay visible next to tens of %; beyond ±``vmax`` the colours
     clip), and carries its value and its size in combined error bars; the cells within
-    ``matrix.k`` combined error bars are marked ``≈`` and washed out by white hatching, grey
+    ``matrix.k`` combined error bars are marked ``≈``, washed towards white and hatched, grey
     crossed cells are missing (a
     rung holds no result; the cell says which). Columns with ``parts`` (the density column
     split into bath | remainder) are drawn as sub-columns; a scene without the split fills
@@ -520,7 +529,7 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
         lefts.append(x)
         x += widths[j]
     if ax is None:
-        _, axes = new_figure(size=(3.2 + 1.2 * x, 2.2 + 0.3 * len(rows)))
+        _, axes = new_figure(size=(3.2 + 1.2 * x, max(4.4, 2.2 + 0.3 * len(rows))))
         ax = axes[0, 0]
     values = [c.value for line in matrix.cells for cell in line for c in cell]
     vmax = verdict_limit(values) if vmax is None else vmax
@@ -537,11 +546,12 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
                     ax.text(x0 + w / 2, i + 0.5, c.missing, ha="center", va="center", fontsize=6.5,
                             color="0.3", style="italic")
                     continue
-                face = cmap(norm(np.clip(c.value, -vmax, vmax)))
+                full = cmap(norm(np.clip(c.value, -vmax, vmax)))
+                face = _washed(full, c.within)
                 ax.add_patch(Rectangle((x0, i), w, 1, facecolor=face, edgecolor="white", lw=0.8,
                                        gid=f"cell {i} {j} {p}"))
-                if c.within:  # washed out by white hatching: no difference resolved
-                    ax.add_patch(Rectangle((x0, i), w, 1, fill=False, hatch="//", edgecolor=(1, 1, 1, 0.85), lw=0,
+                if c.within:  # washed out, hatched in its own colour: no difference resolved
+                    ax.add_patch(Rectangle((x0, i), w, 1, fill=False, hatch="//", edgecolor=full[:3] + (0.45,), lw=0,
                                            gid=f"within {i} {j} {p}"))
                 dark = 0.2126 * face[0] + 0.7152 * face[1] + 0.0722 * face[2] < 0.45
                 ax.text(x0 + w / 2, i + 0.5, _cell_text(c), ha="center", va="center", fontsize=6.5,
@@ -582,7 +592,7 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
                        format="%g", label=f"upper − lower (% of lower rung)\nsymmetric log scale, linear within ±{linthresh:g} %,"
                        f"\nclipped at ±{vmax:g} %"
                        ).ax.tick_params(labelsize=7)
-    ax.legend(handles=[Patch(facecolor=cmap(0.75), edgecolor="white", hatch="//",
+    ax.legend(handles=[Patch(facecolor=_washed(cmap(0.75), True), edgecolor=cmap(0.75), lw=0, hatch="//",
                              label=f"≈, hatched: within k = {matrix.k:g} combined error bars"),
                        Patch(facecolor=cmap(0.75), edgecolor="white", label="solid: differ beyond k"),
                        Patch(facecolor=_MISSING, edgecolor="white", hatch="xx", label="missing: a rung holds no result")],

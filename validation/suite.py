@@ -4,7 +4,8 @@ The points of every study go through :func:`validation.executors.run_points` (sa
 same executors, resumable through ``OUT/points.jsonl``); then each study is turned into
 numbers (its ``analyse``) and into a report section (its ``render``) from the records alone.
 The report opens with the verdict of the ladder (:mod:`validation.ladder`) over every scene
-the studies judged. A method the caller leaves out is not run, and the report says which
+the studies judged: a summary by study, then for each study a figure of its scenes against the
+three pairs of rungs (:func:`verdict_sections`) and the same verdict in words. A method the caller leaves out is not run, and the report says which
 scenes are missing and why.
 """
 
