@@ -131,7 +131,7 @@ def recentre(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, rng):
     from the needle are moved, far from any correlation with it. Every point is planned
     anew.
     """
-    sx, sy = shift_origin(t, fs, acc)
+    sx, sy = shift_origin(t, fs, fp, acc)
     hb = fp[P_HALFBOX]
     for i in range(fpt.shape[0]):
         advance_point(i, t, fpt)

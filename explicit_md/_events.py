@@ -65,7 +65,7 @@ def collide(i, t, fs, fp, acc, fpt, ipt):
     collision with a point that hit the needle since its last wall is a recollision; the
     time between a contact leaving slower than v_c and the next is contact time.
     """
-    advance_needle(t, fs, acc)
+    advance_needle(t, fs, fp, acc)
     advance_point(i, t, fpt)
     th = fs[S_TH]
     cs = math.cos(th)
@@ -322,7 +322,7 @@ def set_needle(vx, vy, om, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, f
     a re-plan, which also sets the speed cap from the needle's measured speed; a new flight
     and the next fresh entry for the new velocity)."""
     t = fs[S_T]
-    advance_needle(t, fs, acc)
+    advance_needle(t, fs, fp, acc)
     fs[S_VX] = vx
     fs[S_VY] = vy
     fs[S_OM] = om

@@ -106,6 +106,7 @@ P_I = _FP("needle moment of inertia I (M L^2)")
 P_ALPHA = _FP("normal restitution alpha")
 P_VC = _FP("collapse speed v_c: no contact leaves the pair separating slower (alpha < 1)")
 P_T = _FP("bath temperature T")
+P_SIG = _FP("thermal speed sqrt(T/m) of a bath point per velocity component")
 P_RACT = _FP("radius R_act of the active zone around the needle centre (L)")
 P_RWAKE = _FP("wake-up radius R_wake (L)")
 P_WCONF = _FP("confinement of the needle centre: half-side W of the square |X|, |Y| <= W (L)")
@@ -171,6 +172,11 @@ A_VN2 = _ACC("int (V.n)^2 dt, normal component")
 A_VA2 = _ACC("int (V.u)^2 dt, axial component")
 A_NOTAPP = _ACC("contacts reported with side g <= 0 at roundoff level")
 A_EWALL = _ACC("energy given to the points by the walls")
+A_FLUX = _ACC("int E|u - V| dt over the equilibrium bath's velocities u at the needle's velocity V "
+              "(``needlebath._flux`` f1 times sd = sqrt(T/m); L): n L A_FLUX is the equilibrium "
+              "number of entries into the needle's disk")
+A_EFLUX = _ACC("int E[|u - V| m u^2/2] dt (f2 times m sd^3/2; M L^3 per time unit squared): n L "
+               "A_EFLUX is the equilibrium kinetic energy brought into the disk")
 # the implicit far bath's own
 A_FRESH = _ACC("implicit: fresh-entry candidates (accepted by the thinning)")
 A_FRESHREJ = _ACC("implicit: fresh-entry candidates rejected by the backward check (the line had "

@@ -26,15 +26,16 @@ from __future__ import annotations
 import math
 
 from needlebath._contact import chord_exit, entry_side, first_contact
+from needlebath._flux import flux_moments
 from needlebath._numba import jit
 
 from ._geometry import cone_wake, square_exit, wall_time
 from ._heap import heap_update
-from ._layout import (ACT, A_EKIN_FRESH, A_EKIN_RET, A_ENCOUNTERS, A_ENTER, A_ENTER_RET, A_CROWDED,
+from ._layout import (ACT, A_EFLUX, A_EKIN_FRESH, A_EKIN_RET, A_ENCOUNTERS, A_ENTER, A_ENTER_RET, A_CROWDED, A_FLUX,
                       A_INSIDE, A_OVERLAPPED, A_PASSAGES, A_REPLAN, A_TIME, A_V2, A_VA2, A_VN2, A_W2,
                       CONT, CROWD, C_NACT, C_NIN, EVT, EV_CONTACT, EV_DEACT, EV_ENTER, EV_EXIT,
                       EV_RESCAN, EV_WAKE, EV_WALL, HIT, IND, PENT, PHIT, PT, PTC, PTW, PVX, PVY, PX,
-                      PY, P_CAP0, P_EPS, P_HALF, P_HALFBOX, P_M, P_RACT, P_RWAKE, P_SLACK, P_T,
+                      PY, P_CAP0, P_EPS, P_HALF, P_HALFBOX, P_M, P_RACT, P_RWAKE, P_SIG, P_SLACK, P_T,
                       P_WCONF, P_WSQ, SIDE, S_CAP, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY, S_T,
                       S_TBATH, S_TCONF, S_TEXC, S_TH, S_TN, S_TSAMP, S_VX, S_VY, S_X, S_Y, WALLID)
 
@@ -64,14 +65,17 @@ def advance_point(i, t, fpt):
 
 
 @_jit
-def advance_needle(t, fs, acc):
+def advance_needle(t, fs, fp, acc):
     """Move the needle in free flight to time t, accumulating the time integrals.
 
     acc gains dt, |V|^2 dt, omega^2 dt and the exact integrals of the normal and axial
     components while the needle turns: with V constant and th = th0 + omega s,
     (V.n)^2 = |V|^2/2 - ((vx^2 - vy^2)/2) cos 2th - vx vy sin 2th, integrated in closed form
-    (|omega| dt <= 1e-9: cos 2th0 dt, sin 2th0 dt). S_EXC gains the displacement beyond the
-    speed cap, (|V| - c)+ dt.
+    (|omega| dt <= 1e-9: cos 2th0 dt, sin 2th0 dt). It gains the equilibrium fluxes into
+    the needle's disk at the flight's velocity V (``needlebath._flux``, sd = sqrt(T/m)):
+    E|u - V| dt = sd f1(|V|/sd) dt and E[|u - V| m u^2/2] dt = (m sd^3/2) f2(|V|/sd) dt, the
+    denominators of the arrival measures. S_EXC gains the displacement beyond the speed
+    cap, (|V| - c)+ dt.
     """
     dt = t - fs[S_TN]
     if dt <= 0.0:
@@ -84,6 +88,10 @@ def advance_needle(t, fs, acc):
     sp = math.sqrt(vx * vx + vy * vy)
     if sp > fs[S_CAP]:
         fs[S_EXC] += (sp - fs[S_CAP]) * dt
+    sig = fp[P_SIG]
+    f1, f2 = flux_moments(sp / sig)
+    acc[A_FLUX] += sig * f1 * dt
+    acc[A_EFLUX] += 0.5 * fp[P_M] * sig * sig * sig * f2 * dt
     acc[A_W2] += om * om * dt
     th0 = fs[S_TH]
     v2 = vx * vx + vy * vy
@@ -310,7 +318,7 @@ def exc_time(fs, fp):
 def update_cap(t, fs, fp, acc):
     """Move the needle to t and set the speed cap c to P_CAP0 times its measured rms speed
     per component (sqrt(T) before 20 time units), at least 0.05 sqrt(T); S_EXC restarts."""
-    advance_needle(t, fs, acc)
+    advance_needle(t, fs, fp, acc)
     if acc[A_TIME] > 20.0:
         sig = math.sqrt(0.5 * acc[A_V2] / acc[A_TIME])
     else:
@@ -322,10 +330,10 @@ def update_cap(t, fs, fp, acc):
 
 # ---- origins of space and time ------------------------------------------------------------
 @_inline
-def shift_origin(t, fs, acc):
+def shift_origin(t, fs, fp, acc):
     """Move the needle to t and the origin of window coordinates onto its centre; returns
     the shift (sx, sy) (L), added to S_SHIFTX, S_SHIFTY. Points keep their coordinates."""
-    advance_needle(t, fs, acc)
+    advance_needle(t, fs, fp, acc)
     sx = fs[S_X]
     sy = fs[S_Y]
     fs[S_X] = 0.0

@@ -78,6 +78,7 @@ class Replica:
         fp[L.P_ALPHA] = scene.restitution
         fp[L.P_VC] = collapse_speed * math.sqrt(T)
         fp[L.P_T] = T
+        fp[L.P_SIG] = math.sqrt(T / scene.mass_ratio)
         fp[L.P_RACT] = r_active
         fp[L.P_RWAKE] = r_wake
         fp[L.P_WCONF] = 0.25 * box

@@ -9,7 +9,12 @@ import numpy as np
 from needlebath.result import Cost, Estimate, Provenance, SteadyResult
 from needlebath.scene import Scene
 
-__all__ = ["MDResult", "BathProfile"]
+__all__ = ["MDResult", "BathProfile", "ARRIVAL_MEASURES"]
+
+#: The MD's arrival measures: what the needle meets, against the equilibrium flux at its
+#: own velocity (fields of :class:`MDResult`).
+ARRIVAL_MEASURES = ("arrival_flux", "arrival_temperature", "arrival_temperature_fresh",
+                    "arrival_temperature_returning", "returning_fraction", "overlap_fraction")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,6 +78,24 @@ class MDResult(SteadyResult):
     """M <v_n^2>_t / T for the velocity component normal to the needle."""
     gamma_axial: Estimate
     """M <v_a^2>_t / T for the component along the needle."""
+    arrival_flux: Estimate
+    """Entries of bath points into the needle's disk (radius L/2 about its centre) per unit
+    time over the equilibrium flux n L E|u - V| at the needle's instantaneous velocity V,
+    time-averaged: entries / int n L E|u - V(t)| dt (1 in the dilute limit)."""
+    arrival_temperature: Estimate
+    """Mean kinetic energy m u^2/2 of the entering points over that of the equilibrium
+    flux's entering points at the needle's velocity: (sum m u^2/2 / entries) /
+    (int n L E[|u - V| m u^2/2] dt / int n L E|u - V| dt) (1 in the dilute limit)."""
+    arrival_temperature_fresh: Estimate
+    """The same for the fresh entries (points that have not touched the needle since their
+    emission at the window wall)."""
+    arrival_temperature_returning: Estimate
+    """The same for the returning entries (points that have touched the needle before)."""
+    returning_fraction: Estimate
+    """Share of the entries made by points that have touched the needle before."""
+    overlap_fraction: Estimate
+    """Share of the encounters (passages of a point through the disk, entry to exit) during
+    which another point was inside the disk."""
     bath: BathProfile | None
     histograms: dict | None
     """``v_normal``, ``v_axial``, ``omega`` -> :class:`needlebath.result.Histogram`, or None."""
@@ -84,7 +107,8 @@ class MDResult(SteadyResult):
     replica_gamma_R: np.ndarray
     error_bars: dict = dataclasses.field(default_factory=dict)
     """Per quantity (``gamma_T``, ``gamma_R``, ``gamma_normal``, ``gamma_axial``,
-    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision``):
+    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision`` and the
+    :data:`ARRIVAL_MEASURES`; a ratio of ratios by its linearisation):
     ``method`` ("replicas" or "blocking": which error is reported), ``degrees_of_freedom``,
     ``replica_error``, ``blocking_error``, their ``ratio`` and ``converged`` (a blocking
     plateau was found in every replica)."""
