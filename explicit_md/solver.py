@@ -352,6 +352,11 @@ def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, r
         "points_per_replica": reps[0].n_points,
         "far_bath": far_bath,
         "collisions_per_unit_time": float(coll.sum() / ttot.sum()),
+        # the denominators of the arrival measures: the equilibrium entry rate n L E|u - V| and
+        # the mean kinetic energy of the equilibrium flux's entering points, time-averaged
+        # over the needle's velocity V
+        "equilibrium_entry_rate": float(scene.density * A[:, K.A_FLUX].sum() / ttot.sum()),
+        "equilibrium_entry_energy": float(A[:, K.A_EFLUX].sum() / A[:, K.A_FLUX].sum()),
     }
     hists = None
     if histograms:

@@ -102,6 +102,11 @@ def run(args) -> int:
         f"  recollisions {100 * r.recollision_fraction.value:.2f}% +- {100 * r.recollision_fraction.error:.2f}%   "
         f"sustained contact {100 * r.contact_time_fraction.value:.3f}% of the time  "
         f"(v_c = {r.collapse_speed:g}, {r.hops_per_collision.value:.3g} hops per collision)",
+        f"  arrivals into the needle's disk / equilibrium flux at its velocity: flux {_pm(r.arrival_flux)}, "
+        f"temperature {_pm(r.arrival_temperature)} (fresh {_pm(r.arrival_temperature_fresh)}, returning "
+        f"{_pm(r.arrival_temperature_returning)})",
+        f"  entries returning {100 * r.returning_fraction.value:.2f}% +- {100 * r.returning_fraction.error:.2f}%   "
+        f"encounters overlapped {100 * r.overlap_fraction.value:.2f}% +- {100 * r.overlap_fraction.error:.2f}%",
     ]
     if b is not None:
         lines.append(f"  bath near the needle (r < {b.radii[1] + 0.5 * (b.radii[1] - b.radii[0]):.2g} L): "
@@ -114,6 +119,10 @@ def run(args) -> int:
                  f"seed {r.provenance.seed}, needlebath {r.provenance.version}")
     print("\n".join(lines))
     return 0
+
+
+def _pm(e) -> str:
+    return f"{e.value:.4f} +- {e.error:.4f}"
 
 
 def _run_relax(args, scene) -> int:
