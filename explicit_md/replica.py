@@ -233,7 +233,10 @@ class Replica:
                       *self._modes)
 
     def reset_statistics(self) -> None:
-        """Forget all averages (end of burn-in); the dynamical state is kept."""
+        """Forget all averages (end of burn-in); the dynamical state is kept (each point's
+        count of entries before its last entry, PENT, moves with the entry counter, so a
+        passage under way still sees the entries after its own)."""
+        self.fpt[:, L.PENT] -= self.acc[L.A_ENTER]
         self.acc[:] = 0.0
         self.hist[:] = 0.0
         self.hmom[:] = 0.0
