@@ -5,7 +5,9 @@ between kernel calls and each piece can be tested alone); this module is the one
 that says what each column holds. Indices are numbered by :class:`_Fields` in the order
 written, so a field is added by adding one line, and the fields that only one far-bath
 mode uses follow the shared ones. Numba reads these module-level integers as compile-time
-constants.
+constants, and its cache of a kernel is renewed only when the kernel's own file changes,
+not when an imported constant does: so a field is added at the end of its array (after
+those of the far-bath modes, under "added later"), and no cached kernel's index moves.
 
 Units: reduced units M = L = k_B = 1 (PHYSICS.md); lengths in L, masses in M, the bath
 temperature T in M L^2 per time unit squared, velocities in L per time unit, the time unit
@@ -106,7 +108,6 @@ P_I = _FP("needle moment of inertia I (M L^2)")
 P_ALPHA = _FP("normal restitution alpha")
 P_VC = _FP("collapse speed v_c: no contact leaves the pair separating slower (alpha < 1)")
 P_T = _FP("bath temperature T")
-P_SIG = _FP("thermal speed sqrt(T/m) of a bath point per velocity component")
 P_RACT = _FP("radius R_act of the active zone around the needle centre (L)")
 P_RWAKE = _FP("wake-up radius R_wake (L)")
 P_WCONF = _FP("confinement of the needle centre: half-side W of the square |X|, |Y| <= W (L)")
@@ -124,6 +125,8 @@ P_WSQ = _FP("half-side of the square of the wake-up test, W + R_wake (L; inf: no
 # the implicit far bath's own
 P_DENS = _FP("implicit: bath density n (points per L^2)")
 P_NMC = _FP("implicit: Monte Carlo candidates per bath profile sample")
+# added later (shared)
+P_SIG = _FP("thermal speed sqrt(T/m) of a bath point per velocity component")
 NFP = _FP.size
 
 _IP = _Fields("ip[:]: int parameters")
@@ -172,11 +175,6 @@ A_VN2 = _ACC("int (V.n)^2 dt, normal component")
 A_VA2 = _ACC("int (V.u)^2 dt, axial component")
 A_NOTAPP = _ACC("contacts reported with side g <= 0 at roundoff level")
 A_EWALL = _ACC("energy given to the points by the walls")
-A_FLUX = _ACC("int E|u - V| dt over the equilibrium bath's velocities u at the needle's velocity V "
-              "(``needlebath._flux`` f1 times sd = sqrt(T/m); L): n L A_FLUX is the equilibrium "
-              "number of entries into the needle's disk")
-A_EFLUX = _ACC("int E[|u - V| m u^2/2] dt (f2 times m sd^3/2; M L^3 per time unit squared): n L "
-               "A_EFLUX is the equilibrium kinetic energy brought into the disk")
 # the implicit far bath's own
 A_FRESH = _ACC("implicit: fresh-entry candidates (accepted by the thinning)")
 A_FRESHREJ = _ACC("implicit: fresh-entry candidates rejected by the backward check (the line had "
@@ -186,6 +184,12 @@ A_RECDEL = _ACC("implicit: touched points deleted at a re-centring (outside the 
 A_TRACE = _ACC("implicit: past flights examined by the backward checks of the fresh entries")
 A_LOOKBACK = _ACC("implicit: fresh entries whose backward check needed windows or flights older "
                   "than the rings keep (accepted)")
+# added later (shared)
+A_FLUX = _ACC("int E|u - V| dt over the equilibrium bath's velocities u at the needle's velocity V "
+              "(``needlebath._flux`` f1 times sd = sqrt(T/m); L): n L A_FLUX is the equilibrium "
+              "number of entries into the needle's disk")
+A_EFLUX = _ACC("int E[|u - V| m u^2/2] dt (f2 times m sd^3/2; M L^3 per time unit squared): n L "
+               "A_EFLUX is the equilibrium kinetic energy brought into the disk")
 NACC = _ACC.size
 
 _CNT = _Fields("cnt[:]: list sizes")
