@@ -1,8 +1,11 @@
 """The report writer: one self-contained HTML page and a Markdown twin, plus PNG files.
 
-A report is a list of :class:`Section`; each holds text, tables and figures. The HTML
-embeds every figure as a base64 PNG and carries its own CSS, so it reads offline; the
-Markdown links the PNG files written beside it. Both say the same things.
+A report is a list of :class:`Section`; each holds text, then figures, then tables (a section
+of ``level`` 3 is a subsection of the section before it, left out of the contents). The HTML
+embeds every figure as a base64 PNG (linked to its PNG file beside the page) and carries its
+own CSS, so it reads offline, and folds the tables marked ``folded`` (``<details>``, the
+caption as the summary); the Markdown links the PNG files written beside it and shows every
+table whole. Both say the same things.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ class Table:
     header: list
     rows: list
     caption: str = ""
+    folded: bool = False   # HTML: folded under its caption (Markdown: whole)
 
 
 @dataclasses.dataclass
@@ -36,19 +40,20 @@ class Section:
     tables: list = dataclasses.field(default_factory=list)
     figures: list = dataclasses.field(default_factory=list)
     anchor: str = ""
+    level: int = 2         # 2: a section (in the contents); 3: a subsection of the section before it
 
 
 _CSS = """
 body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
-h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
+h1{font-size:1.6em}h3{font-size:1.05em;margin-top:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
 table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.85em}
 th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#f3f3f3}
 td:first-child,th:first-child{text-align:left}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.9em;color:#444}.caption{font-size:.9em;color:#444;margin:.2em 0}
 .ok{color:#1a7f37}.bad{color:#b3261e}code{background:#f6f6f6;padding:0 3px}
-nav a{margin-right:1em}
+nav a{margin-right:1em}details{margin:.4em 0}summary{cursor:pointer;font-size:.95em;color:#333}
 """
 
 
@@ -60,8 +65,10 @@ def _markdown(title, intro, sections) -> str:
     out = [f"# {title}", ""]
     out += [p + "\n" for p in intro]
     for s in sections:
-        out += [f"## {s.title}", ""]
+        out += [f"{'#' * s.level} {s.title}", ""]
         out += [p + "\n" for p in s.text]
+        for f in s.figures:
+            out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
         for t in s.tables:
             if t.caption:
                 out += [f"*{t.caption}*", ""]
@@ -69,8 +76,6 @@ def _markdown(title, intro, sections) -> str:
             out.append("|" + "|".join("---" for _ in t.header) + "|")
             out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
             out.append("")
-        for f in s.figures:
-            out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
     return "\n".join(out) + "\n"
 
 
@@ -83,26 +88,32 @@ def _cell_html(c) -> str:
     return f"<td>{text}</td>"
 
 
+def _table_html(t) -> str:
+    """A table with its caption above it, or, when ``folded``, under a ``<details>`` with the caption as summary."""
+    body = ("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in t.header) + "</tr>\n"
+            + "\n".join("<tr>" + "".join(_cell_html(c) for c in row) + "</tr>" for row in t.rows) + "\n</table>")
+    if t.folded:
+        return f"<details><summary>{html.escape(t.caption or 'table')}</summary>\n{body}\n</details>"
+    head = f'<p class="caption"><em>{html.escape(t.caption)}</em></p>\n' if t.caption else ""
+    return head + body
+
+
 def _html(title, intro, sections) -> str:
     out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
            f"<h1>{html.escape(title)}</h1>"]
     out += [f"<p>{html.escape(p)}</p>" for p in intro]
     out.append("<nav>" + "".join(f'<a href="#{s.anchor or i}">{html.escape(s.title)}</a>'
-                                 for i, s in enumerate(sections)) + "</nav>")
+                                 for i, s in enumerate(sections) if s.level <= 2) + "</nav>")
     for i, s in enumerate(sections):
-        out.append(f'<h2 id="{s.anchor or i}">{html.escape(s.title)}</h2>')
+        out.append(f'<h{s.level} id="{s.anchor or i}">{html.escape(s.title)}</h{s.level}>')
         out += [f"<p>{html.escape(p)}</p>" for p in s.text]
-        for t in s.tables:
-            if t.caption:
-                out.append(f'<p class="caption"><em>{html.escape(t.caption)}</em></p>')
-            out.append("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in t.header) + "</tr>")
-            out += ["<tr>" + "".join(_cell_html(c) for c in row) + "</tr>" for row in t.rows]
-            out.append("</table>")
         for f in s.figures:
             data = base64.b64encode(f.png).decode("ascii")
-            out.append(f'<figure><img alt="{html.escape(f.caption)}" src="data:image/png;base64,{data}">'
-                       f"<figcaption>{html.escape(f.caption)}</figcaption></figure>")
+            out.append(f'<figure><a href="{html.escape(f.filename)}"><img alt="{html.escape(f.caption)}" '
+                       f'src="data:image/png;base64,{data}"></a><figcaption>{html.escape(f.caption)}</figcaption>'
+                       f"</figure>")
+        out += [_table_html(t) for t in s.tables]
     out.append("</body></html>")
     return "\n".join(out) + "\n"
 
