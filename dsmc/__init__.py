@@ -12,7 +12,9 @@ Only the needle is simulated; the bath enters through its Maxwellian flux.
 - ``operator="encounter"`` (rung 3, :mod:`needlebath.dsmc.encounter`): its exact dilute
   limit, the whole two-body encounter with a point entering the needle's disk,
   recollisions, chatter and sliding included. It drops the single-contact collision; the
-  explicit MD at density n (rung 4) drops the dilute limit in turn.
+  explicit MD at density n (rung 4) drops the dilute limit in turn. Fed the arrivals an MD
+  measured (``arrivals=Arrivals(...)``, :mod:`needlebath.dsmc.arrivals`) it is the *fed*
+  encounter rung, which splits MD − encounter into the changed bath and the rest.
 
 Modules: :mod:`~needlebath.dsmc.solver` (the public :func:`run` and :func:`relax`),
 :mod:`~needlebath.dsmc.results`, :mod:`~needlebath.dsmc.plan` (time scales and burn-in from
@@ -29,9 +31,10 @@ Example::
     >>> e.gamma_R, e.recollision_fraction, e.overlap_density
 """
 
+from needlebath.dsmc.arrivals import Arrivals
 from needlebath.dsmc.plan import burn_in_plan, time_scales
 from needlebath.dsmc.results import AutocorrelationTime, DSMCRelaxation, DSMCResult, EncounterResult
 from needlebath.dsmc.solver import OPERATORS, RATES, relax, run
 
-__all__ = ["run", "relax", "DSMCResult", "EncounterResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
+__all__ = ["run", "relax", "Arrivals", "DSMCResult", "EncounterResult", "DSMCRelaxation", "AutocorrelationTime", "RATES",
            "OPERATORS", "time_scales", "burn_in_plan"]

@@ -109,7 +109,14 @@ P_VC = K.PARAM_SIZE          # collapse speed v_c (velocity units), the hop floo
 P_BUDGET = K.PARAM_SIZE + 1  # contact budget of one encounter
 P_COLLAPSE = K.PARAM_SIZE + 2  # collapse model: COLLAPSE_HOPS or COLLAPSE_SLIDE
 P_VS = K.PARAM_SIZE + 3      # snap speed v_s (velocity units) of COLLAPSE_SLIDE
-PARAM_SIZE = K.PARAM_SIZE + 4
+#: The arrival processes (dsmc.arrivals.Arrivals.kernel_rates): fresh and returning points,
+#: each a density over n and a thermal-speed factor over sqrt(T/m); the plain encounter
+#: limit is (1, 1, 0, 1): the returning process is then never drawn.
+P_FRESH_N = K.PARAM_SIZE + 4
+P_FRESH_SD = K.PARAM_SIZE + 5
+P_RETURN_N = K.PARAM_SIZE + 6
+P_RETURN_SD = K.PARAM_SIZE + 7
+PARAM_SIZE = K.PARAM_SIZE + 8
 #: Collapse models: elastic hops at the floor v_c (the MD's regularisation), or the exact
 #: sliding phase entered below the snap speed v_s (needlebath._contact, "Sliding phase").
 COLLAPSE_HOPS = 0
@@ -281,13 +288,42 @@ def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, colla
 
 @jit(inline="always")
 def _constants(params):
-    """The scene's constants as the kernels use them: n L^2, m/M, I/(M L^2), alpha, v_c,
-    the contact budget, the collapse model and v_s, the bath's thermal speed sd = sqrt(T/m),
-    1/T and E|u| = sd sqrt(pi/2)."""
+    """The scene's constants as the kernels use them: m/M, I/(M L^2), alpha, v_c, the contact
+    budget, the collapse model and v_s, 1/T, and the two arrival processes (fresh, returning):
+    each its n_c L^2, thermal speed sd_c and E|u| = sd_c sqrt(pi/2) (sd = sqrt(T/m) for the
+    equilibrium bath; n_c = 0: the process is not drawn)."""
     m = params[K.P_M]
     sd = math.sqrt(params[K.P_T] / m)
-    return (params[K.P_N], m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]),
-            int(params[P_COLLAPSE]), params[P_VS], sd, 1.0 / params[K.P_T], sd * _SQRT_HALF_PI)
+    n = params[K.P_N]
+    sd_f = sd * params[P_FRESH_SD]
+    sd_r = sd * params[P_RETURN_SD]
+    return (m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]),
+            int(params[P_COLLAPSE]), params[P_VS], 1.0 / params[K.P_T],
+            n * params[P_FRESH_N], sd_f, sd_f * _SQRT_HALF_PI, n * params[P_RETURN_N], sd_r, sd_r * _SQRT_HALF_PI)
+
+
+@jit(inline="always")
+def _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng):
+    """The next entry into the disk of a needle moving at (vx, vy) from the two independent
+    arrival processes (fresh points: density n_f, thermal speed sd_f; returning: n_r, sd_r):
+    each one's next entry (``needlebath._arrivals.next_entry``), the earlier kept. Exact
+    because both are Poisson at constant rate until V changes, and the loser's wait is drawn
+    afresh after the encounter (memoryless). A process of zero density is not drawn, so the
+    equilibrium bath (n_r = 0) draws exactly as the plain encounter limit.
+    Returns (wait, ux, uy, candidates) as ``next_entry``."""
+    if n_r == 0.0:
+        return next_entry(vx, vy, n_f * L, sd_f, mean_f, rng)
+    w_r, ux_r, uy_r, c_r = next_entry(vx, vy, n_r * L, sd_r, mean_r, rng)
+    if n_f == 0.0:
+        return w_r, ux_r, uy_r, c_r
+    w_f, ux_f, uy_f, c_f = next_entry(vx, vy, n_f * L, sd_f, mean_f, rng)
+    if c_f < 0 or c_r < 0:
+        return math.nan, 0.0, 0.0, -(abs(c_f) + abs(c_r))
+    if not (w_f < _INF and w_r < _INF):
+        return math.nan, 0.0, 0.0, c_f + c_r
+    if w_f <= w_r:
+        return w_f, ux_f, uy_f, c_f + c_r
+    return w_r, ux_r, uy_r, c_f + c_r
 
 
 @jit()
@@ -306,7 +342,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     dilute limit is independent of v and omega) and turns at omega during the wait.
     On a non-finite state or a runaway wait, counts[C_ERROR] is set and the kernel returns.
     """
-    n, m, inertia, alpha, vc, budget, collapse, vs, sd, inv_temp, mean_u = _constants(params)
+    m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r = _constants(params)
     h = params[K.P_H]
     vx = state[K.S_VX]
     vy = state[K.S_VY]
@@ -320,7 +356,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     done = 0
     cand = 0
     while done < max_collisions and time < max_time:
-        wait, ux, uy, nc = next_entry(vx, vy, n * L, sd, mean_u, rng)
+        wait, ux, uy, nc = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
         if not wait < _INF or not omega - omega == 0.0:
             counts[K.C_ERROR] = K.ERR_CANDIDATES if nc < 0 else K.ERR_NONFINITE
             break
@@ -376,7 +412,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     E_R/T, (E_R/T)^2 of one replica at the sorted ``times`` to the ensemble sums (the state
     at t is the one after every encounter before t). Returns (collisions, candidates);
     collisions = -1 when a wait could not be drawn."""
-    n, m, inertia, alpha, vc, budget, collapse, vs, sd, inv_temp, mean_u = _constants(params)
+    m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r = _constants(params)
     vx = state[K.S_VX]
     vy = state[K.S_VY]
     omega = state[K.S_OMEGA]
@@ -386,7 +422,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     ncoll = 0
     cand = 0
     while j < nt:
-        wait, ux, uy, nc = next_entry(vx, vy, n * L, sd, mean_u, rng)
+        wait, ux, uy, nc = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
         if not wait < _INF or not omega - omega == 0.0:
             return -1, cand
         cand += nc

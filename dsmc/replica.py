@@ -30,13 +30,16 @@ _compile_lock = threading.Lock()
 
 
 def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0,
-                  collapse="hops", snap_speed=0.0):
+                  collapse="hops", snap_speed=0.0, arrivals=None):
     """The kernels' parameter array (``contact.P_*``, and ``encounter.P_*`` for the encounter
     operator): the scene, the blocking grid's bin width ``h`` (absolute time units), whether
     histograms are sampled and their spans; for the encounter operator the collapse model,
-    v_c and v_s (units of sqrt(T/M)) and the contact budget."""
+    v_c and v_s (units of sqrt(T/M)), the contact budget and the arrival processes
+    (``arrivals``: a :class:`needlebath.dsmc.arrivals.Arrivals`, None for the equilibrium bath)."""
     p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
     if operator == "encounter":
+        rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else arrivals.kernel_rates()
+        p[E.P_FRESH_N], p[E.P_FRESH_SD], p[E.P_RETURN_N], p[E.P_RETURN_SD] = rates
         p[E.P_VC] = collapse_speed * math.sqrt(scene.temperature / M)  # as the MD's fp[P_VC]
         p[E.P_BUDGET] = budget
         p[E.P_COLLAPSE] = E.COLLAPSE_MODELS[collapse]

@@ -108,6 +108,10 @@ class EncounterResult(DSMCResult):
     """v_s of the sliding model, units of sqrt(T/M); 0 with ``collapse="hops"``."""
     contact_budget: int = 0
     """Contacts allowed in one encounter."""
+    arrivals: dict | None = None
+    """The fed rung's arrivals (``flux``, ``fresh_temperature``, ``returning_temperature``,
+    ``returning_fraction``: :class:`needlebath.dsmc.arrivals.Arrivals`), or None for the
+    equilibrium bath (the plain encounter limit)."""
     entries: int = 0
     """Entries of points into the disk (after burn-in, all replicas), with or without a
     contact (``cost.encounters`` counts those with a contact)."""

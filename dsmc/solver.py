@@ -19,6 +19,7 @@ import numpy as np
 from needlebath._contact import DEFAULT_COLLAPSE_SPEED, DEFAULT_SNAP_SPEED
 from needlebath._rng import seed_states
 from needlebath.dsmc import contact as K
+from needlebath.dsmc.arrivals import Arrivals
 from needlebath.dsmc import encounter as E
 from needlebath.dsmc import plan as P
 from needlebath.dsmc import replica as R
@@ -98,11 +99,21 @@ def _encounter_options(scene, operator, collapse_speed, contact_budget, collapse
     return collapse, vc, 0.0, budget
 
 
+def _arrivals_option(operator, arrivals):
+    """The fed arrivals (:class:`Arrivals`, or a dict of its fields), encounter operator only;
+    None: the equilibrium bath."""
+    if arrivals is None:
+        return None
+    if operator != "encounter":
+        raise InputError("arrivals feed the encounter operator only (operator='encounter')")
+    return Arrivals.from_dict(arrivals)
+
+
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         rate: str = "exact", operator: str = "contact", histograms: bool = False, progress=None,
         start: tuple[float, float] | None = None, burn_in_time: float | None = None,
         burn_in_collisions: int | None = None, collapse_speed: float | None = None, contact_budget: int | None = None,
-        collapse: str | None = None, snap_speed: float | None = None) -> DSMCResult:
+        collapse: str | None = None, snap_speed: float | None = None, arrivals: Arrivals | None = None) -> DSMCResult:
     """Stationary gamma_T, gamma_R of the needle by DSMC of the homogeneous Boltzmann equation.
 
     Parameters
@@ -163,6 +174,11 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         leaving the pair separating at alpha g_in <= v_s (0 < alpha < 1) is snapped to
         zero separation (None: ``needlebath._contact.DEFAULT_SNAP_SPEED``; > 0 when
         0 < alpha < 1).
+    arrivals : Arrivals, dict or None
+        Encounter operator only: feed it the arrivals an MD measured (the *fed* rung,
+        :mod:`needlebath.dsmc.arrivals`): fresh and returning points entering as two
+        equilibrium fluxes at their own temperatures. None (default): the equilibrium bath,
+        the plain encounter limit.
 
     Returns
     -------
@@ -174,6 +190,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
     model, vc, vs, budget = _encounter_options(scene, operator, collapse_speed, contact_budget, collapse,
                                                snap_speed)
+    feed = _arrivals_option(operator, arrivals)
     if replicas > MAX_RUN_REPLICAS:
         raise InputError(f"replicas must be <= {MAX_RUN_REPLICAS} for run (each keeps its blocking "
                          f"accumulator), got {replicas}; use more collisions per replica instead")
@@ -214,7 +231,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scales = P.time_scales(scene, *plan["start"])
     compile_seconds = R.warm(rate, operator=operator)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
-    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs)
+    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs, feed)
     frozen = R.frozen_arg(rate)
     states = seed_states(seed, replicas)
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
@@ -281,10 +298,12 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     prov = Provenance.of("dsmc", seed, rate=rate, replicas=replicas, collisions=collisions,
                          burn_in_time=given_time, burn_in_collisions=burn_collisions, start=list(g0),
                          operator=operator,
-                         collapse=model, collapse_speed=vc, snap_speed=vs, contact_budget=budget)
+                         collapse=model, collapse_speed=vc, snap_speed=vs, contact_budget=budget,
+                         **({} if feed is None else {"arrivals": feed.to_dict()}))
     enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, model)
     return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse=model, collapse_speed=vc,
-                           snap_speed=vs, contact_budget=budget, **enc, **fields)
+                           snap_speed=vs, contact_budget=budget, arrivals=None if feed is None else feed.to_dict(),
+                           **enc, **fields)
 
 
 def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
@@ -380,7 +399,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
           seed: int = 0, workers: int | None = 1, rate: str = "exact",
           operator: str = "contact", collapse_speed: float | None = None,
           contact_budget: int | None = None, collapse: str | None = None,
-          snap_speed: float | None = None, progress=None) -> DSMCRelaxation:
+          snap_speed: float | None = None, progress=None, arrivals: Arrivals | None = None) -> DSMCRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) from Maxwellians at (gamma_T0, gamma_R0).
 
     Parameters
@@ -393,7 +412,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
         Non-decreasing times >= 0 in units of L sqrt(M/T) (as ``theory.relax``).
     replicas : int
         Ensemble size; replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``.
-    seed, workers, rate, operator, collapse_speed, contact_budget, collapse, snap_speed
+    seed, workers, rate, operator, collapse_speed, contact_budget, collapse, snap_speed, arrivals
         As in :func:`run` (with ``operator="encounter"`` the ensemble follows the dilute
         limit).
     progress : callable or None
@@ -411,6 +430,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     replicas, seed, workers = _check_common(scene, replicas, seed, workers, rate, progress, operator)
     model, vc, vs, budget = _encounter_options(scene, operator, collapse_speed, contact_budget, collapse,
                                                snap_speed)
+    feed = _arrivals_option(operator, arrivals)
     g0 = check_start(gamma_T0, gamma_R0)
     t = check_times(times)
     time_unit = math.sqrt(M / scene.temperature) * L
@@ -427,7 +447,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
             raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
                              "rad between collisions, so its orientation at a collision is lost to rounding")
     compile_seconds = R.warm(rate, relax=True, operator=operator)
-    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs)
+    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs, feed)
     frozen = R.frozen_arg(rate)
     states = seed_states(seed, replicas)
     batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
@@ -466,6 +486,8 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
                 compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
     extra = {} if operator == "contact" else {"collapse": model, "collapse_speed": vc, "snap_speed": vs,
                                               "contact_budget": budget}
+    if feed is not None:
+        extra["arrivals"] = feed.to_dict()
     prov = Provenance.of("dsmc", seed, task="relax", rate=rate, replicas=replicas,
                          gamma_T0=g0[0], gamma_R0=g0[1], operator=operator, **extra)
     return DSMCRelaxation(times=t, gamma_T=mean_t, gamma_R=2.0 * mean_r, gamma_T_err=et, gamma_R_err=er,

@@ -175,10 +175,13 @@ def test_first_contact_search_of_an_encounter_against_the_brute_force_scan():
     assert found > 30 and none > 30
 
 
-def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
+@pytest.mark.parametrize("arrivals", [None, dsmc.Arrivals(1.5, 0.9, 0.6, 0.3)])
+def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers(arrivals):
     """Encounter by encounter (one collision per kernel call), the kernel's thinning,
     entries and contacts follow the plain reference drawing the same xoshiro stream:
-    same needle state, clock, time integrals, counters and generator state.
+    same needle state, clock, time integrals, counters and generator state; for the
+    equilibrium bath and for the fed rung's two arrival processes (each drawn, the earlier
+    entry kept).
 
     The needle's path is chaotic: a difference of one rounding error in a contact time
     grows by a CPU-dependent factor along it. So each step starts the reference from the
@@ -192,10 +195,15 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers():
     p[K.P_N], p[K.P_M], p[K.P_I], p[K.P_ALPHA], p[K.P_T] = 0.5, 1.0, 1 / 12, 0.7, 1.0
     p[K.P_H] = 1e300  # one time bin: the blocking grid is not exercised here
     p[E.P_VC], p[E.P_BUDGET] = vc, 10**5
+    rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else arrivals.kernel_rates()
+    p[E.P_FRESH_N], p[E.P_FRESH_SD], p[E.P_RETURN_N], p[E.P_RETURN_SD] = rates
+    processes = None if arrivals is None else [(scene.density * rates[2], arrivals.returning_temperature),
+                                               (scene.density * rates[0], arrivals.fresh_temperature)]
     st = np.zeros(K.STATE_SIZE)
     st[K.S_VX], st[K.S_VY], st[K.S_OMEGA] = 0.3, -1.1, 2.5
     rng = seed_states(13, 1)[0].copy()
-    ref = EncounterReference(scene.density, 1.0, 1 / 12, 0.7, 1.0, vc, st[:2], st[K.S_OMEGA], rng.copy())
+    ref = EncounterReference(scene.density, 1.0, 1 / 12, 0.7, 1.0, vc, st[:2], st[K.S_OMEGA], rng.copy(),
+                             arrivals=processes)
     arrays = K.new_arrays(1)
     tal = E.new_tally()
     acc = arrays[0]

@@ -51,15 +51,20 @@ class EncounterReference:
 
     Parameters: the scene's numbers (density n, mass ratio m, inertia I, restitution,
     temperature T), v_c, the initial needle state and a generator state (uint64[4])
-    shared with nothing else. Attributes ``v``, ``omega``, ``time``, ``sum_et``,
+    shared with nothing else; ``arrivals``: the arrival processes as (density, temperature)
+    pairs in the kernel's draw order (the fed rung's returning points, then its fresh ones),
+    None for the equilibrium bath (density n, temperature T). Attributes ``v``, ``omega``, ``time``, ``sum_et``,
     ``sum_er`` (time integrals of M v^2/(2T) and I omega^2/(2T)), ``entries``, ``hits``
     (entries with a contact),
     ``collisions``, ``recollisions``, ``hops``, ``contacts``.
     """
 
     def __init__(self, density, mass_ratio, inertia, restitution, temperature, collapse_speed,
-                 v, omega, rng_state, grid=40_001):
+                 v, omega, rng_state, grid=40_001, arrivals=None):
         self.n, self.m, self.inertia, self.alpha, self.temp = density, mass_ratio, inertia, restitution, temperature
+        # the arrival processes (density, temperature), in the order the kernel draws them:
+        # the fed rung's returning points, then its fresh ones; a zero density is not drawn
+        self.processes = [(density, temperature)] if arrivals is None else list(arrivals)
         self.vc = collapse_speed
         self.v = np.array(v, dtype=float)
         self.omega = float(omega)
@@ -81,23 +86,35 @@ class EncounterReference:
         phi = 2.0 * math.pi * r.uniform()
         return np.array([s * math.cos(phi), s * math.sin(phi)]), s
 
+    def _entry(self, n, temp):
+        """The wait to the next entry of a flux-Maxwellian bath at density ``n`` and
+        temperature ``temp``, and the entering point's velocity, by thinning."""
+        r = self.rng
+        sd = math.sqrt(temp / self.m)
+        mean_u = sd * math.sqrt(0.5 * math.pi)
+        speed = math.sqrt(float(self.v @ self.v))
+        rate = n * L * (speed + mean_u)   # the thinning bound n L (|v| + E|u|)
+        wait = 0.0
+        while True:
+            wait += r.exponential() / rate
+            u, s = self._candidate(speed, sd, mean_u)
+            w = u - self.v
+            if r.uniform() * (speed + s) < math.sqrt(w[0] ** 2 + w[1] ** 2):
+                return wait, u
+
     def next_collision(self):
         """Advance to the end of the next encounter with at least one collision (a contact
         that is not a hop); returns its contacts."""
         r = self.rng
-        sd = math.sqrt(self.temp / self.m)
-        mean_u = sd * math.sqrt(0.5 * math.pi)
         while True:
             vx, vy = self.v
-            speed = math.sqrt(vx * vx + vy * vy)
-            rate = self.n * L * (speed + mean_u)   # the thinning bound n L (|v| + E|u|)
-            wait = 0.0
-            while True:
-                wait += r.exponential() / rate
-                u, s = self._candidate(speed, sd, mean_u)
-                w = u - self.v
-                if r.uniform() * (speed + s) < math.sqrt(w[0] ** 2 + w[1] ** 2):
-                    break
+            wait = u = None
+            for n, temp in self.processes:  # each process's next entry, the earlier kept
+                if n == 0.0:
+                    continue
+                w_c, u_c = self._entry(n, temp)
+                if wait is None or w_c <= wait:
+                    wait, u = w_c, u_c
             self.time += wait
             self.sum_et += 0.5 * (vx * vx + vy * vy) / self.temp * wait
             self.sum_er += 0.5 * self.inertia * self.omega ** 2 / self.temp * wait
