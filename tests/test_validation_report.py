@@ -19,6 +19,7 @@ import pytest
 from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
 from needlebath.validation import budget
 from needlebath.validation import points as runner
+from needlebath.validation.points import rung as rung_of
 from needlebath.validation.ladder import K_AGREE, VERDICT_TITLES, verdict
 from needlebath.validation.report import Figure, Section, Table, write_report
 from needlebath.validation.suite import run_validation, verdict_sections
@@ -209,11 +210,85 @@ def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
     pt = res["studies"]["fig2"]["points"][0]
     for key in ("gamma_T", "gamma_T_err", "scene", "method", "seed", "version", "wall_seconds", "cpu_seconds"):
         assert key in pt
+    # the stand-in MD measures no arrivals: no fed point, no split, and the notes say so
+    assert res["density_split"] == [] and not any(rung_of(p) == "fed" for p in computed)
+    assert any(n.startswith("density split: ") and "no measured arrivals" in n for n in res["notes"])
+    assert "Not split (" in md
     # rerun resumes: nothing recomputed (no computation at all), same verdicts
     first = len(computed)
     again = run_validation(TINY, tmp_path, seed=3, workers=1, leave_out=[("md", "relax")])
     assert len(computed) == first
     assert again["verdict"] == res["verdict"]
+
+
+#: The stand-in MD's measured arrivals: slower fresh points and a few cold returning ones,
+#: more of them at higher density.
+def _arrivals_of(scene):
+    n = scene.density
+    return {"arrival_flux": 1.0 - 0.05 * n, "arrival_flux_err": 0.002,
+            "arrival_temperature_fresh": 1.0 - 0.02 * n, "arrival_temperature_fresh_err": 0.002,
+            "arrival_temperature_returning": 0.8, "arrival_temperature_returning_err": 0.01,
+            "returning_fraction": 0.05 * n, "returning_fraction_err": 0.002}
+
+
+def fake_md_measuring_arrivals(scene, seed, collisions=1000, replicas=4, **kw):
+    return dict(fake_md(scene, seed, collisions, replicas, **kw), **_arrivals_of(scene))
+
+
+def fake_dsmc_fed(scene, seed, collisions=1000, replicas=4, rate="exact", operator="contact", arrivals=None, **kw):
+    """The stand-in encounter limit, scaled by the fed arrivals' mean temperature."""
+    rec = fake_dsmc(scene, seed, collisions, replicas, rate, operator, **kw)
+    if arrivals is not None:
+        flux, t_f, t_r, f = arrivals
+        scale = (1.0 - f) * t_f + f * t_r
+        for q in ("gamma_T", "gamma_R"):
+            rec[q] *= scale
+            rec[q + "_err"] *= scale
+        rec["arrivals"] = {"flux": flux, "fresh_temperature": t_f, "returning_temperature": t_r,
+                           "returning_fraction": f}
+    return rec
+
+
+def test_density_split_on_stand_ins(fakes, tmp_path, monkeypatch):
+    """The density study alone on stand-ins whose MD measures arrivals: a fed point per MD point
+    (a second phase, resumed like the first), results.json's density_split with bath +
+    remainder = total within 2 combined error bars, the study's rows split in the verdict
+    figure, and the report naming the part that carries each gap."""
+    import needlebath.validation.executors
+    import needlebath.validation.suite as suite
+    from needlebath.validation.studies import all_studies
+
+    runner.register_method("md", fake_md_measuring_arrivals)
+    runner.register_method("dsmc", fake_dsmc_fed)
+    monkeypatch.setattr(suite, "all_studies", lambda b: [(m, st) for m, st in all_studies(b) if st.name == "density"])
+    computed = []
+    real_run_point = needlebath.validation.executors.run_point
+    monkeypatch.setattr(needlebath.validation.executors, "run_point",
+                        lambda p, *a, **k: computed.append(p) or real_run_point(p, *a, **k))
+    res = run_validation(TINY, tmp_path, seed=3, workers=1)
+    mds = [p for p in computed if rung_of(p) == "md" and p.scene.restitution > 0]
+    feds = [p for p in computed if rung_of(p) == "fed"]
+    assert len(feds) == len(mds) > 0 and res["timing"]["points"] == len(computed)
+    split = res["density_split"]
+    assert sorted((s["scene"]["restitution"], s["scene"]["mass_ratio"], s["scene"]["density"]) for s in split) == \
+        sorted((p.scene.restitution, p.scene.mass_ratio, p.scene.density) for p in mds)
+    for s in split:
+        assert s["arrivals"]["returning_fraction"] == pytest.approx(0.05 * s["scene"]["density"])
+        for q in ("gamma_T", "gamma_R"):
+            t, b, r = s["total"][q], s["bath"][q], s["remainder"][q]
+            assert abs(b["value"] + r["value"] - t["value"]) <= 2 * math.hypot(t["err"], b["err"], r["err"])
+            assert b["err"] > s["fed"][q]["err"] > 0 and s["fed_input_err"][q] > 0  # the inputs' error enters
+            assert s["carrier"][q] in ("bath", "remainder", "neither resolved")
+    rows = [v for v in res["verdict"] if v["study"] == "density"]
+    assert len(rows) == len(mds) + sum(1 for p in computed if rung_of(p) == "md" and p.scene.restitution == 0)
+    html = (tmp_path / "report.html").read_text()
+    md = (tmp_path / "report.md").read_text()
+    assert "split into bath and remainder" in html and "the part carrying MD − encounter (the larger one resolved at k = 3): γT " in md
+    assert not res["notes"]
+    # a rerun resumes both phases: nothing is computed again
+    first = len(computed)
+    again = run_validation(TINY, tmp_path, seed=3, workers=1)
+    assert len(computed) == first and again["density_split"] == split
 
 
 def test_validate_cli_bad_input_is_one_line(tmp_path, capsys):

@@ -13,9 +13,10 @@ import dataclasses
 
 import numpy as np
 
-from needlebath.validation.points import Point
+from needlebath.validation.points import ARRIVAL_FIELDS, Point
 
-__all__ = ["Budget", "QUICK", "FULL", "budget", "theory_point", "dsmc_point", "encounter_point", "md_point"]
+__all__ = ["Budget", "QUICK", "FULL", "budget", "theory_point", "dsmc_point", "encounter_point", "md_point",
+           "fed_point"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,3 +127,12 @@ def md_point(scene, b: Budget, collisions=None, **options) -> Point:
     """The MD with thermal walls on ``scene`` at the budget's collisions and replicas."""
     return Point.make("md", scene, collisions=collisions or b.md_collisions, replicas=b.md_replicas,
                       walls="thermal", **options)
+
+
+def fed_point(md: Point, arrivals, collisions: int, replicas: int) -> Point:
+    """The fed encounter rung of an MD point: the encounter operator on the MD's scene (its
+    density only sets the clock) fed ``arrivals`` (a :class:`needlebath.dsmc.Arrivals`, the
+    MD record's measured arrivals). The arrivals are part of the key, so a point is computed
+    again only when the MD's numbers change."""
+    return Point.make("dsmc", md.scene, operator="encounter", collisions=collisions, replicas=replicas,
+                      arrivals=tuple(getattr(arrivals, f) for f in ARRIVAL_FIELDS))

@@ -35,11 +35,12 @@ from needlebath.validation.points import RUNGS
 __all__ = ["K_AGREE", "RUNGS", "RUNG_LABEL", "PAIRS", "PAIR_KEY", "PAIR_TITLE", "ONE_PERCENT", "QUANTITIES",
            "VERDICT_HEADER", "VERDICT_TITLES", "DENSITY_PARTS", "is_ok", "compare", "value_text",
            "scene_label", "pair_cell", "verdict", "verdict_cells", "VerdictCell", "VerdictColumn", "VerdictMatrix",
-           "difference_cell", "verdict_matrix", "attribute", "attribution_text", "density_slope", "pair_counts", "study_summary"]
+           "difference_cell", "verdict_matrix", "split_density", "split_carrier", "attribute", "attribution_text", "density_slope", "pair_counts", "study_summary"]
 
 #: Agreement threshold in combined error bars for verdicts and maps.
 K_AGREE = 3.0
-RUNG_LABEL = {"theory": "theory", "dsmc": "contact DSMC", "encounter": "encounter DSMC", "md": "MD"}
+RUNG_LABEL = {"theory": "theory", "dsmc": "contact DSMC", "encounter": "encounter DSMC", "md": "MD",
+              "fed": "fed encounter DSMC"}
 #: Neighbouring rungs (upper, lower) and the one approximation their difference measures.
 PAIRS = (("dsmc", "theory", "Gaussian ansatz"), ("encounter", "dsmc", "recollisions"),
          ("md", "encounter", "density"))
@@ -370,6 +371,48 @@ def _part_cells(split, encounter, quantity, k) -> tuple:
         else:
             out.append(_cell(float(entry["value"]), float(entry.get("err") or 0.0), encounter[quantity], k))
     return tuple(out)
+
+
+def split_density(md: dict, encounter: dict, fed: dict, input_err: dict) -> dict | None:
+    """MD − encounter split at the fed encounter rung, in differences of gamma.
+
+    ``total`` = MD − encounter, ``bath`` = fed − encounter (what the changed arrivals do,
+    each encounter still alone), ``remainder`` = MD − fed (overlapping encounters, the
+    correlations between the needle and the points that return). bath + remainder = total
+    identically in value. Errors, the records' statistical errors taken as independent
+    (separate runs) and the fed value's error from its inputs (``input_err``: quantity ->
+    error, :func:`needlebath.dsmc.arrivals.input_error`) as independent of the MD's own
+    gamma error (the MD reports no covariance between its arrivals and its gammas):
+    err(total) = hypot(MD, encounter), err(bath) = hypot(fed, input, encounter),
+    err(remainder) = hypot(MD, fed, input). bath and remainder share the fed value with
+    opposite signs (Cov = -Var(fed) - Var(input)), so their errors do not add in quadrature
+    to the total's. None when a record holds no result.
+
+    Returns ``{part: {quantity: {"value", "err"}}}`` for the parts ``total``,
+    :data:`DENSITY_PARTS`.
+    """
+    if not (is_ok(md) and is_ok(encounter) and is_ok(fed)):
+        return None
+    out = {"total": {}, "bath": {}, "remainder": {}}
+    for q, _ in QUANTITIES:
+        x_md, x_enc, x_fed = md[q], encounter[q], fed[q]
+        e_md, e_enc = md.get(f"{q}_err") or 0.0, encounter.get(f"{q}_err") or 0.0
+        e_fed = math.hypot(fed.get(f"{q}_err") or 0.0, input_err.get(q) or 0.0)
+        out["total"][q] = {"value": x_md - x_enc, "err": math.hypot(e_md, e_enc)}
+        out["bath"][q] = {"value": x_fed - x_enc, "err": math.hypot(e_fed, e_enc)}
+        out["remainder"][q] = {"value": x_md - x_fed, "err": math.hypot(e_md, e_fed)}
+    return out
+
+
+def split_carrier(split: dict, quantity: str, k: float = K_AGREE) -> str:
+    """Which part of MD − encounter carries the gap in ``quantity``: of the parts resolved
+    (|value| beyond ``k`` of its own error bars), the one with the larger |value|;
+    ``"neither resolved"`` when neither part is."""
+    parts = {p: split[p][quantity] for p in DENSITY_PARTS}
+    resolved = [p for p, e in parts.items() if abs(e["value"]) > k * e["err"]]
+    if not resolved:
+        return "neither resolved"
+    return max(resolved, key=lambda p: abs(parts[p]["value"]))
 
 
 def verdict_matrix(rows, k: float = K_AGREE) -> VerdictMatrix:

@@ -4,7 +4,9 @@ A :class:`Point` names one computation (method, task, scene, method options); it
 :func:`point_key` is a canonical string that identifies it in a results file, and
 :func:`point_seed` derives its seed from the root seed and that key alone, so a point gets
 the same numbers whatever executor, worker or order runs it. :func:`rung` places a point on
-the ladder of methods (``theory``, ``dsmc`` with the contact operator, ``encounter``, ``md``).
+the ladder of methods (``theory``, ``dsmc`` with the contact operator, ``encounter``, ``md``),
+or on the fed encounter rung (``fed``: the encounter operator fed the arrivals an MD point
+measured, between ``encounter`` and ``md``).
 
 The adapters call the packages' public functions (``theory.solve``, ``dsmc.run``,
 ``explicit_md.run`` and the ``relax`` functions) and return the record of
@@ -26,17 +28,19 @@ import numpy as np
 from needlebath.scene import InputError, Scene
 
 __all__ = ["Point", "point_key", "point_seed", "rung", "grid_points", "register_method", "method_function",
-           "METHODS", "TASKS", "RUNGS"]
+           "METHODS", "TASKS", "RUNGS", "ARRIVAL_FIELDS"]
 
 #: Methods the sweep knows, and the tasks each can do.
 METHODS = ("theory", "dsmc", "md")
 TASKS = ("steady", "relax")
 #: The ladder of methods, from the paper's theory to the physical system.
 RUNGS = ("theory", "dsmc", "encounter", "md")
+#: The order of a point's ``arrivals`` option (the fields of needlebath.dsmc.Arrivals).
+ARRIVAL_FIELDS = ("flux", "fresh_temperature", "returning_temperature", "returning_fraction")
 
 #: Method options a point may carry (everything else is refused).
 OPTION_NAMES = frozenset({"collisions", "replicas", "rate", "operator", "collapse_speed", "histograms", "box",
-                          "walls", "gamma_T0", "gamma_R0", "times", "time_limit", "repeat"})
+                          "walls", "gamma_T0", "gamma_R0", "times", "time_limit", "repeat", "arrivals"})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,7 +60,8 @@ class Point:
         leaves out, or ``encounter``, its dilute limit), ``collapse_speed`` (v_c of the
         collapse regularisation in sqrt(T/M), for the encounter operator and the md; a key
         leaves it out when it is not given: the method's default),
-        ``histograms``, ``box``/``walls`` (md); for ``task="relax"``: ``gamma_T0``,
+        ``histograms``, ``box``/``walls`` (md); ``arrivals`` (the encounter operator fed an
+        MD's arrivals: a tuple in the order of :data:`ARRIVAL_FIELDS`); for ``task="relax"``: ``gamma_T0``,
         ``gamma_R0`` and ``times`` (a tuple, in units of L sqrt(M/T)); ``time_limit`` (CPU
         seconds of the point's own process, which is killed after them); ``repeat`` (an index that only changes the
         point's seed, for independent repetitions).
@@ -94,7 +99,7 @@ class Point:
     def describe(self) -> str:
         """Short human label, e.g. ``dsmc alpha=0.9 m/M=1 I=0.0833 n=1``."""
         s = self.scene
-        extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator", "collapse_speed")
+        extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator", "collapse_speed", "arrivals")
                  and v not in ("exact", "thermal", "contact")}
         tail = "".join(f" {k}={v}" for k, v in extra.items())
         return (f"{self.method}{'/relax' if self.task == 'relax' else ''} alpha={s.restitution:g} "
@@ -133,9 +138,10 @@ def point_seed(root_seed: int, point: Point) -> int:
 
 
 def rung(point: Point) -> str:
-    """The ladder rung a point belongs to: ``theory``, ``dsmc`` (contact), ``encounter``, ``md``."""
+    """The ladder rung a point belongs to: ``theory``, ``dsmc`` (contact), ``encounter``, ``md``,
+    or ``fed`` (the encounter operator with ``arrivals``)."""
     if point.method == "dsmc" and point.opts.get("operator") == "encounter":
-        return "encounter"
+        return "fed" if point.opts.get("arrivals") is not None else "encounter"
     return point.method
 
 
@@ -169,10 +175,16 @@ def _theory_steady(scene, seed, **_):
 
 
 def _dsmc_steady(scene, seed, collisions=10**5, replicas=4, rate="exact", operator="contact",
-                 histograms=False, collapse_speed=None, **_):
+                 histograms=False, collapse_speed=None, arrivals=None, **_):
     from needlebath import dsmc
+    if arrivals is not None:
+        if len(arrivals) != len(ARRIVAL_FIELDS):
+            raise InputError(f"arrivals must be {len(ARRIVAL_FIELDS)} numbers ({', '.join(ARRIVAL_FIELDS)}), "
+                             f"got {arrivals!r}")
+        arrivals = dict(zip(ARRIVAL_FIELDS, arrivals))
     res = dsmc.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1, rate=rate,
-                   operator=operator, histograms=bool(histograms), **_given(collapse_speed=collapse_speed))
+                   operator=operator, histograms=bool(histograms),
+                   **_given(collapse_speed=collapse_speed, arrivals=arrivals))
     return res.to_dict()
 
 

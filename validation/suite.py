@@ -105,7 +105,7 @@ def _cost_guess(p) -> float:
     if p.method == "dsmc":
         if p.task != "steady":
             return o.get("replicas", 0) * 5e-4
-        if rung(p) == "encounter":  # 1e5 (alpha = 0) to 1e6 (alpha = 0.9) encounters per second
+        if rung(p) in ("encounter", "fed"):  # 1e5 (alpha = 0) to 1e6 (alpha = 0.9) encounters per second
             return o.get("collisions", 0) / 1e5 * (1.0 - 0.85 * p.scene.restitution)
         return o.get("collisions", 0) / 5e6
     if p.method == "md":
@@ -115,7 +115,29 @@ def _cost_guess(p) -> float:
 
 
 def _left_out(p, leave_out) -> bool:
-    return rung(p) in leave_out or p.method in leave_out or (rung(p), p.task) in leave_out
+    # the fed rung stands on the encounter limit: leaving that out leaves it out too
+    r = "encounter" if rung(p) == "fed" else rung(p)
+    return rung(p) in leave_out or r in leave_out or p.method in leave_out or (r, p.task) in leave_out
+
+
+def _followups(studies, records_of, leave_out, missing):
+    """The second phase: each study module's ``followups`` from the records of the first;
+    returns (the studies with their points extended, the new points to run, deduplicated)."""
+    out, extra, seen = [], [], set()
+    for module, st in studies:
+        more = []
+        if hasattr(module, "followups"):
+            for p in module.followups(st, records_of):
+                if _left_out(p, leave_out):
+                    missing.append({"study": st.name, "method": rung(p), "task": p.task,
+                                    "scene": p.scene.to_dict(), "reason": "left out by the caller"})
+                    continue
+                more.append(p)
+                if point_key(p) not in seen:
+                    seen.add(point_key(p))
+                    extra.append(p)
+        out.append((module, dataclasses.replace(st, points=st.points + tuple(more)) if more else st))
+    return out, extra
 
 
 def run_validation(budget: Budget, out_dir, *, seed: int = 0, workers: int = 2,
@@ -161,10 +183,20 @@ def run_validation(budget: Budget, out_dir, *, seed: int = 0, workers: int = 2,
             results_file.unlink()  # only once no other writer can be appending to it
         t0 = time.perf_counter()
         # points of another needlebath version are recomputed, never mixed into this report
+        same_version = lambda rec: rec.get("version") == VERSION  # noqa: E731
         records = run_points(points, seed, workers=workers, scheduler=scheduler, results=results_file,
-                             progress=progress, accept=lambda rec: rec.get("version") == VERSION)
+                             progress=progress, accept=same_version)
+        by_key = {point_key(p): r for p, r in zip(points, records)}
+        # points that stand on other points' records (the fed encounter rung on the MD's arrivals)
+        studies, extra = _followups(studies, lambda p: by_key.get(point_key(p)), leave_out, missing)
+        extra = [p for p in extra if point_key(p) not in by_key]
+        if extra:
+            extra.sort(key=lambda p: -_cost_guess(p))
+            more = run_points(extra, seed, workers=workers, scheduler=scheduler, results=results_file,
+                              progress=progress, accept=same_version)
+            by_key.update({point_key(p): r for p, r in zip(extra, more)})
+            points, records = points + extra, records + more
         t_points = time.perf_counter() - t0
-    by_key = {point_key(p): r for p, r in zip(points, records)}
     t0 = time.perf_counter()
     cpu_by_rung = {}
     for p, r in zip(points, records):
@@ -275,6 +307,7 @@ def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> di
             sec.figures += drawn.figures
             rows += [dict(row, study=st.name) for row in analysis.ladder]
             _merge(contributions, analysis.summary)
+            notes.extend(analysis.notes)
             studies_json[st.name].update(analysis.record)
             if analysis.headline:
                 headlines.append(analysis.headline)
@@ -318,7 +351,7 @@ def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> di
     if cost:
         where = f"dask scheduler {cost['scheduler']}" if cost.get("scheduler") else f"{cost['workers']} local worker(s)"
         by_rung = ", ".join(f"{RUNG_LABEL[r]} {cost['cpu_seconds_by_rung'][r]:.0f} s"
-                            for r in RUNGS if r in cost.get("cpu_seconds_by_rung", {}))
+                            for r in RUNG_LABEL if r in cost.get("cpu_seconds_by_rung", {}))
         intro.append(f"Cost: {cost['points']} points, {cost['cpu_seconds']:.0f} CPU s of simulation in total "
                      f"({by_rung}); this run spent {cost['points_seconds']:.0f} s wall on {where} (points already "
                      f"in points.jsonl are read back, not recomputed).")

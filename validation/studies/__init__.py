@@ -10,7 +10,11 @@ A study module defines
 - ``analyse(study, get) -> Analysis``: the numbers, from the records alone (``get(point)``
   is the point's record or None);
 - ``render(study, analysis) -> Rendering``: the charts, tables and captions, from the
-  analysis alone.
+  analysis alone;
+- optionally ``followups(study, get) -> list[Point]``: points that depend on the records of
+  the study's own points (the density study's fed encounter points, fed the arrivals its MD
+  points measured). The suite runs them as a second phase, through the same results file
+  (resumable, seeded by their keys), and adds them to the study's points.
 
 A new study is one new module in this package: :func:`registry` imports every module here
 whose name does not start with an underscore.
@@ -60,6 +64,8 @@ class Analysis:
         Extra keys of this study's entry in ``results.json["studies"]``.
     headline : str or None
         One line for the report's verdict section.
+    notes : list of str
+        Lines for the ``notes`` of ``results.json`` (what the study could not do, and why).
     """
 
     numbers: dict = dataclasses.field(default_factory=dict)
@@ -67,6 +73,7 @@ class Analysis:
     summary: dict = dataclasses.field(default_factory=dict)
     record: dict = dataclasses.field(default_factory=dict)
     headline: str | None = None
+    notes: list = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass

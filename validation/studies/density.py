@@ -4,17 +4,26 @@ For each needle (alpha, m/M) the MD runs at several densities; the rungs below i
 depend on the density. The leading density correction is a weighted line through the MD
 at n L^2 <= ``fit_max_density`` and the encounter limit as the point n = 0
 (:func:`validation.ladder.density_slope`), which says where the MD departs by 1 %.
+
+The density gap MD − encounter is split at the fed encounter rung
+(:mod:`needlebath.dsmc.arrivals`): a second phase (:func:`followups`, run by the suite after
+the MD points, resumable like every point) runs the encounter operator fed the arrivals each
+MD point measured; bath = fed − encounter, remainder = MD − fed
+(:func:`validation.ladder.split_density`). An MD record without the arrival fields gets no
+fed point and no split (the report's notes say which).
 """
 
 from __future__ import annotations
 
 import dataclasses
 
+from needlebath.dsmc.arrivals import Arrivals, from_record, input_error
 from needlebath.scene import Scene
 from needlebath.validation import charts
-from needlebath.validation.budget import dsmc_point, encounter_point, md_point, theory_point
-from needlebath.validation.ladder import (K_AGREE, ONE_PERCENT, QUANTITIES, VERDICT_TITLES, compare, density_slope,
-                                          is_ok, verdict_cells)
+from needlebath.validation.budget import dsmc_point, encounter_point, fed_point, md_point, theory_point
+from needlebath.validation.ladder import (DENSITY_PARTS, K_AGREE, ONE_PERCENT, QUANTITIES, VERDICT_TITLES, compare,
+                                          density_slope, is_ok, scene_label, split_carrier, split_density,
+                                          verdict_cells)
 from needlebath.validation.points import rung
 from needlebath.validation.report import Figure, Table
 from needlebath.validation.studies import Analysis, Rendering, Study
@@ -22,7 +31,7 @@ from needlebath.validation.studies._common import diagnostic, num, pm
 from needlebath.validation.studies.steady import HISTOGRAM_ALPHAS
 
 ORDER = 30
-SUMMARY = {"density_slopes": []}
+SUMMARY = {"density_slopes": [], "density_split": []}
 #: The encounter solver's diagnostics in the table, in its order.
 ENCOUNTER_DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "contacts_per_encounter", "miss_fraction",
                          "encounter_time", "overlap_density", "capped_encounters")
@@ -40,7 +49,21 @@ def studies(b) -> list[Study]:
             pts += [md_point(dataclasses.replace(s, density=n), b) for n in ns]
     return [Study("density", "Breakdown of the dilute limit: MD against the encounter limit as n L^2 grows",
                   "density", tuple(pts), {"alphas": b.breakdown_alphas, "configs": tuple(configs),
-                                          "fit_max_density": b.fit_max_density})]
+                                          "fit_max_density": b.fit_max_density, "fed_collisions": b.enc_collisions,
+                                          "fed_replicas": b.enc_replicas})]
+
+
+def followups(st, get) -> list:
+    """The study's second phase: one fed encounter point per MD point whose record holds the
+    measured arrivals (:func:`needlebath.dsmc.arrivals.from_record`), at the encounter
+    limit's collisions and replicas."""
+    out = []
+    for p in st.points:
+        if rung(p) == "md":
+            arrivals = from_record(get(p)) if is_ok(get(p)) else None
+            if arrivals is not None:
+                out.append(fed_point(p, arrivals, st.meta["fed_collisions"], st.meta["fed_replicas"]))
+    return out
 
 
 def _first(st, get, r, **scene):
@@ -78,6 +101,7 @@ def _slope_entry(a, m, q, e, good, n_max):
 def analyse(st, get) -> Analysis:
     configs, n_max = st.meta["configs"], st.meta["fit_max_density"]
     ladder, slopes, panels, diag_curves, diag_rows = [], [], [], [], []
+    splits, unsplit = [], []
     for a, m, ns in configs:
         t = _first(st, get, "theory", restitution=a, mass_ratio=m)
         d = _first(st, get, "dsmc", restitution=a, mass_ratio=m)
@@ -89,7 +113,14 @@ def analyse(st, get) -> Analysis:
         for n, r in mds:
             scene = dict(Scene(restitution=a, mass_ratio=m, inertia=1 / 12, density=n).to_dict())
             recs = {"theory": t, "dsmc": d, "encounter": e, "md": r}
-            ladder.append({"scene": scene, "recs": recs, "cells": verdict_cells(scene, recs, density=True)})
+            judged = {"scene": scene, "recs": recs, "cells": verdict_cells(scene, recs, density=True)}
+            entry = _split_entry(scene, r, e, _first(st, get, "fed", restitution=a, mass_ratio=m, density=n))
+            if entry is not None:
+                splits.append(entry)
+                judged["split"] = {part: entry[part] for part in DENSITY_PARTS}
+            elif is_ok(r) and from_record(r) is None:
+                unsplit.append(scene_label(scene, density=True))
+            ladder.append(judged)
         good = [(n, r) for n, r in mds if is_ok(r)]
         overlap = diagnostic(e, "overlap_density") if is_ok(e) else None
         row = []
@@ -113,9 +144,28 @@ def analyse(st, get) -> Analysis:
         for n, r in good:
             diag_rows.append({"needle": label, "density": n, "contact_time_fraction": diagnostic(r, "contact_time_fraction"),
                               **{k: diagnostic(r, k) for k in ("recollision_fraction", "hops_per_collision")}})
+    notes = ([f"density split: {len(unsplit)} MD point(s) have no measured arrivals (arrival_flux, "
+              f"arrival_temperature_fresh, arrival_temperature_returning, returning_fraction), so no fed encounter "
+              f"point and no split: {'; '.join(unsplit)}"] if unsplit else [])
     return Analysis(numbers={"panels": panels, "diagnostic_curves": diag_curves, "diagnostics": diag_rows,
-                             "slopes": slopes, "n_max": n_max},
-                    ladder=ladder, summary={"density_slopes": slopes})
+                             "slopes": slopes, "n_max": n_max, "splits": splits, "unsplit": unsplit},
+                    ladder=ladder, summary={"density_slopes": slopes, "density_split": splits}, notes=notes)
+
+
+def _split_entry(scene, md, enc, fed) -> dict | None:
+    """The density split of one MD point (:func:`validation.ladder.split_density`) with the
+    arrivals it was fed, their inherited error on the fed gammas and which part carries the
+    gap; None without a fed result."""
+    if not (is_ok(fed) and fed.get("arrivals")):
+        return None
+    arrivals = Arrivals.from_dict(fed["arrivals"])
+    in_err = {q: input_error(md, arrivals, fed[q]) for q, _ in QUANTITIES}
+    split = split_density(md, enc, fed, in_err)
+    if split is None:
+        return None
+    return {"scene": scene, **split, "arrivals": arrivals.to_dict(), "fed_input_err": in_err,
+            "fed": {q: {"value": fed[q], "err": fed.get(f"{q}_err") or 0.0} for q, _ in QUANTITIES},
+            "carrier": {q: split_carrier(split, q) for q, _ in QUANTITIES}}
 
 
 def slope_text(slopes) -> list:
@@ -208,4 +258,44 @@ def render(st, a) -> Rendering:
                          "contacts per encounter", "miss fraction", "encounter time", "overlap density",
                          "capped encounters"], _diagnostic_rows(n["diagnostics"]),
                         "Contact diagnostics: the MD at each density and the encounter DSMC (n L² → 0)")
-    return Rendering(text=slope_text(n["slopes"]), tables=[slope_table, verdicts, diagnostics], figures=figs)
+    tables = [slope_table, verdicts, diagnostics]
+    if n["splits"]:
+        tables.append(Table(["scene", "quantity", "MD − encounter", "bath (fed − encounter)", "remainder (MD − fed)",
+                             "carried by", "arrivals fed (flux, T_f/T, T_r/T, f)"], _split_rows(n["splits"]),
+                            "The density gap split at the fed encounter rung, in differences of gamma (one standard "
+                            "error; bath and remainder share the fed value, so their errors are anti-correlated)"))
+    return Rendering(text=slope_text(n["slopes"]) + split_text(n["splits"], n["unsplit"]), tables=tables,
+                     figures=figs)
+
+
+def split_text(splits, unsplit) -> list:
+    """What the fed rung is, and for each scene which part carries the density gap."""
+    if not splits and not unsplit:
+        return []
+    out = ["The density gap MD − encounter splits at the fed encounter rung (the encounter operator fed the arrivals "
+           "the MD measured at the same scene and density: fresh and returning points entering as two equilibrium "
+           "fluxes at their measured temperatures, every encounter still alone): bath = fed − encounter is what the "
+           "changed bath does, remainder = MD − fed what overlapping encounters and the correlations between the "
+           "needle and returning points do. The fed value's error includes what it inherits from the MD's errors of "
+           "its inputs (dsmc.arrivals.input_error)."]
+    for sp in splits:
+        carried = ", ".join(f"{name} {sp['carrier'][q]}" for q, name in QUANTITIES)
+        out.append(f"{scene_label(sp['scene'], density=True)}: the part carrying MD − encounter (the larger one "
+                   f"resolved at k = {K_AGREE:g}): {carried}.")
+    if unsplit:
+        out.append(f"Not split ({len(unsplit)} MD point(s) without measured arrivals in their records): "
+                   + "; ".join(unsplit) + ".")
+    return out
+
+
+def _split_rows(splits) -> list:
+    rows = []
+    for sp in splits:
+        a = sp["arrivals"]
+        fed = f"{a['flux']:.4g}, {a['fresh_temperature']:.4g}, {a['returning_temperature']:.4g}, " \
+              f"{a['returning_fraction']:.4g}"
+        for q, name in QUANTITIES:
+            rows.append([scene_label(sp["scene"], density=True), name]
+                        + [f"{sp[p][q]['value']:+.4f} ± {sp[p][q]['err']:.4f}" for p in ("total",) + DENSITY_PARTS]
+                        + [sp["carrier"][q], fed])
+    return rows
