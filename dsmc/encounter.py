@@ -27,6 +27,11 @@ M = L = 1, bath temperature T, point mass m, sd = sqrt(T/m).
   sd * chi_3, direction uniform) and accepted with probability |u - v| / (|v| + |u|).
   Between encounters v and omega are constant, so the bound is exact over the whole wait
   and a rejected candidate changes nothing.
+* Fed arrivals (the fed rung, :mod:`needlebath.dsmc.arrivals`): the entries come from two
+  independent equilibrium fluxes, fresh points (density n_f, thermal speed sd_f) and
+  returning points (n_r, sd_r); each one's next entry is drawn by the thinning above and
+  the earlier kept (``_next_arrival``). The plain limit is n_f = n, sd_f = sd, n_r = 0 (the
+  returning process is then not drawn).
 * At the start of each encounter the orientation theta is uniform and independent: in the
   limit n -> 0 the needle turns an unbounded angle between two encounters.
 * The encounter follows the two-body motion (both bodies free between contacts, or in
