@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from needlebath.validation import charts
-from needlebath.validation.ladder import K_AGREE, PAIRS, attribute, density_slope, pair_cell, verdict, verdict_matrix
+from needlebath.validation.ladder import (K_AGREE, PAIRS, attribute, density_slope, pair_cell, split_carrier,
+                                          split_density, verdict, verdict_matrix)
 from needlebath.validation.suite import run_validation
 
 from test_validation_report import DENSITY_T, RECOLLISION_R, RECOLLISION_T, TINY, fakes  # noqa: F401
@@ -173,7 +174,8 @@ def test_quick_pipeline_on_stand_ins_shows_the_ladder(fakes, tmp_path):  # noqa:
                  "validity_inertia.png", "work_precision_dilute.png", "map_encounter_mass_ratio.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG", name
     res = json.loads((tmp_path / "results.json").read_text())
-    assert not res["notes"], res["notes"]
+    # nothing broke; the one note: the stand-in MD measures no arrivals, so no density split
+    assert [n.split(":")[0] for n in res["notes"]] == ["density split"], res["notes"]
     # every DSMC record names its operator, the contact default included
     ops = {r["operator"] for st in res["studies"].values() for r in st["points"] if r.get("method") == "dsmc"}
     assert ops == {"contact", "encounter"}
@@ -281,3 +283,23 @@ def test_verdict_grid_draws_sub_columns_marks_and_missing_cells():
     bar = ax.figure.axes[-1]
     assert "clipped at ±3 %" in bar.get_ylabel()
     assert charts.png_bytes(ax)[:4] == b"\x89PNG"
+
+
+def test_density_split_from_hand_made_records():
+    """total = MD − encounter, bath = fed − encounter, remainder = MD − fed; the fed value's
+    error with its inputs' in quadrature; the carrier is the larger part resolved at k = 3."""
+    def rec(t, et, r, er):
+        return {"status": "ok", "gamma_T": t, "gamma_T_err": et, "gamma_R": r, "gamma_R_err": er}
+    md, enc, fed = rec(0.52, 0.003, 0.40, 0.004), rec(0.55, 0.004, 0.45, 0.003), rec(0.535, 0.002, 0.448, 0.002)
+    sp = split_density(md, enc, fed, {"gamma_T": 0.0015, "gamma_R": 0.0})
+    assert sp["total"]["gamma_T"] == pytest.approx({"value": -0.03, "err": 0.005})
+    assert sp["bath"]["gamma_T"] == pytest.approx({"value": -0.015, "err": math.sqrt(0.002**2 + 0.0015**2 + 0.004**2)})
+    assert sp["remainder"]["gamma_T"] == pytest.approx({"value": -0.015, "err": math.sqrt(0.003**2 + 0.0025**2)})
+    assert sp["bath"]["gamma_R"]["value"] == pytest.approx(-0.002) and sp["remainder"]["gamma_R"]["value"] == \
+        pytest.approx(-0.048)
+    # gamma_T: bath -0.015 ± 0.0047 (3.2σ) and remainder -0.015 ± 0.0039 (3.8σ): both resolved, the larger |value|
+    assert split_carrier(sp, "gamma_T") in ("bath", "remainder")
+    assert split_carrier(sp, "gamma_R") == "remainder"          # -0.048 ± 0.0045 against -0.002 ± 0.0036
+    sp["remainder"]["gamma_R"]["err"] = 0.1
+    assert split_carrier(sp, "gamma_R") == "neither resolved"
+    assert split_density(md, enc, dict(fed, status="failed"), {}) is None
