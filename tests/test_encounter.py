@@ -181,7 +181,7 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers(arriva
     entries and contacts follow the plain reference drawing the same xoshiro stream:
     same needle state, clock, time integrals, counters and generator state; for the
     equilibrium bath and for the fed rung's two arrival processes (each drawn, the earlier
-    entry kept).
+    entry kept; here 36 of the 126 entries come from the returning process).
 
     The needle's path is chaotic: a difference of one rounding error in a contact time
     grows by a CPU-dependent factor along it. So each step starts the reference from the
