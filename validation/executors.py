@@ -156,8 +156,16 @@ def _worker_init(parent: int):
     die_with_parent(parent)
 
 
+#: Set once a local pool's workers have been killed: the process should then end without
+#: the interpreter's exit handlers, which join the pool's manager and queue-feeder threads
+#: without a timeout (a feeder killed mid-write by its reader's death can block that join).
+POOL_KILLED = False
+
+
 def _kill_workers(ex) -> None:
     """Terminate a ProcessPoolExecutor's workers now (cancelled points are recomputed later)."""
+    global POOL_KILLED
+    POOL_KILLED = True
     procs = list((getattr(ex, "_processes", None) or {}).values())
     ex.shutdown(wait=False, cancel_futures=True)
     for proc in procs:

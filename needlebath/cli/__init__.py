@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 
@@ -56,6 +57,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _in_test_runner() -> bool:
+    """main() called inside a test process (pytest), which must not be ended by os._exit."""
+    return "pytest" in sys.modules
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -79,6 +85,13 @@ def main(argv=None) -> int:
         if hasattr(module, "resume_hint"):
             hint = "; " + module.resume_hint(args)
         print(f"needlebath {args.command}: interrupted by {signal.Signals(signum).name}{hint}", file=sys.stderr)
+        executors = sys.modules.get("needlebath.validation.executors")
+        if executors is not None and executors.POOL_KILLED and not _in_test_runner():
+            # the points are written and the workers killed: end now, without joining the
+            # killed pool's threads at interpreter exit
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(128 + int(signum))
         return 128 + int(signum)
     except BrokenPipeError:  # e.g. `needlebath theory ... | head`
         return 0
