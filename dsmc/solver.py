@@ -16,7 +16,7 @@ import time as _time
 
 import numpy as np
 
-from needlebath._contact import DEFAULT_COLLAPSE_SPEED, DEFAULT_SNAP_SPEED
+from needlebath._contact import DEFAULT_SNAP_SPEED, default_collapse_speed
 from needlebath._rng import seed_states
 from needlebath.dsmc import contact as K
 from needlebath.dsmc import encounter as E
@@ -94,7 +94,9 @@ def _encounter_options(scene, operator, collapse_speed, contact_budget, collapse
         return collapse, 0.0, vs, budget
     if snap_speed is not None:
         raise InputError("snap_speed belongs to collapse='slide'; collapse='hops' takes collapse_speed")
-    vc = check_collapse_speed(DEFAULT_COLLAPSE_SPEED if collapse_speed is None else collapse_speed, scene.alpha)
+    if collapse_speed is None:
+        collapse_speed = default_collapse_speed(scene.alpha, scene.mass_ratio)
+    vc = check_collapse_speed(collapse_speed, scene.alpha)
     return collapse, vc, 0.0, budget
 
 
@@ -148,7 +150,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         InputError naming the reason.
     collapse_speed : float or None
         Encounter operator, ``collapse="hops"`` only: v_c of the hop regularisation, units
-        of sqrt(T/M) (> 0 when alpha < 1; None: ``DEFAULT_COLLAPSE_SPEED``, the MD's default).
+        of sqrt(T/M) (> 0 when alpha < 1; None: the MD's default,
+        ``needlebath._contact.default_collapse_speed(alpha, m/M)``).
     contact_budget : int or None
         Encounter operator only: contacts allowed in one encounter (None:
         ``encounter.DEFAULT_CONTACT_BUDGET``); an encounter that reaches it is ended there

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 
-from needlebath._contact import DEFAULT_COLLAPSE_SPEED
+from needlebath._contact import DEFAULT_COLLAPSE_SPEED, default_collapse_speed
 from needlebath.limits import MAX_REPLICAS, check_collapse_speed, check_count, check_workers
 from needlebath.scene import InputError, Scene, check_number
 
@@ -61,7 +61,8 @@ PROFILE_RANGE = 2.5
 
 
 def check_inputs(scene, replicas, workers, box, walls, collapse_speed, min_replicas=1):
-    """(replicas, workers, box, v_c) of a run, checked; InputError otherwise."""
+    """(replicas, workers, box, v_c) of a run, checked; InputError otherwise. ``collapse_speed``
+    None: :func:`needlebath._contact.default_collapse_speed` of the scene."""
     if not isinstance(scene, Scene):
         raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
     replicas = check_count("replicas", replicas, min_replicas, MAX_REPLICAS)
@@ -77,6 +78,8 @@ def check_inputs(scene, replicas, workers, box, walls, collapse_speed, min_repli
     if npts < 0.5:
         raise InputError(f"density x box^2 = {npts:.3g}: the window holds no bath point; "
                          f"use a larger box or density")
+    if collapse_speed is None:
+        collapse_speed = default_collapse_speed(scene.restitution, scene.mass_ratio)
     vc = check_collapse_speed(collapse_speed, scene.restitution)
     return replicas, workers, box, vc
 

@@ -59,7 +59,7 @@ from needlebath.scene import M, InputError, Scene, check_number
 from needlebath.stats import choose_error_bar, histogram, pooled_error, ratio_blocking_error, replica_estimate
 
 from . import _layout as K
-from .plan import (BATH_BINS, BOX_BINS, DEFAULT_COLLAPSE_SPEED, HIST_BINS, HIST_RANGE, MIN_BOX, SNAPSHOTS,
+from .plan import (BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, MIN_BOX, SNAPSHOTS,
                    _check_far_bath, _profile_range, check_inputs, default_burn_in)
 from .replica import Replica
 from .results import BathProfile, MDResult
@@ -85,7 +85,7 @@ def _spread(x):
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         box: float | None = None, walls: str = "thermal", histograms: bool = False,
-        progress=None, collapse_speed: float = DEFAULT_COLLAPSE_SPEED, burn_in_time: float | None = None,
+        progress=None, collapse_speed: float | None = None, burn_in_time: float | None = None,
         burn_in_collisions: int | None = None, bath: bool = True, far_bath: str | None = None) -> MDResult:
     """Event-driven MD of the needle in an explicit bath; temperatures with error bars.
 
@@ -119,8 +119,10 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         Sample the needle's normal/axial velocity and omega on a uniform time grid.
     progress : callable, optional
         Called with the fraction done (0..1) from the calling thread.
-    collapse_speed : float
-        Regularisation speed v_c of inelastic collapse, units of sqrt(T/M) (module doc).
+    collapse_speed : float or None
+        Regularisation speed v_c of inelastic collapse, units of sqrt(T/M) (module doc);
+        None: :func:`needlebath._contact.default_collapse_speed` (alpha, m/M), recorded in
+        ``parameters.collapse_speed``.
     burn_in_time : float, optional
         Simulated time discarded per replica, units of L sqrt(M/T).
     burn_in_collisions : int, optional
@@ -365,7 +367,7 @@ def _bath_profile(scene, reps, A, box, far_bath) -> BathProfile:
 
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
           workers: int | None = 1, box: float | None = None, walls: str = "thermal",
-          collapse_speed: float = DEFAULT_COLLAPSE_SPEED, progress=None,
+          collapse_speed: float | None = None, progress=None,
           far_bath: str | None = None) -> EnsembleRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) of a needle started from Maxwellians at
     (gamma_T0, gamma_R0) in an equilibrium bath (no burn-in).

@@ -107,12 +107,21 @@ from needlebath._numba import jit
 
 __all__ = ["first_contact", "entry_side", "chord_exit", "contact_lever", "contact_impulse",
            "slide_contact", "slide_end", "slide_state_at", "slide_integrals", "slide_pair_state",
-           "release_time", "MAXIT", "CONTACT_EPS", "DEFAULT_COLLAPSE_SPEED", "DEFAULT_SNAP_SPEED",
+           "release_time", "default_collapse_speed", "MAXIT", "CONTACT_EPS", "DEFAULT_COLLAPSE_SPEED",
+           "COLLAPSE_ALPHA", "SMALL_COLLAPSE_FACTOR", "COLLAPSE_SPEED_RULE", "DEFAULT_SNAP_SPEED",
            "BOUNCE", "SLIDE", "RELEASE", "TIP_EXIT", "LIFT_OFF"]
 
-#: Default collapse speed v_c of the regularisation of inelastic collapse, units of
-#: sqrt(T/M): no contact leaves the pair separating slower than v_c when alpha < 1.
+#: Collapse speed v_c of the regularisation of inelastic collapse at alpha >= COLLAPSE_ALPHA
+#: and m <= M, units of sqrt(T/M): no contact leaves the pair separating slower than v_c
+#: when alpha < 1 (the default elsewhere: :func:`default_collapse_speed`).
 DEFAULT_COLLAPSE_SPEED = 1e-2
+#: Restitution below which the default collapse speed is reduced by SMALL_COLLAPSE_FACTOR.
+COLLAPSE_ALPHA = 0.1
+#: Factor of the default collapse speed below COLLAPSE_ALPHA.
+SMALL_COLLAPSE_FACTOR = 0.2
+#: The rule of :func:`default_collapse_speed` in words (the command-line help).
+COLLAPSE_SPEED_RULE = (f"{DEFAULT_COLLAPSE_SPEED:g} min(1, sqrt(M/m)), times {SMALL_COLLAPSE_FACTOR:g} "
+                       f"when alpha < {COLLAPSE_ALPHA:g}")
 #: Default snap speed v_s of the exact collapse model, units of sqrt(T/M): for 0 < alpha < 1
 #: a contact leaving the pair separating at alpha g_in <= v_s is snapped to zero separation
 #: and, when the face pushes, starts a slide (see the module docstring).
@@ -146,6 +155,22 @@ GEOMETRY_TOL = 1e-9
 TANGENT_PUSH = 1e-15
 
 _jit = jit(error_model="python")
+
+
+def default_collapse_speed(alpha: float, mass_ratio: float = 1.0) -> float:
+    """Default collapse speed v_c of the hop regularisation, units of sqrt(T/M).
+
+    v_c = DEFAULT_COLLAPSE_SPEED * min(1, sqrt(M/m)), times SMALL_COLLAPSE_FACTOR when
+    alpha < COLLAPSE_ALPHA (alpha the restitution, ``mass_ratio`` = m/M).
+
+    Hops leave a sustained contact at v_c where the exact sliding phase leaves it at zero
+    normal speed, which heats the needle: the bias of gamma_T and gamma_R is linear in v_c
+    measured in units of the bath point's thermal speed sqrt(T/m), and grows as alpha
+    falls to 0. The rule keeps it below 0.1 % for every alpha (README, "Inelastic
+    collapse"); each factor of v_c costs as much in hops (their number grows like 1/v_c).
+    """
+    vc = DEFAULT_COLLAPSE_SPEED * min(1.0, 1.0 / math.sqrt(mass_ratio))
+    return vc * SMALL_COLLAPSE_FACTOR if alpha < COLLAPSE_ALPHA else vc
 
 
 @_jit

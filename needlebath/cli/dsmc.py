@@ -11,7 +11,7 @@ from needlebath.cli.output import print_json, scene_text, value_error
 def add_parser(subparsers):
     from needlebath.cli.relaxation import replicas_default
     # the help states the solver's own constants, so that they cannot drift
-    from needlebath._contact import DEFAULT_COLLAPSE_SPEED, DEFAULT_SNAP_SPEED
+    from needlebath._contact import COLLAPSE_SPEED_RULE, DEFAULT_SNAP_SPEED
     from needlebath.dsmc import encounter, plan, relax, solver
     from needlebath.limits import MAX_REPLICAS
 
@@ -43,7 +43,7 @@ def add_parser(subparsers):
                         "when --collapse-speed is given)")
     p.add_argument("--collapse-speed", type=number, default=None,
                    help="encounter operator, --collapse hops: v_c of the hop regularisation in sqrt(T/M) (default "
-                        f"{DEFAULT_COLLAPSE_SPEED:g}, the MD's)")
+                        f"{COLLAPSE_SPEED_RULE}, the MD's)")
     p.add_argument("--snap-speed", type=number, default=None,
                    help="encounter operator, --collapse slide: v_s in sqrt(T/M), below which a bounce is snapped "
                         f"to a slide (default {DEFAULT_SNAP_SPEED:g})")

@@ -15,6 +15,7 @@ MIN_REPLICAS = 1
 def add_parser(subparsers):
     # the defaults the help states are the package's own constants, so that they cannot drift
     from needlebath.cli.relaxation import replicas_default
+    from needlebath._contact import COLLAPSE_SPEED_RULE
     from needlebath.explicit_md import plan as md
     from needlebath.explicit_md import relax
 
@@ -48,7 +49,7 @@ def add_parser(subparsers):
                         "walls)")
     p.add_argument("--collapse-speed", type=number, default=None,
                    help="regularisation speed v_c of inelastic collapse in sqrt(T/M) "
-                        f"(default {md.DEFAULT_COLLAPSE_SPEED:g})")
+                        f"(default {COLLAPSE_SPEED_RULE}; the value used is recorded)")
     p.add_argument("--burn-in-collisions", type=count("burn-in-collisions", low=0), default=None,
                    help="collisions discarded per replica (default: enough for the needle's energy to relax "
                         "and the window's bath to be renewed; not with --relax)")
