@@ -78,7 +78,8 @@ def main(argv=None) -> int:
         if "limit" not in pts:
             t0 = time.time()
             e = dsmc.run(Scene(a, mass_ratio=m), int(args.encounter_collisions * scale), replicas=16,
-                         seed=args.seed, workers=args.workers, operator="encounter", collapse="hops")
+                         seed=args.seed, workers=args.workers, operator="encounter", collapse="hops",
+                         collapse_speed=0.01)  # the MD's v_c below: one model on both sides
             pts["limit"] = {q: [getattr(e, q).value, getattr(e, q).error] for q in ("gamma_T", "gamma_R")}
             pts["limit"]["cpu_seconds"] = e.cost.cpu_seconds
             save()

@@ -116,9 +116,9 @@ __all__ = ["first_contact", "entry_side", "chord_exit", "contact_lever", "contac
 #: when alpha < 1 (the default elsewhere: :func:`default_collapse_speed`).
 DEFAULT_COLLAPSE_SPEED = 1e-2
 #: Restitution below which the default collapse speed is reduced by SMALL_COLLAPSE_FACTOR.
-COLLAPSE_ALPHA = 0.1
+COLLAPSE_ALPHA = 0.02
 #: Factor of the default collapse speed below COLLAPSE_ALPHA.
-SMALL_COLLAPSE_FACTOR = 0.2
+SMALL_COLLAPSE_FACTOR = 0.15
 #: The rule of :func:`default_collapse_speed` in words (the command-line help).
 COLLAPSE_SPEED_RULE = (f"{DEFAULT_COLLAPSE_SPEED:g} min(1, sqrt(M/m)), times {SMALL_COLLAPSE_FACTOR:g} "
                        f"when alpha < {COLLAPSE_ALPHA:g}")

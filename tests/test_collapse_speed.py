@@ -15,16 +15,16 @@ from needlebath._contact import default_collapse_speed
 
 
 @pytest.mark.parametrize("alpha, mass_ratio, vc", [
-    # the stated rule: 0.01 min(1, sqrt(M/m)), times 0.2 when alpha < 0.1
-    (0.1, 1.0, 0.01), (0.5, 1.0, 0.01), (1.0, 1.0, 0.01), (0.1, 0.1, 0.01), (0.9, 0.01, 0.01),
-    (0.0, 1.0, 0.002), (0.0999, 1.0, 0.002), (0.05, 0.1, 0.002),
-    (0.5, 4.0, 0.005), (0.0, 4.0, 0.001), (0.5, 100.0, 0.001),
+    # the stated rule: 0.01 min(1, sqrt(M/m)), times 0.15 when alpha < 0.02
+    (0.02, 1.0, 0.01), (0.05, 1.0, 0.01), (0.5, 1.0, 0.01), (1.0, 1.0, 0.01), (0.1, 0.1, 0.01), (0.9, 0.01, 0.01),
+    (0.0, 1.0, 0.0015), (0.0199, 1.0, 0.0015), (0.01, 0.1, 0.0015),
+    (0.5, 4.0, 0.005), (0.0, 4.0, 0.00075), (0.5, 100.0, 0.001),
 ])
 def test_default_collapse_speed_follows_the_rule(alpha, mass_ratio, vc):
     assert default_collapse_speed(alpha, mass_ratio) == pytest.approx(vc, rel=1e-12)
 
 
-@pytest.mark.parametrize("alpha, vc", [(0.0, 0.002), (0.5, 0.01)])
+@pytest.mark.parametrize("alpha, vc", [(0.0, 0.0015), (0.5, 0.01)])
 def test_md_and_encounter_record_the_default_they_used(alpha, vc):
     """Without ``collapse_speed`` both the MD and the encounter operator in hops mode take
     the default, and their records carry the value used (the MD's dilute limit is the
@@ -46,7 +46,7 @@ def test_slow_default_hops_agree_with_the_exact_slide_at_alpha_0():
     s = Scene(0.0)
     hops = dsmc.run(s, 4_000_000, replicas=8, seed=11, operator="encounter", collapse="hops", workers=2)
     slide = dsmc.run(s, 16_000_000, replicas=8, seed=11, operator="encounter", workers=2)
-    assert hops.collapse_speed == 0.002
+    assert hops.collapse_speed == pytest.approx(0.0015, rel=1e-12)
     for q in ("gamma_T", "gamma_R"):
         a, b = getattr(hops, q), getattr(slide, q)
         err = math.hypot(a.error, b.error)
