@@ -164,10 +164,12 @@ def default_collapse_speed(alpha: float, mass_ratio: float = 1.0) -> float:
     alpha < COLLAPSE_ALPHA (alpha the restitution, ``mass_ratio`` = m/M).
 
     Hops leave a sustained contact at v_c where the exact sliding phase leaves it at zero
-    normal speed, which heats the needle: the bias of gamma_T and gamma_R is linear in v_c
-    measured in units of the bath point's thermal speed sqrt(T/m), and grows as alpha
-    falls to 0. The rule keeps it below 0.1 % for every alpha (README, "Inelastic
-    collapse"); each factor of v_c costs as much in hops (their number grows like 1/v_c).
+    normal speed, which heats the needle. The bias of gamma_T and gamma_R is v_c times a
+    function of v_c/alpha (only contacts slower than v_c/alpha are raised), largest at
+    alpha = 0, where it is linear in v_c and scales roughly with v_c over the bath point's
+    thermal speed sqrt(T/m). The rule keeps it below 0.1 % for every alpha and m/M
+    measured (README, ``explicit_md``); each factor of v_c costs as much in hops, whose
+    number grows like 1/v_c.
     """
     vc = DEFAULT_COLLAPSE_SPEED * min(1.0, 1.0 / math.sqrt(mass_ratio))
     return vc * SMALL_COLLAPSE_FACTOR if alpha < COLLAPSE_ALPHA else vc

@@ -40,8 +40,8 @@ def test_md_and_encounter_record_the_default_they_used(alpha, vc):
 @pytest.mark.slow
 def test_slow_default_hops_agree_with_the_exact_slide_at_alpha_0():
     """alpha = 0, M = m, I = 1/12: the encounter operator with hops at the default v_c
-    (0.002) against the exact sliding phase, within 0.1 % + k = 4 combined error bars
-    (each ~0.1 % here; the predicted bias, linear in v_c, is +0.05 % in gamma_T and +0.08 %
+    (0.0015) against the exact sliding phase, within 0.1 % + k = 4 combined error bars
+    (~0.1 % here; the predicted bias, linear in v_c, is +0.034 % in gamma_T and +0.057 %
     in gamma_R; at v_c = 0.01 it is +0.23 % and +0.38 %, README)."""
     s = Scene(0.0)
     hops = dsmc.run(s, 4_000_000, replicas=8, seed=11, operator="encounter", collapse="hops", workers=2)
