@@ -19,7 +19,8 @@ from needlebath.validation.studies._common import cell_notes, diagnostic, num, p
 
 ORDER = 100
 SUMMARY = {}
-#: The smaller collapse speed the map compares with the default v_c, in sqrt(T/M).
+#: The collapse speed of the hops the map compares with the default (the exact slide), in
+#: sqrt(T/M): a quarter of the MD's v_c at M = m.
 SMALL_COLLAPSE_SPEED = DEFAULT_COLLAPSE_SPEED / 4
 #: The encounter solver's diagnostics in the table, in its order.
 DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "miss_fraction", "encounter_time")
@@ -27,7 +28,7 @@ DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "miss_fraction", "e
 
 def studies(b) -> list[Study]:
     pts = []
-    for a in b.map_alphas:  # (default v_c, v_c / 4) pairs, alpha-major
+    for a in b.map_alphas:  # (default: the exact slide, hops at SMALL_COLLAPSE_SPEED) pairs, alpha-major
         for m in b.map_mass_ratios:
             s = Scene(restitution=a, mass_ratio=m)
             pts += [encounter_point(s, b, collisions=b.enc_map_collisions),
@@ -73,10 +74,10 @@ def render(st, a) -> Rendering:
     rows = []
     for c in n["cells"]:
         i, j = c["index"]
-        vc_text, vc_cell = "v_c/4: -", "-"
+        vc_text, vc_cell = f"hops {small:g}: -", "-"
         if c["small_vc"] is not None:
             w = c["small_vc"]["worst"]
-            vc_text = f"v_c/4: {100 * w[3]:+.2g}% ({abs(w[2]):.1f}σ)"
+            vc_text = f"hops {small:g}: {100 * w[3]:+.2g}% ({abs(w[2]):.1f}σ)"
             vc_cell = ", ".join(f"{name} {100 * x[3]:+.2f}% ({x[2]:+.1f}σ)"
                                 for x, (_, name) in zip(c["small_vc"]["compare"], QUANTITIES))
         notes[i][j] = f"{c['cpu_us']:.3g} µs, {num(c['contacts_per_encounter'])} contacts\ncapped {c['capped']:g}\n{vc_text}"
@@ -85,14 +86,14 @@ def render(st, a) -> Rendering:
                      num(c["encounter_time"]), f"{c['capped']:g}", vc_cell])
     ax = charts.value_map(n["cost"], values, alphas, xlabel="mass ratio m/M",
                           cbar_label="CPU microseconds per encounter (burn-in included)", notes=notes, mark=n["matters"],
-                          mark_label=f"v_c matters: v_c/4 moves γT or γR beyond k = {K_AGREE:g} error bars")
+                          mark_label=f"hops at v_c = {small:g} move γT or γR beyond k = {K_AGREE:g} error bars from the slide")
     ax.set_title("The encounter solver over (alpha, m/M): cost, contacts, capped encounters, v_c", fontsize=9)
     fig = Figure(f"{st.name}.png", charts.png_bytes(ax),
                  f"Encounter DSMC: CPU time per encounter with contact (colour), mean contacts per encounter, "
-                 f"encounters that hit the contact budget (both runs), and the change when the collapse speed v_c "
-                 f"goes from {num(n['collapse_speed'])} to {small:g} sqrt(T/M) (independent runs, % and combined "
+                 f"encounters that hit the contact budget (both runs), and the change from the exact sliding phase "
+                 f"(the default) to hops at v_c = {small:g} sqrt(T/M) (independent runs, % and combined "
                  f"error bars); outlined where that change exceeds k = {K_AGREE:g} error bars.")
     table = Table(["alpha", "m/M", "CPU µs per encounter", "contacts per encounter", "recollision fraction",
                    "hops per collision", "miss fraction", "encounter time", "capped encounters",
-                   f"v_c = {small:g} − default"], rows, "Encounter solver diagnostics")
+                   f"hops at v_c = {small:g} − slide"], rows, "Encounter solver diagnostics")
     return Rendering(tables=[table], figures=[fig])
