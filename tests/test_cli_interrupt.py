@@ -31,8 +31,15 @@ DRIVER = textwrap.dedent('''
     SLEEP = float(os.environ.get("NB_SLEEP", "0.2"))
     LONG_FROM = float(os.environ.get("NB_LONG_FROM", "2"))   # points from this alpha on take 120 s
 
+    HANG = os.environ.get("NB_HANG") == "1"  # a clean-up that never ends (caught and slept through)
+
     def slow(scene, seed, collisions=1000, replicas=4, **_):
-        time.sleep(SLEEP if scene.restitution < LONG_FROM else 120.0)
+        try:
+            time.sleep(SLEEP if scene.restitution < LONG_FROM else 120.0)
+        except KeyboardInterrupt:
+            if not HANG:
+                raise
+            time.sleep(120.0)
         rng = np.random.default_rng(seed)
         g = (1 + scene.restitution) / 2
         e = 0.5 / math.sqrt(collisions)
@@ -64,9 +71,9 @@ def driver(tmp_path):
     return path
 
 
-def _start(args, *, driver=None, sleep="0.2", long_from="2"):
+def _start(args, *, driver=None, sleep="0.2", long_from="2", hang=False):
     cmd = [sys.executable, str(driver), *args] if driver else [sys.executable, "-m", "needlebath", *args]
-    env = dict(os.environ, NB_SLEEP=sleep, NB_LONG_FROM=long_from)
+    env = dict(os.environ, NB_SLEEP=sleep, NB_LONG_FROM=long_from, NB_HANG="1" if hang else "0")
     # a session of its own: a signal to its process group is what a terminal's Ctrl-C does
     return subprocess.Popen(cmd, cwd=str(ROOT), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
@@ -265,3 +272,25 @@ def test_pool_with_time_limited_points_stops_at_once(tmp_path):
     rc, out, err = _finish(proc, timeout=20)   # the points would take 120 s
     assert rc == 130, err
     _assert_no_orphans(grandchildren)
+
+
+def test_a_hung_clean_up_is_ended_after_the_grace_time(driver, tmp_path):
+    """The point in the main process (one worker) swallows Ctrl-C and sleeps on: the command
+    still ends, STOP_GRACE (10 s) after the signal, with the one line and status 130, and the
+    points finished before it are kept."""
+    from needlebath.cli import STOP_GRACE
+
+    f = tmp_path / "s.jsonl"
+    args = ["sweep", "--method", "dsmc", "--alpha", "0:1:40", "--collisions", "1000", "--workers", "1",
+            "--resume", str(f), "--json"]
+    proc = _start(args, driver=driver, long_from="0.1", hang=True)
+    _wait_for(lambda: _lines(f) >= 3, what="three finished points")
+    t0 = time.monotonic()
+    os.killpg(proc.pid, signal.SIGINT)
+    rc, out, err = _finish(proc, timeout=STOP_GRACE + 20)
+    waited = time.monotonic() - t0
+    assert rc == 130 and out == ""
+    last = err.strip().splitlines()
+    assert len(last) == 1 and "interrupted by SIGINT" in last[0] and "Traceback" not in err, err
+    assert waited >= STOP_GRACE - 0.5  # the clean-up had its grace time
+    assert _lines(f) >= 3

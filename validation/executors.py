@@ -160,6 +160,19 @@ def _worker_init(parent: int):
 #: the interpreter's exit handlers, which join the pool's manager and queue-feeder threads
 #: without a timeout (a feeder killed mid-write by its reader's death can block that join).
 POOL_KILLED = False
+#: The local pools now running (for :func:`kill_live_pools`).
+_LIVE_POOLS: set = set()
+
+
+def kill_live_pools() -> None:
+    """SIGKILL the workers of every local pool now running (the CLI's last resort when an
+    interrupted command has not ended within its grace time)."""
+    global POOL_KILLED
+    for ex in list(_LIVE_POOLS):
+        POOL_KILLED = True
+        for proc in list((getattr(ex, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                proc.kill()
 
 
 def _kill_workers(ex) -> None:
@@ -215,6 +228,7 @@ def executor(workers: int = 1, scheduler: str | None = None, *, timeout: float =
     elif workers > 1:
         ex = cf.ProcessPoolExecutor(max_workers=workers, initializer=_worker_init,
                                     initargs=(os.getpid(),))
+        _LIVE_POOLS.add(ex)
         try:
             yield ex
         except BaseException:
@@ -222,6 +236,8 @@ def executor(workers: int = 1, scheduler: str | None = None, *, timeout: float =
             raise
         else:
             ex.shutdown(wait=True)
+        finally:
+            _LIVE_POOLS.discard(ex)
     else:
         yield InlineExecutor()
 

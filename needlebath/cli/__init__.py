@@ -6,7 +6,9 @@ Each subcommand lives in its own module ``needlebath/cli/<name>.py`` that define
 
 Ctrl-C (SIGINT) and SIGTERM end a command with one line on stderr and exit status 130 or
 143 (128 + the signal); a module may define ``resume_hint(args) -> str`` to say in that
-line how to pick up where the run stopped.
+line how to pick up where the run stopped. The clean-up is bounded: a command that has not
+ended :data:`STOP_GRACE` seconds after the signal kills its pool's workers and ends with
+the same line and status (the points already finished are on disk as they finish).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import importlib
 import os
 import signal
 import sys
+import threading
+import time
 
 from needlebath.scene import InputError
 
@@ -29,9 +33,51 @@ class Terminated(KeyboardInterrupt):
     signum = signal.SIGTERM
 
 
+#: Seconds an interrupted command may take to end cleanly before it is ended outright.
+STOP_GRACE = 10.0
+#: The arguments of the command now running (for the interruption's message).
+_RUNNING: list = []
+_STOPPING = threading.Event()
+_SAID = threading.Lock()  # held by whoever prints the interruption's line (printed once)
+
+
+def _interrupt_line(args, signum) -> str:
+    hint = ""
+    module = sys.modules.get(getattr(args.run, "__module__", ""), None)
+    if hasattr(module, "resume_hint"):
+        hint = "; " + module.resume_hint(args)
+    return f"needlebath {args.command}: interrupted by {signal.Signals(signum).name}{hint}"
+
+
+def _end_after_grace(signum) -> None:
+    """Started by the first signal: if the command is still running after STOP_GRACE seconds
+    (its main thread held up in the clean-up), kill the pool's workers and end now."""
+    if _STOPPING.is_set() or _in_test_runner():
+        return
+    _STOPPING.set()
+
+    def end():
+        time.sleep(STOP_GRACE)
+        executors = sys.modules.get("needlebath.validation.executors")
+        if executors is not None:
+            executors.kill_live_pools()
+        if _RUNNING and _SAID.acquire(blocking=False):
+            print(_interrupt_line(_RUNNING[-1], signum), file=sys.stderr)
+        sys.stderr.flush()
+        os._exit(128 + int(signum))
+
+    threading.Thread(target=end, name="needlebath-stop", daemon=True).start()
+
+
 def _on_sigterm(signum, frame):
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up short
+    _end_after_grace(signum)
     raise Terminated()
+
+
+def _on_sigint(signum, frame):
+    _end_after_grace(signum)
+    raise KeyboardInterrupt
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -69,10 +115,14 @@ def main(argv=None) -> int:
         parser.print_help(sys.stderr)
         return 2
     previous = signal.getsignal(signal.SIGTERM)
+    previous_int = signal.getsignal(signal.SIGINT)
     try:
         signal.signal(signal.SIGTERM, _on_sigterm)
+        if previous_int is signal.default_int_handler and not _in_test_runner():
+            signal.signal(signal.SIGINT, _on_sigint)
     except ValueError:  # not the main thread (e.g. main() called from a thread): leave it be
         previous = None
+    _RUNNING.append(args)
     try:
         status = args.run(args)
     except InputError as exc:
@@ -80,11 +130,8 @@ def main(argv=None) -> int:
         return 2
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", signal.SIGINT)
-        hint = ""
-        module = sys.modules.get(getattr(args.run, "__module__", ""), None)
-        if hasattr(module, "resume_hint"):
-            hint = "; " + module.resume_hint(args)
-        print(f"needlebath {args.command}: interrupted by {signal.Signals(signum).name}{hint}", file=sys.stderr)
+        if _SAID.acquire(blocking=False):
+            print(_interrupt_line(args, signum), file=sys.stderr)
         executors = sys.modules.get("needlebath.validation.executors")
         if executors is not None and executors.POOL_KILLED and not _in_test_runner():
             # the points are written and the workers killed: end now, without joining the
@@ -96,6 +143,9 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # e.g. `needlebath theory ... | head`
         return 0
     finally:
+        _RUNNING.pop()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+            if signal.getsignal(signal.SIGINT) is _on_sigint:
+                signal.signal(signal.SIGINT, previous_int)
     return int(status or 0)
