@@ -149,9 +149,13 @@ def test_implicit_far_bath_agrees_with_explicit_window(alpha, density):
 def test_implicit_elastic_equipartition_and_equilibrium_edge_long():
     """alpha = 1, implicit: gamma_T = gamma_R = 1 within k = 4, and the bath in the outer
     annuli of the profile (r > 1.5 L, where it is mostly the Monte Carlo integral of the
-    untracked present lines) has density n and temperature T within k = 4."""
+    untracked present lines) has density n and temperature T within k = 4. 32 replicas: a
+    bin's error bar comes from the spread of the replicas, and with 8 (7 degrees of freedom)
+    one of the 16 values beyond k = 4 has a chance of 8 % (measured with the needle-disk
+    bath's stream: one bin at +4.9 with an error bar 2.5 x smaller than its neighbours');
+    with 32 it is 0.6 % (measured at seeds 1 and 2: max |z| 1.9)."""
     r = explicit_md.run(Scene(1.0, mass_ratio=1.0, inertia=1 / 12, density=1.0), 2_000_000,
-                        replicas=8, seed=1, far_bath="implicit")
+                        replicas=32, seed=1, far_bath="implicit")
     assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4
     assert abs(r.gamma_R.value - 1) <= 4 * r.gamma_R.error  # k = 4
     b = r.bath
