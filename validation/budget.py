@@ -54,7 +54,8 @@ class Budget:
     breakdown_needles: tuple = (1.0, 0.1, 10.0)  # m/M of the breakdown: M = m, a heavy and a light needle
     breakdown_densities: tuple = ()     # MD densities at M = m (empty: ``densities``)
     needle_densities: tuple = (0.1, 0.3, 1.0)  # MD densities of the heavy and light needles
-    fit_max_density: float = 1.0        # the density slope is fitted over n L^2 <= this
+    fit_max_density: float = 0.3        # the density slope is fitted over n L^2 <= this: the range over
+    #                                     which benchmarks/density_law.py found the linear law adequate
     validity_alphas: tuple = (0.0, 0.3, 0.6, 0.9, 0.97)
     validity_mass_ratios: tuple = (0.01, 0.1, 1.0, 10.0)
     validity_inertias: tuple = (1 / 48, 1 / 12, 0.25, 1.0)
@@ -91,7 +92,7 @@ FULL = Budget(
     map_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)),
     map_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 8)),
     map_densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 8)),
-    enc_collisions=5_000_000, needle_densities=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), fit_max_density=0.4,
+    enc_collisions=5_000_000, needle_densities=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), fit_max_density=0.3,
     validity_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)) + (0.97, 0.99),
     validity_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
     validity_inertias=(1 / 48, 1 / 24, 1 / 16, 1 / 12, 1 / 8, 0.25, 0.5, 1.0), validity_collisions=2_000_000,
