@@ -74,9 +74,16 @@ def driver(tmp_path):
 def _start(args, *, driver=None, sleep="0.2", long_from="2", hang=False):
     cmd = [sys.executable, str(driver), *args] if driver else [sys.executable, "-m", "needlebath", *args]
     env = dict(os.environ, NB_SLEEP=sleep, NB_LONG_FROM=long_from, NB_HANG="1" if hang else "0")
-    # a session of its own: a signal to its process group is what a terminal's Ctrl-C does
+    # a session of its own: a signal to its process group is what a terminal's Ctrl-C does;
+    # SIGINT at its default, as in a terminal's foreground job (a shell starts background
+    # jobs, e.g. a CI runner launched with `&`, with SIGINT ignored, and Python then keeps it
+    # ignored: these tests failed so in 3 runs launched that way)
     return subprocess.Popen(cmd, cwd=str(ROOT), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=_default_sigint)
+
+
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _children(pid: int) -> set[int]:
@@ -264,7 +271,8 @@ def test_pool_with_time_limited_points_stops_at_once(tmp_path):
     path = tmp_path / "driver.py"
     path.write_text(TIME_LIMIT_DRIVER)
     proc = subprocess.Popen([sys.executable, str(path)], cwd=str(ROOT), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
     assert proc.stdout.readline().strip() == "started"
     _wait_for(lambda: sum(len(_children(c)) for c in _children(proc.pid)) >= 2, what="the points' processes")
     grandchildren = {g for c in _children(proc.pid) for g in _children(c)}

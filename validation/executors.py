@@ -156,10 +156,6 @@ def _worker_init(parent: int):
     die_with_parent(parent)
 
 
-#: Set once a local pool's workers have been killed: the process should then end without
-#: the interpreter's exit handlers, which join the pool's manager and queue-feeder threads
-#: without a timeout (a feeder killed mid-write by its reader's death can block that join).
-POOL_KILLED = False
 #: The local pools now running (for :func:`kill_live_pools`).
 _LIVE_POOLS: set = set()
 
@@ -167,9 +163,7 @@ _LIVE_POOLS: set = set()
 def kill_live_pools() -> None:
     """SIGKILL the workers of every local pool now running (the CLI's last resort when an
     interrupted command has not ended within its grace time)."""
-    global POOL_KILLED
     for ex in list(_LIVE_POOLS):
-        POOL_KILLED = True
         for proc in list((getattr(ex, "_processes", None) or {}).values()):
             with contextlib.suppress(Exception):
                 proc.kill()
@@ -177,8 +171,6 @@ def kill_live_pools() -> None:
 
 def _kill_workers(ex) -> None:
     """Terminate a ProcessPoolExecutor's workers now (cancelled points are recomputed later)."""
-    global POOL_KILLED
-    POOL_KILLED = True
     procs = list((getattr(ex, "_processes", None) or {}).values())
     ex.shutdown(wait=False, cancel_futures=True)
     for proc in procs:

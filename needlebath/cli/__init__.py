@@ -132,13 +132,6 @@ def main(argv=None) -> int:
         signum = getattr(exc, "signum", signal.SIGINT)
         if _SAID.acquire(blocking=False):
             print(_interrupt_line(args, signum), file=sys.stderr)
-        executors = sys.modules.get("needlebath.validation.executors")
-        if executors is not None and executors.POOL_KILLED and not _in_test_runner():
-            # the points are written and the workers killed: end now, without joining the
-            # killed pool's threads at interpreter exit
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os._exit(128 + int(signum))
         return 128 + int(signum)
     except BrokenPipeError:  # e.g. `needlebath theory ... | head`
         return 0
