@@ -164,14 +164,19 @@ def kill_live_pools() -> None:
     """SIGKILL the workers of every local pool now running (the CLI's last resort when an
     interrupted command has not ended within its grace time)."""
     for ex in list(_LIVE_POOLS):
-        for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        for proc in _pool_processes(ex):
             with contextlib.suppress(Exception):
                 proc.kill()
 
 
+def _pool_processes(ex) -> list:
+    """The worker processes of a ProcessPoolExecutor (its private ``_processes``)."""
+    return list((getattr(ex, "_processes", None) or {}).values())
+
+
 def _kill_workers(ex) -> None:
     """Terminate a ProcessPoolExecutor's workers now (cancelled points are recomputed later)."""
-    procs = list((getattr(ex, "_processes", None) or {}).values())
+    procs = _pool_processes(ex)
     ex.shutdown(wait=False, cancel_futures=True)
     for proc in procs:
         with contextlib.suppress(Exception):

@@ -118,7 +118,7 @@ def main(argv=None) -> int:
     previous_int = signal.getsignal(signal.SIGINT)
     try:
         signal.signal(signal.SIGTERM, _on_sigterm)
-        if previous_int is signal.default_int_handler and not _in_test_runner():
+        if previous_int is signal.default_int_handler:  # an ignored SIGINT stays ignored
             signal.signal(signal.SIGINT, _on_sigint)
     except ValueError:  # not the main thread (e.g. main() called from a thread): leave it be
         previous = None
