@@ -51,3 +51,19 @@ def test_point_keys_are_those_of_the_previous_layout(name):
 
 def test_regress_points_are_those_of_the_stored_baseline():
     assert _digest(point_key(p) for p in regress_points()) == REGRESS_DIGEST
+
+
+@pytest.mark.parametrize("name", ["quick", "full"])
+def test_every_point_of_a_budget_is_within_the_methods_limits(name):
+    # a point beyond a method's input limits fails only when it is reached, hours into --full
+    # (the full budget's relaxation once asked for 2e5 replicas, over limits.MAX_REPLICAS)
+    from needlebath.dsmc.solver import MAX_RUN_REPLICAS
+    from needlebath.limits import MAX_COLLISIONS, MAX_REPLICAS, MAX_TIMES
+    for _, st in all_studies(budget.budget(name)):
+        for p in st.points:
+            o, where = p.opts, f"{st.name}: {p.method} {p.task} {p.scene}"
+            assert 1 <= o.get("replicas", 1) <= MAX_REPLICAS, where
+            if p.method == "dsmc" and p.task == "steady":
+                assert o.get("replicas", 1) <= MAX_RUN_REPLICAS, where
+            assert 1 <= o.get("collisions", 1) <= MAX_COLLISIONS, where
+            assert len(o.get("times", ())) <= MAX_TIMES, where

@@ -86,7 +86,7 @@ FULL = Budget(
     md_density=0.1, alphas=tuple(np.round(np.linspace(0.0, 1.0, 11), 3)),
     mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
     densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 7)), breakdown_alphas=(0.5, 0.9),
-    relax_replicas=200_000, relax_times=41,
+    relax_replicas=100_000, relax_times=41,  # limits.MAX_REPLICAS: the largest ensemble of one call
     wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(10_000, 100_000, 1_000_000),
     wp_reference=1_000_000_000, map_collisions=1_000_000, map_md_collisions=100_000,
     map_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)),
