@@ -10,6 +10,8 @@ Then each recomputed record is compared with the local one (every field but the 
 the two ``results.json`` likewise. Prints a table and writes ``OUT/dask_sample.json``.
 
     python benchmarks/dask_sample.py --local full_local --out full_dask --budget full [--sample 20]
+
+``--sample 0`` recomputes every point: the whole report run again on the cluster.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from pathlib import Path
 TIMING = {"wall_seconds", "cpu_seconds", "compile_seconds", "collisions_per_second", "timing", "cost",
           "points_seconds", "report_seconds", "total_seconds", "load_average", "warm_up_seconds",
           "compile_seconds_by_method", "cpu_seconds_of_points", "cpu_seconds_by_rung", "scheduler", "workers",
-          "generated", "created", "command", "seconds", "host", "platform"}
+          "generated", "created", "command", "seconds", "host", "platform",
+          "error_bar_slope"}  # the work-precision study's fit of error bar against CPU seconds
 
 
 def differences(x, y, path=""):
@@ -57,10 +60,12 @@ def main(argv=None) -> int:
     p.add_argument("--local", required=True, help="output folder of the finished local run")
     p.add_argument("--out", required=True, help="new output folder for the dask run")
     p.add_argument("--budget", choices=("quick", "full"), default="full")
-    p.add_argument("--sample", type=int, default=20)
+    p.add_argument("--sample", type=int, default=20, help="points to recompute (0: all of them)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--seed", type=int, default=0, help="the local run's root seed")
     p.add_argument("--sample-seed", type=int, default=20)
+    p.add_argument("--compare-only", action="store_true",
+                   help="OUT holds the cluster run already: only compare (the same --sample and --sample-seed)")
     args = p.parse_args(argv)
     from distributed import LocalCluster
 
@@ -76,19 +81,25 @@ def main(argv=None) -> int:
     while sum(share.values()) > args.sample:
         share[max(share, key=share.get)] -= 1
     chosen = sorted(i for r, ix in strata.items() for i in rng.sample(ix, min(share[r], len(ix))))
-    out.mkdir(parents=True, exist_ok=True)
-    keep = [ln for i, ln in enumerate(lines) if i not in set(chosen)]
-    (out / "points.jsonl").write_text("\n".join(keep) + "\n")
-    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster:
-        t0 = time.perf_counter()
-        cmd = [sys.executable, "-m", "needlebath", "validate", f"--{args.budget}", "--out", str(out),
-               "--seed", str(args.seed), "--scheduler", cluster.scheduler_address, "--quiet"]
-        status = subprocess.call(cmd)
-        wall = time.perf_counter() - t0
-    if status:
-        print(f"validate on the cluster exited with status {status}")
-        return 1
+    if args.sample <= 0:  # every point: the whole report again on the cluster
+        chosen = list(range(len(records)))
+    wall = None
+    if not args.compare_only:
+        out.mkdir(parents=True, exist_ok=True)
+        keep = [ln for i, ln in enumerate(lines) if i not in set(chosen)]
+        (out / "points.jsonl").write_text("\n".join(keep) + "\n")
+        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster:
+            t0 = time.perf_counter()
+            cmd = [sys.executable, "-m", "needlebath", "validate", f"--{args.budget}", "--out", str(out),
+                   "--seed", str(args.seed), "--scheduler", cluster.scheduler_address, "--quiet"]
+            status = subprocess.call(cmd)
+            wall = time.perf_counter() - t0
+        if status:
+            print(f"validate on the cluster exited with status {status}")
+            return 1
+    elif (out / "dask_sample.json").exists():
+        wall = json.loads((out / "dask_sample.json").read_text()).get("wall_seconds")
     again = {}
     for ln in (out / "points.jsonl").read_text().splitlines():
         if ln.strip():
@@ -110,7 +121,7 @@ def main(argv=None) -> int:
                          json.loads((out / "results.json").read_text()))
     print(f"{same} of {len(chosen)} sampled points identical (every field but the timings); "
           f"results.json: {'identical' if not report else str(len(report)) + ' differing fields, e.g. ' + ', '.join(report[:5])}; "
-          f"cluster run {wall:.0f} s wall on {args.workers} dask workers")
+          f"cluster run {wall or float('nan'):.0f} s wall on {args.workers} dask workers")
     (out / "dask_sample.json").write_text(json.dumps(
         {"local": str(local), "sample": rows, "identical": same, "sampled": len(chosen),
          "results_json_differences": report, "wall_seconds": wall, "workers": args.workers,

@@ -24,7 +24,8 @@ REPORT_ORDER = ["fig2", "fig3", "fig4", "fig56", "density", "relax", "frozen", "
                 "map_theory_density", "map_dsmc_mass_ratio", "map_dsmc_density", "map_md_mass_ratio",
                 "map_md_density", "map_encounter_mass_ratio"]
 DIGESTS = {"quick": (300, "982127408061dd5cebc41018731a0985877ee16a695069b3c8fe18e095f8aa80"),
-           "full": (958, "493719a05d48e4ae438735b85d5620279a2e5b1cec9d74173f4ee01571193ef1")}
+           # full: its four simulated relaxation points changed on purpose (1e5 replicas, not 2e5: the limit of one call)
+           "full": (958, "1dc24a5dc0666efb89d0ff0266af8ec97e2c6f453ba3376be7daf718cbf9baec")}
 REGRESS_DIGEST = (28, "a2f4ed8a2a537ad962c114fbf5a1810a411acc2c6bd5bcc10afa207004d38d39")
 
 

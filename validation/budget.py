@@ -92,7 +92,8 @@ FULL = Budget(
     map_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)),
     map_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 8)),
     map_densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 8)),
-    enc_collisions=5_000_000, needle_densities=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), fit_max_density=0.3,
+    # fit_max_density: the M = m grid (10^(k/2)) has 0.316, within 5 % of the 0.3 the law was measured to
+    enc_collisions=5_000_000, needle_densities=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), fit_max_density=0.32,
     validity_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)) + (0.97, 0.99),
     validity_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
     validity_inertias=(1 / 48, 1 / 24, 1 / 16, 1 / 12, 1 / 8, 0.25, 0.5, 1.0), validity_collisions=2_000_000,

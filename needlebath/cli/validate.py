@@ -15,13 +15,14 @@ def add_parser(subparsers):
         description="Put the theory, the DSMC and the MD side by side on the paper's scenes (Figs 2-6) and "
                     "beyond (dilute-limit breakdown, relaxation, frozen-rate DSMC, speed against accuracy, "
                     "stability maps). --quick takes a few minutes on a laptop; --full uses 10^7 collisions "
-                    "per DSMC point and is meant for a workstation or a dask cluster (--scheduler). "
+                    "per DSMC point (about 3000 CPU s: half an hour on 2 cores) and runs on a dask cluster "
+                    "with --scheduler. "
                     "Rerunning into the same --out resumes from OUT/points.jsonl.")
     size = p.add_mutually_exclusive_group()
     size.add_argument("--quick", action="store_const", dest="budget", const="quick",
                       help="small budget (default): under 4 minutes on 2 cores")
     size.add_argument("--full", action="store_const", dest="budget", const="full",
-                      help="the paper's 10^7 collisions per DSMC point (hours on one machine)")
+                      help="the paper's 10^7 collisions per DSMC point (26-39 minutes on 2 cores, measured)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
     add_seed_argument(p, help="root seed (default 0)")
     add_workers_argument(p, None, "local worker processes (default: number of CPUs)")
