@@ -51,7 +51,8 @@ N_MAX = 0.3
 #    the quadratic one, which the first pass prefers (AIC -3.1): ten times the MD gives 0.0003.
 # Left below 3 sigma after these (measured): the heavy needle's two corrections (-0.0004(3) and
 # 0.0000(2) after its run 1) and alpha 0.5's gamma_T (0.0000(3)): at 0.1 they are below 0.001,
-# 0.0005 and 0.0005; a correction of that size at 3 sigma needs errors below 1e-4, 10 times the CPU.
+# 0.0005 and 0.0005; a correction of that size at 3 sigma needs a combined error below 1.7e-4,
+# 3 to 10 times the CPU, and one that is zero cannot be resolved at all.
 REFINE = {(0.9, 1.0): [(1.2e7, 0.0), (1.2e8, 1.2e8), (1.5e8, 1.6e8)], (0.5, 0.1): [(1.2e8, 8e7)], (0.5, 1.0): [(3.6e7, 0.0)]}
 QUANTITIES = ("gamma_T", "gamma_R")
 
