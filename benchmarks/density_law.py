@@ -46,14 +46,14 @@ N_MAX = 0.3
 #    (-0.0008(7) after run 1; a 0.1 = -0.0002 linear, -0.0006 quadratic): run 2 brings the MD to
 #    0.0002 and the limit to 0.00017; gamma_R then -0.0005(2) (-2.1 sigma): run 3 doubles both;
 #  - the heavy needle (m/M = 0.1): a 0.1 = -0.0008 (gamma_T) and +0.0008 (gamma_R) against
-#    errors 0.0013 (MD) and 0.00027 (limit): 31 times the MD and 3 times the limit give 0.00027;
+#    errors 0.0013 (MD) and 0.00027 (limit): 31 times the MD and 3 times the limit give 0.00027
+#    (run 1); gamma_T then -0.0004(3): run 2 (5 times the MD, 3.4 times the limit) gives 0.00014;
 #  - alpha 0.5, M = m, gamma_T: -0.0002(8) at 0.1; a 0.1 = -0.0001 by the linear law but -0.0010 by
 #    the quadratic one, which the first pass prefers (AIC -3.1): ten times the MD gives 0.0003.
-# Left below 3 sigma after these (measured): the heavy needle's two corrections (-0.0004(3) and
-# 0.0000(2) after its run 1) and alpha 0.5's gamma_T (0.0000(3)): at 0.1 they are below 0.001,
-# 0.0005 and 0.0005; a correction of that size at 3 sigma needs a combined error below 1.7e-4,
-# 3 to 10 times the CPU, and one that is zero cannot be resolved at all.
-REFINE = {(0.9, 1.0): [(1.2e7, 0.0), (1.2e8, 1.2e8), (1.5e8, 1.6e8)], (0.5, 0.1): [(1.2e8, 8e7)], (0.5, 1.0): [(3.6e7, 0.0)]}
+# Left below 3 sigma after these (measured): alpha 0.5's gamma_T (0.0000(2)) and the heavy needle's
+# gamma_T (-0.0002(1)); resolving a correction that small at 3 sigma needs a combined error below
+# 7e-5, at least 4 times the CPU, and one that is zero cannot be resolved at all.
+REFINE = {(0.9, 1.0): [(1.2e7, 0.0), (1.2e8, 1.2e8), (1.5e8, 1.6e8)], (0.5, 0.1): [(1.2e8, 8e7), (6e8, 2.9e8)], (0.5, 1.0): [(3.6e7, 0.0)]}
 QUANTITIES = ("gamma_T", "gamma_R")
 
 

@@ -252,8 +252,8 @@ def render(st, a) -> Rendering:
                         f"n L² ≤ {n['n_max']:g} and the encounter limit as the point n = 0 (its error counted once); "
                         f"'intercept − limit' tests that the MD extrapolates to the encounter limit. The linear law "
                         f"and its range are those the data support: benchmarks/density_law.py (MD at n L² = 0.01 to "
-                        f"0.3, up to 2.9e8 collisions per point) resolves neither an n ln n nor an n² term over that range "
-                        f"(|z| ≤ 2.3 in all 8 needle-quantity pairs)")
+                        f"0.3, up to 7.2e8 collisions per point) resolves neither an n ln n nor an n² term over that range "
+                        f"(|z| ≤ 2.1 in all 8 needle-quantity pairs)")
     verdicts = Table(VERDICT_TITLES, [row["cells"] for row in a.ladder],
                      "The MD at each density against the rungs below it (which do not depend on the density; the "
                      "verdict figure: Verdict above)", folded=True)
