@@ -50,9 +50,11 @@ def differences(x, y, path=""):
 
 
 def rung_of(rec) -> str:
-    if rec["method"] == "dsmc" and rec.get("operator") == "encounter":
-        return "fed" if rec.get("arrivals") else "encounter"
-    return rec["method"]
+    """The ladder rung of a record: :func:`needlebath.validation.points.rung` of its point."""
+    from needlebath.scene import Scene
+    from needlebath.validation.points import Point, rung
+    k = json.loads(rec["point"])
+    return rung(Point.make(k["method"], Scene(**k["scene"]), k["task"], **k["options"]))
 
 
 def main(argv=None) -> int:

@@ -79,6 +79,24 @@ def add_run(point, run):
             point[k] = sum(r[k] for r in point["runs"])
 
 
+def limit_run(alpha, mass_ratio, collisions, seed, workers):
+    """The encounter limit (the exact dilute limit) in hops mode at the MD's v_c = 0.01, one model
+    on both sides: {q: [value, error], cpu_seconds}."""
+    from needlebath import Scene, dsmc
+    e = dsmc.run(Scene(alpha, mass_ratio=mass_ratio), int(collisions), replicas=16, seed=seed, workers=workers,
+                 operator="encounter", collapse="hops", collapse_speed=0.01)
+    return {**{q: [getattr(e, q).value, getattr(e, q).error] for q in QUANTITIES}, "cpu_seconds": e.cost.cpu_seconds}
+
+
+def md_run(alpha, mass_ratio, density, collisions, seed, workers):
+    """The MD at n L^2 = ``density``, v_c = 0.01: {q: [value, error], cpu_seconds, collisions}."""
+    from needlebath import Scene, explicit_md
+    r = explicit_md.run(Scene(alpha, mass_ratio=mass_ratio, density=density), int(collisions), replicas=16,
+                        seed=seed, workers=workers, collapse_speed=0.01)
+    return {**{q: [getattr(r, q).value, getattr(r, q).error] for q in QUANTITIES},
+            "cpu_seconds": r.cost.cpu_seconds, "collisions": r.cost.collisions}
+
+
 def fit(ns, ys, es, y0, e0, law):
     """Weighted least squares of y - (y0 at n = 0) by ``law``; returns the coefficients, their
     errors, chi^2 and dof (the limit is the data point (0, y0, e0), the intercept free)."""
@@ -111,7 +129,6 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="a tenth of the collisions (a smoke run)")
     p.add_argument("--refine", action="store_true", help="add the independent runs of REFINE (see the docstring)")
     args = p.parse_args(argv)
-    from needlebath import Scene, dsmc, explicit_md
 
     scale = 0.1 if args.quick else 1.0
     done = json.load(open(args.out)) if os.path.exists(args.out) else {"points": {}}
@@ -126,11 +143,7 @@ def main(argv=None) -> int:
         pts = done["points"].setdefault(key, {})
         if "limit" not in pts:
             t0 = time.time()
-            e = dsmc.run(Scene(a, mass_ratio=m), int(args.encounter_collisions * scale), replicas=16,
-                         seed=args.seed, workers=args.workers, operator="encounter", collapse="hops",
-                         collapse_speed=0.01)  # the MD's v_c below: one model on both sides
-            pts["limit"] = {q: [getattr(e, q).value, getattr(e, q).error] for q in QUANTITIES}
-            pts["limit"]["cpu_seconds"] = e.cost.cpu_seconds
+            pts["limit"] = limit_run(a, m, args.encounter_collisions * scale, args.seed, args.workers)
             save()
             print(f"{key}: limit {pts['limit']} ({time.time() - t0:.0f} s)", flush=True)
         for n in DENSITIES:
@@ -141,11 +154,7 @@ def main(argv=None) -> int:
             # error bars of the MD grow like 1/sqrt(collisions): fewer at small n, where the
             # correction is small but so is the cost per collision's spread
             N = int(args.md_collisions * scale * max(1.0, math.sqrt(0.1 / n)))
-            r = explicit_md.run(Scene(a, mass_ratio=m, density=n), N, replicas=16, seed=args.seed,
-                                workers=args.workers, collapse_speed=0.01)
-            pts[k] = {q: [getattr(r, q).value, getattr(r, q).error] for q in QUANTITIES}
-            pts[k]["cpu_seconds"] = r.cost.cpu_seconds
-            pts[k]["collisions"] = r.cost.collisions
+            pts[k] = md_run(a, m, n, N, args.seed, args.workers)
             save()
             print(f"{key} n={k}: {pts[k]} ({time.time() - t0:.0f} s)", flush=True)
     if args.refine:
@@ -157,21 +166,14 @@ def main(argv=None) -> int:
                 wanted = 2 + sum(1 for s in stages[:j] if s[1])
                 if n_enc and len(pts["limit"].get("runs", [None])) < wanted:
                     t0 = time.time()
-                    e = dsmc.run(Scene(a, mass_ratio=m), int(n_enc * scale), replicas=16, seed=seed,
-                                 workers=args.workers, operator="encounter", collapse="hops", collapse_speed=0.01)
-                    add_run(pts["limit"], {**{q: [getattr(e, q).value, getattr(e, q).error] for q in QUANTITIES},
-                                           "cpu_seconds": e.cost.cpu_seconds, "seed": seed})
+                    add_run(pts["limit"], {**limit_run(a, m, n_enc * scale, seed, args.workers), "seed": seed})
                     save()
                     print(f"alpha={a:g} m/M={m:g}: limit refined {pts['limit']['gamma_T']} {pts['limit']['gamma_R']} "
                           f"({time.time() - t0:.0f} s)", flush=True)
                 wanted = 2 + sum(1 for s in stages[:j] if s[0])
                 if n_md and len(pts["0.1"].get("runs", [None])) < wanted:
                     t0 = time.time()
-                    r = explicit_md.run(Scene(a, mass_ratio=m, density=0.1), int(n_md * scale), replicas=16,
-                                        seed=seed, workers=args.workers, collapse_speed=0.01)
-                    add_run(pts["0.1"], {**{q: [getattr(r, q).value, getattr(r, q).error] for q in QUANTITIES},
-                                         "cpu_seconds": r.cost.cpu_seconds, "collisions": r.cost.collisions,
-                                         "seed": seed})
+                    add_run(pts["0.1"], {**md_run(a, m, 0.1, n_md * scale, seed, args.workers), "seed": seed})
                     save()
                     print(f"alpha={a:g} m/M={m:g} n=0.1: refined {pts['0.1']['gamma_T']} {pts['0.1']['gamma_R']} "
                           f"({time.time() - t0:.0f} s)", flush=True)
