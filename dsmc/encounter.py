@@ -99,6 +99,7 @@ from needlebath._contact import (BOUNCE, CONTACT_EPS, RELEASE, SLIDE, TIP_EXIT, 
                                  contact_lever, entry_side, first_contact, release_time, slide_contact, slide_end,
                                  slide_pair_state)
 from needlebath._arrivals import next_entry
+from needlebath._flux import equilibrium_entry_rates
 from needlebath._numba import jit
 from needlebath._rng import uniform
 from needlebath.dsmc import contact as K
@@ -135,7 +136,20 @@ MAX_RESCANS = 1000
 # encounter tallies: float64 array (exact integers up to 2^53)
 (X_ENTRIES, X_HIT, X_CONTACTS, X_COLL, X_RECOLL, X_HOPS, X_CAPPED, X_DURATION, X_DURATION_HIT,
  X_RESCAN, X_NOTAPP, X_ANOM, X_SLIDES, X_TIP_EXITS, X_LIFT_OFFS, X_SLIDE_TIME, X_RELEASES) = range(17)
-TALLY_SIZE = 17
+# the arrival tallies (needlebath.arrival_measures.TALLIES, entries = X_ENTRIES): entries of
+# the returning process, the kinetic energy m u^2/2 of the fresh and of the returning
+# entries, and int E|u - V| dt, int E[|u - V| m u^2/2] dt of the equilibrium bath at T over
+# the waits (needlebath._flux.equilibrium_entry_rates)
+X_ENTER_RET, X_EKIN_FRESH, X_EKIN_RET, X_FLUX, X_EFLUX = range(17, 22)
+#: The waits' time at each needle speed |V| / sqrt(T/M), in SPEED_BINS bins of width
+#: SPEED_STEP from 0 (the last bin takes every faster speed), and the time-weighted sum of
+#: the speeds in each bin: the needle's speed distribution, over which the fed rung solves
+#: for the arrivals it must draw (``needlebath.dsmc.arrivals.solve``).
+SPEED_BINS = 1000
+SPEED_STEP = 0.01
+X_SPEED_TIME = 22
+X_SPEED_SUM = X_SPEED_TIME + SPEED_BINS
+TALLY_SIZE = X_SPEED_SUM + SPEED_BINS
 
 _SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
 _TWO_PI = 2.0 * math.pi
@@ -279,11 +293,18 @@ def encounter(vx, vy, om, ux, uy, b, th, m, inertia, alpha, vc, budget, tally, c
 
 
 @jit(inline="always")
-def _encounter_at_entry(vx, vy, om, ux, uy, m, inertia, alpha, vc, budget, collapse, vs, tally, rng):
-    """A fresh orientation and impact parameter, then the encounter."""
+def _encounter_at_entry(vx, vy, om, ux, uy, returning, m, inertia, alpha, vc, budget, collapse, vs, tally, rng):
+    """A fresh orientation and impact parameter, then the encounter; the entry is tallied
+    (its process, ``returning`` or fresh, and its kinetic energy m u^2/2)."""
     th = _TWO_PI * uniform(rng)
     b = L * (uniform(rng) - 0.5)
     tally[X_ENTRIES] += 1.0
+    e = 0.5 * m * (ux * ux + uy * uy)
+    if returning:
+        tally[X_ENTER_RET] += 1.0
+        tally[X_EKIN_RET] += e
+    else:
+        tally[X_EKIN_FRESH] += e
     vx, vy, om, ux, uy, contacts, duration, th = encounter(vx, vy, om, ux, uy, b, th, m, inertia,
                                                            alpha, vc, budget, tally, collapse, vs)
     if contacts > 0:
@@ -296,7 +317,7 @@ def _constants(params):
     """The scene's constants as the kernels use them: m/M, I/(M L^2), alpha, v_c, the contact
     budget, the collapse model and v_s, 1/T, and the two arrival processes (fresh, returning):
     each its n_c L^2, thermal speed sd_c and E|u| = sd_c sqrt(pi/2) (sd = sqrt(T/m) for the
-    equilibrium bath; n_c = 0: the process is not drawn)."""
+    equilibrium bath; n_c = 0: the process is not drawn); last the equilibrium bath's sd."""
     m = params[K.P_M]
     sd = math.sqrt(params[K.P_T] / m)
     n = params[K.P_N]
@@ -304,7 +325,8 @@ def _constants(params):
     sd_r = sd * params[P_RETURN_SD]
     return (m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]),
             int(params[P_COLLAPSE]), params[P_VS], 1.0 / params[K.P_T],
-            n * params[P_FRESH_N], sd_f, sd_f * _SQRT_HALF_PI, n * params[P_RETURN_N], sd_r, sd_r * _SQRT_HALF_PI)
+            n * params[P_FRESH_N], sd_f, sd_f * _SQRT_HALF_PI, n * params[P_RETURN_N], sd_r, sd_r * _SQRT_HALF_PI,
+            sd)
 
 
 @jit(inline="always")
@@ -315,20 +337,39 @@ def _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng):
     because both are Poisson at constant rate until V changes, and the loser's wait is drawn
     afresh after the encounter (memoryless). A process of zero density is not drawn, so the
     equilibrium bath (n_r = 0) draws exactly as the plain encounter limit.
-    Returns (wait, ux, uy, candidates) as ``next_entry``."""
+    Returns (wait, ux, uy, candidates, returning) as ``next_entry``, and whether the entry
+    is the returning process's."""
     if n_r == 0.0:
-        return next_entry(vx, vy, n_f * L, sd_f, mean_f, rng)
+        w, ux, uy, c = next_entry(vx, vy, n_f * L, sd_f, mean_f, rng)
+        return w, ux, uy, c, False
     w_r, ux_r, uy_r, c_r = next_entry(vx, vy, n_r * L, sd_r, mean_r, rng)
     if n_f == 0.0:
-        return w_r, ux_r, uy_r, c_r
+        return w_r, ux_r, uy_r, c_r, True
     w_f, ux_f, uy_f, c_f = next_entry(vx, vy, n_f * L, sd_f, mean_f, rng)
     if c_f < 0 or c_r < 0:
-        return math.nan, 0.0, 0.0, -(abs(c_f) + abs(c_r))
+        return math.nan, 0.0, 0.0, -(abs(c_f) + abs(c_r)), False
     if not (w_f < _INF and w_r < _INF):
-        return math.nan, 0.0, 0.0, c_f + c_r
+        return math.nan, 0.0, 0.0, c_f + c_r, False
     if w_f <= w_r:
-        return w_f, ux_f, uy_f, c_f + c_r
-    return w_r, ux_r, uy_r, c_f + c_r
+        return w_f, ux_f, uy_f, c_f + c_r, False
+    return w_r, ux_r, uy_r, c_f + c_r, True
+
+
+@jit(inline="always")
+def _tally_wait(vx, vy, wait, m, sd, speed_unit, tally):
+    """The arrival denominators and the speed distribution over a wait at velocity (vx, vy):
+    the equilibrium bath's entry rate and energy rate times the wait, and the wait's time
+    in the bin of |V| / speed_unit (speed_unit = sqrt(T/M))."""
+    speed = math.sqrt(vx * vx + vy * vy)
+    rate, erate = equilibrium_entry_rates(speed, sd, m)
+    tally[X_FLUX] += rate * wait
+    tally[X_EFLUX] += erate * wait
+    s = speed / speed_unit
+    k = int(s / SPEED_STEP)
+    if k >= SPEED_BINS or k < 0:
+        k = SPEED_BINS - 1
+    tally[X_SPEED_TIME + k] += wait
+    tally[X_SPEED_SUM + k] += s * wait
 
 
 @jit()
@@ -347,7 +388,9 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     dilute limit is independent of v and omega) and turns at omega during the wait.
     On a non-finite state or a runaway wait, counts[C_ERROR] is set and the kernel returns.
     """
-    m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r = _constants(params)
+    m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r, sd = \
+        _constants(params)
+    speed_unit = math.sqrt(params[K.P_T] / M)
     h = params[K.P_H]
     vx = state[K.S_VX]
     vy = state[K.S_VY]
@@ -361,7 +404,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     done = 0
     cand = 0
     while done < max_collisions and time < max_time:
-        wait, ux, uy, nc = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
+        wait, ux, uy, nc, returning = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
         if not wait < _INF or not omega - omega == 0.0:
             counts[K.C_ERROR] = K.ERR_CANDIDATES if nc < 0 else K.ERR_NONFINITE
             break
@@ -378,6 +421,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
         s_et2 += e_t * e_t * wait
         s_er2 += e_r * e_r * wait
         s_time += wait
+        _tally_wait(vx, vy, wait, m, sd, speed_unit, tally)
         fill = state[K.S_BINFILL] + wait
         if fill < h:
             state[K.S_BINFILL] = fill
@@ -392,7 +436,7 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
             break
         time += wait
         before = tally[X_COLL]
-        vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
+        vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, returning, m, inertia, alpha, vc,
                                                       budget, collapse, vs, tally, rng)
         state[K.S_THETA0] = _TWO_PI * uniform(rng)
         done += int(tally[X_COLL] - before)
@@ -417,7 +461,8 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     E_R/T, (E_R/T)^2 of one replica at the sorted ``times`` to the ensemble sums (the state
     at t is the one after every encounter before t). Returns (collisions, candidates);
     collisions = -1 when a wait could not be drawn."""
-    m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r = _constants(params)
+    m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r, sd = \
+        _constants(params)
     vx = state[K.S_VX]
     vy = state[K.S_VY]
     omega = state[K.S_OMEGA]
@@ -427,7 +472,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     ncoll = 0
     cand = 0
     while j < nt:
-        wait, ux, uy, nc = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
+        wait, ux, uy, nc, returning = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
         if not wait < _INF or not omega - omega == 0.0:
             return -1, cand
         cand += nc
@@ -441,7 +486,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
             sum_r2[j] += x_r * x_r
             j += 1
         before = tally[X_COLL]
-        vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, m, inertia, alpha, vc,
+        vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, returning, m, inertia, alpha, vc,
                                                       budget, collapse, vs, tally, rng)
         ncoll += int(tally[X_COLL] - before)
     state[K.S_VX] = vx

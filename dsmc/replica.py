@@ -35,7 +35,8 @@ def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed
     operator): the scene, the blocking grid's bin width ``h`` (absolute time units), whether
     histograms are sampled and their spans; for the encounter operator the collapse model,
     v_c and v_s (units of sqrt(T/M)), the contact budget and the arrival processes
-    (``arrivals``: a :class:`needlebath.dsmc.arrivals.Arrivals`, None for the equilibrium bath)."""
+    (``arrivals``: a :class:`needlebath.dsmc.arrivals.ArrivalProcesses`, None for the
+    equilibrium bath)."""
     p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
     if operator == "encounter":
         rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else arrivals.kernel_rates()

@@ -140,12 +140,32 @@ class EncounterResult(DSMCResult):
     replicas' spread."""
     capped_encounters: int = 0
     """Encounters ended at the contact budget (all replicas, burn-in excluded)."""
+    arrival_flux: Estimate = Estimate(math.nan, math.nan)
+    """The rung's own arrival measures, by the MD's estimators
+    (:mod:`needlebath.arrival_measures`): entries over the equilibrium bath's entries into
+    the disk moving at the needle's velocity (1 for the plain limit; the fed rung's
+    ``arrivals["flux"]``)."""
+    arrival_temperature: Estimate = Estimate(math.nan, math.nan)
+    """Mean kinetic energy of the entries over the equilibrium bath's entries' at the
+    needle's velocities."""
+    arrival_temperature_fresh: Estimate = Estimate(math.nan, math.nan)
+    """The same for the fresh process's entries (the fed rung's target
+    ``arrivals["fresh_temperature"]``)."""
+    arrival_temperature_returning: Estimate = Estimate(math.nan, math.nan)
+    """The same for the returning process's entries (NaN without them)."""
+    returning_fraction: Estimate = Estimate(math.nan, math.nan)
+    """Share of the entries by the returning process (0 for the plain limit)."""
+    arrival_processes: dict | None = None
+    """The fed rung's two fluxes, solved so that its own measures equal ``arrivals``
+    (:class:`needlebath.dsmc.arrivals.ArrivalProcesses`: ``fresh_density`` n_f/n,
+    ``fresh_temperature`` T_f/T, ``returning_density``, ``returning_temperature``); None for
+    the plain limit."""
     diagnostics: dict = dataclasses.field(default_factory=dict)
     """``suspended_searches`` (first-contact searches resumed after MAXIT steps),
     ``not_approaching_contacts``, ``anomalies`` (contacts off the segment: 0),
     ``encounter_time_hit`` (mean duration of the encounters with a contact, L sqrt(M/T)),
     ``burn_in_capped_encounters``, ``simulated_time`` (production time summed over the
-    replicas, L sqrt(M/T)); with ``collapse="slide"`` also ``slides``, ``tip_exits`` and
+    replicas, L sqrt(M/T)), ``pilot_collisions`` (the fed rung's pilot run, 0 without one); with ``collapse="slide"`` also ``slides``, ``tip_exits`` and
     ``lift_offs`` (how the slides ended), ``releases`` (contacts left at zero normal
     velocity with the face not pushing) and ``slide_time`` (mean duration of a slide,
     L sqrt(M/T))."""

@@ -17,7 +17,9 @@ import time as _time
 import numpy as np
 
 from needlebath._contact import DEFAULT_SNAP_SPEED, default_collapse_speed
-from needlebath._rng import seed_states
+from needlebath._rng import replica_streams, seed_states
+from needlebath.arrival_measures import arrival_measures
+from needlebath.dsmc import arrivals as A
 from needlebath.dsmc import contact as K
 from needlebath.dsmc.arrivals import Arrivals
 from needlebath.dsmc import encounter as E
@@ -50,6 +52,18 @@ BIN_FREE_TIMES = 8.0
 BIN_FREE_TIMES_HISTOGRAMS = 2.0
 #: Replicas per relax task (the unit of work of a thread, and of the ensemble sums).
 RELAX_BATCH = 64
+#: The fed rung's pilot runs, which measure the needle's speed distribution that the
+#: arrival processes are solved over (``dsmc.arrivals``): PILOT_ROUNDS rounds of a
+#: fixed-point iteration, each this share of the run's collisions, at least
+#: PILOT_MIN_COLLISIONS per replica. Its error enters the solved
+#: processes only through the curvature of the entry rates in |V|, far below the
+#: measures' error bars (tests/test_fed_encounter.py holds the measures to their targets).
+PILOT_SHARE = 0.2
+PILOT_ROUNDS = 2
+PILOT_MIN_COLLISIONS = 20_000
+#: The pilot of :func:`relax` (a stationary run in the fed bath): collisions and replicas.
+RELAX_PILOT_COLLISIONS = 400_000
+RELAX_PILOT_REPLICAS = 8
 
 
 def _check_common(scene, replicas, seed, workers, rate, progress, operator="contact"):
@@ -109,6 +123,72 @@ def _arrivals_option(operator, arrivals):
     if operator != "encounter":
         raise InputError("arrivals feed the encounter operator only (operator='encounter')")
     return Arrivals.from_dict(arrivals)
+
+
+def speed_distribution(tally):
+    """(speeds, weights): the needle's time-weighted speed distribution, |V| / sqrt(T/M) at
+    each bin's mean and the time spent there, from summed encounter tallies
+    (``encounter.X_SPEED_TIME``, ``X_SPEED_SUM``); empty bins dropped."""
+    t = tally[E.X_SPEED_TIME:E.X_SPEED_TIME + E.SPEED_BINS]
+    sv = tally[E.X_SPEED_SUM:E.X_SPEED_SUM + E.SPEED_BINS]
+    keep = t > 0
+    return sv[keep] / t[keep], t[keep]
+
+
+def _fed_processes(scene, feed, seed, replicas, collisions, workers, progress, burn_time, burn_collisions, burn_each,
+                   g0, h, model, vc, vs, budget):
+    """The arrival processes that reproduce the targets ``feed`` (:func:`needlebath.dsmc.arrivals.solve`):
+    PILOT_ROUNDS pilot runs, the first at the processes of a needle at rest, each next at the
+    processes solved over the needle's speed distribution of the one before (a fixed-point
+    iteration: the distribution depends on the processes), from the replicas' streams 1, 2,
+    ... (:func:`needlebath._rng.replica_streams`; the production draws stream 0).
+    Returns (processes, pilot collisions, pilot CPU seconds); no pilot where the processes
+    do not depend on the distribution (:func:`needlebath.dsmc.arrivals.needs_pilot`)."""
+    processes = A.at_rest(feed)
+    if not A.needs_pilot(feed):
+        return processes, 0, 0.0
+    streams = replica_streams(seed, replicas, 1 + PILOT_ROUNDS)
+    per = max(PILOT_MIN_COLLISIONS, int(collisions * PILOT_SHARE) // replicas)
+    tracker = Tracker(replicas, PILOT_ROUNDS * replicas * (per + burn_each), progress,
+                      workers == 1 or replicas == 1)
+    done, cpu = 0, 0.0
+    for k in range(PILOT_ROUNDS):
+        params = R.kernel_params(scene, "exact", h, False, "encounter", vc, budget, model, vs, processes)
+
+        def task(i, params=params, k=k):
+            return R.run_replica(R.private(streams[i, 1 + k].copy()), scene, params, None, per, burn_time,
+                                 burn_collisions, burn_each, g0, i, _Offset(tracker, k * (per + burn_each)),
+                                 "encounter")
+
+        outs = list(replica_map(task, range(replicas), workers, tracker))
+        tally = np.array([o[0][5] for o in outs]).sum(0)
+        processes = A.solve(feed, *speed_distribution(tally), scene)
+        done += int(sum(o[0][1][K.C_COLL] for o in outs))
+        cpu += float(sum(o[3] for o in outs))
+    return processes, done, cpu
+
+
+class _Offset:
+    """A tracker seen by one pilot round: its replicas' work is counted after ``offset``
+    units of the rounds before."""
+
+    def __init__(self, tracker, offset):
+        self.tracker, self.offset = tracker, offset
+
+    @property
+    def done(self):
+        return [d - self.offset for d in self.tracker.done]
+
+    def check(self):
+        self.tracker.check()
+
+    def update(self, slot, done):
+        self.tracker.update(slot, self.offset + done)
+
+
+def _scaled(progress, lo, hi):
+    """A progress callback mapping 0..1 onto lo..hi of ``progress`` (None stays None)."""
+    return None if progress is None else (lambda x: progress(lo + (hi - lo) * x))
 
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
@@ -180,8 +260,10 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     arrivals : Arrivals, dict or None
         Encounter operator only: feed it the arrivals an MD measured (the *fed* rung,
         :mod:`needlebath.dsmc.arrivals`): fresh and returning points entering as two
-        equilibrium fluxes at their own temperatures. None (default): the equilibrium bath,
-        the plain encounter limit.
+        equilibrium fluxes at their own temperatures, solved (over the speed distribution
+        of a pilot run, ``PILOT_SHARE`` of the collisions more) so that the rung's own
+        arrival measures equal ``arrivals``. None (default): the equilibrium bath, the
+        plain encounter limit.
 
     Returns
     -------
@@ -234,7 +316,6 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     scales = P.time_scales(scene, *plan["start"])
     compile_seconds = R.warm(rate, operator=operator)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
-    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs, feed)
     frozen = R.frozen_arg(rate)
     states = seed_states(seed, replicas)
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
@@ -242,7 +323,16 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         raise InputError(f"histograms need at least 100 collisions per replica, got {per[-1]} "
                          f"({collisions} collisions over {replicas} replicas)")
     burn_each = int(math.ceil(burn_expected))
-    tracker = Tracker(replicas, collisions + replicas * burn_each, progress, workers == 1 or replicas == 1)
+    processes, pilot_collisions, pilot_cpu, share = None, 0, 0.0, 0.0
+    if feed is not None:
+        extra = PILOT_ROUNDS * PILOT_SHARE
+        share = extra / (1.0 + extra) if A.needs_pilot(feed) else 0.0
+        processes, pilot_collisions, pilot_cpu = _fed_processes(
+            scene, feed, seed, replicas, collisions, workers, _scaled(progress, 0.0, share), burn_time,
+            burn_collisions, burn_each, g0, h, model, vc, vs, budget)
+    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs, processes)
+    tracker = Tracker(replicas, collisions + replicas * burn_each, _scaled(progress, share, 1.0),
+                      workers == 1 or replicas == 1)
 
     def task(i):
         return R.run_replica(R.private(states[i]), scene, params, frozen, per[i], burn_time, burn_collisions,
@@ -286,7 +376,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     else:
         encounters, hops = collisions_done, 0
     cost = Cost(collisions=collisions_done, encounters=encounters, hops=hops, events=events, wall_seconds=wall,
-                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)))
+                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)) + pilot_cpu)
     fields = dict(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
                   autocorrelation_time=auto, burn_in_time=burn_in_time_mean,
                   burn_in_collisions=float(burned.mean()), burn_in_plan=plan_info, histograms=hist,
@@ -303,10 +393,11 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
                          operator=operator,
                          collapse=model, collapse_speed=vc, snap_speed=vs, contact_budget=budget,
                          **({} if feed is None else {"arrivals": feed.to_dict()}))
-    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, model)
+    enc = _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, model, error_bars)
+    enc["diagnostics"]["pilot_collisions"] = pilot_collisions
     return EncounterResult(provenance=prov, warnings=tuple(warnings), collapse=model, collapse_speed=vc,
                            snap_speed=vs, contact_budget=budget, arrivals=None if feed is None else feed.to_dict(),
-                           **enc, **fields)
+                           arrival_processes=None if processes is None else processes.to_dict(), **enc, **fields)
 
 
 def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
@@ -342,10 +433,19 @@ def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
     return auto
 
 
-def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse="hops"):
+#: The encounter tallies of the arrival measures (needlebath.arrival_measures.TALLIES).
+_ARRIVAL_TALLIES = {"entries": E.X_ENTRIES, "returning_entries": E.X_ENTER_RET, "fresh_energy": E.X_EKIN_FRESH,
+                    "returning_energy": E.X_EKIN_RET, "equilibrium_flux": E.X_FLUX,
+                    "equilibrium_energy_flux": E.X_EFLUX}
+
+
+def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse="hops", error_bars=None):
     """The encounter counters of :class:`EncounterResult`, pooled over replicas (appends a
-    warning when encounters were capped)."""
+    warning when encounters were capped), and the arrival measures by the MD's estimators
+    (:func:`needlebath.arrival_measures.arrival_measures`, replica errors)."""
     tal = np.array([o[0][5] for o in outs])  # (R, TALLY_SIZE)
+    measures, _ = arrival_measures({k: tal[:, c] for k, c in _ARRIVAL_TALLIES.items()}, None, scene.density,
+                                   [], {} if error_bars is None else error_bars)
     hit = tal[:, E.X_HIT]
     entries = tal[:, E.X_ENTRIES]
     coll = tal[:, E.X_COLL]
@@ -371,6 +471,7 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse=
         "encounter_time": ratio(tal[:, E.X_DURATION] / time_unit, entries),
         "overlap_density": replica_estimate(overlap, tal[:, E.X_DURATION]),
         "capped_encounters": capped,
+        **measures,
         "diagnostics": {
             "suspended_searches": int(tal[:, E.X_RESCAN].sum()),
             "not_approaching_contacts": int(tal[:, E.X_NOTAPP].sum()),
@@ -450,7 +551,17 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
             raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
                              "rad between collisions, so its orientation at a collision is lost to rounding")
     compile_seconds = R.warm(rate, relax=True, operator=operator)
-    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs, feed)
+    processes, pilot_cpu = None, 0.0
+    if feed is not None:
+        # the fed bath's processes, solved over a stationary pilot run in that bath
+        plan = P.burn_in_plan(scene, operator)
+        burn_each = int(math.ceil(P.check_feasible(scene, plan, plan["time"], operator)))
+        h = BIN_FREE_TIMES / P.time_scales(scene, *plan["start"])["collision_frequency"]
+        R.warm(rate, operator=operator)
+        processes, _, pilot_cpu = _fed_processes(
+            scene, feed, seed, RELAX_PILOT_REPLICAS, RELAX_PILOT_COLLISIONS, workers, None, plan["time"], None,
+            burn_each, tuple(float(x) for x in plan["start"]), h, model, vc, vs, budget)
+    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs, processes)
     frozen = R.frozen_arg(rate)
     states = seed_states(seed, replicas)
     batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
@@ -486,11 +597,12 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     else:
         encounters, hops, events = int(coll), 0, int(cand)
     cost = Cost(collisions=int(coll), encounters=encounters, hops=hops, events=events, wall_seconds=wall,
-                compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0)
+                compile_seconds=compile_seconds, cpu_seconds=_time.process_time() - c0 + pilot_cpu)
     extra = {} if operator == "contact" else {"collapse": model, "collapse_speed": vc, "snap_speed": vs,
                                               "contact_budget": budget}
     if feed is not None:
         extra["arrivals"] = feed.to_dict()
+        extra["arrival_processes"] = processes.to_dict()
     prov = Provenance.of("dsmc", seed, task="relax", rate=rate, replicas=replicas,
                          gamma_T0=g0[0], gamma_R0=g0[1], operator=operator, **extra)
     return DSMCRelaxation(times=t, gamma_T=mean_t, gamma_R=2.0 * mean_r, gamma_T_err=et, gamma_R_err=er,

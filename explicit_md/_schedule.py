@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 from needlebath._contact import chord_exit, entry_side, first_contact
-from needlebath._flux import flux_moments
+from needlebath._flux import equilibrium_entry_rates
 from needlebath._numba import jit
 
 from ._geometry import cone_wake, square_exit, wall_time
@@ -88,10 +88,9 @@ def advance_needle(t, fs, fp, acc):
     sp = math.sqrt(vx * vx + vy * vy)
     if sp > fs[S_CAP]:
         fs[S_EXC] += (sp - fs[S_CAP]) * dt
-    sig = fp[P_SIG]
-    f1, f2 = flux_moments(sp / sig)
-    acc[A_FLUX] += sig * f1 * dt
-    acc[A_EFLUX] += 0.5 * fp[P_M] * sig * sig * sig * f2 * dt
+    rate, erate = equilibrium_entry_rates(sp, fp[P_SIG], fp[P_M])
+    acc[A_FLUX] += rate * dt
+    acc[A_EFLUX] += erate * dt
     acc[A_W2] += om * om * dt
     th0 = fs[S_TH]
     v2 = vx * vx + vy * vy

@@ -114,5 +114,10 @@ class MDResult(SteadyResult):
     plateau was found in every replica)."""
     warnings: tuple = ()
     """Readable warnings about the error bars (disagreeing estimates, unconverged blocking)."""
+    arrival_correlation: dict = dataclasses.field(default_factory=dict)
+    """Correlation coefficients of the estimates of ``arrival_temperature_fresh``,
+    ``arrival_temperature_returning`` and ``returning_fraction`` (keys ``"a:b"``,
+    :func:`needlebath.arrival_measures.arrival_measures`): the fed rung's input error
+    propagates them."""
 
     record_omit = ("reemitted", "replica_gamma_T", "replica_gamma_R")

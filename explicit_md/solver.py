@@ -56,7 +56,8 @@ from needlebath.limits import MAX_COLLISIONS, check_count, check_progress, check
 from needlebath.parallel import Tracker, replica_map
 from needlebath.result import Cost, EnsembleRelaxation, Estimate, Provenance
 from needlebath.scene import M, InputError, Scene, check_number
-from needlebath.stats import choose_error_bar, histogram, pooled_error, ratio_blocking_error, replica_estimate
+from needlebath.arrival_measures import arrival_measures, ratio_estimate
+from needlebath.stats import histogram
 
 from . import _layout as K
 from .plan import (BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, MIN_BOX, SNAPSHOTS,
@@ -243,69 +244,28 @@ _SERIES_COLS = [K.A_TIME, K.A_V2, K.A_W2, K.A_VN2, K.A_VA2, K.A_COLL, K.A_RECOLL
 
 def _estimate(name, A, snaps, num, den, scale, warnings, error_bars):
     """One ratio quantity, scale * sum(acc[num]) / sum(acc[den]), pooled over replicas (each
-    replica's ratio weighted by its denominator) with the error bar of the one rule."""
+    replica's ratio weighted by its denominator) with the error bar of the one rule
+    (:func:`needlebath.arrival_measures.ratio_estimate`)."""
     series = [np.diff(s, axis=0, prepend=0.0) for s in snaps]
     a, d = A[:, num], A[:, den]
     sa = [inc[:, _SERIES_COLS.index(num)] for inc in series]
     sd = [inc[:, _SERIES_COLS.index(den)] for inc in series]
-    return _ratio_estimate(name, a, d, sa, sd, scale, warnings, error_bars)
+    return ratio_estimate(name, a, d, sa, sd, scale, warnings, error_bars)
 
 
-def _ratio_estimate(name, a, d, sa, sd, scale, warnings, error_bars):
-    """scale * sum(a) / sum(d) from per-replica totals ``a``, ``d`` (shape (R,)) and each
-    replica's series of their increments over the production stretches (``sa``, ``sd``):
-    the replica mean weighted by d, the blocking error of the ratio, the one rule."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rep = replica_estimate(scale * a / d, d) if d.sum() > 0 else Estimate(math.nan, math.nan)
-    blk = [ratio_blocking_error(x, y) for x, y in zip(sa, sd)]
-    if all(math.isfinite(b[0]) for b in blk):
-        err_b = scale * pooled_error([b[0] for b in blk], d)
-        dof_b, conv = sum(b[1] for b in blk), all(b[2] for b in blk)
-    else:
-        err_b, dof_b, conv = math.nan, 0, False
-    est, info, warn = choose_error_bar(name, rep.value, rep.error, err_b, dof_b, conv, len(a))
-    error_bars[name] = info
-    warnings.extend(warn)
-    return est
+#: The accumulator columns of the arrival tallies (needlebath.arrival_measures.TALLIES).
+_ARRIVAL_COLS = {"entries": K.A_ENTER, "returning_entries": K.A_ENTER_RET, "fresh_energy": K.A_EKIN_FRESH,
+                 "returning_energy": K.A_EKIN_RET, "equilibrium_flux": K.A_FLUX,
+                 "equilibrium_energy_flux": K.A_EFLUX}
 
 
-def _ratio_of_ratios_estimate(name, A, snaps, up, down, warnings, error_bars):
-    """R = prod_j S(up_j) / prod_j S(down_j), each factor S(f) = sum over replicas and
-    stretches of sum_c w_c acc[c] for f = ((c, w_c), ...), with the error bar of the one rule.
-
-    R is a smooth function of the sums, so to first order R = R0 + sum_k g_k over the
-    stretches k of every replica, with g_k = R0 sum_f (+-1) (f_k / S(f) - d_k / S(d)) (+ for
-    the factors up, - down; d = the first factor down; sum_k g_k = 0). The ratio of
-    a = R0 d + S(d) g to d (per replica and per stretch) has the value R0 and that
-    linearisation, so the replica and blocking errors of :func:`_ratio_estimate` are those
-    of R (for one factor up and one down, a is the plain numerator: :func:`_estimate`).
-    """
+def _arrivals(A, snaps, density, warnings, error_bars):
+    """The arrival measures and the correlations of the fed rung's inputs
+    (:func:`needlebath.arrival_measures.arrival_measures`) from the accumulators."""
     series = [np.diff(s, axis=0, prepend=0.0) for s in snaps]
-
-    def factor(f):
-        tot = sum(w * A[:, c] for c, w in f)
-        ser = [sum(w * inc[:, _SERIES_COLS.index(c)] for c, w in f) for inc in series]
-        return tot, ser
-
-    ups, downs = [factor(f) for f in up], [factor(f) for f in down]
-    S = [f[0].sum() for f in ups + downs]
-    if min(S) <= 0:
-        est, info, warn = choose_error_bar(name, math.nan, math.nan, math.nan, 0, False, A.shape[0])
-        error_bars[name] = info
-        return est
-    r0 = math.prod(S[: len(ups)]) / math.prod(S[len(ups):])
-    signs = [1.0] * len(ups) + [-1.0] * len(downs)
-    d, sd = downs[0]
-    dtot = S[len(ups)]
-
-    def lin(k):  # g of the replica totals (k None) or of replica k's stretches
-        dk = d if k is None else sd[k]
-        return r0 * sum(sg * ((f[0] if k is None else f[1][k]) / st - dk / dtot)
-                        for sg, f, st in zip(signs, ups + downs, S))
-
-    a = r0 * d + dtot * lin(None)
-    sa = [r0 * sd[k] + dtot * lin(k) for k in range(len(series))]
-    return _ratio_estimate(name, a, d, sa, sd, 1.0, warnings, error_bars)
+    tallies = {k: A[:, c] for k, c in _ARRIVAL_COLS.items()}
+    stretches = [{k: inc[:, _SERIES_COLS.index(c)] for k, c in _ARRIVAL_COLS.items()} for inc in series]
+    return arrival_measures(tallies, stretches, density, warnings, error_bars)
 
 
 def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, replicas, collisions,
@@ -328,18 +288,11 @@ def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, r
             ("hops_per_collision", K.A_REG, K.A_COLL, 1.0)):
         est[name] = _estimate(name, A, snaps, num, den, scale, warnings, error_bars)
     # the arrival measures: what enters the needle's disk against the equilibrium flux at
-    # the needle's own velocity (n L A_FLUX entries, n L A_EFLUX kinetic energy; L = 1)
-    for name, num, den, scale in (("arrival_flux", K.A_ENTER, K.A_FLUX, 1.0 / scene.density),
-                                  ("returning_fraction", K.A_ENTER_RET, K.A_ENTER, 1.0),
-                                  ("overlap_fraction", K.A_OVERLAPPED, K.A_PASSAGES, 1.0)):
-        est[name] = _estimate(name, A, snaps, num, den, scale, warnings, error_bars)
-    flux, eflux = ((K.A_FLUX, 1.0),), ((K.A_EFLUX, 1.0),)
-    for name, ekin, entries in (
-            ("arrival_temperature", ((K.A_EKIN_FRESH, 1.0), (K.A_EKIN_RET, 1.0)), ((K.A_ENTER, 1.0),)),
-            ("arrival_temperature_fresh", ((K.A_EKIN_FRESH, 1.0),), ((K.A_ENTER, 1.0), (K.A_ENTER_RET, -1.0))),
-            ("arrival_temperature_returning", ((K.A_EKIN_RET, 1.0),), ((K.A_ENTER_RET, 1.0),))):
-        est[name] = _ratio_of_ratios_estimate(name, A, snaps, (ekin, flux), (entries, eflux), warnings,
-                                              error_bars)
+    # the needle's own velocity
+    measured, arrival_corr = _arrivals(A, snaps, scene.density, warnings, error_bars)
+    est.update(measured)
+    est["overlap_fraction"] = _estimate("overlap_fraction", A, snaps, K.A_OVERLAPPED, K.A_PASSAGES, 1.0,
+                                        warnings, error_bars)
     diagnostics = {
         "events_per_collision": events / max(ncoll, 1),
         "wall_events_per_collision": float(A[:, K.A_WALLS].sum()) / max(ncoll, 1),
@@ -402,7 +355,7 @@ def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, r
                     **{q: est[q] for q in ARRIVAL_MEASURES},
                     bath=profile, histograms=hists, reemitted=reem, diagnostics=diagnostics,
                     replica_gamma_T=0.5 * M * A[:, K.A_V2] / ttot / T, replica_gamma_R=I * A[:, K.A_W2] / ttot / T,
-                    error_bars=error_bars, warnings=tuple(warnings))
+                    error_bars=error_bars, warnings=tuple(warnings), arrival_correlation=arrival_corr)
 
 
 def _bath_profile(scene, reps, A, box, far_bath) -> BathProfile:

@@ -28,7 +28,7 @@ from scipy.special import i0e, i1e
 
 from needlebath._numba import jit
 
-__all__ = ["flux_integrals", "flux_moments", "S_MAX", "S_STEP"]
+__all__ = ["flux_integrals", "flux_moments", "flux_moments_array", "equilibrium_entry_rates", "S_MAX", "S_STEP"]
 
 #: The table's grid of s = |v| / sd: 0 to S_MAX in steps of S_STEP.
 S_MAX = 60.0
@@ -71,3 +71,40 @@ def flux_moments(s):
         return s + 0.5 / s, 2.0 * s + 2.0 / s
     t = x - k
     return _F1[k] + t * (_F1[k + 1] - _F1[k]), _F2[k] + t * (_F2[k + 1] - _F2[k])
+
+
+def flux_moments_array(s):
+    """(f1(s), f2(s)) of the module docstring at the speeds ``s`` = |v| / sd (array), by the
+    same table and asymptotic forms as :func:`flux_moments` (plain numpy, vectorised: the
+    fed rung's solve evaluates them over the needle's speed distribution).
+
+    Parameters
+    ----------
+    s : array_like
+        Needle speed over the bath's thermal speed per component, >= 0.
+
+    Returns
+    -------
+    (f1, f2) : ndarray, ndarray
+        E|u - v| / sd and E[|u - v| |u|^2] / sd^3, shaped like ``s``.
+    """
+    s = np.asarray(s, dtype=float)
+    inside = s < _GRID[-1]
+    safe = np.where(inside, s, 1.0)
+    far = np.where(inside, 1.0, s)
+    f1 = np.where(inside, np.interp(safe, _GRID, _F1), far + 0.5 / far)
+    f2 = np.where(inside, np.interp(safe, _GRID, _F2), 2.0 * far + 2.0 / far)
+    return f1, f2
+
+
+@jit(inline="always")
+def equilibrium_entry_rates(speed, sd, m):
+    """Per unit bath density and needle length: the rate n L E|u - v| at which an equilibrium
+    bath of thermal speed ``sd`` per component enters the disk of a needle moving at
+    ``speed``, and the rate n L E[|u - v| m u^2/2] of the kinetic energy it brings (point
+    mass ``m``). The denominators of the arrival measures, accumulated over the needle's
+    flights by every rung that tallies entries (the MD, the fed encounter rung).
+
+    Returns (sd f1(speed/sd), (m sd^3/2) f2(speed/sd))."""
+    f1, f2 = flux_moments(speed / sd)
+    return sd * f1, 0.5 * m * sd * sd * sd * f2

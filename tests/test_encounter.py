@@ -195,7 +195,7 @@ def test_run_chunk_follows_the_plain_reference_on_the_same_random_numbers(arriva
     p[K.P_N], p[K.P_M], p[K.P_I], p[K.P_ALPHA], p[K.P_T] = 0.5, 1.0, 1 / 12, 0.7, 1.0
     p[K.P_H] = 1e300  # one time bin: the blocking grid is not exercised here
     p[E.P_VC], p[E.P_BUDGET] = vc, 10**5
-    rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else arrivals.kernel_rates()
+    rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else dsmc.arrivals.at_rest(arrivals).kernel_rates()
     p[E.P_FRESH_N], p[E.P_FRESH_SD], p[E.P_RETURN_N], p[E.P_RETURN_SD] = rates
     processes = None if arrivals is None else [(scene.density * rates[2], arrivals.returning_temperature),
                                                (scene.density * rates[0], arrivals.fresh_temperature)]

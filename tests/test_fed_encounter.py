@@ -88,10 +88,10 @@ def test_a_hotter_bath_heats_the_needle_in_proportion(plain):
 @pytest.mark.parametrize("returning_temperature", [0.5, 1.5])
 def test_the_returning_points_weigh_about_their_share(plain, returning_temperature):
     """The input-error model (dsmc.arrivals.input_error) takes gamma = g0 ((1 - f) T_f + f T_r):
-    the returning points' weight w = (gamma/g0 - 1)/(T_r - 1) is f to first order. Measured
-    at f = 0.3 (1e6 collisions, 8 replicas): w = 0.343(6), 0.353(8) for T_r = 0.5 and
-    0.278(8), 0.278(13) for T_r = 1.5 (gamma_T, gamma_R). The test: w within 25 % of f,
-    beyond k = 4 error bars of w."""
+    the returning points' weight w = (gamma/g0 - 1)/(T_r - 1) is their entry share f to first
+    order. Measured with the self-consistent rung at f = 0.3 (2e6 collisions, 16 replicas):
+    w = 0.286(4), 0.308(6) for T_r = 0.5 and 0.267(5), 0.253(7) for T_r = 1.5 (gamma_T,
+    gamma_R). The test: w within 20 % of f, beyond k = 4 error bars of w."""
     f = 0.3
     fed = _run(6, Arrivals(1.0, 1.0, returning_temperature, f))
     for q in ("gamma_T", "gamma_R"):
@@ -99,7 +99,66 @@ def test_the_returning_points_weigh_about_their_share(plain, returning_temperatu
         ratio = x.value / y.value
         ratio_err = ratio * math.hypot(x.error / x.value, y.error / y.value)
         w, w_err = (ratio - 1.0) / (returning_temperature - 1.0), ratio_err / abs(returning_temperature - 1.0)
-        assert abs(w - f) <= 0.25 * f + K_SIGMA * w_err, f"{q}: w = {w:.3f} +- {w_err:.3f} against f = {f}"
+        assert abs(w - f) <= 0.2 * f + K_SIGMA * w_err, f"{q}: w = {w:.3f} +- {w_err:.3f} against f = {f}"
+
+
+#: The fed rung held to its targets: M = m at the MD's arrivals of alpha = 0.5, n L^2 = 1, a
+#: cold returning process at f = 0.3, a hot and a cold bath (the needle at several
+#: temperatures), and a light needle (m/M = 10: its speed, over the points' thermal speed,
+#: is largest, and so is the V-dependence of the entry rates).
+SELF_CONSISTENT_CASES = [
+    (Scene(0.5), Arrivals(1.0, 1.016, 0.186, 0.042)),
+    (Scene(0.5), Arrivals(1.0, 1.0, 0.2, 0.3)),
+    (Scene(0.5), Arrivals(1.0, 1.5, 0.5, 0.3)),
+    (Scene(0.2, mass_ratio=0.1), Arrivals(1.0, 0.6, 0.2, 0.3)),
+    (Scene(0.9, mass_ratio=10.0), Arrivals(1.0, 1.0, 0.2, 0.3)),
+]
+
+
+@pytest.mark.parametrize("scene, target", SELF_CONSISTENT_CASES)
+def test_the_fed_rung_reproduces_the_arrivals_it_is_fed(scene, target):
+    """The fed rung's own arrival measures, by the MD's estimators
+    (needlebath.arrival_measures), equal its targets within k = 3 of their error bars
+    (16 replicas). Solved for a needle at rest instead, the cold process's share and
+    temperature miss by 15-200 error bars (f 0.38 against 0.30, T_r 0.173 against 0.2 at
+    alpha = 0.5, M = m)."""
+    k = 3.0
+    r = dsmc.run(scene, 400_000, replicas=16, seed=7, operator="encounter", workers=2, arrivals=target)
+    assert r.arrival_processes is not None and r.diagnostics["pilot_collisions"] > 0
+    for name, want in (("arrival_flux", target.flux), ("arrival_temperature_fresh", target.fresh_temperature),
+                       ("arrival_temperature_returning", target.returning_temperature),
+                       ("returning_fraction", target.returning_fraction)):
+        got = getattr(r, name)
+        assert 0 < got.error and abs(got.value - want) <= k * got.error, (
+            f"{name}: {got.value:.5f} +- {got.error:.5f} against {want} ({(got.value - want) / got.error:+.1f} sigma)")
+
+
+def test_the_plain_limit_measures_the_equilibrium_bath(plain):
+    """The plain encounter limit's own arrivals are the equilibrium bath's: flux 1, temperature
+    1 within k = 4, no returning entries."""
+    for name in ("arrival_flux", "arrival_temperature_fresh", "arrival_temperature"):
+        got = getattr(plain, name)
+        assert abs(got.value - 1.0) <= K_SIGMA * got.error, f"{name}: {got}"
+    assert plain.returning_fraction.value == 0.0 and plain.arrival_processes is None
+
+
+def test_the_solve_inverts_the_expected_measures():
+    """dsmc.arrivals.solve returns processes whose expected measures over the given speed
+    distribution are the targets (to 1e-10), for a needle far from rest, and the processes
+    of a needle at rest for a needle at rest."""
+    from needlebath.dsmc.arrivals import at_rest, expected_measures, solve
+    import numpy as np
+    speeds = np.linspace(0.005, 4.0, 400)
+    weights = speeds * np.exp(-speeds ** 2 / 0.8)   # a 2-d Maxwellian at gamma_T = 0.4
+    target = Arrivals(1.1, 1.05, 0.2, 0.3)
+    for scene in (Scene(0.5), Scene(0.5, mass_ratio=10.0)):
+        got = expected_measures(solve(target, speeds, weights, scene), speeds, weights, scene)
+        for name, want in (("arrival_flux", 1.1), ("arrival_temperature_fresh", 1.05),
+                           ("arrival_temperature_returning", 0.2), ("returning_fraction", 0.3)):
+            assert got[name] == pytest.approx(want, rel=1e-10), name
+    rest = solve(target, np.array([0.0]), np.array([1.0]), SCENE)
+    for a, b in zip(rest.kernel_rates(), at_rest(target).kernel_rates()):
+        assert a == pytest.approx(b, rel=1e-10)
 
 
 def test_input_error_of_a_common_temperature():

@@ -65,34 +65,51 @@ def _synthetic(rng, replicas, stretches, true):
     return A, snaps
 
 
+def _tallies(A, snaps):
+    """The synthetic accumulators as the tallies of needlebath.arrival_measures (no returning
+    entries)."""
+    cols = {"entries": L.A_ENTER, "fresh_energy": L.A_EKIN_FRESH, "equilibrium_flux": L.A_FLUX,
+            "equilibrium_energy_flux": L.A_EFLUX}
+    series = [np.diff(sn, axis=0, prepend=0.0) for sn in snaps]
+    tallies = {k: A[:, c] for k, c in cols.items()}
+    tallies["returning_entries"] = tallies["returning_energy"] = 0.0 * A[:, L.A_ENTER]
+    stretches = []
+    for inc in series:
+        d = {k: inc[:, solver._SERIES_COLS.index(c)] for k, c in cols.items()}
+        d["returning_entries"] = d["returning_energy"] = 0.0 * d["entries"]
+        stretches.append(d)
+    return tallies, stretches
+
+
 def test_ratio_of_ratios_error_bar_covers_the_spread():
-    """The linearised error bar of a ratio of ratios, from replicas and from blocking, is
-    the spread of the estimate over 300 independent synthetic data sets (8 replicas of 64
-    stretches each) within 15 % (the rms of 300 replica errors, each with 7 degrees of
-    freedom, scatters by ~2 %; the spread's own standard error is 4 %); for one factor up
-    and one down it is the plain ratio's estimate, value and error."""
+    """The linearised error bar of a ratio of ratios (needlebath.arrival_measures, the fresh
+    arrival temperature), from replicas and from blocking, is the spread of the estimate
+    over 300 independent synthetic data sets (8 replicas of 64 stretches each) within 15 %
+    (the rms of 300 replica errors, each with 7 degrees of freedom, scatters by ~2 %; the
+    spread's own standard error is 4 %); for one factor up and one down (the arrival flux)
+    it is the plain ratio's estimate, value and error."""
+    from needlebath.arrival_measures import arrival_measures, ratio_estimate
     rng = np.random.default_rng(5)
     vals, err_rep, err_blk = [], [], []
-    up = (((L.A_EKIN_FRESH, 1.0),), ((L.A_FLUX, 1.0),))
-    down = (((L.A_ENTER, 1.0),), ((L.A_EFLUX, 1.0),))
     for _ in range(300):
         A, snaps = _synthetic(rng, 8, 64, (1.3, 2.0))
         info = {}
-        e = solver._ratio_of_ratios_estimate("x", A, snaps, up, down, [], info)
+        e = arrival_measures(*_tallies(A, snaps), 1.0, [], info)[0]["arrival_temperature_fresh"]
         vals.append(e.value)
-        err_rep.append(info["x"]["replica_error"])
-        err_blk.append(info["x"]["blocking_error"])
+        err_rep.append(info["arrival_temperature_fresh"]["replica_error"])
+        err_blk.append(info["arrival_temperature_fresh"]["blocking_error"])
     spread = np.std(vals, ddof=1)
     assert np.mean(vals) == pytest.approx(0.65, abs=4 * spread / math.sqrt(300))  # k = 4
     for err in (err_rep, err_blk):
         assert math.sqrt(np.mean(np.square(err))) == pytest.approx(spread, rel=0.15)
     A, snaps = _synthetic(rng, 4, 64, (1.3, 2.0))
     i1, i2 = {}, {}
-    a = solver._ratio_of_ratios_estimate("x", A, snaps, (((L.A_EKIN_FRESH, 1.0),),), (((L.A_ENTER, 1.0),),),
-                                         [], i1)
-    b = solver._estimate("x", A, snaps, L.A_EKIN_FRESH, L.A_ENTER, 1.0, [], i2)
+    tallies, stretches = _tallies(A, snaps)
+    a = arrival_measures(tallies, stretches, 2.0, [], i1)[0]["arrival_flux"]
+    b = ratio_estimate("x", tallies["entries"], tallies["equilibrium_flux"], [s["entries"] for s in stretches],
+                       [s["equilibrium_flux"] for s in stretches], 0.5, [], i2)
     assert a.value == pytest.approx(b.value, rel=1e-12) and a.error == pytest.approx(b.error, rel=1e-9)
-    assert i1["x"]["blocking_error"] == pytest.approx(i2["x"]["blocking_error"], rel=1e-9)
+    assert i1["arrival_flux"]["blocking_error"] == pytest.approx(i2["x"]["blocking_error"], rel=1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -241,39 +241,42 @@ def test_verdict_matrix_holds_signed_percent_and_within_k_marks():
 def test_verdict_matrix_splits_the_density_column_where_a_row_carries_the_split():
     th, d, e = _rec(0.50, 0.0, 0.40, 0.0), _rec(0.50, 0.001, 0.40, 0.001), _rec(0.50, 0.001, 0.40, 0.001)
     split = {"bath": {"gamma_T": {"value": 0.015, "err": 0.001}, "gamma_R": {"value": -0.002, "err": 0.001}},
-             "remainder": {"gamma_T": {"value": 0.005, "err": 0.002}}}             # no remainder of γR
+             "overlap": {"gamma_T": {"value": 0.005, "err": 0.002}},               # no overlap of γR
+             "correlation": {"gamma_T": {"value": -0.004, "err": 0.001}}}
     rows = [_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.52, 0.001, 0.398, 0.001)),
             dict(_needle(0.3, theory=th, dsmc=d, encounter=e, md=_rec(0.52, 0.001, 0.398, 0.001)), split=split),
             dict(_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.51, 0.001, 0.40, 0.001)),
                  scene={"restitution": 0.9, "mass_ratio": 1.0, "inertia": 1 / 12, "density": 0.1})]
     m = verdict_matrix(rows)
-    assert [c.parts for c in m.columns] == [(), (), ("bath", "remainder")] * 2
+    assert [c.parts for c in m.columns] == [(), (), ("bath", "overlap", "correlation")] * 2
     assert m.breaks == (2,)                           # a new needle starts at the third row
-    bath, rest = m.cells[1][2]                        # γT: 0.015 ± 0.001 and 0.005 ± 0.002 on 0.50
+    bath, over, corr = m.cells[1][2]                  # γT: 0.015 ± 0.001, 0.005 ± 0.002, -0.004 ± 0.001 on 0.50
     assert (bath.value, bath.err, bath.sigma, bath.within) == pytest.approx((3.0, 0.2, 15.0, False))
-    assert (rest.value, rest.err, rest.sigma, rest.within) == pytest.approx((1.0, 0.4, 2.5, True))
-    bath, rest = m.cells[1][5]                        # γR: -0.002 ± 0.001 on 0.40; the remainder is missing
+    assert (over.value, over.err, over.sigma, over.within) == pytest.approx((1.0, 0.4, 2.5, True))
+    assert (corr.value, corr.sigma, corr.within) == pytest.approx((-0.8, -4.0, False))
+    bath, over, corr = m.cells[1][5]                  # γR: -0.002 ± 0.001 on 0.40; overlap and correlation missing
     assert (bath.value, bath.sigma, bath.within) == pytest.approx((-0.5, -2.0, True))
-    assert rest.missing == "no remainder"
+    assert over.missing == "no overlap" and corr.missing == "no correlation"
     (whole,) = m.cells[0][2]                          # no split: the whole MD − encounter, 0.02 ± hypot(0.001, 0.001)
     assert (whole.value, whole.sigma) == pytest.approx((4.0, 0.02 / math.hypot(0.001, 0.001)))
     gone = verdict_matrix([dict(rows[1], recs=dict(rows[1]["recs"], encounter=None))])
-    assert [c.missing for c in gone.cells[0][2]] == ["no encounter DSMC"] * 2
+    assert [c.missing for c in gone.cells[0][2]] == ["no encounter DSMC"] * 3
 
 
 def test_verdict_grid_draws_sub_columns_marks_and_missing_cells():
     th, d, e = _rec(0.50, 0.0, 0.40, 0.0), _rec(0.50, 0.001, 0.40, 0.001), _rec(0.55, 0.001, 0.40, 0.001)
-    split = {p: {q: {"value": 0.01, "err": 0.001} for q in ("gamma_T", "gamma_R")} for p in ("bath", "remainder")}
+    split = {p: {q: {"value": 0.01, "err": 0.001} for q in ("gamma_T", "gamma_R")}
+             for p in ("bath", "overlap", "correlation")}
     rows = [dict(_needle(0.1, theory=th, dsmc=d, encounter=e, md=_rec(0.57, 0.001, 0.42, 0.001)), split=split),
             _needle(0.3, theory=th, dsmc=d, encounter=e, md=None)]
     ax = charts.verdict_grid(verdict_matrix(rows), vmax=3.0)
     cells = {p.get_gid(): p for p in ax.patches if (p.get_gid() or "").startswith("cell")}
     marks = {p.get_gid() for p in ax.patches if (p.get_gid() or "").startswith("within")}
-    # 2 rows x (2 whole columns + the density column) x 2 quantities; the split row's density in two halves
-    assert len(cells) == 2 * 2 * 3 + 2
+    # 2 rows x (2 whole columns + the density column) x 2 quantities; the split row's density in three thirds
+    assert len(cells) == 2 * 2 * 3 + 2 * 2
     for j in (2, 5):
-        assert cells[f"cell 0 {j} 0"].get_width() == pytest.approx(1.0) == cells[f"cell 0 {j} 1"].get_width()
-        assert cells[f"cell 1 {j} 0"].get_width() == pytest.approx(2.0) and cells[f"cell 1 {j} 0"].get_hatch() == "xx"
+        assert all(cells[f"cell 0 {j} {p}"].get_width() == pytest.approx(1.0) for p in range(3))
+        assert cells[f"cell 1 {j} 0"].get_width() == pytest.approx(3.0) and cells[f"cell 1 {j} 0"].get_hatch() == "xx"
     # within k = 3: DSMC − theory (0 σ in γT and γR) and encounter − DSMC in γR, in both rows; nothing else
     assert marks == {f"within {i} {j} 0" for i in (0, 1) for j in (0, 3, 4)}
     texts = [t.get_text() for t in ax.texts]
@@ -303,3 +306,26 @@ def test_density_split_from_hand_made_records():
     sp["remainder"]["gamma_R"]["err"] = 0.1
     assert split_carrier(sp, "gamma_R") == "neither resolved"
     assert split_density(md, enc, dict(fed, status="failed"), {}) is None
+    assert sp["overlap"] is None and sp["correlation"] is None     # no overlap-only MD record
+
+
+def test_density_split_into_four_parts_with_the_overlap_only_md():
+    """overlap = overlap-only − encounter, correlation = MD − overlap-only − bath: bath + overlap
+    + correlation = total and overlap + correlation = remainder (to rounding); errors of
+    independent records in quadrature; the carrier is the largest resolved of the three."""
+    def rec(t, et, r, er):
+        return {"status": "ok", "gamma_T": t, "gamma_T_err": et, "gamma_R": r, "gamma_R_err": er}
+    md, enc, fed = rec(0.52, 0.003, 0.40, 0.004), rec(0.55, 0.004, 0.45, 0.003), rec(0.535, 0.002, 0.448, 0.002)
+    ovl = rec(0.50, 0.002, 0.452, 0.001)
+    sp = split_density(md, enc, fed, {"gamma_T": 0.0015, "gamma_R": 0.0}, ovl)
+    assert sp["overlap"]["gamma_T"] == pytest.approx({"value": -0.05, "err": math.hypot(0.002, 0.004)})
+    assert sp["correlation"]["gamma_T"]["value"] == pytest.approx(0.52 - 0.50 - 0.535 + 0.55)
+    assert sp["correlation"]["gamma_T"]["err"] == pytest.approx(math.sqrt(0.003**2 + 0.002**2 + 0.002**2 + 0.0015**2
+                                                                          + 0.004**2))
+    for q in ("gamma_T", "gamma_R"):
+        parts = sum(sp[p][q]["value"] for p in ("bath", "overlap", "correlation"))
+        assert parts == pytest.approx(sp["total"][q]["value"], abs=1e-15)
+        assert sp["overlap"][q]["value"] + sp["correlation"][q]["value"] == pytest.approx(
+            sp["remainder"][q]["value"], abs=1e-15)
+    # gamma_T: bath -0.015(4.7e-3) 3.2σ, overlap -0.05(4.5e-3) 11σ, correlation +0.035 7σ: overlap carries it
+    assert split_carrier(sp, "gamma_T") == "overlap"

@@ -151,7 +151,8 @@ def test_report_shows_figures_then_tables_folded_in_html_and_whole_in_markdown(t
 def test_verdict_sections_draw_each_study_split_or_not():
     def rec(g):
         return {"status": "ok", "gamma_T": g, "gamma_T_err": 0.001, "gamma_R": g, "gamma_R_err": 0.001}
-    split = {p: {q: {"value": 0.01, "err": 0.001} for q in ("gamma_T", "gamma_R")} for p in ("bath", "remainder")}
+    split = {p: {q: {"value": 0.01, "err": 0.001} for q in ("gamma_T", "gamma_R")}
+             for p in ("bath", "overlap", "correlation")}
     recs = {"theory": rec(0.5), "dsmc": rec(0.5), "encounter": rec(0.51), "md": rec(0.53)}
     rows = [{"study": "plain", "scene": {"restitution": 0.5}, "recs": recs, "cells": ["a"] + ["-"] * 12},
             {"study": "dense", "scene": {"restitution": 0.5}, "recs": recs, "cells": ["b"] + ["-"] * 12,
@@ -163,7 +164,7 @@ def test_verdict_sections_draw_each_study_split_or_not():
         (fig,) = s.figures
         (table,) = s.tables
         assert fig.png[:4] == b"\x89PNG" and table.folded and table.header == VERDICT_TITLES
-        assert ("split into bath and remainder" in fig.caption) is split_
+        assert ("split into bath, overlap, correlation" in fig.caption) is split_
 
 
 def test_validate_pipeline_on_stand_ins(fakes, tmp_path, monkeypatch):
@@ -268,7 +269,8 @@ def test_density_split_on_stand_ins(fakes, tmp_path, monkeypatch):
     res = run_validation(TINY, tmp_path, seed=3, workers=1)
     mds = [p for p in computed if rung_of(p) == "md" and p.scene.restitution > 0]
     feds = [p for p in computed if rung_of(p) == "fed"]
-    assert len(feds) == len(mds) > 0 and res["timing"]["points"] == len(computed)
+    overlaps = [p for p in computed if rung_of(p) == "overlap" and p.scene.restitution > 0]
+    assert len(feds) == len(mds) == len(overlaps) > 0 and res["timing"]["points"] == len(computed)
     split = res["density_split"]
     assert sorted((s["scene"]["restitution"], s["scene"]["mass_ratio"], s["scene"]["density"]) for s in split) == \
         sorted((p.scene.restitution, p.scene.mass_ratio, p.scene.density) for p in mds)
@@ -278,12 +280,15 @@ def test_density_split_on_stand_ins(fakes, tmp_path, monkeypatch):
             t, b, r = s["total"][q], s["bath"][q], s["remainder"][q]
             assert abs(b["value"] + r["value"] - t["value"]) <= 2 * math.hypot(t["err"], b["err"], r["err"])
             assert b["err"] > s["fed"][q]["err"] > 0 and s["fed_input_err"][q] > 0  # the inputs' error enters
-            assert s["carrier"][q] in ("bath", "remainder", "neither resolved")
+            parts = sum(s[p][q]["value"] for p in ("bath", "overlap", "correlation"))
+            assert parts == pytest.approx(t["value"], abs=1e-12)
+            assert s["carrier"][q] in ("bath", "overlap", "correlation", "neither resolved")
+        assert set(s["fed_arrivals"]) == {k + e for k in s["arrivals"] for e in ("", "_err")}
     rows = [v for v in res["verdict"] if v["study"] == "density"]
     assert len(rows) == len(mds) + sum(1 for p in computed if rung_of(p) == "md" and p.scene.restitution == 0)
     html = (tmp_path / "report.html").read_text()
     md = (tmp_path / "report.md").read_text()
-    assert "split into bath and remainder" in html and "the part carrying MD − encounter (the larger one resolved at k = 3): γT " in md
+    assert "split into bath, overlap, correlation" in html and "the part carrying MD − encounter (the larger one resolved at k = 3): γT " in md
     assert not res["notes"]
     # a rerun resumes both phases: nothing is computed again
     first = len(computed)

@@ -44,7 +44,14 @@ def test_every_module_is_a_study_and_the_report_order_holds():
 @pytest.mark.parametrize("name", ["quick", "full"])
 def test_point_keys_are_those_of_the_previous_layout(name):
     pts = [p for _, st in all_studies(budget.budget(name)) for p in st.points]
-    assert _digest(point_key(p) for p in pts if "collapse_speed" not in p.opts) == DIGESTS[name]
+    old = [p for p in pts if rung(p) != "overlap"]
+    assert _digest(point_key(p) for p in old if "collapse_speed" not in p.opts) == DIGESTS[name]
+    # the density study's overlap-only MD stands beside each of its MD points, and only there
+    density = [p for _, st in all_studies(budget.budget(name)) if st.name == "density" for p in st.points]
+    overlap = [p for p in pts if rung(p) == "overlap"]
+    assert sorted(point_key(p) for p in overlap) == sorted(
+        point_key(type(p).make("md", p.scene, task=p.task, **dict(p.opts, returns=False)))
+        for p in density if rung(p) == "md")
     small = [p for p in pts if "collapse_speed" in p.opts]
     assert small and all(p.method == "dsmc" and rung(p) == "encounter" for p in small)
     assert {p.opts["collapse_speed"] for p in small} == {DEFAULT_COLLAPSE_SPEED / 4}

@@ -499,7 +499,7 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
     ``matrix.k`` combined error bars are marked ``≈``, washed towards white and hatched, grey
     crossed cells are missing (a
     rung holds no result; the cell says which). Columns with ``parts`` (the density column
-    split into bath | remainder) are drawn as sub-columns; a scene without the split fills
+    split into bath | overlap | correlation) are drawn as sub-columns; a scene without the split fills
     the column with its whole difference.
 
     Parameters

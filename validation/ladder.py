@@ -290,7 +290,10 @@ def verdict_cells(scene: dict, recs: dict, density: bool = False) -> list:
 
 #: The two parts of MD − encounter that a density study may carry (a row's ``split``): the effect of
 #: the changed bath the needle meets, and what is left of the difference.
-DENSITY_PARTS = ("bath", "remainder")
+#: The parts of MD − encounter the verdict figure draws (:func:`split_density`): the mean
+#: arrivals (bath), the overlapping encounters (overlap), and what neither carries
+#: (correlation); remainder = overlap + correlation.
+DENSITY_PARTS = ("bath", "overlap", "correlation")
 
 
 class VerdictCell(NamedTuple):
@@ -373,27 +376,41 @@ def _part_cells(split, encounter, quantity, k) -> tuple:
     return tuple(out)
 
 
-def split_density(md: dict, encounter: dict, fed: dict, input_err: dict) -> dict | None:
-    """MD − encounter split at the fed encounter rung, in differences of gamma.
+def split_density(md: dict, encounter: dict, fed: dict, input_err: dict, overlap: dict | None = None) -> dict | None:
+    """MD − encounter split at the fed encounter rung and the overlap-only MD, in differences
+    of gamma.
 
-    ``total`` = MD − encounter, ``bath`` = fed − encounter (what the changed arrivals do,
-    each encounter still alone), ``remainder`` = MD − fed (overlapping encounters, the
-    correlations between the needle and the points that return). bath + remainder = total
-    identically in value. Errors, the records' statistical errors taken as independent
-    (separate runs) and the fed value's error from its inputs (``input_err``: quantity ->
-    error, :func:`needlebath.dsmc.arrivals.input_error`) as independent of the MD's own
-    gamma error (the MD reports no covariance between its arrivals and its gammas):
-    err(total) = hypot(MD, encounter), err(bath) = hypot(fed, input, encounter),
-    err(remainder) = hypot(MD, fed, input). bath and remainder share the fed value with
-    opposite signs (Cov = -Var(fed) - Var(input)), so their errors do not add in quadrature
-    to the total's. None when a record holds no result.
+    The four rungs form a 2 x 2, returns off/on x overlaps off/on: the encounter limit (off,
+    off), the fed rung (the returns' mean arrivals, no overlaps), the overlap-only MD (no
+    returns, overlaps) and the MD (both). The parts:
 
-    Returns ``{part: {quantity: {"value", "err"}}}`` for the parts ``total``,
+    * ``total`` = MD − encounter;
+    * ``bath`` = fed − encounter: what the changed arrivals do, each encounter still alone;
+    * ``overlap`` = overlap-only MD − encounter: the overlapping encounters alone;
+    * ``correlation`` = MD − overlap-only MD − bath: what neither the overlaps nor the mean
+      arrivals carry (the returning points' correlation with the needle, the cold wake,
+      depletion beyond the mean arrivals, and their interplay with the overlaps);
+    * ``remainder`` = MD − fed = overlap + correlation.
+
+    bath + overlap + correlation = total, and bath + remainder = total, in value (to
+    rounding). Errors: the records' statistical errors as independent (separate runs), the
+    fed value's with its inherited error from the inputs (``input_err``: quantity -> error,
+    :func:`needlebath.dsmc.arrivals.input_error`) taken as independent of the MD's gamma
+    error: err(total) = hypot(MD, enc), err(bath) = hypot(fed, input, enc), err(remainder) =
+    hypot(MD, fed, input), err(overlap) = hypot(ovl, enc), err(correlation) = hypot(MD, ovl,
+    fed, input, enc) (correlation = MD − ovl − fed + enc). The parts share
+    records, so their errors do not add in quadrature to the total's. ``overlap`` and
+    ``correlation`` are None without the overlap-only record. None when a record holds no
+    result.
+
+    Returns ``{part: {quantity: {"value", "err"}}}`` for ``total``, ``remainder`` and
     :data:`DENSITY_PARTS`.
     """
     if not (is_ok(md) and is_ok(encounter) and is_ok(fed)):
         return None
-    out = {"total": {}, "bath": {}, "remainder": {}}
+    with_overlap = is_ok(overlap)
+    out = {"total": {}, "bath": {}, "remainder": {}, "overlap": {} if with_overlap else None,
+           "correlation": {} if with_overlap else None}
     for q, _ in QUANTITIES:
         x_md, x_enc, x_fed = md[q], encounter[q], fed[q]
         e_md, e_enc = md.get(f"{q}_err") or 0.0, encounter.get(f"{q}_err") or 0.0
@@ -401,6 +418,12 @@ def split_density(md: dict, encounter: dict, fed: dict, input_err: dict) -> dict
         out["total"][q] = {"value": x_md - x_enc, "err": math.hypot(e_md, e_enc)}
         out["bath"][q] = {"value": x_fed - x_enc, "err": math.hypot(e_fed, e_enc)}
         out["remainder"][q] = {"value": x_md - x_fed, "err": math.hypot(e_md, e_fed)}
+        if with_overlap:
+            x_ovl, e_ovl = overlap[q], overlap.get(f"{q}_err") or 0.0
+            ov = x_ovl - x_enc
+            out["overlap"][q] = {"value": ov, "err": math.hypot(e_ovl, e_enc)}
+            out["correlation"][q] = {"value": (x_md - x_enc) - (x_fed - x_enc) - ov,
+                                     "err": math.sqrt(e_md ** 2 + e_ovl ** 2 + e_fed ** 2 + e_enc ** 2)}
     return out
 
 
@@ -408,7 +431,9 @@ def split_carrier(split: dict, quantity: str, k: float = K_AGREE) -> str:
     """Which part of MD − encounter carries the gap in ``quantity``: of the parts resolved
     (|value| beyond ``k`` of its own error bars), the one with the larger |value|;
     ``"neither resolved"`` when neither part is."""
-    parts = {p: split[p][quantity] for p in DENSITY_PARTS}
+    parts = {p: split[p][quantity] for p in DENSITY_PARTS if split.get(p)}
+    if "overlap" not in parts:  # no overlap-only MD: the remainder is one part
+        parts["remainder"] = split["remainder"][quantity]
     resolved = [p for p, e in parts.items() if abs(e["value"]) > k * e["err"]]
     if not resolved:
         return "neither resolved"

@@ -40,7 +40,8 @@ ARRIVAL_FIELDS = ("flux", "fresh_temperature", "returning_temperature", "returni
 
 #: Method options a point may carry (everything else is refused).
 OPTION_NAMES = frozenset({"collisions", "replicas", "rate", "operator", "collapse_speed", "histograms", "box",
-                          "walls", "gamma_T0", "gamma_R0", "times", "time_limit", "repeat", "arrivals"})
+                          "walls", "gamma_T0", "gamma_R0", "times", "time_limit", "repeat", "arrivals",
+                          "returns"})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,7 +61,9 @@ class Point:
         leaves out, or ``encounter``, its dilute limit), ``collapse_speed`` (v_c of the
         collapse regularisation in sqrt(T/M), for the encounter operator and the md; a key
         leaves it out when it is not given: the method's default),
-        ``histograms``, ``box``/``walls`` (md); ``arrivals`` (the encounter operator fed an
+        ``histograms``, ``box``/``walls`` (md); ``returns`` (md: False for the overlap-only MD,
+        whose points are forgotten when they leave the needle's disk; a key leaves it out
+        when it is not given); ``arrivals`` (the encounter operator fed an
         MD's arrivals: a tuple in the order of :data:`ARRIVAL_FIELDS`); for ``task="relax"``: ``gamma_T0``,
         ``gamma_R0`` and ``times`` (a tuple, in units of L sqrt(M/T)); ``time_limit`` (CPU
         seconds of the point's own process, which is killed after them); ``repeat`` (an index that only changes the
@@ -99,7 +102,8 @@ class Point:
     def describe(self) -> str:
         """Short human label, e.g. ``dsmc alpha=0.9 m/M=1 I=0.0833 n=1``."""
         s = self.scene
-        extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator", "collapse_speed", "arrivals")
+        extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator", "collapse_speed", "arrivals",
+                                                        "returns")
                  and v not in ("exact", "thermal", "contact")}
         tail = "".join(f" {k}={v}" for k, v in extra.items())
         return (f"{self.method}{'/relax' if self.task == 'relax' else ''} alpha={s.restitution:g} "
@@ -139,9 +143,12 @@ def point_seed(root_seed: int, point: Point) -> int:
 
 def rung(point: Point) -> str:
     """The ladder rung a point belongs to: ``theory``, ``dsmc`` (contact), ``encounter``, ``md``,
-    or ``fed`` (the encounter operator with ``arrivals``)."""
+    ``fed`` (the encounter operator with ``arrivals``) or ``overlap`` (the overlap-only MD,
+    ``returns=False``)."""
     if point.method == "dsmc" and point.opts.get("operator") == "encounter":
         return "fed" if point.opts.get("arrivals") is not None else "encounter"
+    if point.method == "md" and point.opts.get("returns") is False:
+        return "overlap"
     return point.method
 
 
@@ -189,10 +196,11 @@ def _dsmc_steady(scene, seed, collisions=10**5, replicas=4, rate="exact", operat
 
 
 def _md_steady(scene, seed, collisions=10**4, replicas=4, box=None, walls="thermal", histograms=False,
-               collapse_speed=None, **_):
+               collapse_speed=None, returns=None, **_):
     from needlebath import explicit_md
     res = explicit_md.run(scene, int(collisions), replicas=int(replicas), seed=seed, workers=1, walls=walls,
-                          histograms=bool(histograms), **_given(box=box, collapse_speed=collapse_speed))
+                          histograms=bool(histograms),
+                          **_given(box=box, collapse_speed=collapse_speed, returns=returns))
     return res.to_dict()
 
 

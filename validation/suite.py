@@ -253,9 +253,10 @@ def verdict_figures(rows, titles, notes) -> dict:
                    f"k = {m.k:g} combined error bars (no difference resolved); grey crossed: missing (the cell names "
                    f"the rung without a result).")
         if any(c.parts for c in m.columns):
-            caption += (f" The density column is split into {' and '.join(DENSITY_PARTS)}: the effect of the changed "
-                        f"bath the needle meets, and what is left of MD − encounter, both in % of the encounter value; "
-                        f"a scene without the split fills the column with its whole MD − encounter.")
+            caption += (f" The density column is split into {', '.join(DENSITY_PARTS)}: the effect of the changed "
+                        f"bath the needle meets (the fed rung), of the overlapping encounters (the overlap-only MD), "
+                        f"and what neither carries, each in % of the encounter value; a scene without the split fills "
+                        f"the column with its whole MD − encounter.")
         try:
             ax = charts.verdict_grid(m, vmax=vmax, title=titles.get(study, study))
             figures[study] = Figure(f"verdict_{study}.png", charts.png_bytes(ax), caption)

@@ -8,7 +8,10 @@ at n L^2 <= ``fit_max_density`` and the encounter limit as the point n = 0
 The density gap MD − encounter is split at the fed encounter rung
 (:mod:`needlebath.dsmc.arrivals`): a second phase (:func:`followups`, run by the suite after
 the MD points, resumable like every point) runs the encounter operator fed the arrivals each
-MD point measured; bath = fed − encounter, remainder = MD − fed
+MD point measured; bath = fed − encounter, remainder = MD − fed. Beside every MD point runs
+the overlap-only MD (``returns=False``: points are forgotten when they leave the needle's
+disk, fresh entries are not checked against the needle's past), which splits the remainder
+into overlap = overlap-only − encounter and correlation = MD − overlap-only − bath
 (:func:`validation.ladder.split_density`). An MD record without the arrival fields gets no
 fed point and no split (the report's notes say which).
 """
@@ -16,8 +19,9 @@ fed point and no split (the report's notes say which).
 from __future__ import annotations
 
 import dataclasses
+import math
 
-from needlebath.dsmc.arrivals import Arrivals, from_record, input_error
+from needlebath.dsmc.arrivals import MD_FIELDS, Arrivals, from_record, input_error
 from needlebath.scene import Scene
 from needlebath.validation import charts
 from needlebath.validation.budget import dsmc_point, encounter_point, fed_point, md_point, theory_point
@@ -47,6 +51,7 @@ def studies(b) -> list[Study]:
             hist = (a in HISTOGRAM_ALPHAS and m == 1.0) or None  # the same point as Fig. 2's
             pts += [theory_point(s), dsmc_point(s, b, histograms=hist), encounter_point(s, b)]
             pts += [md_point(dataclasses.replace(s, density=n), b) for n in ns]
+            pts += [md_point(dataclasses.replace(s, density=n), b, returns=False) for n in ns]
     return [Study("density", "Breakdown of the dilute limit: MD against the encounter limit as n L^2 grows",
                   "density", tuple(pts), {"alphas": b.breakdown_alphas, "configs": tuple(configs),
                                           "fit_max_density": b.fit_max_density, "fed_collisions": b.enc_collisions,
@@ -114,7 +119,8 @@ def analyse(st, get) -> Analysis:
             scene = dict(Scene(restitution=a, mass_ratio=m, inertia=1 / 12, density=n).to_dict())
             recs = {"theory": t, "dsmc": d, "encounter": e, "md": r}
             judged = {"scene": scene, "recs": recs, "cells": verdict_cells(scene, recs, density=True)}
-            entry = _split_entry(scene, r, e, _first(st, get, "fed", restitution=a, mass_ratio=m, density=n))
+            entry = _split_entry(scene, r, e, _first(st, get, "fed", restitution=a, mass_ratio=m, density=n),
+                                 _first(st, get, "overlap", restitution=a, mass_ratio=m, density=n))
             if entry is not None:
                 splits.append(entry)
                 judged["split"] = {part: entry[part] for part in DENSITY_PARTS}
@@ -152,18 +158,26 @@ def analyse(st, get) -> Analysis:
                     ladder=ladder, summary={"density_slopes": slopes, "density_split": splits}, notes=notes)
 
 
-def _split_entry(scene, md, enc, fed) -> dict | None:
+def _split_entry(scene, md, enc, fed, overlap=None) -> dict | None:
     """The density split of one MD point (:func:`validation.ladder.split_density`) with the
-    arrivals it was fed, their inherited error on the fed gammas and which part carries the
-    gap; None without a fed result."""
+    arrivals it was fed (its targets, ``arrivals``) and the fed rung's own measures of them
+    (``fed_arrivals``, the same keys with ``_err``), their inherited error on the fed gammas,
+    the overlap-only MD's values, and which part carries the gap; None without a fed
+    result."""
     if not (is_ok(fed) and fed.get("arrivals")):
         return None
     arrivals = Arrivals.from_dict(fed["arrivals"])
     in_err = {q: input_error(md, arrivals, fed[q]) for q, _ in QUANTITIES}
-    split = split_density(md, enc, fed, in_err)
+    split = split_density(md, enc, fed, in_err, overlap)
     if split is None:
         return None
-    return {"scene": scene, **split, "arrivals": arrivals.to_dict(), "fed_input_err": in_err,
+    fed_arrivals = {}
+    for name, key in MD_FIELDS.items():
+        fed_arrivals[name] = fed.get(key)
+        fed_arrivals[f"{name}_err"] = fed.get(f"{key}_err")
+    return {"scene": scene, **split, "arrivals": arrivals.to_dict(), "fed_arrivals": fed_arrivals,
+            "fed_input_err": in_err,
+            "encounter": _values(enc), "md": _values(md), "overlap_md": _values(overlap) if is_ok(overlap) else None,
             "fed": {q: {"value": fed[q], "err": fed.get(f"{q}_err") or 0.0} for q, _ in QUANTITIES},
             "carrier": {q: split_carrier(split, q) for q, _ in QUANTITIES}}
 
@@ -263,10 +277,19 @@ def render(st, a) -> Rendering:
                         "Contact diagnostics: the MD at each density and the encounter DSMC (n L² → 0)")
     tables = [slope_table, verdicts, diagnostics]
     if n["splits"]:
-        tables.append(Table(["scene", "quantity", "MD − encounter", "bath (fed − encounter)", "remainder (MD − fed)",
-                             "carried by", "arrivals fed (flux, T_f/T, T_r/T, f)"], _split_rows(n["splits"]),
-                            "The density gap split at the fed encounter rung, in differences of gamma (one standard "
-                            "error; bath and remainder share the fed value, so their errors are anti-correlated)"))
+        tables.append(Table(["scene", "quantity", "MD − encounter", "bath (fed − encounter)",
+                             "overlap (overlap-only MD − encounter)", "correlation (MD − overlap-only − bath)",
+                             "remainder (MD − fed)", "carried by", "arrivals fed (flux, T_f/T, T_r/T, f)",
+                             "fed rung's own arrivals"], _split_rows(n["splits"]),
+                            "The density gap split at the fed encounter rung and the overlap-only MD, in differences "
+                            "of gamma (one standard error; the parts share records, so their errors are correlated). "
+                            "The fed rung's own arrivals are measured with the MD's estimators and must equal the "
+                            "arrivals fed within their error bars"))
+        tables.append(Table(["scene", "quantity", "encounter (returns off, overlaps off)",
+                             "fed (mean returns, overlaps off)", "overlap-only MD (returns off, overlaps on)",
+                             "MD (returns on, overlaps on)"], _square_rows(n["splits"]),
+                            "The four rungs of the density split, returns off/on by overlaps off/on: gamma with one "
+                            "standard error (the fed rung's with the error it inherits from the MD's arrivals)"))
     return Rendering(text=slope_text(n["slopes"]) + split_text(n["splits"], n["unsplit"]), tables=tables,
                      figures=figs)
 
@@ -279,8 +302,12 @@ def split_text(splits, unsplit) -> list:
            "the MD measured at the same scene and density: fresh and returning points entering as two equilibrium "
            "fluxes at their measured temperatures, every encounter still alone): bath = fed − encounter is what the "
            "changed bath does, remainder = MD − fed what overlapping encounters and the correlations between the "
-           "needle and returning points do. The fed value's error includes what it inherits from the MD's errors of "
-           "its inputs (dsmc.arrivals.input_error)."]
+           "needle and returning points do. The overlap-only MD (every point forgotten when it leaves the needle's "
+           "disk, so every arrival is a fresh equilibrium one, but several points may be inside at once) splits the "
+           "remainder: overlap = overlap-only MD − encounter, correlation = MD − overlap-only MD − bath, what neither "
+           "the overlaps nor the mean arrivals carry. The fed rung's arrivals are solved so that its own measures, by "
+           "the MD's estimators, equal the MD's; its value's error includes what it inherits from the MD's errors of "
+           "its inputs, with their correlations (dsmc.arrivals.input_error)."]
     for sp in splits:
         carried = ", ".join(f"{name} {sp['carrier'][q]}" for q, name in QUANTITIES)
         out.append(f"{scene_label(sp['scene'], density=True)}: the part carrying MD − encounter (the larger one "
@@ -297,8 +324,32 @@ def _split_rows(splits) -> list:
         a = sp["arrivals"]
         fed = f"{a['flux']:.4g}, {a['fresh_temperature']:.4g}, {a['returning_temperature']:.4g}, " \
               f"{a['returning_fraction']:.4g}"
+        own = sp.get("fed_arrivals") or {}
+        mine = ", ".join(f"{own[k]:.4g}({own.get(k + '_err') or 0:.1g})" if own.get(k) is not None else "-"
+                         for k in ("flux", "fresh_temperature", "returning_temperature", "returning_fraction"))
         for q, name in QUANTITIES:
             rows.append([scene_label(sp["scene"], density=True), name]
-                        + [f"{sp[p][q]['value']:+.4f} ± {sp[p][q]['err']:.4f}" for p in ("total",) + DENSITY_PARTS]
-                        + [sp["carrier"][q], fed])
+                        + [_part(sp, p, q) for p in ("total",) + DENSITY_PARTS + ("remainder",)]
+                        + [sp["carrier"][q], fed, mine])
+    return rows
+
+
+def _part(sp, part, q):
+    e = (sp.get(part) or {}).get(q)
+    return "-" if e is None else f"{e['value']:+.4f} ± {e['err']:.4f}"
+
+
+def _values(rec) -> dict:
+    """{quantity: {"value", "err"}} of a record."""
+    return {q: {"value": rec[q], "err": rec.get(f"{q}_err") or 0.0} for q, _ in QUANTITIES}
+
+
+def _square_rows(splits) -> list:
+    rows = []
+    for sp in splits:
+        for q, name in QUANTITIES:
+            fed = dict(sp["fed"][q], err=math.hypot(sp["fed"][q]["err"], sp["fed_input_err"][q]))
+            cells = [sp["encounter"][q], fed, (sp.get("overlap_md") or {}).get(q), sp["md"][q]]
+            rows.append([scene_label(sp["scene"], density=True), name]
+                        + ["-" if c is None else f"{c['value']:.4f} ± {c['err']:.4f}" for c in cells])
     return rows
