@@ -56,7 +56,7 @@ def burn_in_plan(scene: Scene, operator: str = "contact") -> dict:
 
     The start is the Maxwellian at the theory's stationary (gamma_T, gamma_R), so only the
     small non-Gaussian deviation has to relax. The relaxation time is the larger of the
-    slowest decay time of the linearised energy balance (1/|slowest eigenvalue| of the
+    slowest decay time of the linearised energy balance (1/abs(slowest eigenvalue) of the
     Jacobian of ``theory.relaxation.rates`` at the stationary point; the loss rates alone
     are not decay times: for alpha = 0.9, m/M = 100 the slowest mode is 15 x slower than
     the loss rate of gamma_T) and the rotation time sqrt(I/(gamma_R T)) (the axial velocity

@@ -80,12 +80,12 @@ class MDResult(SteadyResult):
     """M <v_a^2>_t / T for the component along the needle."""
     arrival_flux: Estimate
     """Entries of bath points into the needle's disk (radius L/2 about its centre) per unit
-    time over the equilibrium flux n L E|u - V| at the needle's instantaneous velocity V,
+    time over the equilibrium flux n L E abs(u - V) at the needle's instantaneous velocity V,
     time-averaged: entries / int n L E|u - V(t)| dt (1 in the dilute limit)."""
     arrival_temperature: Estimate
     """Mean kinetic energy m u^2/2 of the entering points over that of the equilibrium
     flux's entering points at the needle's velocity: (sum m u^2/2 / entries) /
-    (int n L E[|u - V| m u^2/2] dt / int n L E|u - V| dt) (1 in the dilute limit)."""
+    (int n L E[abs(u - V) m u^2/2] dt / int n L E abs(u - V) dt) (1 in the dilute limit)."""
     arrival_temperature_fresh: Estimate
     """The same for the fresh entries (points that have not touched the needle since their
     emission at the window wall)."""

@@ -1,7 +1,7 @@
 """The integrals of eqs (14)-(15) of Viot & Talbot (PRE 69, 2004) and the collision-rate
 integral J1, evaluated to rounding accuracy for all a >= 0 and k >= 0.
 
-With u = 1 + k x^2 and w = 1 + a k x^2 (x = 2 lambda / L in [0, 1]),
+With u = 1 + k x^2 and w = 1 + a k x^2 (x = 2 lambda / L in [0, 1]),::
 
     J1 = int_0^1 sqrt(w) dx              I1 = int_0^1 sqrt(w) / u dx
     I2 = int_0^1 w^{3/2} / u^2 dx        I3 = int_0^1 x^2 sqrt(w) / u dx
@@ -11,14 +11,14 @@ Derivation of the closed forms (Appendix B of the paper has misprints and covers
 only, so none of it is used). Put t = sqrt(k) x and s = t / sqrt(1 + a t^2); then
 p = 1 - a s^2 = 1/w and q = 1 + c s^2 = u/w with c = 1 - a, and the identity
 a q + c p = 1 (it is 1 + a k x^2 = a (1 + k x^2) + (1 - a)) splits every integrand
-into partial fractions with polynomial (never 1/c) coefficients:
+into partial fractions with polynomial (never 1/c) coefficients::
 
     sqrt(k) J1 = int_0^S ds / p^2,       sqrt(k) I1 = int_0^S ds / (p q) = a P1 + c Q1,
     sqrt(k) I2 = int_0^S ds / (p q^2) = a^2 P1 + a c Q1 + c Q2,
 
 S^2 = k / (1 + a k), P1 = int_0^S ds/p = asinh(sqrt(ak)) / sqrt(a), Q1 = int_0^S ds/q
 = S F(c S^2), F(z) = arctan(sqrt z)/sqrt z (z > 0), artanh(sqrt(-z))/sqrt(-z) (z < 0),
-Q2 = int_0^S ds/q^2 = S/(2 q(S)) + Q1/2, q(S) = (1 + k)/(1 + a k). Hence
+Q2 = int_0^S ds/q^2 = S/(2 q(S)) + Q1/2, q(S) = (1 + k)/(1 + a k). Hence::
 
     J1 = sqrt(1 + b)/2 + A(b)/2,         A(b) = asinh(sqrt b)/sqrt b,  b = a k,
     I1 = a A(b) + c r F,                 r = 1/sqrt(1 + b),  F = F(c k/(1 + b)),
@@ -38,10 +38,10 @@ Numerical branches (each checked against ``scipy.integrate.quad`` in the tests):
   rounding, and this branch is the "series in k" without truncation choices.
 * a <= 1, k > K_SMALL: the closed forms. Every term is non-negative for c = 1 - a >= 0,
   so there is no cancellation except the 1/k one in I3, I4, bounded by 1/K_SMALL = 20.
-  a -> 1 is no special case: F(z) -> 1 - z/3 + z^2/5 (series used for |z| < 1e-3), no
+  a -> 1 is no special case: F(z) -> 1 - z/3 + z^2/5 (series used for abs(z) < 1e-3), no
   1/(1 - a) appears anywhere. k up to 1e7 and beyond is fine: all arguments are formed
   without cancellation (arctan, asinh instead of log of differences).
-* a > 1: for c < 0 the partial fractions subtract nearly equal terms (a P1 - |c| Q1 loses
+* a > 1: for c < 0 the partial fractions subtract nearly equal terms (a P1 - abs(c) Q1 loses
   about log10(a) digits at small k), so for b = a k <= B_QUAD the integrals are
   computed by composite Gauss-Legendre in theta with x = sinh(theta)/sqrt(b): then
   sqrt(w) = cosh(theta) and the only singularities are poles at

@@ -116,7 +116,7 @@ def jacobian(scene: Scene, gamma_T: float, gamma_R: float) -> np.ndarray:
 def relaxation_times(scene: Scene, gamma_T=None, gamma_R=None):
     """Decay times (tau_slow, tau_fast) of the linearised energy balance, tau_slow >= tau_fast.
 
-    tau = 1/|Re lambda| for the two eigenvalues lambda of the Jacobian of :func:`rates` at
+    tau = 1/abs(Re lambda) for the two eigenvalues lambda of the Jacobian of :func:`rates` at
     (gamma_T, gamma_R) (default: the stationary state of :func:`theory.solve`, where they
     are the exact asymptotic decay times of the Gaussian theory). Units L sqrt(M/T).
 

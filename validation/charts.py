@@ -344,10 +344,10 @@ def frozen_rate(series, *, ax=None):
 
 
 def work_precision(series, *, quantity, ax=None, targets=(), unit=""):
-    """|error| of gamma against CPU seconds (log-log), with the 1/sqrt(cost) slope.
+    """abs(error) of gamma against CPU seconds (log-log), with the 1/sqrt(cost) slope.
 
     ``series``: ``label -> {"cpu", "abs_error", "error_bar"}``; markers are the measured
-    |x - reference|, the thin line through open markers the run's own error bar.
+    abs(x - reference), the thin line through open markers the run's own error bar.
     ``targets``: error levels drawn as horizontal lines (e.g. 1 and 0.1 for errors in %),
     ``unit`` the unit of the errors (``"%"`` for relative errors, empty: dimensionless).
     """
@@ -469,7 +469,7 @@ _WASH = 0.6
 
 
 def verdict_limit(values, steps=VERDICT_STEPS) -> float:
-    """The half-range of a symmetric colour scale: the first step >= every finite |value| (%)."""
+    """The half-range of a symmetric colour scale: the first step >= every finite abs(value) (%)."""
     v = np.abs(np.array([x for x in values if x is not None], dtype=float))
     top = float(np.nanmax(v[np.isfinite(v)])) if np.isfinite(v).any() else 0.0
     return next((s for s in steps if s >= top), steps[-1])

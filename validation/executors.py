@@ -62,6 +62,20 @@ class InlineExecutor(cf.Executor):
     """A concurrent.futures Executor that runs each call at submission, in this process."""
 
     def submit(self, fn, /, *args, **kwargs):
+        """Run ``fn(*args, **kwargs)`` now and hand back its outcome as a finished future.
+
+        Parameters
+        ----------
+        fn : callable
+            The call to run.
+        *args, **kwargs
+            Its arguments.
+
+        Returns
+        -------
+        concurrent.futures.Future
+            Done: holding ``fn``'s value, or the exception it raised.
+        """
         future = cf.Future()
         try:
             future.set_result(fn(*args, **kwargs))

@@ -158,7 +158,7 @@ def attribute(scene_recs: list, quantity: str, *, align: bool = False, k: float 
         For a summary over scenes: keep only the scenes whose own gap MD − theory exceeds
         ``k`` error bars, and count each scene's differences with the sign of its gap, so
         that gaps of opposite signs add up instead of cancelling (``total`` is then the sum
-        of the |gaps|; the shares still add up to 1).
+        of the abs(gaps); the shares still add up to 1).
 
     Returns
     -------
@@ -299,7 +299,7 @@ class VerdictCell(NamedTuple):
     value: float    #: upper − lower, in % of the lower rung's value (NaN when missing)
     err: float      #: its combined error bar, in the same % (NaN when missing)
     sigma: float    #: value / err: the difference in combined error bars (±inf for a zero error bar)
-    within: bool    #: |sigma| <= k: no difference resolved at k combined error bars
+    within: bool    #: abs(sigma) <= k: no difference resolved at k combined error bars
     missing: str    #: why the cell holds no difference (``"no MD"``, ``"MD failed"``); empty when it does
 
 
@@ -406,7 +406,7 @@ def split_density(md: dict, encounter: dict, fed: dict, input_err: dict) -> dict
 
 def split_carrier(split: dict, quantity: str, k: float = K_AGREE) -> str:
     """Which part of MD − encounter carries the gap in ``quantity``: of the parts resolved
-    (|value| beyond ``k`` of its own error bars), the one with the larger |value|;
+    (abs(value) beyond ``k`` of its own error bars), the one with the larger abs(value);
     ``"neither resolved"`` when neither part is."""
     parts = {p: split[p][quantity] for p in DENSITY_PARTS}
     resolved = [p for p, e in parts.items() if abs(e["value"]) > k * e["err"]]

@@ -1,0 +1,477 @@
+"""Every public function and class of the packages has a numpydoc docstring: a Parameters
+section that lists every parameter (self and cls aside) and a Returns (or Yields) section
+where it returns something.
+
+Public means: a name not starting with ``_`` defined in a module whose dotted name has no
+part starting with ``_``, plus every name such a module lists in ``__all__``; for a public
+class, its public methods too (a property needs a docstring, not sections). A class lists
+the parameters of its constructor (a dataclass's or NamedTuple's fields) under Parameters
+or Attributes, as numpydoc allows both.
+
+The sections are read by the small parser below, not by numpydoc: numpydoc is in the
+``docs`` extra only, and this test belongs to the ``test`` extra that CI and every developer
+install, so it must run (never skip) without Sphinx or numpydoc. The Sphinx build, with
+numpydoc's own validation, is CI's step after the tests (``.ci/run``).
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import importlib
+import inspect
+import os
+import textwrap
+
+import pytest
+
+PACKAGES = ["needlebath", "needlebath.theory", "needlebath.dsmc", "needlebath.explicit_md",
+            "needlebath.validation"]
+
+SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "Raises", "Warns",
+            "Warnings", "See Also", "Notes", "References", "Examples", "Attributes", "Methods"}
+
+#: Public objects still without a complete numpydoc docstring. It only shrinks: an entry
+#: that has become complete fails ``test_allowlist_only_shrinks``.
+ALLOWLIST: set[str] = {
+    "needlebath.cli.OneLineParser",
+    "needlebath.cli.OneLineParser.error",
+    "needlebath.cli.args.add_quiet_argument",
+    "needlebath.cli.args.add_relax_arguments",
+    "needlebath.cli.args.add_scene_arguments",
+    "needlebath.cli.args.add_seed_argument",
+    "needlebath.cli.args.add_workers_argument",
+    "needlebath.cli.args.count",
+    "needlebath.cli.args.grid",
+    "needlebath.cli.args.number",
+    "needlebath.cli.args.refuse_relax_options",
+    "needlebath.cli.args.scene_from_args",
+    "needlebath.cli.baseline.add_parser",
+    "needlebath.cli.baseline.resume_hint",
+    "needlebath.cli.baseline.run",
+    "needlebath.cli.build_parser",
+    "needlebath.cli.dsmc.add_parser",
+    "needlebath.cli.dsmc.run",
+    "needlebath.cli.main",
+    "needlebath.cli.md.add_parser",
+    "needlebath.cli.md.run",
+    "needlebath.cli.output.print_json",
+    "needlebath.cli.output.scene_text",
+    "needlebath.cli.output.value_error",
+    "needlebath.cli.plot.add_parser",
+    "needlebath.cli.plot.run",
+    "needlebath.cli.progress.Progress.close",
+    "needlebath.cli.progress.Progress.points",
+    "needlebath.cli.regress.add_parser",
+    "needlebath.cli.regress.run",
+    "needlebath.cli.relaxation.initial_state",
+    "needlebath.cli.relaxation.print_table",
+    "needlebath.cli.relaxation.replicas_default",
+    "needlebath.cli.relaxation.time_grid",
+    "needlebath.cli.sweep.add_parser",
+    "needlebath.cli.sweep.resume_hint",
+    "needlebath.cli.sweep.run",
+    "needlebath.cli.theory.add_parser",
+    "needlebath.cli.theory.run",
+    "needlebath.cli.validate.add_parser",
+    "needlebath.cli.validate.resume_hint",
+    "needlebath.cli.validate.run",
+    "needlebath.dsmc.arrivals.Arrivals.from_dict",
+    "needlebath.dsmc.arrivals.Arrivals.kernel_rates",
+    "needlebath.dsmc.arrivals.Arrivals.to_dict",
+    "needlebath.dsmc.arrivals.from_record",
+    "needlebath.dsmc.arrivals.input_error",
+    "needlebath.dsmc.contact.new_arrays",
+    "needlebath.dsmc.contact.relax_replica",
+    "needlebath.dsmc.contact.run_chunk",
+    "needlebath.dsmc.encounter.new_tally",
+    "needlebath.dsmc.encounter.relax_replica",
+    "needlebath.dsmc.encounter.run_chunk",
+    "needlebath.dsmc.plan.burn_in_plan",
+    "needlebath.dsmc.plan.check_feasible",
+    "needlebath.dsmc.plan.time_scales",
+    "needlebath.dsmc.replica.frozen_arg",
+    "needlebath.dsmc.replica.initial_state",
+    "needlebath.dsmc.replica.kernel_params",
+    "needlebath.dsmc.replica.private",
+    "needlebath.dsmc.replica.relax_replicas",
+    "needlebath.dsmc.replica.run_replica",
+    "needlebath.dsmc.replica.warm",
+    "needlebath.dsmc.results.AutocorrelationTime",
+    "needlebath.dsmc.results.DSMCRelaxation",
+    "needlebath.dsmc.results.DSMCResult",
+    "needlebath.dsmc.results.EncounterResult",
+    "needlebath.explicit_md.plan.check_inputs",
+    "needlebath.explicit_md.plan.default_burn_in",
+    "needlebath.explicit_md.replica.Replica",
+    "needlebath.explicit_md.replica.Replica.advance",
+    "needlebath.explicit_md.replica.Replica.needle_state",
+    "needlebath.explicit_md.replica.Replica.points",
+    "needlebath.explicit_md.replica.Replica.set_needle",
+    "needlebath.explicit_md.replica.Replica.total_energy",
+    "needlebath.explicit_md.replica.Replica.total_momentum",
+    "needlebath.explicit_md.results.BathProfile",
+    "needlebath.explicit_md.results.MDResult",
+    "needlebath.limits.check_collapse_speed",
+    "needlebath.limits.check_count",
+    "needlebath.limits.check_progress",
+    "needlebath.limits.check_seed",
+    "needlebath.limits.check_start",
+    "needlebath.limits.check_times",
+    "needlebath.limits.check_workers",
+    "needlebath.parallel.Tracker.update",
+    "needlebath.parallel.replica_map",
+    "needlebath.reference.contact.collide",
+    "needlebath.reference.contact.collide_regularised",
+    "needlebath.reference.contact.disk_window",
+    "needlebath.reference.contact.first_contact_scan",
+    "needlebath.reference.contact.signed_distance",
+    "needlebath.reference.contact.two_body_encounter",
+    "needlebath.reference.dsmc.simulate",
+    "needlebath.reference.encounter.EncounterReference",
+    "needlebath.reference.encounter.EncounterReference.next_collision",
+    "needlebath.reference.encounter.encounter",
+    "needlebath.reference.encounter.entry_position",
+    "needlebath.reference.slide.encounter",
+    "needlebath.reference.slide.slide",
+    "needlebath.result.Cost",
+    "needlebath.result.EnsembleRelaxation",
+    "needlebath.result.Estimate",
+    "needlebath.result.Estimate.deviation",
+    "needlebath.result.Histogram",
+    "needlebath.result.Provenance",
+    "needlebath.result.Provenance.of",
+    "needlebath.result.Relaxation",
+    "needlebath.result.Relaxation.to_dict",
+    "needlebath.result.SteadyResult.to_dict",
+    "needlebath.result.jsonable",
+    "needlebath.result.record",
+    "needlebath.scene.Scene.from_dict",
+    "needlebath.scene.Scene.to_dict",
+    "needlebath.scene.check_number",
+    "needlebath.scene.k_of",
+    "needlebath.stats.ar1_tau",
+    "needlebath.stats.blocking",
+    "needlebath.stats.blocking_from_levels",
+    "needlebath.stats.blocking_plateau",
+    "needlebath.stats.choose_error_bar",
+    "needlebath.stats.pooled_error",
+    "needlebath.stats.ratio_blocking_error",
+    "needlebath.stats.sokal_tau",
+    "needlebath.theory.gaussian.TheoryResult",
+    "needlebath.theory.gaussian.check_k",
+    "needlebath.theory.gaussian.collision_rate",
+    "needlebath.theory.gaussian.gammas_from_ab",
+    "needlebath.theory.integrals.Integrals",
+    "needlebath.theory.relaxation.energy_balance",
+    "needlebath.theory.relaxation.jacobian",
+    "needlebath.theory.relaxation.relaxation_times",
+    "needlebath.validation.budget.Budget",
+    "needlebath.validation.budget.budget",
+    "needlebath.validation.budget.dsmc_point",
+    "needlebath.validation.budget.encounter_point",
+    "needlebath.validation.budget.fed_point",
+    "needlebath.validation.budget.md_point",
+    "needlebath.validation.budget.theory_point",
+    "needlebath.validation.charts.contact_diagnostics",
+    "needlebath.validation.charts.density_breakdown",
+    "needlebath.validation.charts.frozen_rate",
+    "needlebath.validation.charts.histogram",
+    "needlebath.validation.charts.ladder_residuals",
+    "needlebath.validation.charts.new_figure",
+    "needlebath.validation.charts.png_bytes",
+    "needlebath.validation.charts.relaxation",
+    "needlebath.validation.charts.residuals",
+    "needlebath.validation.charts.stability_map",
+    "needlebath.validation.charts.temperatures",
+    "needlebath.validation.charts.value_map",
+    "needlebath.validation.charts.verdict_grid",
+    "needlebath.validation.charts.verdict_limit",
+    "needlebath.validation.charts.work_precision",
+    "needlebath.validation.executors.classify_failure",
+    "needlebath.validation.executors.die_with_parent",
+    "needlebath.validation.executors.executor",
+    "needlebath.validation.executors.load_results",
+    "needlebath.validation.executors.output_lock",
+    "needlebath.validation.executors.run_point",
+    "needlebath.validation.executors.run_points",
+    "needlebath.validation.ladder.VerdictCell",
+    "needlebath.validation.ladder.VerdictColumn",
+    "needlebath.validation.ladder.VerdictMatrix",
+    "needlebath.validation.ladder.attribute",
+    "needlebath.validation.ladder.attribution_text",
+    "needlebath.validation.ladder.compare",
+    "needlebath.validation.ladder.density_slope",
+    "needlebath.validation.ladder.difference_cell",
+    "needlebath.validation.ladder.is_ok",
+    "needlebath.validation.ladder.pair_cell",
+    "needlebath.validation.ladder.pair_counts",
+    "needlebath.validation.ladder.scene_label",
+    "needlebath.validation.ladder.split_carrier",
+    "needlebath.validation.ladder.split_density",
+    "needlebath.validation.ladder.study_summary",
+    "needlebath.validation.ladder.value_text",
+    "needlebath.validation.ladder.verdict",
+    "needlebath.validation.ladder.verdict_cells",
+    "needlebath.validation.plot.curves",
+    "needlebath.validation.plot.field_names",
+    "needlebath.validation.plot.is_geometric",
+    "needlebath.validation.plot.load_points",
+    "needlebath.validation.plot.save",
+    "needlebath.validation.plot.value",
+    "needlebath.validation.points.Point.describe",
+    "needlebath.validation.points.Point.make",
+    "needlebath.validation.points.Point.opts",
+    "needlebath.validation.points.grid_points",
+    "needlebath.validation.points.method_function",
+    "needlebath.validation.points.point_key",
+    "needlebath.validation.points.point_seed",
+    "needlebath.validation.points.register_method",
+    "needlebath.validation.points.rung",
+    "needlebath.validation.regress.format_table",
+    "needlebath.validation.regress.junit_xml",
+    "needlebath.validation.regress.load_baseline",
+    "needlebath.validation.regress.regress",
+    "needlebath.validation.regress.regress_points",
+    "needlebath.validation.regress.write_baseline",
+    "needlebath.validation.report.Figure",
+    "needlebath.validation.report.Section",
+    "needlebath.validation.report.Table",
+    "needlebath.validation.report.write_report",
+    "needlebath.validation.studies.Rendering",
+    "needlebath.validation.studies.Study",
+    "needlebath.validation.studies.all_studies",
+    "needlebath.validation.studies.density.analyse",
+    "needlebath.validation.studies.density.followups",
+    "needlebath.validation.studies.density.render",
+    "needlebath.validation.studies.density.slope_text",
+    "needlebath.validation.studies.density.split_text",
+    "needlebath.validation.studies.density.studies",
+    "needlebath.validation.studies.encounter_map.analyse",
+    "needlebath.validation.studies.encounter_map.render",
+    "needlebath.validation.studies.encounter_map.studies",
+    "needlebath.validation.studies.frozen.analyse",
+    "needlebath.validation.studies.frozen.render",
+    "needlebath.validation.studies.frozen.studies",
+    "needlebath.validation.studies.histograms.analyse",
+    "needlebath.validation.studies.histograms.omega_in_reduced_units",
+    "needlebath.validation.studies.histograms.render",
+    "needlebath.validation.studies.histograms.studies",
+    "needlebath.validation.studies.maps.analyse",
+    "needlebath.validation.studies.maps.classify",
+    "needlebath.validation.studies.maps.render",
+    "needlebath.validation.studies.maps.studies",
+    "needlebath.validation.studies.relax.analyse",
+    "needlebath.validation.studies.relax.render",
+    "needlebath.validation.studies.relax.studies",
+    "needlebath.validation.studies.steady.analyse",
+    "needlebath.validation.studies.steady.ladder_figure",
+    "needlebath.validation.studies.steady.ladder_numbers",
+    "needlebath.validation.studies.steady.pair_series",
+    "needlebath.validation.studies.steady.render",
+    "needlebath.validation.studies.steady.series",
+    "needlebath.validation.studies.steady.studies",
+    "needlebath.validation.studies.steady.theory_curve",
+    "needlebath.validation.studies.validity.analyse",
+    "needlebath.validation.studies.validity.headline",
+    "needlebath.validation.studies.validity.render",
+    "needlebath.validation.studies.validity.studies",
+    "needlebath.validation.studies.work_precision.analyse",
+    "needlebath.validation.studies.work_precision.render",
+    "needlebath.validation.studies.work_precision.studies",
+    "needlebath.validation.studies.work_precision_dilute.analyse",
+    "needlebath.validation.studies.work_precision_dilute.render",
+    "needlebath.validation.studies.work_precision_dilute.studies",
+    "needlebath.validation.suite.analyse",
+    "needlebath.validation.suite.run_validation",
+    "needlebath.validation.suite.verdict_figures",
+    "needlebath.validation.suite.verdict_sections",
+}
+
+
+def public_modules() -> list[str]:
+    """Dotted names of the packages' public modules, found on disk (the method folders are
+    mapped under needlebath by package-dir, so the walk starts from each package's folder)."""
+    names = []
+    for package in PACKAGES:
+        root = os.path.dirname(importlib.import_module(package).__file__)
+        for folder, subfolders, files in os.walk(root):
+            subfolders[:] = sorted(d for d in subfolders if not d.startswith(("_", "."))
+                                   and os.path.isfile(os.path.join(folder, d, "__init__.py")))
+            rel = os.path.relpath(folder, root)
+            prefix = package if rel == "." else package + "." + rel.replace(os.sep, ".")
+            for f in sorted(files):
+                if f == "__init__.py":
+                    names.append(prefix)
+                elif f.endswith(".py") and not f.startswith("_"):
+                    names.append(prefix + "." + f[:-3])
+    return names
+
+
+def _documentable(obj) -> bool:
+    return inspect.isfunction(obj) or inspect.isclass(obj) or hasattr(obj, "py_func")
+
+
+def public_objects() -> dict[str, object]:
+    """Qualified name -> object for every public function, class and public method."""
+    found = {}
+    for modname in public_modules():
+        module = importlib.import_module(modname)
+        names = set(getattr(module, "__all__", ()))
+        names |= {n for n, o in vars(module).items() if not n.startswith("_") and _documentable(o)
+                  and getattr(o, "__module__", None) == modname}
+        for name in sorted(names):
+            obj = getattr(module, name)
+            if not _documentable(obj):
+                continue
+            home = f"{obj.__module__}.{obj.__qualname__}" if inspect.isclass(obj) or inspect.isfunction(obj) \
+                else f"{modname}.{name}"
+            found.setdefault(home, obj)
+            if inspect.isclass(obj):
+                for attr, member in vars(obj).items():
+                    if attr.startswith("_"):
+                        continue
+                    if isinstance(member, (staticmethod, classmethod)):
+                        member = member.__func__
+                    if inspect.isfunction(member) or isinstance(member, property):
+                        found.setdefault(f"{home}.{attr}", member)
+    return found
+
+
+def sections(doc: str) -> dict[str, list[str]]:
+    """The numpydoc sections of a cleaned docstring: header -> its lines."""
+    lines = doc.splitlines()
+    out, current = {}, None
+    i = 0
+    while i < len(lines):
+        line = lines[i].strip()
+        if (line in SECTIONS and i + 1 < len(lines) and set(lines[i + 1].strip()) == {"-"}
+                and len(lines[i + 1].strip()) >= 3):
+            current = line
+            out[current] = []
+            i += 2
+            continue
+        if current is not None:
+            out[current].append(lines[i])
+        i += 1
+    return out
+
+
+def listed_names(lines: list[str]) -> set[str]:
+    """The names a Parameters-like section lists: its unindented ``name : type`` lines."""
+    names = set()
+    for line in lines:
+        if not line.strip() or line[0].isspace():
+            continue
+        head = line.split(" : ")[0] if " : " in line else line
+        for name in head.split(","):
+            names.add(name.strip().lstrip("*"))
+    return names
+
+
+def parameters(obj) -> list[str]:
+    """The names a caller passes: a function's parameters, a class's constructor's."""
+    if inspect.isclass(obj):
+        if dataclasses.is_dataclass(obj):
+            return [f.name for f in dataclasses.fields(obj) if f.init]
+        if hasattr(obj, "_fields"):
+            return list(obj._fields)
+        init = obj.__dict__.get("__init__") or next(
+            (c.__dict__["__init__"] for c in obj.__mro__[1:-1] if "__init__" in c.__dict__
+             and inspect.isfunction(c.__dict__["__init__"])), None)
+        if init is None or not inspect.isfunction(init):
+            return []
+        obj = init
+    func = getattr(obj, "py_func", obj)
+    return [p for p in inspect.signature(func).parameters if p not in ("self", "cls")]
+
+
+def returns_value(obj) -> bool:
+    """Whether a function's own body returns a value or yields (nested defs aside)."""
+    func = getattr(obj, "py_func", obj)
+    try:
+        source = textwrap.dedent(inspect.getsource(func))
+    except (OSError, TypeError):
+        return False
+    tree = ast.parse(source).body[0]
+
+    def walk(node):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)):
+                continue
+            if isinstance(child, (ast.Yield, ast.YieldFrom)):
+                return True
+            if isinstance(child, ast.Return) and child.value is not None and not (
+                    isinstance(child.value, ast.Constant) and child.value.value is None):
+                return True
+            if walk(child):
+                return True
+        return False
+
+    return walk(tree)
+
+
+def problems(obj) -> list[str]:
+    """What a public object's docstring lacks, in words; empty when it is complete."""
+    doc = inspect.getdoc(obj) if not isinstance(obj, property) else (obj.__doc__ or "")
+    if not (obj.__doc__ or "").strip():
+        return ["no docstring"]
+    if isinstance(obj, property):
+        return []
+    found = sections(doc)
+    wanted = parameters(obj)
+    listed = listed_names(found.get("Parameters", []) + found.get("Other Parameters", []))
+    if inspect.isclass(obj):
+        listed |= listed_names(found.get("Attributes", []))
+    out = []
+    missing = [p for p in wanted if p not in listed]
+    if missing:
+        out.append("parameters not listed: " + ", ".join(missing))
+    if not inspect.isclass(obj) and returns_value(obj) and not ({"Returns", "Yields"} & set(found)):
+        out.append("no Returns section")
+    return out
+
+
+OBJECTS = public_objects()
+
+
+def test_the_walk_finds_the_public_api():
+    for name in ("needlebath.scene.Scene", "needlebath.theory.gaussian.solve", "needlebath.dsmc.solver.run",
+                 "needlebath.explicit_md.solver.run", "needlebath.validation.regress.regress",
+                 "needlebath.stats.replica_estimate"):
+        assert name in OBJECTS, name
+    assert len(OBJECTS) > 250
+
+
+def test_the_parser_reads_numpydoc():
+    def f(scene, collisions, *, seed=None, **options):
+        """Run.
+
+        Parameters
+        ----------
+        scene : Scene
+            The scene.
+        collisions, seed : int
+            Counts.
+        **options
+            More.
+
+        Returns
+        -------
+        float
+        """
+        return 1.0
+
+    assert problems(f) == []
+    f.__doc__ = "Run.\n\nParameters\n----------\nscene : Scene\n    The scene.\n"
+    assert problems(f) == ["parameters not listed: collisions, seed, options", "no Returns section"]
+
+
+@pytest.mark.parametrize("name", sorted(set(OBJECTS) - ALLOWLIST))
+def test_public_object_has_a_numpydoc_docstring(name):
+    assert problems(OBJECTS[name]) == [], name
+
+
+def test_allowlist_only_shrinks():
+    stale = sorted(n for n in ALLOWLIST if n not in OBJECTS or not problems(OBJECTS[n]))
+    assert not stale, f"complete or gone, remove from ALLOWLIST: {stale}"
