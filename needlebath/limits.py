@@ -34,7 +34,22 @@ MAX_GRID = 100_000
 
 
 def check_count(name: str, value, low: int, high: int) -> int:
-    """``value`` as an int in [low, high] (a float of a whole value is accepted), or InputError."""
+    """``value`` as an int in [low, high] (a float of a whole value is accepted), or InputError.
+
+    Parameters
+    ----------
+    name : str
+        What the count is, for the message.
+    value : int or float
+        The count given (a float must be a whole number).
+    low, high : int
+        The closed range allowed.
+
+    Returns
+    -------
+    int
+        ``value`` as an int.
+    """
     if isinstance(value, bool) or not isinstance(value, (Integral, Real)):
         raise InputError(f"{name} must be a whole number, got {value!r}")
     if not isinstance(value, Integral) and (not math.isfinite(value) or value != int(value)):
@@ -46,14 +61,36 @@ def check_count(name: str, value, low: int, high: int) -> int:
 
 
 def check_seed(seed) -> int:
-    """A root seed: a non-negative integer."""
+    """A root seed: a non-negative integer.
+
+    Parameters
+    ----------
+    seed : int
+        A root seed, >= 0; replicas derive their streams from it.
+
+    Returns
+    -------
+    int
+        The seed.
+    """
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
 
 
 def check_workers(workers) -> int:
-    """Worker count in [1, MAX_WORKERS]; None means every core this process may use."""
+    """Worker count in [1, MAX_WORKERS]; None means every core this process may use.
+
+    Parameters
+    ----------
+    workers : int or None
+        Worker threads or processes; None: every core this process may use.
+
+    Returns
+    -------
+    int
+        The worker count, in [1, MAX_WORKERS].
+    """
     if workers is None:
         try:
             workers = len(os.sched_getaffinity(0))
@@ -64,13 +101,37 @@ def check_workers(workers) -> int:
 
 def check_start(gamma_T0, gamma_R0, names=("gamma_T0", "gamma_R0")) -> tuple[float, float]:
     """The starting temperature ratios of a relaxation: gamma_T0 in (0, MAX_GAMMA] and
-    gamma_R0 in [0, MAX_GAMMA] (a needle that does not turn yet is a valid start)."""
+    gamma_R0 in [0, MAX_GAMMA] (a needle that does not turn yet is a valid start).
+
+    Parameters
+    ----------
+    gamma_T0, gamma_R0 : float
+        Starting translational and rotational temperature ratios.
+    names : tuple of str
+        Their names in the message.
+
+    Returns
+    -------
+    gamma_T0, gamma_R0 : float
+        The checked values.
+    """
     return (check_number(names[0], gamma_T0, low=0.0, high=MAX_GAMMA, high_open=False),
             check_number(names[1], gamma_R0, low=0.0, high=MAX_GAMMA, low_open=False, high_open=False))
 
 
 def check_progress(progress):
-    """None or a callable taking the fraction done."""
+    """None or a callable taking the fraction done.
+
+    Parameters
+    ----------
+    progress : callable or None
+        Called with the fraction done, 0 to 1.
+
+    Returns
+    -------
+    callable or None
+        ``progress``.
+    """
     if progress is not None and not callable(progress):
         raise InputError("progress must be a callable taking the fraction done, or None")
     return progress
@@ -81,6 +142,18 @@ def check_times(times, *, max_size=MAX_TIMES):
     1 to ``max_size`` values.
 
     Raises :class:`InputError` otherwise.
+
+    Parameters
+    ----------
+    times : float or array_like
+        Times in units of L sqrt(M/T).
+    max_size : int
+        The most values allowed.
+
+    Returns
+    -------
+    numpy.ndarray
+        The times, shape (n,), float.
     """
     try:
         t = np.asarray(times, dtype=float)
@@ -99,7 +172,22 @@ def check_times(times, *, max_size=MAX_TIMES):
 def check_collapse_speed(value, restitution: float, name: str = "collapse_speed") -> float:
     """The v_c of the hop regularisation (or the v_s of the sliding phase), in sqrt(T/M):
     in [0, 1], and > 0 when the collisions are inelastic (without it a collapsing bounce
-    sequence has infinitely many contacts)."""
+    sequence has infinitely many contacts).
+
+    Parameters
+    ----------
+    value : float
+        The speed, in sqrt(T/M).
+    restitution : float
+        alpha of the scene; 0 is refused when alpha < 1.
+    name : str
+        Its name in the message.
+
+    Returns
+    -------
+    float
+        The checked speed.
+    """
     v = check_number(name, value, low=0.0, high=1.0, low_open=False, high_open=False)
     if v == 0.0 and restitution < 1.0:
         raise InputError(f"{name} must be > 0 when restitution < 1: without it a collapsing bounce sequence "

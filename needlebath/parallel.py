@@ -54,6 +54,13 @@ class Tracker:
         """From a replica, between two chunks: ``done`` units of slot's work are finished.
 
         Raises :class:`Stopped` when the run was stopped.
+
+        Parameters
+        ----------
+        slot : int
+            The replica's slot, 0 to slots - 1.
+        done : float
+            Units of its work finished so far (collisions, or time in L sqrt(M/T)).
         """
         self.done[slot] = done
         if self.stop.is_set():
@@ -82,6 +89,24 @@ def replica_map(func: Callable, items: Iterable, workers: int, tracker: Tracker 
     they come keeps only O(window) of them. An exception in any item, or in the caller
     (KeyboardInterrupt), sets ``tracker.stop`` so that the other items end at their next
     :meth:`Tracker.update`, and is raised once every thread has finished.
+
+    Parameters
+    ----------
+    func : callable
+        Called with one item; a replica's run.
+    items : iterable
+        The items (replicas).
+    workers : int
+        Threads to run them on (1: in the caller's thread).
+    tracker : Tracker, optional
+        Progress and stop flag shared with the items.
+    window : int, optional
+        Most items submitted ahead of the one awaited (default all).
+
+    Returns
+    -------
+    iterator
+        ``func(item)`` for each item, in order.
     """
     items = list(items)
     tracker = tracker if tracker is not None else Tracker(len(items), len(items), None, True)

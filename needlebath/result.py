@@ -44,7 +44,19 @@ class Estimate(NamedTuple):
     """One standard error (0 for an exact theory value)."""
 
     def deviation(self, other: "Estimate") -> float:
-        """Difference to ``other`` in units of the combined error bar (inf if both are 0)."""
+        """Difference to ``other`` in units of the combined error bar (inf if both are 0).
+
+        Parameters
+        ----------
+        other : Estimate
+            The estimate to compare with, in the same unit.
+
+        Returns
+        -------
+        float
+            (self.value - other.value) / sqrt(self.error^2 + other.error^2); when both are
+            exact, 0 if they are equal and a signed inf if not.
+        """
         err = math.hypot(self.error, other.error)
         diff = self.value - other.value
         if err == 0.0:
@@ -122,11 +134,38 @@ class Provenance:
 
     @classmethod
     def of(cls, method: str, seed: int | None = None, **parameters) -> "Provenance":
+        """The provenance of a run of ``method`` with its seed and parameters.
+
+        Parameters
+        ----------
+        method : str
+            The rung that ran: ``theory``, ``dsmc`` or ``md``.
+        seed : int, optional
+            The root seed (None for the deterministic theory).
+        **parameters
+            The method's options (burn-in, operator, box, ...), stored sorted by name.
+
+        Returns
+        -------
+        Provenance
+            With the package version.
+        """
         return cls(method, seed, tuple(sorted(parameters.items())))
 
 
 def jsonable(x: Any) -> Any:
-    """Convert numpy scalars/arrays, NamedTuples, dataclasses and non-finite floats for JSON."""
+    """Convert numpy scalars/arrays, NamedTuples, dataclasses and non-finite floats for JSON.
+
+    Parameters
+    ----------
+    x : object
+        A value, or nested containers of them.
+
+    Returns
+    -------
+    object
+        The same data as dicts, lists, Python floats and ints; non-finite floats as None.
+    """
     if isinstance(x, Estimate):
         return {"value": jsonable(x.value), "error": jsonable(x.error)}
     if isinstance(x, Histogram):
@@ -190,7 +229,14 @@ class SteadyResult:
     _core: ClassVar[frozenset] = frozenset({"scene", "gamma_T", "gamma_R", "cost", "provenance"})
 
     def to_dict(self) -> dict:
-        """The flat JSON record of the result (the keys of ``--json``)."""
+        """The flat JSON record of the result (the keys of ``--json``).
+
+        Returns
+        -------
+        dict
+            The record: method, task, scene fields, gamma_T, gamma_R and their ``_err``, the cost,
+            seed, version, parameters and the result's own fields.
+        """
         out = _head(self.scene, self.provenance, self.cost)
         for q in ("gamma_T", "gamma_R"):
             v = getattr(self, q)
@@ -230,7 +276,14 @@ class Relaxation:
 
     def to_dict(self) -> dict:
         """The flat JSON record: head (method, ``task: relax``, scene), the arrays, the cost,
-        seed, version, parameters and the other fields of the relaxation."""
+        seed, version, parameters and the other fields of the relaxation.
+
+        Returns
+        -------
+        dict
+            The record: method, ``task: relax``, scene, ``times``, ``gamma_T``, ``gamma_R`` (and
+            their ``_err``), the cost, seed, version and parameters.
+        """
         out = _head(self.scene, self.provenance, self.cost, task="relax")
         for name in ("times", "gamma_T", "gamma_R", "gamma_T_err", "gamma_R_err"):
             out[name] = getattr(self, name)
@@ -253,7 +306,26 @@ class EnsembleRelaxation(Relaxation):
 def record(scene, provenance: Provenance, gamma_T: Estimate, gamma_R: Estimate,
            cost: Cost | None = None, **extra) -> dict:
     """The flat JSON record of a steady result built by hand (a failed point of a sweep,
-    a stand-in method of the tests): the keys of :class:`SteadyResult` records."""
+    a stand-in method of the tests): the keys of :class:`SteadyResult` records.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene of the point.
+    provenance : Provenance
+        Method, seed, version and parameters.
+    gamma_T, gamma_R : Estimate
+        The temperature ratios with their error bars.
+    cost : Cost, optional
+        What the point cost.
+    **extra
+        Further fields of the record.
+
+    Returns
+    -------
+    dict
+        The flat JSON record.
+    """
     out = _head(scene, provenance, cost)
     out.update({"gamma_T": gamma_T.value, "gamma_T_err": gamma_T.error,
                 "gamma_R": gamma_R.value, "gamma_R_err": gamma_R.error})

@@ -28,6 +28,18 @@ def k_of(mass_ratio, inertia):
     definition of k (the theory's integrals depend on the scene through it alone).
 
     Written as L^2 m M / (4 I (m + M)) so that it has no 1/m overflow for tiny m.
+
+    Parameters
+    ----------
+    mass_ratio : array_like
+        m/M > 0, the bath point mass over the needle mass.
+    inertia : array_like
+        I/(M L^2) > 0, the needle's moment of inertia.
+
+    Returns
+    -------
+    numpy.ndarray or float
+        k, dimensionless, broadcast over the inputs.
     """
     m = np.asarray(mass_ratio, dtype=float)
     return L * L * m * M / (4.0 * np.asarray(inertia, dtype=float) * (m + M))
@@ -42,6 +54,24 @@ def check_number(name, value, *, low=None, high=None, low_open=True, high_open=T
 
     Rejects NaN, infinities, non-numbers and values outside the interval given by
     ``low``/``high`` (open or closed ends as flagged).
+
+    Parameters
+    ----------
+    name : str
+        What the number is, for the message.
+    value : float
+        The number given.
+    low, high : float, optional
+        Ends of the allowed interval (None: unbounded).
+    low_open, high_open : bool
+        Whether each end is excluded.
+    unit : str
+        The unit, named in the message.
+
+    Returns
+    -------
+    float
+        ``value`` as a float.
     """
     try:
         x = float(value)
@@ -115,12 +145,29 @@ class Scene:
         return float(k_of(self.mass_ratio, self.inertia))
 
     def to_dict(self) -> dict:
-        """Plain dict of the scene's fields (JSON-ready)."""
+        """Plain dict of the scene's fields (JSON-ready).
+
+        Returns
+        -------
+        dict
+            restitution, mass_ratio, inertia, density, temperature.
+        """
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> "Scene":
-        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
+        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`.
+
+        Parameters
+        ----------
+        d : dict
+            Scene fields by name (as :meth:`to_dict` writes them; missing ones take defaults).
+
+        Returns
+        -------
+        Scene
+            The scene.
+        """
         allowed = {"restitution", "mass_ratio", "inertia", "density", "temperature"}
         extra = set(d) - allowed
         if extra:

@@ -69,6 +69,16 @@ def blocking(series) -> dict:
     ``block_size`` (samples per block), ``n_blocks``, ``var_of_mean`` (the estimate
     Var(block means)/(n_blocks - 1) of the variance of the mean) and ``var_of_mean_err``
     (its standard error, var_of_mean * sqrt(2/(n_blocks - 1))).
+
+    Parameters
+    ----------
+    series : array_like
+        A stationary series, shape (n,).
+
+    Returns
+    -------
+    dict
+        The arrays over blocking levels named above.
     """
     x = np.asarray(series, dtype=float)
     sizes, counts, sums, sumsqs = [], [], [], []
@@ -86,7 +96,18 @@ def blocking(series) -> dict:
 
 def blocking_from_levels(levels) -> dict:
     """:func:`blocking` from the kernel's online accumulator (shape (nlevels, >=3):
-    sum, sum of squares, count per level, level k holding means of 2^k bins)."""
+    sum, sum of squares, count per level, level k holding means of 2^k bins).
+
+    Parameters
+    ----------
+    levels : array_like
+        The accumulator, shape (nlevels, >= 3).
+
+    Returns
+    -------
+    dict
+        As :func:`blocking`.
+    """
     lv = np.asarray(levels, dtype=float)
     keep = lv[:, 2] >= 2
     k = np.nonzero(keep)[0]
@@ -110,6 +131,15 @@ def blocking_plateau(levels: dict, min_blocks: int = 32, plateau_blocks: int = 2
     two error bars (one flat step is often a fluctuation on the way up); the value is the
     larger of levels j and j + 1, since the approach is from below. Only levels with at
     least ``min_blocks`` blocks are used.
+
+    Parameters
+    ----------
+    levels : dict
+        Blocking levels, as :func:`blocking` returns them.
+    min_blocks : int
+        Fewest blocks a level may have to be read.
+    plateau_blocks : int
+        Blocks a level needs for the plateau to count as converged.
 
     Returns
     -------
@@ -137,6 +167,13 @@ def sokal_tau(series, c: float = 5.0) -> tuple[float, int]:
 
     tau(W) = 1/2 + sum_{k=1}^{W} rho(k); the window is the smallest W with W >= c tau(W).
 
+    Parameters
+    ----------
+    series : array_like
+        A stationary series, shape (n,).
+    c : float
+        Sokal's window constant: the window is the first W >= c tau_int(W).
+
     Returns
     -------
     (tau_int, window) in units of the sampling interval.
@@ -160,7 +197,18 @@ def sokal_tau(series, c: float = 5.0) -> tuple[float, int]:
 
 
 def ar1_tau(phi: float) -> float:
-    """Exact tau_int of an AR(1) series x_t = phi x_{t-1} + noise: (1 + phi) / (2 (1 - phi))."""
+    """Exact tau_int of an AR(1) series x_t = phi x_{t-1} + noise: (1 + phi) / (2 (1 - phi)).
+
+    Parameters
+    ----------
+    phi : float
+        The AR(1) coefficient, |phi| < 1.
+
+    Returns
+    -------
+    float
+        tau_int in units of the sampling interval.
+    """
     return (1.0 + phi) / (2.0 * (1.0 - phi))
 
 
@@ -172,6 +220,15 @@ def ratio_blocking_error(a, t, min_blocks: int = 32) -> tuple[float, int, bool]:
     first order r has the variance of the mean of z_k = (a_k - r t_k) / mean(t), which
     Flyvbjerg-Petersen blocking (:func:`blocking`, read off by :func:`blocking_plateau`)
     estimates with the stretches' correlations.
+
+    Parameters
+    ----------
+    a : array_like
+        Increments of the numerator, shape (n,).
+    t : array_like
+        Increments of the denominator (e.g. durations in L sqrt(M/T)), shape (n,).
+    min_blocks : int
+        Fewest blocks a level may have to be read.
 
     Returns
     -------
@@ -193,7 +250,20 @@ def ratio_blocking_error(a, t, min_blocks: int = 32) -> tuple[float, int, bool]:
 
 def pooled_error(errors, weights=None) -> float:
     """Standard error of the weighted mean sum w_i x_i / sum w_i of independent estimates
-    x_i with standard errors ``errors`` (default equal weights): sqrt(sum w_i^2 e_i^2) / sum w_i."""
+    x_i with standard errors ``errors`` (default equal weights): sqrt(sum w_i^2 e_i^2) / sum w_i.
+
+    Parameters
+    ----------
+    errors : array_like
+        Standard errors e_i of the independent estimates.
+    weights : array_like, optional
+        Weights w_i (default equal).
+
+    Returns
+    -------
+    float
+        The standard error of the weighted mean, in the estimates' unit.
+    """
     e = np.asarray(errors, dtype=float)
     w = np.ones_like(e) if weights is None else np.asarray(weights, dtype=float)
     w = w / w.sum()
@@ -209,6 +279,23 @@ def choose_error_bar(name, value, err_r, err_b, dof_b, converged, replicas):
     blocking found none). 1 < R < FEW_REPLICAS: the larger of the two (the replica error
     with R - 1 <= 8 degrees of freedom is itself uncertain by ~1/sqrt(2 (R - 1)), 35 % at
     R = 4, and under-covers; the blocking error pools many blocks).
+
+    Parameters
+    ----------
+    name : str
+        The quantity, for the warnings.
+    value : float
+        Its estimate.
+    err_r : float
+        The replica standard error (NaN for one replica).
+    err_b : float
+        The pooled blocking standard error (NaN when the blocking found no plateau).
+    dof_b : int
+        Degrees of freedom of the blocking error.
+    converged : bool
+        Whether every replica's blocking reached its plateau.
+    replicas : int
+        R, the number of independent replicas.
 
     Returns
     -------

@@ -6,7 +6,8 @@ Public means: a name not starting with ``_`` defined in a module whose dotted na
 part starting with ``_``, plus every name such a module lists in ``__all__``; for a public
 class, its public methods too (a property needs a docstring, not sections). A class lists
 the parameters of its constructor (a dataclass's or NamedTuple's fields) under Parameters
-or Attributes, as numpydoc allows both.
+or Attributes, as numpydoc allows both, or documents a field where it is declared, by a
+docstring under it or a ``#:`` comment (as autodoc reads them).
 
 The sections are read by the small parser below, not by numpydoc: numpydoc is in the
 ``docs`` extra only, and this test belongs to the ``test`` extra that CI and every developer
@@ -34,7 +35,6 @@ SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "
 #: Public objects still without a complete numpydoc docstring. It only shrinks: an entry
 #: that has become complete fails ``test_allowlist_only_shrinks``.
 ALLOWLIST: set[str] = {
-    "needlebath.cli.OneLineParser",
     "needlebath.cli.OneLineParser.error",
     "needlebath.cli.args.add_quiet_argument",
     "needlebath.cli.args.add_relax_arguments",
@@ -97,7 +97,6 @@ ALLOWLIST: set[str] = {
     "needlebath.dsmc.replica.relax_replicas",
     "needlebath.dsmc.replica.run_replica",
     "needlebath.dsmc.replica.warm",
-    "needlebath.dsmc.results.AutocorrelationTime",
     "needlebath.dsmc.results.DSMCRelaxation",
     "needlebath.dsmc.results.DSMCResult",
     "needlebath.dsmc.results.EncounterResult",
@@ -110,17 +109,7 @@ ALLOWLIST: set[str] = {
     "needlebath.explicit_md.replica.Replica.set_needle",
     "needlebath.explicit_md.replica.Replica.total_energy",
     "needlebath.explicit_md.replica.Replica.total_momentum",
-    "needlebath.explicit_md.results.BathProfile",
     "needlebath.explicit_md.results.MDResult",
-    "needlebath.limits.check_collapse_speed",
-    "needlebath.limits.check_count",
-    "needlebath.limits.check_progress",
-    "needlebath.limits.check_seed",
-    "needlebath.limits.check_start",
-    "needlebath.limits.check_times",
-    "needlebath.limits.check_workers",
-    "needlebath.parallel.Tracker.update",
-    "needlebath.parallel.replica_map",
     "needlebath.reference.contact.collide",
     "needlebath.reference.contact.collide_regularised",
     "needlebath.reference.contact.disk_window",
@@ -134,38 +123,6 @@ ALLOWLIST: set[str] = {
     "needlebath.reference.encounter.entry_position",
     "needlebath.reference.slide.encounter",
     "needlebath.reference.slide.slide",
-    "needlebath.result.Cost",
-    "needlebath.result.EnsembleRelaxation",
-    "needlebath.result.Estimate",
-    "needlebath.result.Estimate.deviation",
-    "needlebath.result.Histogram",
-    "needlebath.result.Provenance",
-    "needlebath.result.Provenance.of",
-    "needlebath.result.Relaxation",
-    "needlebath.result.Relaxation.to_dict",
-    "needlebath.result.SteadyResult.to_dict",
-    "needlebath.result.jsonable",
-    "needlebath.result.record",
-    "needlebath.scene.Scene.from_dict",
-    "needlebath.scene.Scene.to_dict",
-    "needlebath.scene.check_number",
-    "needlebath.scene.k_of",
-    "needlebath.stats.ar1_tau",
-    "needlebath.stats.blocking",
-    "needlebath.stats.blocking_from_levels",
-    "needlebath.stats.blocking_plateau",
-    "needlebath.stats.choose_error_bar",
-    "needlebath.stats.pooled_error",
-    "needlebath.stats.ratio_blocking_error",
-    "needlebath.stats.sokal_tau",
-    "needlebath.theory.gaussian.TheoryResult",
-    "needlebath.theory.gaussian.check_k",
-    "needlebath.theory.gaussian.collision_rate",
-    "needlebath.theory.gaussian.gammas_from_ab",
-    "needlebath.theory.integrals.Integrals",
-    "needlebath.theory.relaxation.energy_balance",
-    "needlebath.theory.relaxation.jacobian",
-    "needlebath.theory.relaxation.relaxation_times",
     "needlebath.validation.budget.Budget",
     "needlebath.validation.budget.budget",
     "needlebath.validation.budget.dsmc_point",
@@ -195,9 +152,6 @@ ALLOWLIST: set[str] = {
     "needlebath.validation.executors.output_lock",
     "needlebath.validation.executors.run_point",
     "needlebath.validation.executors.run_points",
-    "needlebath.validation.ladder.VerdictCell",
-    "needlebath.validation.ladder.VerdictColumn",
-    "needlebath.validation.ladder.VerdictMatrix",
     "needlebath.validation.ladder.attribute",
     "needlebath.validation.ladder.attribution_text",
     "needlebath.validation.ladder.compare",
@@ -378,12 +332,38 @@ def parameters(obj) -> list[str]:
             return list(obj._fields)
         init = obj.__dict__.get("__init__") or next(
             (c.__dict__["__init__"] for c in obj.__mro__[1:-1] if "__init__" in c.__dict__
-             and inspect.isfunction(c.__dict__["__init__"])), None)
+             and inspect.isfunction(c.__dict__["__init__"]) and c.__module__.startswith("needlebath")), None)
         if init is None or not inspect.isfunction(init):
             return []
         obj = init
     func = getattr(obj, "py_func", obj)
     return [p for p in inspect.signature(func).parameters if p not in ("self", "cls")]
+
+
+def documented_fields(cls) -> set[str]:
+    """The fields a class body documents where they are declared: a string under the
+    declaration, or a ``#:`` comment on its line or the line before."""
+    try:
+        source = textwrap.dedent(inspect.getsource(cls))
+    except (OSError, TypeError):
+        return set()
+    lines = source.splitlines()
+    body = ast.parse(source).body[0].body
+    out = set()
+    for node, after in zip(body, body[1:] + [None]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            name = node.target.id
+        elif isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
+            name = node.targets[0].id
+        else:
+            continue
+        has_string = (isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+                      and isinstance(after.value.value, str))
+        line = lines[node.lineno - 1]
+        before = lines[node.lineno - 2].strip() if node.lineno >= 2 else ""
+        if has_string or "#:" in line or before.startswith("#:"):
+            out.add(name)
+    return out
 
 
 def returns_value(obj) -> bool:
@@ -423,6 +403,8 @@ def problems(obj) -> list[str]:
     listed = listed_names(found.get("Parameters", []) + found.get("Other Parameters", []))
     if inspect.isclass(obj):
         listed |= listed_names(found.get("Attributes", []))
+        for base in obj.__mro__[:-1]:
+            listed |= documented_fields(base)
     out = []
     missing = [p for p in wanted if p not in listed]
     if missing:

@@ -40,7 +40,25 @@ K_MAX = 1e7
 
 
 def check_k(mass_ratio, inertia):
-    """k of the scene(s), or :class:`InputError` when any k exceeds :data:`K_MAX`."""
+    """k of the scene(s), refused where it leaves the range the theory is validated on.
+
+    Parameters
+    ----------
+    mass_ratio : array_like
+        m/M > 0, the bath point mass over the needle mass.
+    inertia : array_like
+        I/(M L^2) > 0, the needle's moment of inertia.
+
+    Returns
+    -------
+    numpy.ndarray or float
+        k = L^2/(4 I (1/m + 1/M)) (the paper's k, dimensionless), broadcast over the inputs.
+
+    Raises
+    ------
+    InputError
+        When any k exceeds :data:`K_MAX`.
+    """
     k = k_of(mass_ratio, inertia)
     big = np.asarray(k > K_MAX)
     if np.any(big):
@@ -58,6 +76,20 @@ def gammas_from_ab(a, b, mass_ratio):
 
     Eq (17), b = gamma_T (M + m)/(M + m gamma_T), gives gamma_T = b M/(M + m (1 - b));
     eq (16) then gives gamma_R = a (M + m gamma_T)/(M + m).
+
+    Parameters
+    ----------
+    a : array_like
+        The paper's a = gamma_R (M + m)/(M + m gamma_T) (eq 16), dimensionless.
+    b : array_like
+        The paper's b = gamma_T (M + m)/(M + m gamma_T) (eq 17), dimensionless.
+    mass_ratio : array_like
+        m/M > 0.
+
+    Returns
+    -------
+    gamma_T, gamma_R : numpy.ndarray
+        The translational and rotational temperature ratios, broadcast over the inputs.
     """
     m = np.asarray(mass_ratio, dtype=float)
     gamma_T = b * M / (M + m * (1.0 - b))
@@ -278,7 +310,21 @@ def collision_frequency(scene: Scene, gamma_T: float, gamma_R: float) -> float:
 
 
 def collision_rate(scene: Scene, gamma_T, gamma_R):
-    """:func:`collision_frequency` vectorised over the gammas, with no range check on k."""
+    """:func:`collision_frequency` vectorised over the gammas, with no range check on k.
+
+    Parameters
+    ----------
+    scene : Scene
+        Mass ratio m/M, inertia I/(M L^2), density n L^2 and temperature T of the bath.
+    gamma_T, gamma_R : array_like
+        The needle's temperature ratios (gamma_T > 0, gamma_R >= 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        nu = n L sqrt(2/pi) s0 J1 (the Gaussian collision frequency, eq 18's rate) in
+        collisions per unit time L sqrt(M/T).
+    """
     m, T = scene.mass_ratio, scene.temperature
     a = gamma_R * (M + m) / (M + m * gamma_T)
     k = k_of(m, scene.inertia)

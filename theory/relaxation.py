@@ -48,13 +48,27 @@ ATOL = 1e-13
 
 
 def energy_balance(scene: Scene, gamma_T, gamma_R):
-    """Gain and loss terms of the two energy balances (module docstring), per unit time
-    L sqrt(M/T), vectorised; valid for any k (no range check).
+    """Gain and loss terms of the two energy balances (module docstring), vectorised; valid for
+    any k (no range check).
 
-    Returns (gain_T, loss_T, gain_R, loss_R) with d gamma_T/dt = gain_T - loss_T gamma_T
-    and d gamma_R/dt = gain_R - loss_R gamma_R. The loss rates are the rates at which the
-    needle's energies relax at fixed gains; they are not decay times (see
-    :func:`relaxation_times`).
+    With them d gamma_T/dt = gain_T - loss_T gamma_T and d gamma_R/dt = gain_R - loss_R
+    gamma_R, the Gaussian-ansatz energy balance whose stationary state is eqs (14)-(15). The
+    loss rates are the rates at which the needle's energies relax at fixed gains; they are
+    not decay times (see :func:`relaxation_times`).
+
+    Parameters
+    ----------
+    scene : Scene
+        Restitution alpha, mass ratio m/M, inertia I/(M L^2), density n L^2 (the rates are
+        proportional to n) and temperature T.
+    gamma_T, gamma_R : array_like
+        The needle's temperature ratios (gamma_T > 0, gamma_R >= 0).
+
+    Returns
+    -------
+    gain_T, loss_T, gain_R, loss_R : numpy.ndarray
+        Per unit time L sqrt(M/T): the gains in temperature ratio per unit time, the losses
+        in inverse time.
     """
     gamma_T = np.asarray(gamma_T, dtype=float)
     gamma_R = np.asarray(gamma_R, dtype=float)
@@ -99,7 +113,20 @@ def jacobian(scene: Scene, gamma_T: float, gamma_R: float) -> np.ndarray:
     """Jacobian d(rates)/d(gamma_T, gamma_R) of the energy balance at one state.
 
     Central differences with a relative step 1e-6 (the rates are smooth; the result is
-    accurate to ~1e-10 relative), time in units of L sqrt(M/T).
+    accurate to ~1e-10 relative).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (the rates are proportional to its density n L^2).
+    gamma_T, gamma_R : float
+        The state, temperature ratios (gamma_T > 0, gamma_R >= 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (2, 2): row i the derivative of d gamma_i/dt (i = T, R) by gamma_T (column 0)
+        and gamma_R (column 1), in inverse units of time L sqrt(M/T).
     """
     g = np.array([float(gamma_T), float(gamma_R)])
     jac = np.empty((2, 2))
@@ -118,12 +145,24 @@ def relaxation_times(scene: Scene, gamma_T=None, gamma_R=None):
 
     tau = 1/abs(Re lambda) for the two eigenvalues lambda of the Jacobian of :func:`rates` at
     (gamma_T, gamma_R) (default: the stationary state of :func:`theory.solve`, where they
-    are the exact asymptotic decay times of the Gaussian theory). Units L sqrt(M/T).
+    are the exact asymptotic decay times of the Gaussian theory).
 
     The loss rates of the two balances (1/tau = loss in d gamma/dt = gain - loss gamma)
     are not decay times: the gains depend on both gammas, and for light needles
     (m/M = 100, alpha = 0.9) the slowest mode decays 15 times more slowly than the loss
     rate of gamma_T at the stationary state suggests (tau_slow = 20.6 vs 1/loss_T = 1.37).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene; the times scale as 1/n with its density n L^2.
+    gamma_T, gamma_R : float, optional
+        The state to linearise about, temperature ratios; default the stationary state.
+
+    Returns
+    -------
+    tau_slow, tau_fast : float
+        Decay times in units of L sqrt(M/T) (inf where an eigenvalue is zero).
     """
     if gamma_T is None or gamma_R is None:
         st = solve(scene)
