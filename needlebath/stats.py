@@ -202,7 +202,7 @@ def ar1_tau(phi: float) -> float:
     Parameters
     ----------
     phi : float
-        The AR(1) coefficient, |phi| < 1.
+        The AR(1) coefficient, abs(phi) < 1.
 
     Returns
     -------

@@ -44,15 +44,13 @@ def check_k(mass_ratio, inertia):
 
     Parameters
     ----------
-    mass_ratio : array_like
-        m/M > 0, the bath point mass over the needle mass.
-    inertia : array_like
-        I/(M L^2) > 0, the needle's moment of inertia.
+    mass_ratio, inertia : array_like
+        m/M > 0 and I/(M L^2) > 0, as for :func:`needlebath.scene.k_of`.
 
     Returns
     -------
     numpy.ndarray or float
-        k = L^2/(4 I (1/m + 1/M)) (the paper's k, dimensionless), broadcast over the inputs.
+        The paper's k (dimensionless), broadcast over the inputs.
 
     Raises
     ------
