@@ -84,10 +84,24 @@ class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are a single line, not usage plus message."""
 
     def error(self, message):  # noqa: D401 - argparse API
+        """Print ``needlebath: error: MESSAGE`` on stderr and exit with status 2.
+
+        Parameters
+        ----------
+        message : str
+            What is wrong with the command line.
+        """
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``needlebath`` parser with every subcommand.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Each subcommand sets ``args.run`` to its module's ``run`` function.
+    """
     parser = OneLineParser(
         prog="needlebath",
         description="Temperatures of an inelastic needle in a thermal point bath: "
@@ -109,6 +123,21 @@ def _in_test_runner() -> bool:
 
 
 def main(argv=None) -> int:
+    """The ``needlebath`` command: parse ``argv`` and run the subcommand.
+
+    Bad input ends with one line on stderr and status 2; an interrupted run (SIGINT,
+    SIGTERM) with one line saying how to resume and status 130 or 143.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):

@@ -21,7 +21,18 @@ MAX_SEED = 2**63 - 1
 
 
 def number(text: str) -> float:
-    """A finite float, or a fraction such as ``1/12``."""
+    """A finite float, or a fraction such as ``1/12``.
+
+    Parameters
+    ----------
+    text : str
+        The number as written (``0.5``, ``1e-3``, ``1/12``).
+
+    Returns
+    -------
+    float
+        Its value.
+    """
     t = text.strip()
     try:
         x = float(Fraction(t)) if "/" in t else float(t)
@@ -36,6 +47,16 @@ def grid(text: str) -> np.ndarray:
     """A list of numbers: ``x``, ``x1,x2,...`` or ``start:stop:count`` (inclusive linspace).
 
     ``start:stop:count`` with ``log`` appended (``0.01:100:9:log``) is spaced geometrically.
+
+    Parameters
+    ----------
+    text : str
+        The grid as written.
+
+    Returns
+    -------
+    numpy.ndarray
+        The values, shape (n,).
     """
     t = text.strip()
     if ":" in t:
@@ -61,7 +82,20 @@ def grid(text: str) -> np.ndarray:
 
 
 def count(name: str, low: int = 1, high: int = MAX_COLLISIONS):
-    """An argparse type for an integer count in [low, high]; accepts ``1e6`` and ``10**6``."""
+    """An argparse type for an integer count in [low, high]; accepts ``1e6`` and ``10**6``.
+
+    Parameters
+    ----------
+    name : str
+        The option, for the message.
+    low, high : int
+        The closed range allowed.
+
+    Returns
+    -------
+    callable
+        The argparse type: text -> int.
+    """
 
     def parse(text: str) -> int:
         t = text.strip().replace("_", "")
@@ -85,7 +119,19 @@ def count(name: str, low: int = 1, high: int = MAX_COLLISIONS):
 
 
 def add_scene_arguments(parser, *, density=True, grids=False, density_default=1.0):
-    """--alpha, --mass-ratio, --inertia [, --density]; as grids when ``grids``."""
+    """--alpha, --mass-ratio, --inertia [, --density]; as grids when ``grids``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    density : bool
+        Whether to add --density (n L^2).
+    grids : bool
+        Whether the options take grids (``start:stop:count``, lists) rather than numbers.
+    density_default : float
+        The default n L^2.
+    """
     kind = grid if grids else number
     parser.add_argument("--alpha", type=kind, default=None if grids else 0.5, required=grids,
                         help="normal restitution coefficient in [0, 1]" + (" (grid)" if grids else " (default 0.5)"))
@@ -99,12 +145,30 @@ def add_scene_arguments(parser, *, density=True, grids=False, density_default=1.
 
 
 def add_seed_argument(parser, help="root seed of numpy.random.SeedSequence (default 0)"):
-    """--seed: the root seed every replica's and every point's stream derives from."""
+    """--seed: the root seed every replica's and every point's stream derives from.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    help : str
+        The option's help.
+    """
     parser.add_argument("--seed", type=count("seed", 0, MAX_SEED), default=0, help=help)
 
 
 def add_workers_argument(parser, default, help):
-    """--workers in [1, MAX_WORKERS]."""
+    """--workers in [1, MAX_WORKERS].
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    default : int or None
+        The default worker count.
+    help : str
+        The option's help.
+    """
     parser.add_argument("--workers", type=count("workers", 1, MAX_WORKERS), default=default, help=help)
 
 
@@ -112,6 +176,13 @@ def add_relax_arguments(parser, *, points_default=101):
     """--relax and its initial state and time grid (the options of ``theory --relax``).
 
     The times are ``--points`` equally spaced values from 0 to ``--t-max`` in L sqrt(M/T).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    points_default : int
+        The default number of times of the grid (--points).
     """
     from needlebath.limits import MAX_TIMES
     parser.add_argument("--relax", action="store_true",
@@ -128,20 +199,43 @@ def add_relax_arguments(parser, *, points_default=101):
 
 
 def refuse_relax_options(args):
-    """InputError when an option of --relax is given without it."""
+    """InputError when an option of --relax is given without it.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     for flag, value in (("--gamma-T0", args.gamma_T0), ("--gamma-R0", args.gamma_R0), ("--t-max", args.t_max)):
         if value is not None:
             raise InputError(f"{flag} only applies with --relax")
 
 
 def add_quiet_argument(parser):
-    """--quiet: no progress bar (there is none anyway when stderr is not a terminal)."""
+    """--quiet: no progress bar (there is none anyway when stderr is not a terminal).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--quiet", "-q", action="store_true",
                         help="no progress bar (none is drawn when stderr is not a terminal)")
 
 
 def scene_from_args(args) -> Scene:
-    """The Scene named by scalar --alpha/--mass-ratio/--inertia[/--density]."""
+    """The Scene named by scalar --alpha/--mass-ratio/--inertia[/--density].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed scene options.
+
+    Returns
+    -------
+    Scene
+        The scene.
+    """
     return Scene(restitution=args.alpha, mass_ratio=args.mass_ratio, inertia=args.inertia,
                  density=getattr(args, "density", 1.0))
 

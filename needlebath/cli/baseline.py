@@ -6,6 +6,13 @@ from needlebath.cli.args import add_quiet_argument, add_seed_argument, add_worke
 
 
 def add_parser(subparsers):
+    """Add ``needlebath baseline``: a regression baseline: points and their values with error bars.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``baseline`` is added.
+    """
     p = subparsers.add_parser(
         "baseline", help="run the regression scenes and write their results (for `needlebath regress`)",
         description="Run the quick regression scenes (theory, short DSMC and MD runs; about a minute) and "
@@ -21,6 +28,18 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    """Run ``needlebath baseline`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath baseline``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success.
+    """
     import contextlib
     from pathlib import Path
 
@@ -39,6 +58,17 @@ def run(args) -> int:
 
 
 def resume_hint(args) -> str:
-    """The interrupted-run line's advice (needlebath.cli)."""
+    """The interrupted-run line's advice (needlebath.cli).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the interrupted ``needlebath baseline``.
+
+    Returns
+    -------
+    str
+        How to resume (or rerun) it.
+    """
     return (f"{args.out} was not written (a baseline is written whole, at the end); "
             "run the same command again")

@@ -9,6 +9,13 @@ from needlebath.cli.output import print_json, scene_text, value_error
 
 
 def add_parser(subparsers):
+    """Add ``needlebath dsmc``: a DSMC run (contact or encounter operator), or its ensemble relaxation.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``dsmc`` is added.
+    """
     from needlebath.cli.relaxation import replicas_default
     # the help states the solver's own constants, so that they cannot drift
     from needlebath._contact import COLLAPSE_SPEED_RULE, DEFAULT_SNAP_SPEED
@@ -65,6 +72,18 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    """Run ``needlebath dsmc`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath dsmc``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success.
+    """
     from needlebath import dsmc
     from needlebath.cli.progress import Progress
 

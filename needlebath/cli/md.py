@@ -14,6 +14,13 @@ MIN_REPLICAS = 1
 
 def add_parser(subparsers):
     # the defaults the help states are the package's own constants, so that they cannot drift
+    """Add ``needlebath md``: an event-driven MD run in an explicit bath, or its ensemble relaxation.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``md`` is added.
+    """
     from needlebath.cli.relaxation import replicas_default
     from needlebath._contact import COLLAPSE_SPEED_RULE
     from needlebath.explicit_md import plan as md
@@ -74,6 +81,18 @@ def _bath_options(args) -> dict:
 
 
 def run(args) -> int:
+    """Run ``needlebath md`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath md``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success.
+    """
     from needlebath import explicit_md
     from needlebath.cli.progress import Progress
 

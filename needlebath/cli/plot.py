@@ -13,6 +13,13 @@ def _names(text: str) -> list[str]:
 
 
 def add_parser(subparsers):
+    """Add ``needlebath plot``: error-bar curves of a sweep file, points.jsonl or sweep --json output.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``plot`` is added.
+    """
     p = subparsers.add_parser(
         "plot", help="draw a sweep or points file (sweep --resume, validate's points.jsonl) as curves",
         description="Draw fields of a sweep file (JSON Lines from `sweep --resume`, OUT/points.jsonl from "
@@ -38,6 +45,18 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    """Run ``needlebath plot`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath plot``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success.
+    """
     from pathlib import Path
 
     from needlebath.validation import plot

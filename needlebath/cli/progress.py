@@ -77,7 +77,15 @@ class Progress:
 
     def points(self, done: int, total: int) -> None:
         """``done`` of ``total`` points finished (points read back from a file count as done,
-        but not in the rate, hence in the time left)."""
+        but not in the rate, hence in the time left).
+
+        Parameters
+        ----------
+        done : int
+            Points finished.
+        total : int
+            Points in the run.
+        """
         if not self.enabled:
             return
         with self._lock:
@@ -87,6 +95,7 @@ class Progress:
             self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
+        """Finish the bar: draw its last state and end its line (nothing when none is drawn)."""
         if self.bar is not None:
             self.bar.close()
 

@@ -9,6 +9,13 @@ from needlebath.cli.args import InputError, add_workers_argument, number
 
 
 def add_parser(subparsers):
+    """Add ``needlebath regress``: a re-run of a baseline's points, compared within --sigma error bars.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``regress`` is added.
+    """
     p = subparsers.add_parser(
         "regress", help="re-run a baseline with its seeds; exit 1 if a result moved beyond --sigma error bars",
         description="Re-run every point of a baseline written by `needlebath baseline` with the same seeds and "
@@ -25,6 +32,18 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    """Run ``needlebath regress`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath regress``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 when nothing moved beyond --sigma, 1 otherwise (or when a point ends in error).
+    """
     from needlebath.cli.progress import Progress
     from needlebath.validation.regress import format_table, junit_xml, regress
 

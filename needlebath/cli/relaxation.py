@@ -17,7 +17,18 @@ from needlebath.scene import check_number
 
 
 def initial_state(args) -> tuple[float, float]:
-    """(gamma_T0, gamma_R0): default 1, 1; gamma_T0 in (0, MAX_GAMMA], gamma_R0 in [0, MAX_GAMMA]."""
+    """(gamma_T0, gamma_R0): default 1, 1; gamma_T0 in (0, MAX_GAMMA], gamma_R0 in [0, MAX_GAMMA].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed --gamma-T0, --gamma-R0.
+
+    Returns
+    -------
+    gamma_T0, gamma_R0 : float
+        The starting temperature ratios.
+    """
     g_T0 = 1.0 if args.gamma_T0 is None else check_number("--gamma-T0", args.gamma_T0, low=0.0, high=MAX_GAMMA,
                                                          high_open=False)
     g_R0 = 1.0 if args.gamma_R0 is None else check_number("--gamma-R0", args.gamma_R0, low=0.0, high=MAX_GAMMA,
@@ -26,7 +37,24 @@ def initial_state(args) -> tuple[float, float]:
 
 
 def time_grid(args, scene, g_T0: float, g_R0: float) -> tuple[np.ndarray, float]:
-    """(times, t_max) of --points and --t-max (the theory's default when --t-max is not given)."""
+    """(times, t_max) of --points and --t-max (the theory's default when --t-max is not given).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed --points and --t-max.
+    scene : Scene
+        The scene (its theory gives the default t_max).
+    g_T0, g_R0 : float
+        The starting temperature ratios.
+
+    Returns
+    -------
+    times : numpy.ndarray
+        From 0 to t_max, shape (points,), in L sqrt(M/T).
+    t_max : float
+        The last time, in L sqrt(M/T).
+    """
     from needlebath.theory import relax, relaxation_times, solve
     from needlebath.theory.relaxation import MAX_RELAXATION_TIMES
 
@@ -48,7 +76,13 @@ def time_grid(args, scene, g_T0: float, g_R0: float) -> tuple[np.ndarray, float]
 
 
 def print_table(rel) -> None:
-    """t, gamma_T, gamma_R, one row per time, with the error bars when the ensemble has them."""
+    """t, gamma_T, gamma_R, one row per time, with the error bars when the ensemble has them.
+
+    Parameters
+    ----------
+    rel : Relaxation
+        The relaxation to print.
+    """
     errors = rel.gamma_T_err is not None and rel.gamma_R_err is not None
     if not errors:
         print(f"{'t':>14} {'gamma_T':>16} {'gamma_R':>16}")
@@ -65,7 +99,18 @@ def _err(e) -> str:
 
 
 def replicas_default(function) -> int:
-    """The ensemble size a package's relax function uses when none is given."""
+    """The ensemble size a package's relax function uses when none is given.
+
+    Parameters
+    ----------
+    function : callable
+        ``dsmc.relax`` or ``explicit_md.relax``.
+
+    Returns
+    -------
+    int
+        Its default ``replicas``.
+    """
     import inspect
     return inspect.signature(function).parameters["replicas"].default
 

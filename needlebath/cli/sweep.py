@@ -11,6 +11,13 @@ from needlebath.limits import MAX_REPLICAS
 
 
 def add_parser(subparsers):
+    """Add ``needlebath sweep``: one method over the outer product of grids of scenes.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``sweep`` is added.
+    """
     from needlebath.dsmc.solver import OPERATORS, RATES  # the choices are the solver's own
 
     p = subparsers.add_parser(
@@ -55,6 +62,18 @@ def _fmt(value, err=None):
 
 
 def run(args) -> int:
+    """Run ``needlebath sweep`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath sweep``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 1 when a point ends in error.
+    """
     from needlebath.cli.progress import Progress
     from needlebath.validation.executors import run_points
     from needlebath.validation.points import grid_points
@@ -100,7 +119,18 @@ def run(args) -> int:
 
 
 def resume_hint(args) -> str:
-    """The interrupted-run line's advice (needlebath.cli)."""
+    """The interrupted-run line's advice (needlebath.cli).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the interrupted ``needlebath sweep``.
+
+    Returns
+    -------
+    str
+        How to resume (or rerun) it.
+    """
     if args.resume:
         return f"finished points are in {args.resume}; run the same command again to compute the rest"
     return "no results were kept (give --resume FILE to keep finished points)"

@@ -12,6 +12,13 @@ _NOTE = ("gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T: needle temperatures o
 
 
 def add_parser(subparsers):
+    """Add ``needlebath theory``: the Gaussian theory's gamma_T, gamma_R, a, b, k (eqs 14-17), or its relaxation.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``theory`` is added.
+    """
     p = subparsers.add_parser(
         "theory", help="Gaussian-ansatz theory of the needle temperatures (Viot & Talbot eqs 14-17)",
         description="Stationary gamma_T, gamma_R of the Gaussian-ansatz Enskog-Boltzmann theory, on one "
@@ -98,6 +105,18 @@ def _run_relax(args, scenes) -> int:
 
 
 def run(args) -> int:
+    """Run ``needlebath theory`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath theory``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success.
+    """
     scenes = _scenes(args)
     if args.relax:
         return _run_relax(args, scenes)

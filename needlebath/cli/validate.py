@@ -10,6 +10,13 @@ from needlebath.limits import MAX_WORKERS
 
 
 def add_parser(subparsers):
+    """Add ``needlebath validate``: the validation report of the ladder of methods.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of the ``needlebath`` parser, to which ``validate`` is added.
+    """
     p = subparsers.add_parser(
         "validate", help="run the validation scenes and write report.html, report.md, results.json and PNGs",
         description="Put the theory, the DSMC and the MD side by side on the paper's scenes (Figs 2-6) and "
@@ -36,6 +43,18 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    """Run ``needlebath validate`` with its parsed arguments; output on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``needlebath validate``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 1 when a point ends in error.
+    """
     import contextlib
     from pathlib import Path
 
@@ -81,6 +100,17 @@ def run(args) -> int:
 
 
 def resume_hint(args) -> str:
-    """The interrupted-run line's advice (needlebath.cli)."""
+    """The interrupted-run line's advice (needlebath.cli).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of the interrupted ``needlebath validate``.
+
+    Returns
+    -------
+    str
+        How to resume (or rerun) it.
+    """
     again = "the same command without --fresh" if args.fresh else "the same command"
     return f"finished points are in {args.out}/points.jsonl; run {again} again to compute the rest"
