@@ -103,30 +103,105 @@ FULL = Budget(
 
 
 def budget(name: str) -> Budget:
-    """The budget called ``quick`` or ``full``."""
+    """The budget called ``quick`` or ``full``.
+
+    Parameters
+    ----------
+    name : str
+        ``quick`` or ``full``.
+
+    Returns
+    -------
+    Budget
+        :data:`QUICK` or :data:`FULL`.
+    """
     return {"quick": QUICK, "full": FULL}[name]
 
 
 def theory_point(scene) -> Point:
-    """The theory on ``scene``; it does not depend on the density: one point per (alpha, m/M, I)."""
+    """The theory on ``scene``; it does not depend on the density: one point per (alpha, m/M, I).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene; its density is set to n L^2 = 1.
+
+    Returns
+    -------
+    Point
+        The point, whose key (hence seed) follows from its method, scene and options.
+    """
     return Point.make("theory", dataclasses.replace(scene, density=1.0))
 
 
 def dsmc_point(scene, b: Budget, collisions=None, rate="exact", **options) -> Point:
-    """The contact DSMC (the paper's equation) on ``scene`` at the budget's collisions and replicas."""
+    """The contact DSMC (the paper's equation) on ``scene`` at the budget's collisions and replicas.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    b : Budget
+        Gives the collisions and replicas.
+    collisions : int, optional
+        Collisions instead of the budget's.
+    rate : str
+        ``exact`` or the paper's ``frozen`` rate.
+    **options
+        Further options of :func:`needlebath.dsmc.run`.
+
+    Returns
+    -------
+    Point
+        The point, whose key (hence seed) follows from its method, scene and options.
+    """
     return Point.make("dsmc", scene, collisions=collisions or b.dsmc_collisions, replicas=b.dsmc_replicas,
                       rate=rate, **options)
 
 
 def encounter_point(scene, b: Budget, collisions=None, replicas=None, **options) -> Point:
     """The encounter DSMC (the exact dilute limit). Its gammas do not depend on n L^2, which
-    only sets its clock (time in units of 1/n): one point per (alpha, m/M, I) at n L^2 = 1."""
+    only sets its clock (time in units of 1/n): one point per (alpha, m/M, I) at n L^2 = 1.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene; its density is set to n L^2 = 1.
+    b : Budget
+        Gives the collisions and replicas.
+    collisions, replicas : int, optional
+        Instead of the budget's.
+    **options
+        Further options of :func:`needlebath.dsmc.run`.
+
+    Returns
+    -------
+    Point
+        The point, whose key (hence seed) follows from its method, scene and options.
+    """
     return Point.make("dsmc", dataclasses.replace(scene, density=1.0), operator="encounter",
                       collisions=collisions or b.enc_collisions, replicas=replicas or b.enc_replicas, **options)
 
 
 def md_point(scene, b: Budget, collisions=None, **options) -> Point:
-    """The MD with thermal walls on ``scene`` at the budget's collisions and replicas."""
+    """The MD with thermal walls on ``scene`` at the budget's collisions and replicas.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene, at its density n L^2.
+    b : Budget
+        Gives the collisions and replicas.
+    collisions : int, optional
+        Instead of the budget's.
+    **options
+        Further options of :func:`needlebath.explicit_md.run`.
+
+    Returns
+    -------
+    Point
+        The point, whose key (hence seed) follows from its method, scene and options.
+    """
     return Point.make("md", scene, collisions=collisions or b.md_collisions, replicas=b.md_replicas,
                       walls="thermal", **options)
 
@@ -135,6 +210,21 @@ def fed_point(md: Point, arrivals, collisions: int, replicas: int) -> Point:
     """The fed encounter rung of an MD point: the encounter operator on the MD's scene (its
     density only sets the clock) fed ``arrivals`` (a :class:`needlebath.dsmc.Arrivals`, the
     MD record's measured arrivals). The arrivals are part of the key, so a point is computed
-    again only when the MD's numbers change."""
+    again only when the MD's numbers change.
+
+    Parameters
+    ----------
+    md : Point
+        The MD point.
+    arrivals : needlebath.dsmc.Arrivals
+        The arrivals its record measured.
+    collisions, replicas : int
+        The fed run's budget.
+
+    Returns
+    -------
+    Point
+        The point, whose key (hence seed) follows from its method, scene and options.
+    """
     return Point.make("dsmc", md.scene, operator="encounter", collisions=collisions, replicas=replicas,
                       arrivals=tuple(getattr(arrivals, f) for f in ARRIVAL_FIELDS))

@@ -49,6 +49,11 @@ def regress_points() -> list[Point]:
     - MD: one precise point (alpha = 0.9, n L^2 = 3, 3e6 collisions, 10 replicas: error
       bars ~0.14 %) and three short runs at n L^2 = 0.1 (alpha = 1 checks equipartition
       with the walls), which see shifts of 2-4 %.
+
+    Returns
+    -------
+    list of Point
+        The regression set, in a fixed order.
     """
     pts = [theory_point(Scene(restitution=a)) for a in (0.1, 0.5, 0.9, 1.0)]
     pts += [theory_point(Scene(restitution=0.9, mass_ratio=m, inertia=i)) for m in (0.1, 10.0) for i in (1 / 12, 1 / 16)]
@@ -74,7 +79,26 @@ def regress_points() -> list[Point]:
 
 
 def write_baseline(points: list[Point], path, *, seed: int = 0, workers: int = 1, progress=None) -> dict:
-    """Run ``points`` and write them as a baseline file; returns the baseline dict."""
+    """Run ``points`` and write them as a baseline file; returns the baseline dict.
+
+    Parameters
+    ----------
+    points : list of Point
+        The points to run.
+    path : str or pathlib.Path
+        The baseline file to write (JSON).
+    seed : int
+        The root seed every point's seed derives from.
+    workers : int
+        Local worker processes.
+    progress : callable, optional
+        Called with the fraction of points done (or a Progress bar, told the points done).
+
+    Returns
+    -------
+    dict
+        format, version, seed, wall_seconds (s) and the points' records.
+    """
     path = Path(path)
     if not path.resolve().parent.is_dir():
         raise InputError(f"directory {path.parent} does not exist")
@@ -97,7 +121,22 @@ def write_baseline(points: list[Point], path, *, seed: int = 0, workers: int = 1
 
 
 def load_baseline(path) -> tuple[int, list[Point], list[dict]]:
-    """(seed, points, records) of a baseline file; InputError naming what is wrong."""
+    """(seed, points, records) of a baseline file; InputError naming what is wrong.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The baseline file.
+
+    Returns
+    -------
+    seed : int
+        Its root seed.
+    points : list of Point
+        Its points.
+    records : list of dict
+        Their stored records.
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"baseline {path} does not exist")
@@ -174,7 +213,28 @@ def _rows(old: list[dict], new: list[dict], sigma: float) -> list[dict]:
 
 
 def regress(path, *, sigma: float = 4.0, workers: int = 1, progress=None) -> tuple[bool, list[dict], dict]:
-    """Re-run a baseline's points with its seed; (all passed, rows, info)."""
+    """Re-run a baseline's points with its seed; (all passed, rows, info).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The baseline file.
+    sigma : float
+        How many combined error bars a quantity may move, > 0.
+    workers : int
+        Local worker processes that re-run the points (the numbers do not depend on them).
+    progress : callable, optional
+        Called with the fraction of points done (or a Progress bar, told the points done).
+
+    Returns
+    -------
+    passed : bool
+        Whether every quantity is within ``sigma`` (theory: a relative 1e-9).
+    rows : list of dict
+        One per (point, quantity): baseline, value, their errors, deviation, passed, message.
+    info : dict
+        seed, sigma, points, wall_seconds (s), identical, error_points, failed_points.
+    """
     if not (isinstance(sigma, (int, float)) and math.isfinite(sigma) and sigma > 0):
         raise InputError(f"--sigma must be a positive number, got {sigma!r}")
     seed, points, old = load_baseline(path)
@@ -197,7 +257,22 @@ def _v(value, err):
 
 
 def format_table(rows: list[dict], sigma: float, *, failures_only: bool = False) -> str:
-    """Readable table of the comparison, failures marked (only them with ``failures_only``)."""
+    """Readable table of the comparison, failures marked (only them with ``failures_only``).
+
+    Parameters
+    ----------
+    rows : list of dict
+        As :func:`regress` returns them.
+    sigma : float
+        The threshold, in combined error bars.
+    failures_only : bool
+        Only the rows that moved beyond it.
+
+    Returns
+    -------
+    str
+        The table, one line a row.
+    """
     head = f"{'':4} {'point':<52} {'qty':<8} {'baseline':>20} {'now':>20} {'dev (σ)':>8}"
     lines = [head, "-" * len(head)]
     for r in rows:
@@ -225,7 +300,20 @@ def format_table(rows: list[dict], sigma: float, *, failures_only: bool = False)
 
 
 def junit_xml(rows: list[dict], info: dict) -> str:
-    """JUnit XML: one testcase per (point, quantity), a <failure> for each that moved."""
+    """JUnit XML: one testcase per (point, quantity), a <failure> for each that moved.
+
+    Parameters
+    ----------
+    rows : list of dict
+        As :func:`regress` returns them.
+    info : dict
+        As :func:`regress` returns it.
+
+    Returns
+    -------
+    str
+        The XML document.
+    """
     errs = sum(r.get("status") == "error" for r in rows)
     fails = sum(not r["passed"] for r in rows) - errs
     out = ['<?xml version="1.0" encoding="UTF-8"?>',

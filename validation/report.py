@@ -20,6 +20,17 @@ __all__ = ["Figure", "Table", "Section", "write_report"]
 
 @dataclasses.dataclass
 class Figure:
+    """One chart of the report.
+
+    Parameters
+    ----------
+    filename : str
+        Its PNG file name, e.g. ``fig2.png``.
+    png : bytes
+        The PNG image.
+    caption : str
+        One line: what to look at.
+    """
     filename: str          # PNG file name, e.g. "fig2.png"
     png: bytes
     caption: str           # one line: what to look at
@@ -27,6 +38,19 @@ class Figure:
 
 @dataclasses.dataclass
 class Table:
+    """One table of the report.
+
+    Parameters
+    ----------
+    header : list of str
+        The column names.
+    rows : list of list
+        The cells, row by row.
+    caption : str
+        Its caption.
+    folded : bool
+        HTML: folded under its caption (Markdown: whole).
+    """
     header: list
     rows: list
     caption: str = ""
@@ -35,6 +59,23 @@ class Table:
 
 @dataclasses.dataclass
 class Section:
+    """One section of the report: paragraphs, then tables, then figures.
+
+    Parameters
+    ----------
+    title : str
+        Its heading.
+    text : list of str
+        Its paragraphs (Markdown).
+    tables : list of Table
+        Its tables.
+    figures : list of Figure
+        Its charts.
+    anchor : str
+        Its HTML anchor (default: its number in the report).
+    level : int
+        2: a section (in the contents); 3: a subsection of the section before it.
+    """
     title: str
     text: list = dataclasses.field(default_factory=list)      # paragraphs
     tables: list = dataclasses.field(default_factory=list)
@@ -122,6 +163,22 @@ def write_report(out_dir, title: str, intro: list, sections: list) -> dict:
     """Write ``report.html``, ``report.md`` and every figure's PNG into ``out_dir``.
 
     Returns the paths written.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        The folder (made if missing).
+    title : str
+        The report's title.
+    intro : list of str
+        Its opening paragraphs.
+    sections : list of Section
+        Its sections, in order.
+
+    Returns
+    -------
+    dict
+        File name -> path written.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

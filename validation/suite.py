@@ -148,6 +148,32 @@ def run_validation(budget: Budget, out_dir, *, seed: int = 0, workers: int = 2,
     ``leave_out`` names what not to run: a method (``theory``, ``dsmc``: both DSMC rungs,
     ``md``), a rung (``encounter``), or a ``(rung, task)`` pair such as ``("md", "relax")``;
     the report lists the scenes left out. Returns the summary written to ``results.json``.
+
+    Parameters
+    ----------
+    budget : Budget
+        :data:`~needlebath.validation.budget.QUICK` or ``FULL``.
+    out_dir : str or pathlib.Path
+        The report's folder.
+    seed : int
+        The root seed every point's seed derives from.
+    workers : int
+        Local worker processes.
+    scheduler : str, optional
+        A Dask scheduler address to run the points on instead.
+    progress : callable, optional
+        Called with the fraction of points done (or a Progress bar, told the points done).
+    log : callable
+        Called with each line of news.
+    leave_out : iterable
+        What not to run, as above.
+    resume : bool
+        Reuse the finished points of ``out_dir/points.jsonl``.
+
+    Returns
+    -------
+    dict
+        The summary written to ``results.json``.
     """
     t_start = time.perf_counter()
     out = Path(out_dir)
@@ -238,6 +264,20 @@ def verdict_figures(rows, titles, notes) -> dict:
 
     ``rows``: the ladder rows of every study (each with its ``study``); ``titles``: study
     name -> title. A figure that cannot be drawn is left out and named in ``notes``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The ladder rows of every study.
+    titles : dict
+        Study name -> title.
+    notes : list of str
+        Appended to with the figures left out.
+
+    Returns
+    -------
+    dict
+        Study name -> Figure.
     """
     matrices = {study: verdict_matrix([r for r in rows if r["study"] == study])
                 for study in dict.fromkeys(r["study"] for r in rows)}
@@ -265,7 +305,22 @@ def verdict_figures(rows, titles, notes) -> dict:
 
 
 def verdict_sections(rows, titles, notes) -> list:
-    """One subsection of the verdict per study with judged scenes: its figure, then its table in words (folded)."""
+    """One subsection of the verdict per study with judged scenes: its figure, then its table in words (folded).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The ladder rows of every study (each with its ``study``).
+    titles : dict
+        Study name -> title.
+    notes : list of str
+        Appended to with the figures left out.
+
+    Returns
+    -------
+    list of Section
+        Level-3 sections, one a study.
+    """
     figures = verdict_figures(rows, titles, notes)
     out = []
     for study in dict.fromkeys(r["study"] for r in rows):
@@ -278,7 +333,30 @@ def verdict_sections(rows, titles, notes) -> list:
 
 
 def analyse(studies, by_key, *, budget, seed, missing, out_dir, cost=None) -> dict:
-    """Numbers, charts, tables and verdicts of every (module, study) from the records; writes the report."""
+    """Numbers, charts, tables and verdicts of every (module, study) from the records; writes the report.
+
+    Parameters
+    ----------
+    studies : list
+        (module, study) pairs, as the registry gives them.
+    by_key : dict
+        Point key -> record.
+    budget : Budget
+        The budget the points were run at.
+    seed : int
+        Their root seed.
+    missing : list
+        What was left out, for the notes.
+    out_dir : str or pathlib.Path
+        The report's folder.
+    cost : dict, optional
+        CPU and wall seconds of the run, for the report.
+
+    Returns
+    -------
+    dict
+        The summary written to ``results.json``.
+    """
     get = lambda p: by_key.get(point_key(p))  # noqa: E731 - the record of a point, or None
     rows, studies_json, notes, fig_sections, headlines = [], {}, [], [], []
     contributions = {}
