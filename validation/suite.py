@@ -309,12 +309,8 @@ def verdict_sections(rows, titles, notes) -> list:
 
     Parameters
     ----------
-    rows : list of dict
-        The ladder rows of every study (each with its ``study``).
-    titles : dict
-        Study name -> title.
-    notes : list of str
-        Appended to with the figures left out.
+    rows, titles, notes
+        As for :func:`verdict_figures`.
 
     Returns
     -------
