@@ -35,13 +35,6 @@ SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "
 #: Public objects still without a complete numpydoc docstring. It only shrinks: an entry
 #: that has become complete fails ``test_allowlist_only_shrinks``.
 ALLOWLIST: set[str] = {
-    "needlebath.cli.baseline.add_parser",
-    "needlebath.cli.md.add_parser",
-    "needlebath.cli.plot.add_parser",
-    "needlebath.cli.regress.add_parser",
-    "needlebath.cli.sweep.add_parser",
-    "needlebath.cli.theory.add_parser",
-    "needlebath.cli.validate.add_parser",
     "needlebath.dsmc.arrivals.Arrivals.from_dict",
     "needlebath.dsmc.arrivals.Arrivals.kernel_rates",
     "needlebath.dsmc.arrivals.Arrivals.to_dict",

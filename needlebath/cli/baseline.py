@@ -12,6 +12,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``baseline`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath baseline``.
     """
     p = subparsers.add_parser(
         "baseline", help="run the regression scenes and write their results (for `needlebath regress`)",

@@ -20,6 +20,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``md`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath md``.
     """
     from needlebath.cli.relaxation import replicas_default
     from needlebath._contact import COLLAPSE_SPEED_RULE

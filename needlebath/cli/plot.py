@@ -19,6 +19,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``plot`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath plot``.
     """
     p = subparsers.add_parser(
         "plot", help="draw a sweep or points file (sweep --resume, validate's points.jsonl) as curves",

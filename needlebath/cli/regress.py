@@ -15,6 +15,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``regress`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath regress``.
     """
     p = subparsers.add_parser(
         "regress", help="re-run a baseline with its seeds; exit 1 if a result moved beyond --sigma error bars",

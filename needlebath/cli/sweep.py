@@ -17,6 +17,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``sweep`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath sweep``.
     """
     from needlebath.dsmc.solver import OPERATORS, RATES  # the choices are the solver's own
 

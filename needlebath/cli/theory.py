@@ -18,6 +18,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``theory`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath theory``.
     """
     p = subparsers.add_parser(
         "theory", help="Gaussian-ansatz theory of the needle temperatures (Viot & Talbot eqs 14-17)",

@@ -16,6 +16,11 @@ def add_parser(subparsers):
     ----------
     subparsers : argparse._SubParsersAction
         The subcommands of the ``needlebath`` parser, to which ``validate`` is added.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``needlebath validate``.
     """
     p = subparsers.add_parser(
         "validate", help="run the validation scenes and write report.html, report.md, results.json and PNGs",
