@@ -147,18 +147,40 @@ class ArrivalProcesses:
     returning_temperature: float = 1.0
 
     def kernel_rates(self):
-        """(n_f/n, sqrt(T_f/T), n_r/n, sqrt(T_r/T)): the kernel's parameters."""
+        """The kernel's parameters of the two processes.
+
+        Returns
+        -------
+        tuple of float
+            (n_f/n, sqrt(T_f/T), n_r/n, sqrt(T_r/T)).
+        """
         return (self.fresh_density, math.sqrt(self.fresh_temperature), self.returning_density,
                 math.sqrt(self.returning_temperature))
 
     def to_dict(self) -> dict:
+        """The fields as a dict (the record's ``arrival_processes``).
+
+        Returns
+        -------
+        dict
+        """
         return dataclasses.asdict(self)
 
 
 def at_rest(arrivals: Arrivals) -> ArrivalProcesses:
     """The processes that reproduce ``arrivals`` for a needle at rest: tau_c the target
     temperatures, entry rates n_c L sd_c sqrt(pi/2) in the shares 1 − f and f of
-    flux x n L E|u| (the pilot's processes, and the exact answer when no pilot is needed)."""
+    flux x n L E|u| (the pilot's processes, and the exact answer when no pilot is needed).
+
+    Parameters
+    ----------
+    arrivals : Arrivals
+        The targets.
+
+    Returns
+    -------
+    ArrivalProcesses
+    """
     a = arrivals
     f = a.returning_fraction
     return ArrivalProcesses((1.0 - f) * a.flux / math.sqrt(a.fresh_temperature), a.fresh_temperature,
@@ -167,7 +189,17 @@ def at_rest(arrivals: Arrivals) -> ArrivalProcesses:
 
 def needs_pilot(arrivals: Arrivals) -> bool:
     """Whether the processes depend on the needle's speed distribution: they do unless every
-    drawn process is at the bath temperature (then :func:`at_rest` is exact)."""
+    drawn process is at the bath temperature (then :func:`at_rest` is exact).
+
+    Parameters
+    ----------
+    arrivals : Arrivals
+        The targets.
+
+    Returns
+    -------
+    bool
+    """
     f = arrivals.returning_fraction
     return ((f < 1.0 and arrivals.fresh_temperature != 1.0) or (f > 0.0 and arrivals.returning_temperature != 1.0))
 
@@ -183,9 +215,23 @@ def _moments(tau, speeds, weights, scene):
 
 def expected_measures(processes: ArrivalProcesses, speeds, weights, scene) -> dict:
     """The arrival measures the fed rung drawing ``processes`` makes, in expectation, for a
-    needle whose speeds |V| / sqrt(T/M) are distributed as ``weights`` over ``speeds``
-    (module docstring): ``arrival_flux``, ``arrival_temperature_fresh``,
-    ``arrival_temperature_returning``, ``returning_fraction``, ``arrival_temperature``."""
+    needle whose speeds are distributed as ``weights`` over ``speeds`` (module docstring).
+
+    Parameters
+    ----------
+    processes : ArrivalProcesses
+        The two fluxes drawn.
+    speeds, weights : ndarray
+        Needle speeds |V| / sqrt(T/M) and the time spent at each (any normalisation).
+    scene : Scene
+        Mass ratio and temperature of the bath.
+
+    Returns
+    -------
+    dict
+        ``arrival_flux``, ``arrival_temperature_fresh``, ``arrival_temperature_returning``,
+        ``returning_fraction``, ``arrival_temperature``.
+    """
     F0, K0 = _moments(1.0, speeds, weights, scene)
     Ff, Kf = _moments(processes.fresh_temperature, speeds, weights, scene)
     Fr, Kr = _moments(processes.returning_temperature, speeds, weights, scene)

@@ -126,9 +126,19 @@ def _arrivals_option(operator, arrivals):
 
 
 def speed_distribution(tally):
-    """(speeds, weights): the needle's time-weighted speed distribution, |V| / sqrt(T/M) at
-    each bin's mean and the time spent there, from summed encounter tallies
-    (``encounter.X_SPEED_TIME``, ``X_SPEED_SUM``); empty bins dropped."""
+    """The needle's time-weighted speed distribution from summed encounter tallies
+    (``encounter.X_SPEED_TIME``, ``X_SPEED_SUM``); empty bins dropped.
+
+    Parameters
+    ----------
+    tally : ndarray, shape (encounter.TALLY_SIZE,)
+        Encounter tallies (summed over replicas).
+
+    Returns
+    -------
+    (speeds, weights) : ndarray, ndarray
+        |V| / sqrt(T/M) at each bin's mean, and the time spent there (absolute units).
+    """
     t = tally[E.X_SPEED_TIME:E.X_SPEED_TIME + E.SPEED_BINS]
     sv = tally[E.X_SPEED_SUM:E.X_SPEED_SUM + E.SPEED_BINS]
     keep = t > 0

@@ -36,10 +36,8 @@ SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "
 #: that has become complete fails ``test_allowlist_only_shrinks``.
 ALLOWLIST: set[str] = {
     "needlebath.dsmc.arrivals.Arrivals.from_dict",
-    "needlebath.dsmc.arrivals.Arrivals.kernel_rates",
     "needlebath.dsmc.arrivals.Arrivals.to_dict",
     "needlebath.dsmc.arrivals.from_record",
-    "needlebath.dsmc.arrivals.input_error",
     "needlebath.dsmc.contact.new_arrays",
     "needlebath.dsmc.contact.relax_replica",
     "needlebath.dsmc.contact.run_chunk",
