@@ -32,14 +32,28 @@ they enter the needle's disk |r - X| < L/2 (which moves with the needle):
 * an untouched point that leaves the disk is forgotten (deleted): its line is present and
   the fresh-entry process gives its later entries.
 
+The *overlap-only MD* (I_RETURNS = 0) drops the needle's memory of the bath: every point is
+forgotten when it leaves the disk, touched or not, and every fresh entry is accepted
+unchecked, so each arrival is a fresh equilibrium one, as in the encounter limit, while
+several points can be inside the disk at once (overlapping encounters). The bath outside
+the disk is then the equilibrium one (the profile's Monte Carlo keeps every candidate).
+
 The backward check needs the windows (``epochs``: centre and start time of each of the
 last EPOCHS) and the needle's free flights (``flights``: start time, centre, velocity,
-angle and angular velocity of each of the last FLIGHTS, ``push_flight`` at every velocity
-change). Within one flight the line's motion relative to the needle centre is straight, so
-its passages through the disk are chords; on each the shared first-contact search
+angle and angular velocity, ``push_flight`` at every velocity change). Within one flight
+the line's motion relative to the needle centre is straight, so its passages through the
+disk are chords; on each the shared first-contact search
 (``needlebath._contact.first_contact``) runs with the side read at the passage's entry
-(``entry_side``), which persists across the flights a passage spans. An entry whose check
-needs an older window or flight than the rings keep is accepted and counted (A_LOOKBACK).
+(``entry_side``), which persists across the flights a passage spans.
+
+The ring of flights covers a time, not a count: it keeps every flight younger than the
+horizon S_HORIZON, HORIZON_MARGIN times the longest look-back a fresh entry's check has
+needed so far (at least HORIZON_MARGIN window diagonals crossed at the thermal speed), and
+the event loop stops for the Replica to double the ring (``ring_short``) before a push
+would drop a younger one. Every hop of a sustained contact is a flight, so at small alpha
+and high density the ring grows to some 10^5 flights. An entry whose check needs an older
+window or flight than the rings keep is accepted and counted (A_LOOKBACK): with the
+horizon, only a line HORIZON_MARGIN times older than any before it can be.
 
 Free slots (FREE) are keyed +inf in the heap; ``freel`` holds the stack of free slots and
 the list of live ones, so the O(N) passes visit the tracked points only. The bath profile
@@ -60,15 +74,20 @@ from needlebath._rng import uniform, uniform_open as rand_open
 from ._heap import heap_update
 from ._layout import (ACT, A_ANOM, A_BATHN, A_FORGET, A_FRESH, A_FRESHREJ, A_LOOKBACK, A_RECDEL,
                       A_RECENTRE, A_TRACE, C_NACT, C_NEPOCH, C_NFLIGHT, C_NFREE, C_NLIVE, EPOCHS,
-                      EP_T0, EP_X, EP_Y, EVT, EV_NONE, EV_WALL, FBLOCK, FLIGHTS, FL_BX0, FL_BX1,
+                      EP_T0, EP_X, EP_Y, EVT, EV_NONE, EV_WALL, FBLOCK, C_FLOLD, FL_BX0, FL_BX1,
                       FL_BY0, FL_BY1, FL_OM, FL_T0, FL_TH, FL_VX, FL_VY, FL_X, FL_Y, FREE, F_FREE,
-                      F_LIVE, F_LPOS, HIT, IND, I_NRB, KIND, NPI, PT, PTC, PTW, PVX, PVY, PX, PY, P_DENS, P_EPS, P_HALF, P_HALFBOX, P_M,
+                      F_LIVE, F_LPOS, HIT, IND, I_NRB, I_RETURNS, KIND, NPI, PT, PTC, PTW, PVX, PVY, PX, PY, P_DENS, P_EPS, P_HALF, P_HALFBOX, P_M,
                       P_NMC, P_RMAX, P_T, S_EUX, S_EUY, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY,
-                      S_TENTRY, S_TH, S_TN, S_VX, S_VY, S_X, S_Y, TRACKED)
+                      S_HORIZON, S_T, S_TENTRY, S_TH, S_TN, S_VX, S_VY, S_X, S_Y, TRACKED)
 from ._schedule import (activate, advance_point, conf_time, deactivate, disk_entered, exc_time,
                         needle_at, place_at_start, schedule, set_wall)
 
 INF = math.inf
+#: The ring of flights keeps HORIZON_MARGIN times the longest look-back a fresh entry's
+#: check has needed: a check fails to be exact only if its line is that many times older
+#: than any before it. (Defined here, not in ``_layout``: numba renews a cached kernel only
+#: when its own file changes.)
+HORIZON_MARGIN = 4.0
 
 _jit = jit(error_model="python")
 #: small or rarely called helpers are inlined into their callers (numba IR) instead of being
@@ -160,9 +179,12 @@ def push_flight(t, fs, cnt, flights):
     """A new needle flight from time t (the needle state in fs holds at t): absolute start
     time and centre, velocity, angle and angular velocity. The needle centre is straight
     within a flight, so the bounding box of its flights' end points holds its whole path:
-    the start of flight j ends flight j - 1, and both blocks' boxes hold it."""
+    the start of flight j ends flight j - 1, and both blocks' boxes hold it. The ring's
+    size F = flights.shape[0] (a power of two): flight j is row j % F, and the oldest it
+    holds (C_FLOLD) moves on when the push overwrites it."""
     j = cnt[C_NFLIGHT]
-    k = j % FLIGHTS
+    mask = flights.shape[0] - 1
+    k = j & mask
     x = fs[S_X] + fs[S_SHIFTX]
     y = fs[S_Y] + fs[S_SHIFTY]
     flights[k, FL_T0] = t + fs[S_ORIGIN]
@@ -178,10 +200,23 @@ def push_flight(t, fs, cnt, flights):
         flights[k, FL_BY0] = y
         flights[k, FL_BY1] = y
         if j > 0:
-            _box_add(flights, (j - FBLOCK) % FLIGHTS, x, y)
+            _box_add(flights, (j - FBLOCK) & mask, x, y)
     else:
-        _box_add(flights, (j - j % FBLOCK) % FLIGHTS, x, y)
+        _box_add(flights, (j - j % FBLOCK) & mask, x, y)
     cnt[C_NFLIGHT] = j + 1
+    cnt[C_FLOLD] = max(cnt[C_FLOLD], j - mask)
+
+
+@_inline
+def ring_short(fs, cnt, flights):
+    """Whether the next flight pushed would drop one that started less than S_HORIZON
+    before now (the Replica then doubles the ring): the ring is full and its second oldest
+    flight (the oldest once the push has dropped the first) starts after now - S_HORIZON."""
+    mask = flights.shape[0] - 1
+    drop = cnt[C_NFLIGHT] - mask - 1  # the flight the next push overwrites
+    if drop < cnt[C_FLOLD]:
+        return False
+    return flights[(drop + 1) & mask, FL_T0] > fs[S_T] + fs[S_ORIGIN] - fs[S_HORIZON]
 
 
 # ---- the backward check -------------------------------------------------------------------
@@ -280,10 +315,11 @@ def _passage_touches(xa, ya, ux, uy, ta, ts, j0, j1, tend1, flights, half, eps):
     read at its start (``entry_side``) and kept; the first-contact search runs on each
     flight's chord (resumed when suspended)."""
     side = 0.0
+    mask = flights.shape[0] - 1
     for j in range(j0, j1 + 1):
-        r = j % FLIGHTS
+        r = j & mask
         T0, px, py, wx, wy, s1, s2 = _relative(xa, ya, ux, uy, ta, flights, r)
-        tnext = tend1 if j == j1 else flights[(j + 1) % FLIGHTS, FL_T0]
+        tnext = tend1 if j == j1 else flights[(j + 1) & mask, FL_T0]
         lo = max(s1, T0)
         if j == j0:
             lo = max(lo, ts)
@@ -314,8 +350,10 @@ def line_touched(x, y, ux, uy, t, current, fs, fp, acc, cnt, epochs, flights):
     check of the module docstring, over the needle's flights that overlap [t_e, t), the
     current one included only if ``current`` (a fresh entry crosses into the disk at t, so
     in the current flight its line was outside the disk before). Returns (touched,
-    flights examined, lookback) where lookback says that older windows or flights than the
-    rings keep were needed (the line is then taken as untouched there)."""
+    flights examined, lookback, reach) where lookback says that older windows or flights
+    than the rings keep were needed (the line is then taken as untouched there) and reach
+    is the earliest absolute time the answer needed: t_e if untouched, the start of the
+    flight of the touching passage otherwise."""
     ta = t + fs[S_ORIGIN]
     xa = x + fs[S_SHIFTX]
     ya = y + fs[S_SHIFTY]
@@ -323,11 +361,12 @@ def line_touched(x, y, ux, uy, t, current, fs, fp, acc, cnt, epochs, flights):
     half = fp[P_HALF]
     eps = fp[P_EPS]
     nf = cnt[C_NFLIGHT]
-    oldest = max(0, nf - FLIGHTS)
+    oldest = cnt[C_FLOLD]
+    mask = flights.shape[0] - 1
     j = nf - 1
     tend = ta
     if not current:
-        tend = flights[j % FLIGHTS, FL_T0]
+        tend = flights[j & mask, FL_T0]
         j -= 1
     jlast = -1  # the latest flight of a passage being traced back to its start
     tlast = 0.0
@@ -339,14 +378,14 @@ def line_touched(x, y, ux, uy, t, current, fs, fp, acc, cnt, epochs, flights):
         if jlast < 0 and j % FBLOCK == FBLOCK - 1 and j < nf - 1:
             # a whole block of ended flights: skipped if the line never comes near it
             j0 = j - FBLOCK + 1
-            r0 = j0 % FLIGHTS
+            r0 = j0 & mask
             if j0 >= oldest and _box_missed(xa, ya, ux, uy, ta, max(flights[r0, FL_T0], te), tend,
                                             flights, r0, half):
                 examined += 1
                 tend = flights[r0, FL_T0]
                 j = j0 - 1
                 continue
-        r = j % FLIGHTS
+        r = j & mask
         T0, px, py, wx, wy, s1, s2 = _relative(xa, ya, ux, uy, ta, flights, r)
         examined += 1
         a = max(T0, te)
@@ -357,19 +396,19 @@ def line_touched(x, y, ux, uy, t, current, fs, fp, acc, cnt, epochs, flights):
             if s1 >= a or T0 <= te:  # the passage starts in this flight
                 if _passage_touches(xa, ya, ux, uy, ta, max(s1, a), j, jlast, tlast, flights,
                                     half, eps):
-                    return True, examined, lookback
+                    return True, examined, lookback, T0
                 jlast = -1
         elif jlast >= 0:  # roundoff at a flight boundary: the passage starts at flight j + 1
             if _passage_touches(xa, ya, ux, uy, ta, tend, j + 1, jlast, tlast, flights, half, eps):
-                return True, examined, lookback
+                return True, examined, lookback, tend
             jlast = -1
         tend = T0
         j -= 1
     if jlast >= 0:
         if _passage_touches(xa, ya, ux, uy, ta, max(tend, te), j + 1, jlast, tlast, flights,
                             half, eps):
-            return True, examined, lookback
-    return False, examined, lookback
+            return True, examined, lookback, tend
+    return False, examined, lookback, te
 
 
 # ---- fresh entries ------------------------------------------------------------------------
@@ -389,12 +428,14 @@ def draw_entry(t, fs, fp, acc, rng):
 
 
 @_jit
-def fresh_entry(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs,
+def fresh_entry(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs,
                 flights, rng):
     """A fresh point crosses into the needle's disk at time t with the velocity drawn by
     ``draw_entry``, at an impact parameter uniform across the diameter; tracked from here
     (inside the disk, active) unless the backward check says its line touched the needle
-    since its emission. The next entry is drawn."""
+    since its emission (the overlap-only MD, I_RETURNS = 0, does not check). The horizon
+    S_HORIZON of the ring of flights follows the look-back the check needed. The next entry
+    is drawn."""
     xn, yn, th = needle_at(fs, t)
     ux = fs[S_EUX]
     uy = fs[S_EUY]
@@ -404,11 +445,14 @@ def fresh_entry(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, fre
     x = xn + ex
     y = yn + ey
     acc[A_FRESH] += 1.0
-    touched, examined, lookback = line_touched(x, y, ux, uy, t, False, fs, fp, acc, cnt, epochs,
-                                               flights)
-    acc[A_TRACE] += examined
-    if lookback:
-        acc[A_LOOKBACK] += 1.0
+    touched = False
+    if ip[I_RETURNS] != 0:
+        touched, examined, lookback, reach = line_touched(x, y, ux, uy, t, False, fs, fp, acc,
+                                                          cnt, epochs, flights)
+        acc[A_TRACE] += examined
+        fs[S_HORIZON] = max(fs[S_HORIZON], HORIZON_MARGIN * (t + fs[S_ORIGIN] - reach))
+        if lookback:
+            acc[A_LOOKBACK] += 1.0
     if touched:
         acc[A_FRESHREJ] += 1.0
     else:
@@ -422,11 +466,11 @@ def fresh_entry(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, fre
 
 
 @_inline
-def forget(i, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
+def forget(i, ip, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
     """Point i has left the disk: deleted if it has not touched the needle since its
-    emission (its line is present, and the fresh entries give its later entries); returns
-    whether it was."""
-    if ipt[i, HIT] != 0:
+    emission (its line is present, and the fresh entries give its later entries), or
+    whatever it did in the overlap-only MD (I_RETURNS = 0); returns whether it was."""
+    if ipt[i, HIT] != 0 and ip[I_RETURNS] != 0:
         return False
     acc[A_FORGET] += 1.0
     delete(i, ipt, hkey, hid, hpos, alist, apos, cnt, freel)
@@ -452,6 +496,10 @@ def init_points(fs, fp, acc, fpt, ipt, alist, apos, cnt, freel, epochs, flights,
     cnt[C_NACT] = 0
     cnt[C_NEPOCH] = 0
     cnt[C_NFLIGHT] = 0
+    cnt[C_FLOLD] = 0
+    # until the checks have measured their look-back: HORIZON_MARGIN times a window diagonal
+    # crossed at the thermal speed per component
+    fs[S_HORIZON] = HORIZON_MARGIN * 2.0 * math.sqrt(2.0) * fp[P_HALFBOX] / math.sqrt(fp[P_T] / fp[P_M])
     push_epoch(0.0, fs, cnt, epochs)
     push_flight(0.0, fs, cnt, flights)
     draw_entry(0.0, fs, fp, acc, rng)
@@ -550,7 +598,8 @@ def sample_bath(tb, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs, fligh
     P_NMC candidates uniform in the disk r < P_RMAX around the needle with Maxwellian
     velocities, each one outside the needle's disk that the check keeps standing for
     n pi P_RMAX^2 / P_NMC points (unbiased; its own stream ``rng_mc``, so the dynamics does
-    not depend on whether the profile is sampled).
+    not depend on whether the profile is sampled). In the overlap-only MD every line is
+    present (no candidate is checked).
     """
     xn, yn, th = needle_at(fs, tb)
     nr = ip[I_NRB]
@@ -579,8 +628,10 @@ def sample_bath(tb, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs, fligh
             continue
         x = xn + r * math.cos(ph)
         y = yn + r * math.sin(ph)
-        touched, examined, lookback = line_touched(x, y, vx, vy, tb, True, fs, fp, acc, cnt,
-                                                   epochs, flights)
+        touched = False
+        if ip[I_RETURNS] != 0:
+            touched, examined, lookback, reach = line_touched(x, y, vx, vy, tb, True, fs, fp,
+                                                              acc, cnt, epochs, flights)
         if not touched:
             k = int(r / rmax * nr)
             bath[k, 0] += w

@@ -190,7 +190,8 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
 
     Returns 0 (target reached), 1 (t_stop reached), -1 (``max_events`` point events done)
     or, in the implicit mode, -2 (fewer free slots than I_MARGIN: grow the arrays and call
-    again). ``bathx`` (the slab profile) is the explicit mode's, ``freel``, ``epochs``,
+    again) or -3 (the next flight pushed would drop one younger than the horizon of the
+    backward check: double the ring of flights and call again). ``bathx`` (the slab profile) is the explicit mode's, ``freel``, ``epochs``,
     ``flights``, ``barea`` and ``rng_mc`` (the stream of the Monte Carlo part of the bath
     profile) the implicit mode's; the other mode passes arrays it never reads.
 
@@ -208,6 +209,9 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
         if implicit is not None:
             if cnt[C_NFREE] < ip[I_MARGIN]:
                 status = -2
+                break
+            if IB.ring_short(fs, cnt, flights):
+                status = -3
                 break
         tstop = t_stop - fs[S_ORIGIN]
         te = hkey[0]
@@ -230,8 +234,8 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
                 fs[S_TBATH] += fp[P_DTB]
             elif g == G_ENTRY:
                 if implicit is not None:
-                    IB.fresh_entry(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt,
-                                   freel, epochs, flights, rng)
+                    IB.fresh_entry(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos,
+                                   cnt, freel, epochs, flights, rng)
             elif g == G_REPLAN:
                 replan(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
             else:
@@ -280,7 +284,7 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
         elif ev == EV_EXIT:
             disk_left(i, acc, fpt, ipt, cnt)
             if implicit is not None:
-                if IB.forget(i, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
+                if IB.forget(i, ip, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
                     again = False
         elif ev == EV_RESCAN:
             acc[A_RESCAN] += 1.0

@@ -26,8 +26,9 @@ Arrays of a replica (N slots of bath points):
 * ``hkey``, ``hid``, ``hpos`` (N,): the event heap (``_heap``), ``alist``, ``apos`` (N,): the
   list of active points and each point's position in it (-1 if inactive);
 * implicit far bath: ``freel`` (N, NFREEL) int64, the slot lists, ``epochs`` (EPOCHS, NEP)
-  float64, the ring of the last EPOCHS windows (re-centrings), and ``flights`` (FLIGHTS, NFL)
-  float64, the ring of the needle's last FLIGHTS free flights.
+  float64, the ring of the last EPOCHS windows (re-centrings), and ``flights`` (F, NFL)
+  float64, the ring of the needle's last free flights: F starts at FLIGHTS and doubles
+  whenever the ring would otherwise drop a flight younger than S_HORIZON.
 """
 
 from __future__ import annotations
@@ -98,6 +99,10 @@ S_TENTRY = _FS("implicit: time of the next fresh entry into the needle's disk (d
                "needle's last velocity change)")
 S_EUX = _FS("implicit: x velocity of the point of that fresh entry")
 S_EUY = _FS("implicit: y velocity of the point of that fresh entry")
+# added later (the implicit far bath's)
+S_HORIZON = _FS("implicit: time the ring of flights must reach back from now: ``_bath_implicit``'s "
+                "HORIZON_MARGIN times the longest any fresh entry's backward check has needed "
+                "(time units)")
 NFS = _FS.size
 
 _FP = _Fields("fp[:]: float parameters")
@@ -138,6 +143,10 @@ I_BATH = _IP("1: sample the bath profile")
 I_NX = _IP("bins of the slab profile across the window (explicit)")
 # the implicit far bath's own
 I_MARGIN = _IP("implicit: free slots kept before each event (fewer: the loop returns -2)")
+# added later (the implicit far bath's)
+I_RETURNS = _IP("implicit: 1 (the MD) a point that touched the needle is followed to the window wall "
+                "and fresh entries are checked against the needle's past; 0 (the overlap-only MD) "
+                "every point is forgotten when it leaves the disk and no entry is checked")
 NIP = _IP.size
 
 _ACC = _Fields("acc[:]: time integrals (over the needle's free flights) and counters")
@@ -179,7 +188,8 @@ A_EWALL = _ACC("energy given to the points by the walls")
 A_FRESH = _ACC("implicit: fresh-entry candidates (accepted by the thinning)")
 A_FRESHREJ = _ACC("implicit: fresh-entry candidates rejected by the backward check (the line had "
                   "touched the needle since its emission)")
-A_FORGET = _ACC("implicit: untouched points forgotten as they left the disk")
+A_FORGET = _ACC("implicit: points forgotten as they left the disk (untouched ones; overlap-only "
+                "MD: every one)")
 A_RECDEL = _ACC("implicit: touched points deleted at a re-centring (outside the new window)")
 A_TRACE = _ACC("implicit: past flights examined by the backward checks of the fresh entries")
 A_LOOKBACK = _ACC("implicit: fresh entries whose backward check needed windows or flights older "
@@ -198,7 +208,9 @@ C_NIN = _CNT("points inside the needle's disk")
 C_NFREE = _CNT("implicit: free slots (length of the free stack)")
 C_NEPOCH = _CNT("implicit: windows since the start (the ring keeps the last EPOCHS)")
 C_NLIVE = _CNT("implicit: tracked points (length of the live list)")
-C_NFLIGHT = _CNT("implicit: needle flights since the start (the ring keeps the last FLIGHTS)")
+C_NFLIGHT = _CNT("implicit: needle flights since the start")
+# added later (the implicit far bath's)
+C_FLOLD = _CNT("implicit: the oldest flight the ring still holds (it holds C_FLOLD .. C_NFLIGHT - 1)")
 NCNT = _CNT.size
 
 _FREEL = _Fields("freel[:, k]: slot lists of the implicit far bath")
@@ -229,10 +241,13 @@ FL_BX1 = _FL("in the first flight of a block: largest x over the block's flights
 FL_BY0 = _FL("in the first flight of a block: smallest y over the block's flights")
 FL_BY1 = _FL("in the first flight of a block: largest y over the block's flights")
 NFL = _FL.size
-#: Flights kept in the ring (a power of two), and flights per block of its index (the
-#: backward check skips whole blocks whose needle positions the line never came near).
+#: Flights the ring starts with (a power of two; it doubles when it covers less than
+#: S_HORIZON), and flights per block of its index (the backward check skips whole blocks
+#: whose needle positions the line never came near).
 FLIGHTS = 16384
 FBLOCK = 16
+#: The largest ring of flights (88 bytes a flight: 740 MB).
+MAX_FLIGHTS = 2 ** 23
 
 _EV = _Fields("ipt[i, EVT]: a point's pending event")
 EV_WALL = _EV("the point's line leaves its region at PTW (see PTW)")

@@ -119,3 +119,12 @@ def _check_far_bath(far_bath, walls, box):
                              "with specular walls")
     return far_bath
 
+
+def _check_returns(returns, far_bath):
+    """``returns`` as a bool; False (the overlap-only MD) only with the implicit far bath."""
+    if not isinstance(returns, bool):
+        raise InputError(f"returns must be True or False, got {returns!r}")
+    if not returns and far_bath != "implicit":
+        raise InputError("returns=False (the overlap-only MD) needs far_bath='implicit' and thermal walls")
+    return bool(returns)
+

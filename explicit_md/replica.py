@@ -10,12 +10,14 @@ import numpy as np
 from needlebath._rng import streams_of
 from needlebath.scene import Scene
 
+from . import _bath_implicit as IB
 from . import _events as EV
 from . import _layout as L
 from ._heap import heap_build
 from .plan import (ALL_ACTIVE_BELOW, BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, NEEDLE_SPEED_CAP,
                    NEEDLE_SPEED_CAP_IMPLICIT, NEEDLE_SPEED_CAP_LARGE,
-                   PROFILE_RANGE, R_ACTIVE, R_WAKE, REEMIT_KEEP, _check_far_bath, _profile_range)
+                   PROFILE_RANGE, R_ACTIVE, R_WAKE, REEMIT_KEEP, _check_far_bath, _check_returns,
+                   _profile_range)
 
 __all__ = ["Replica"]
 
@@ -42,14 +44,20 @@ class Replica:
         Every point of the window simulated, or only those inside the needle's disk and
         those that have touched the needle (the needle-disk bath, ``_bath_implicit``;
         default here ``explicit``, the low-level tests' reference).
+    returns : bool
+        True (default): the MD, in which a point that touched the needle is followed until
+        the window's wall and may come back. False (implicit far bath only): the
+        overlap-only MD, every point forgotten when it leaves the needle's disk and every
+        fresh entry accepted unchecked (``_bath_implicit``).
     """
 
     def __init__(self, scene: Scene, box: float, walls: str, seed, collapse_speed: float,
                  histograms: bool = False, bath: bool = True, sample_dt: float = 0.05,
                  bath_dt: float | None = None, n_points: int | None = None,
                  r_active: float = None, r_wake: float = None, cap: float = None,
-                 far_bath: str = "explicit"):
+                 far_bath: str = "explicit", returns: bool = True):
         far_bath = _check_far_bath(far_bath, walls, box)
+        self.returns = _check_returns(returns, far_bath)
         self.implicit = far_bath == "implicit"
         self.far_bath = far_bath
         if self.implicit:
@@ -117,6 +125,7 @@ class Replica:
         ip[L.I_NRB] = BATH_BINS
         ip[L.I_BATH] = 1 if bath else 0
         ip[L.I_NX] = BOX_BINS
+        ip[L.I_RETURNS] = 1 if self.returns else 0
         self.fp, self.ip = fp, ip
         self.fs = np.zeros(L.NFS)
         self.acc = np.zeros(L.NACC)
@@ -161,6 +170,22 @@ class Replica:
         self.hpos = np.arange(npts, dtype=np.int64)
         self.alist = np.zeros(npts, dtype=np.int64)
         self.apos = np.full(npts, -1, dtype=np.int64)
+
+    def _grow_flights(self):
+        """Double the ring of flights of an implicit replica, each flight it holds moved to
+        its row in the larger ring (flight j in row j % F). At MAX_FLIGHTS the ring stays
+        and the horizon is cut to half the time it covers: a check that needs more is then
+        counted in A_LOOKBACK."""
+        cap = self.flights.shape[0]
+        cnt = self.cnt
+        if cap >= L.MAX_FLIGHTS:
+            nf = int(cnt[L.C_NFLIGHT])
+            self.fs[L.S_HORIZON] = 0.5 * (self.time - self.flights[(nf - cap + 1) % cap, L.FL_T0])
+            return
+        j = np.arange(cnt[L.C_FLOLD], cnt[L.C_NFLIGHT])
+        flights = np.zeros((2 * cap, L.NFL))
+        flights[j % (2 * cap)] = self.flights[j % cap]
+        self.flights = flights
 
     def _grow(self):
         """Double the slots of an implicit replica (keeps every point and its event)."""
@@ -216,9 +241,12 @@ class Replica:
                             self.epochs, self.flights, self.rng, self.rng_mc, self.hist, self.hmom, self.bathr,
                             self.bathx, self.barea, self.reem, float(left), float(t_stop),
                             int(max(budget, 0)), *self._modes)
-            if status != -2:  # -2: the implicit mode needs more slots
+            if status == -2:  # the implicit mode needs more slots
+                self._grow()
+            elif status == -3:  # or a longer ring of flights
+                self._grow_flights()
+            else:
                 break
-            self._grow()
         if status < 0:
             raise RuntimeError(
                 f"MD event budget exceeded: {max_events} events without reaching {collisions} "
@@ -228,6 +256,8 @@ class Replica:
 
     def set_needle(self, vx: float, vy: float, omega: float) -> None:
         """Give the needle a new velocity and angular velocity now (re-plans every point)."""
+        while self.implicit and IB.ring_short(self.fs, self.cnt, self.flights):
+            self._grow_flights()
         EV.set_needle(float(vx), float(vy), float(omega), self.fs, self.fp, self.acc, self.fpt, self.ipt,
                       self.hkey, self.hid, self.hpos, self.cnt, self.freel, self.flights, self.rng,
                       *self._modes)

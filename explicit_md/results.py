@@ -60,6 +60,9 @@ class MDResult(SteadyResult):
     """``thermal`` or ``specular``."""
     far_bath: str
     """``implicit`` (only the points near the needle are simulated) or ``explicit``."""
+    returns: bool
+    """True: the MD; False: the overlap-only MD (every point forgotten when it leaves the
+    needle's disk, fresh entries unchecked: no arrival is a returning one)."""
     collapse_speed: float
     """Regularisation speed v_c of inelastic collapse (units of sqrt(T/M))."""
     burn_in_time: float

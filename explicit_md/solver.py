@@ -60,7 +60,7 @@ from needlebath.stats import choose_error_bar, histogram, pooled_error, ratio_bl
 
 from . import _layout as K
 from .plan import (BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, MIN_BOX, SNAPSHOTS,
-                   _check_far_bath, _profile_range, check_inputs, default_burn_in)
+                   _check_far_bath, _check_returns, _profile_range, check_inputs, default_burn_in)
 from .replica import Replica
 from .results import ARRIVAL_MEASURES, BathProfile, MDResult
 
@@ -86,7 +86,8 @@ def _spread(x):
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
         box: float | None = None, walls: str = "thermal", histograms: bool = False,
         progress=None, collapse_speed: float | None = None, burn_in_time: float | None = None,
-        burn_in_collisions: int | None = None, bath: bool = True, far_bath: str | None = None) -> MDResult:
+        burn_in_collisions: int | None = None, bath: bool = True, far_bath: str | None = None,
+        returns: bool = True) -> MDResult:
     """Event-driven MD of the needle in an explicit bath; temperatures with error bars.
 
     Parameters
@@ -142,6 +143,12 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         min(B/4, :data:`PROFILE_RANGE`) from the needle, count the tracked points and add
         the untracked bath by Monte Carlo (``_bath_implicit.sample_bath``); the slab
         profile across the window is not sampled (NaN).
+    returns : bool
+        True (default): the MD. False: the overlap-only MD (implicit far bath only): every
+        point is forgotten as soon as it leaves the needle's disk, touched or not, and
+        fresh entries are not checked against the needle's past, so every arrival is a
+        fresh equilibrium one (as in the encounter limit) while several points can be
+        inside the disk at once; its ``returning_fraction`` is 0.
 
     Returns
     -------
@@ -152,6 +159,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     seed = check_seed(seed)
     check_progress(progress)
     far_bath = _check_far_bath(far_bath, walls, box)
+    returns = _check_returns(returns, far_bath)
     if burn_in_time is not None and burn_in_collisions is not None:
         raise InputError("give burn_in_time or burn_in_collisions, not both")
     burn_time = None if burn_in_time is None else check_number(
@@ -175,7 +183,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
 
     def one(i):
         c0 = time.thread_time()
-        rep = Replica(scene, box, walls, streams[i], vc, histograms=histograms, bath=bath, far_bath=far_bath)
+        rep = Replica(scene, box, walls, streams[i], vc, histograms=histograms, bath=bath, far_bath=far_bath,
+                      returns=returns)
         chunk = max(1000, min(200_000, (per[i] + burn_expected) // 50 + 1))
         # burn-in, in chunks (progress counts at most the expected burn-in)
         if burn_time is None:
@@ -209,7 +218,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     if progress is not None:
         progress(1.0)
     given = {"burn_in_time": burn_in_time} if burn_in_time is not None else {"burn_in_collisions": burn_coll}
-    return _collect(scene, outs, seed=seed, box=box, walls=walls, far_bath=far_bath, vc=vc, histograms=histograms,
+    return _collect(scene, outs, seed=seed, box=box, walls=walls, far_bath=far_bath, returns=returns, vc=vc,
+                    histograms=histograms,
                     bath=bath, replicas=replicas, collisions=collisions, cost_wall=wall,
                     compile_seconds=compile_seconds, burn_in=given)
 
@@ -308,7 +318,7 @@ def _ratio_of_ratios_estimate(name, A, snaps, up, down, warnings, error_bars):
     return _ratio_estimate(name, a, d, sa, sd, 1.0, warnings, error_bars)
 
 
-def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, replicas, collisions,
+def _collect(scene, outs, *, seed, box, walls, far_bath, returns, vc, histograms, bath, replicas, collisions,
              cost_wall, compile_seconds, burn_in) -> MDResult:
     reps = [o[0] for o in outs]
     snaps = [o[1] for o in outs]
@@ -380,6 +390,9 @@ def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, r
             "lookback_overflows": int(A[:, K.A_LOOKBACK].sum()),
             "lookback_overflow_fraction": float(A[:, K.A_LOOKBACK].sum())
             / max(float(A[:, K.A_FRESH].sum()), 1),
+            # the ring of flights covers the backward checks' horizon (it grows to do so)
+            "flight_ring_sizes": [int(r.flights.shape[0]) for r in reps],
+            "lookback_horizon": max(float(r.fs[K.S_HORIZON]) for r in reps) / math.sqrt(M / T),
         })
     profile = _bath_profile(scene, reps, A, box, far_bath) if bath else None
     reem = None
@@ -388,11 +401,11 @@ def _collect(scene, outs, *, seed, box, walls, far_bath, vc, histograms, bath, r
     cost = Cost(collisions=ncoll, encounters=int(A[:, K.A_ENCOUNTERS].sum()), hops=int(A[:, K.A_REG].sum()),
                 events=int(events), wall_seconds=cost_wall,
                 compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)))
-    prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, replicas=replicas,
+    prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, returns=returns, replicas=replicas,
                          collisions=collisions, collapse_speed=vc, **burn_in)
     burned = np.array([o[2] for o in outs])
     return MDResult(scene=scene, gamma_T=est["gamma_T"], gamma_R=est["gamma_R"], cost=cost, provenance=prov,
-                    box=box, walls=walls, far_bath=far_bath, collapse_speed=vc,
+                    box=box, walls=walls, far_bath=far_bath, returns=returns, collapse_speed=vc,
                     burn_in_time=float(burned[:, 1].mean() / math.sqrt(M / T)),
                     burn_in_collisions=float(burned[:, 0].mean()),
                     recollision_fraction=est["recollision_fraction"],
@@ -436,7 +449,7 @@ def _bath_profile(scene, reps, A, box, far_bath) -> BathProfile:
 def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: int = 64, seed: int = 0,
           workers: int | None = 1, box: float | None = None, walls: str = "thermal",
           collapse_speed: float | None = None, progress=None,
-          far_bath: str | None = None) -> EnsembleRelaxation:
+          far_bath: str | None = None, returns: bool = True) -> EnsembleRelaxation:
     """Ensemble relaxation gamma_T(t), gamma_R(t) of a needle started from Maxwellians at
     (gamma_T0, gamma_R0) in an equilibrium bath (no burn-in).
 
@@ -450,7 +463,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     replicas : int
         Ensemble size (>= 2); replica i draws from ``SeedSequence(seed).spawn(replicas)[i]``,
         its needle's start too (:func:`needlebath._rng.maxwellian_start`).
-    seed, workers, box, walls, collapse_speed, progress, far_bath
+    seed, workers, box, walls, collapse_speed, progress, far_bath, returns
         As in :func:`run` (``progress``: the fraction of replicas done).
 
     Returns
@@ -464,6 +477,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     seed = check_seed(seed)
     check_progress(progress)
     far_bath = _check_far_bath(far_bath, walls, box)
+    returns = _check_returns(returns, far_bath)
     g0 = check_start(gamma_T0, gamma_R0)
     t = check_times(times)
     t_compile = time.perf_counter()
@@ -476,7 +490,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     tracker = Tracker(replicas, replicas, progress, workers == 1 or replicas == 1)
 
     def one(i):
-        rep = Replica(scene, box, walls, streams[i], vc, bath=False, far_bath=far_bath)
+        rep = Replica(scene, box, walls, streams[i], vc, bath=False, far_bath=far_bath, returns=returns)
         vx, vy, om, _ = maxwellian_start(rep.rng, T, M, scene.inertia, *g0)
         rep.set_needle(vx, vy, om)
         e = np.empty((2, t.size))
@@ -496,6 +510,6 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
                 events=int(sum(o[3] for o in outs)), wall_seconds=time.perf_counter() - t0,
                 compile_seconds=compile_seconds, cpu_seconds=time.process_time() - c0)
     prov = Provenance.of("md", seed, task="relax", replicas=replicas, gamma_T0=g0[0], gamma_R0=g0[1],
-                         box=box, walls=walls, collapse_speed=vc, far_bath=far_bath)
+                         box=box, walls=walls, collapse_speed=vc, far_bath=far_bath, returns=returns)
     return EnsembleRelaxation(t, e[:, 0].mean(0), e[:, 1].mean(0), e[:, 0].std(0, ddof=1) / sq,
                               e[:, 1].std(0, ddof=1) / sq, scene=scene, replicas=replicas, cost=cost, provenance=prov)

@@ -33,8 +33,8 @@ def test_flux_integrals_are_the_sum_over_the_needles_flights():
     n0 = int(rep.cnt[L.C_NFLIGHT])
     rep.advance(3000)
     n1 = int(rep.cnt[L.C_NFLIGHT])
-    assert n1 - n0 < L.FLIGHTS
-    fl = rep.flights[np.arange(n0 - 1, n1) % L.FLIGHTS]
+    assert n1 - n0 < rep.flights.shape[0]
+    fl = rep.flights[np.arange(n0 - 1, n1) % rep.flights.shape[0]]
     t_end = rep.fs[L.S_TN] + rep.fs[L.S_ORIGIN]
     dur = np.diff(np.append(fl[:, L.FL_T0], t_end))
     sd = math.sqrt(s.temperature / s.mass_ratio)

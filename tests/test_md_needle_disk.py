@@ -146,7 +146,7 @@ def test_backward_check_matches_plain_replay(current, seed):
         # the rings hold absolute times: the history's plus the origin
         ep[: len(windows), L.EP_T0] += origin
         fl[: len(flights), L.FL_T0] += origin
-        got, examined, lookback = IB.line_touched(x - shift[0], y - shift[1], ux, uy, t, current,
+        got, examined, lookback, reach = IB.line_touched(x - shift[0], y - shift[1], ux, uy, t, current,
                                                   fs, fp, np.zeros(L.NACC), cnt, ep, fl)
         te, lb = IB.emission_time(x, y, ux, uy, t + origin, cnt, ep, hb)
         te_ref, ref = plain_check(x, y, ux, uy, t, flights, windows, hb, 2e-3)
@@ -168,10 +168,33 @@ def test_lookback_is_flagged_when_the_ring_is_too_short():
     fs, fp, cnt, ep, fl = _kernel_arrays(flights, windows, t, 0.0, (0.0, 0.0))
     fp[L.P_HALFBOX] = 10.0
     # a point at rest next to the (resting) needle: emitted at t = 0
-    got, examined, lookback = IB.line_touched(0.0, 0.7, 0.0, 0.0, t, True, fs, fp, np.zeros(L.NACC),
+    got, examined, lookback, reach = IB.line_touched(0.0, 0.7, 0.0, 0.0, t, True, fs, fp, np.zeros(L.NACC),
                                               cnt, ep, fl)
     assert lookback and not got
     assert examined < 2 * L.FLIGHTS // L.FBLOCK  # the blocks far from the line are skipped whole
+
+
+def _hop_scene_run():
+    # alpha = 0, n L^2 = 3: ~30 hops (flights) a collision; the ring fixed at 16384 flights
+    # left 38 of this run's fresh entries unchecked
+    return explicit_md.run(Scene(0.0, density=3.0), 3000, replicas=1, seed=2, bath=False)
+
+
+def test_the_ring_of_flights_covers_every_backward_check(monkeypatch):
+    """The ring of flights grows to the time the backward checks need: at a scene of many
+    hops a run has no unchecked entry (lookback_overflows 0), its ring has grown past the
+    16384 flights it starts with, and a run whose ring starts at 64 flights (doubling
+    ~13 times) is the same run, gamma values bit for bit (the ring's size never changes
+    the dynamics when no check overflows)."""
+    big = _hop_scene_run()
+    assert big.diagnostics["lookback_overflows"] == 0
+    assert max(big.diagnostics["flight_ring_sizes"]) > L.FLIGHTS
+    monkeypatch.setattr(L, "FLIGHTS", 64)
+    small = _hop_scene_run()
+    assert small.diagnostics["lookback_overflows"] == 0
+    assert min(small.diagnostics["flight_ring_sizes"]) > 64
+    assert (small.gamma_T.value, small.gamma_R.value) == (big.gamma_T.value, big.gamma_R.value)
+    assert small.diagnostics["events_per_collision"] == big.diagnostics["events_per_collision"]
 
 
 # ---- the fresh-entry draw -----------------------------------------------------------------
@@ -237,7 +260,7 @@ def test_every_untouched_tracked_point_is_present(seed):
             dt = t - rep.fpt[i, L.PT]
             x = rep.fpt[i, L.PX] + rep.fpt[i, L.PVX] * dt
             y = rep.fpt[i, L.PY] + rep.fpt[i, L.PVY] * dt
-            got, examined, lookback = IB.line_touched(x, y, rep.fpt[i, L.PVX], rep.fpt[i, L.PVY], t, True,
+            got, examined, lookback, reach = IB.line_touched(x, y, rep.fpt[i, L.PVX], rep.fpt[i, L.PVY], t, True,
                                                       rep.fs, rep.fp, rep.acc, rep.cnt, rep.epochs,
                                                       rep.flights)
             assert not got, i

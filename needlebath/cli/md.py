@@ -47,6 +47,12 @@ def add_parser(subparsers):
                         "independent of the box; thermal walls only); explicit: every point of the "
                         f"window (default {md.DEFAULT_FAR_BATH} with thermal walls, {other} with specular "
                         "walls)")
+    p.add_argument("--no-returns", dest="returns", action="store_false",
+                   help="the overlap-only MD (implicit far bath only): every bath point is forgotten as "
+                        "soon as it leaves the needle's disk and fresh entries are not checked against "
+                        "the needle's past, so every arrival is a fresh equilibrium one while encounters "
+                        "may overlap (default: the MD, in which points that touched the needle are "
+                        "followed and may return)")
     p.add_argument("--collapse-speed", type=number, default=None,
                    help="regularisation speed v_c of inelastic collapse in sqrt(T/M) "
                         f"(default {COLLAPSE_SPEED_RULE}; the value used is recorded)")
@@ -65,7 +71,8 @@ def add_parser(subparsers):
 
 def _bath_options(args) -> dict:
     """The options of explicit_md.run and explicit_md.relax alike (None: the package's default)."""
-    kwargs = dict(seed=args.seed, workers=args.workers, box=args.box, walls=args.walls, far_bath=args.far_bath)
+    kwargs = dict(seed=args.seed, workers=args.workers, box=args.box, walls=args.walls, far_bath=args.far_bath,
+                  returns=args.returns)
     if args.collapse_speed is not None:
         kwargs["collapse_speed"] = args.collapse_speed
     if args.replicas is not None:
@@ -95,7 +102,8 @@ def run(args) -> int:
     b = r.bath
     lines = [
         f"MD  alpha={scene.restitution:g}  m/M={scene.mass_ratio:g}  I={scene.inertia:.6g}  "
-        f"n L^2={scene.density:g}  box={r.box:g} L  walls={r.walls}  far bath={r.far_bath}",
+        f"n L^2={scene.density:g}  box={r.box:g} L  walls={r.walls}  far bath={r.far_bath}"
+        + ("" if r.returns else "  overlap-only (no returns)"),
         f"  gamma_T = {r.gamma_T.value:.5f} +- {r.gamma_T.error:.5f}",
         f"  gamma_R = {r.gamma_R.value:.5f} +- {r.gamma_R.error:.5f}",
         f"  normal / axial: {r.gamma_normal.value:.5f} +- {r.gamma_normal.error:.5f} / "
