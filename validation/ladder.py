@@ -40,7 +40,7 @@ __all__ = ["K_AGREE", "RUNGS", "RUNG_LABEL", "PAIRS", "PAIR_KEY", "PAIR_TITLE", 
 #: Agreement threshold in combined error bars for verdicts and maps.
 K_AGREE = 3.0
 RUNG_LABEL = {"theory": "theory", "dsmc": "contact DSMC", "encounter": "encounter DSMC", "md": "MD",
-              "fed": "fed encounter DSMC"}
+              "fed": "fed encounter DSMC", "overlap": "overlap-only MD"}
 #: Neighbouring rungs (upper, lower) and the one approximation their difference measures.
 PAIRS = (("dsmc", "theory", "Gaussian ansatz"), ("encounter", "dsmc", "recollisions"),
          ("md", "encounter", "density"))

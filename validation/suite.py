@@ -46,6 +46,8 @@ _WARM_UP = {
                                               operator="encounter")],
     "md": lambda dsmc, md: [md.run(Scene(0.5, density=0.1), 100, replicas=2, seed=0, workers=1),
                             md.relax(Scene(0.5, density=0.1), 1.0, 1.0, [0.0, 0.1], replicas=2, seed=0)],
+    "overlap": lambda dsmc, md: [md.run(Scene(0.5, density=0.1), 100, replicas=2, seed=0, workers=1, returns=False)],
+    "fed": lambda dsmc, md: [dsmc.run(Scene(0.5), 400, replicas=2, seed=0, workers=1, operator="encounter")],
     "theory": lambda dsmc, md: [],
 }
 
