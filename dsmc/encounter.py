@@ -102,27 +102,27 @@ from needlebath._arrivals import next_entry
 from needlebath._flux import equilibrium_entry_rates
 from needlebath._numba import jit
 from needlebath._rng import uniform
-from needlebath.dsmc import contact as K
+from needlebath.dsmc import contact
 
 __all__ = ["run_chunk", "relax_replica", "encounter", "new_tally", "PARAM_SIZE", "DEFAULT_CONTACT_BUDGET"]
 
-L = K.L
-M = K.M
+L = contact.L
+M = contact.M
 HALF = 0.5 * L
 #: Extra parameters after the contact DSMC's (dsmc.contact.P_*), which the time-grid
 #: bookkeeping (kernel._add_flight) reads.
-P_VC = K.PARAM_SIZE          # collapse speed v_c (velocity units), the hop floor of COLLAPSE_HOPS
-P_BUDGET = K.PARAM_SIZE + 1  # contact budget of one encounter
-P_COLLAPSE = K.PARAM_SIZE + 2  # collapse model: COLLAPSE_HOPS or COLLAPSE_SLIDE
-P_VS = K.PARAM_SIZE + 3      # snap speed v_s (velocity units) of COLLAPSE_SLIDE
+P_VC = contact.PARAM_SIZE          # collapse speed v_c (velocity units), the hop floor of COLLAPSE_HOPS
+P_BUDGET = contact.PARAM_SIZE + 1  # contact budget of one encounter
+P_COLLAPSE = contact.PARAM_SIZE + 2  # collapse model: COLLAPSE_HOPS or COLLAPSE_SLIDE
+P_VS = contact.PARAM_SIZE + 3      # snap speed v_s (velocity units) of COLLAPSE_SLIDE
 #: The arrival processes (dsmc.arrivals.Arrivals.kernel_rates): fresh and returning points,
 #: each a density over n and a thermal-speed factor over sqrt(T/m); the plain encounter
 #: limit is (1, 1, 0, 1): the returning process is then never drawn.
-P_FRESH_N = K.PARAM_SIZE + 4
-P_FRESH_SD = K.PARAM_SIZE + 5
-P_RETURN_N = K.PARAM_SIZE + 6
-P_RETURN_SD = K.PARAM_SIZE + 7
-PARAM_SIZE = K.PARAM_SIZE + 8
+P_FRESH_N = contact.PARAM_SIZE + 4
+P_FRESH_SD = contact.PARAM_SIZE + 5
+P_RETURN_N = contact.PARAM_SIZE + 6
+P_RETURN_SD = contact.PARAM_SIZE + 7
+PARAM_SIZE = contact.PARAM_SIZE + 8
 #: Collapse models: elastic hops at the floor v_c (the MD's regularisation), or the exact
 #: sliding phase entered below the snap speed v_s (needlebath._contact, "Sliding phase").
 COLLAPSE_HOPS = 0
@@ -318,13 +318,13 @@ def _constants(params):
     budget, the collapse model and v_s, 1/T, and the two arrival processes (fresh, returning):
     each its n_c L^2, thermal speed sd_c and E|u| = sd_c sqrt(pi/2) (sd = sqrt(T/m) for the
     equilibrium bath; n_c = 0: the process is not drawn); last the equilibrium bath's sd."""
-    m = params[K.P_M]
-    sd = math.sqrt(params[K.P_T] / m)
-    n = params[K.P_N]
+    m = params[contact.P_M]
+    sd = math.sqrt(params[contact.P_T] / m)
+    n = params[contact.P_N]
     sd_f = sd * params[P_FRESH_SD]
     sd_r = sd * params[P_RETURN_SD]
-    return (m, params[K.P_I], params[K.P_ALPHA], params[P_VC], int(params[P_BUDGET]),
-            int(params[P_COLLAPSE]), params[P_VS], 1.0 / params[K.P_T],
+    return (m, params[contact.P_I], params[contact.P_ALPHA], params[P_VC], int(params[P_BUDGET]),
+            int(params[P_COLLAPSE]), params[P_VS], 1.0 / params[contact.P_T],
             n * params[P_FRESH_N], sd_f, sd_f * _SQRT_HALF_PI, n * params[P_RETURN_N], sd_r, sd_r * _SQRT_HALF_PI,
             sd)
 
@@ -390,23 +390,23 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     """
     m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r, sd = \
         _constants(params)
-    speed_unit = math.sqrt(params[K.P_T] / M)
-    h = params[K.P_H]
-    vx = state[K.S_VX]
-    vy = state[K.S_VY]
-    omega = state[K.S_OMEGA]
-    time = state[K.S_TIME]
-    s_et = acc[K.A_ET]
-    s_er = acc[K.A_ER]
-    s_et2 = acc[K.A_ET2]
-    s_er2 = acc[K.A_ER2]
-    s_time = acc[K.A_TIME]
+    speed_unit = math.sqrt(params[contact.P_T] / M)
+    h = params[contact.P_H]
+    vx = state[contact.S_VX]
+    vy = state[contact.S_VY]
+    omega = state[contact.S_OMEGA]
+    time = state[contact.S_TIME]
+    s_et = acc[contact.A_ET]
+    s_er = acc[contact.A_ER]
+    s_et2 = acc[contact.A_ET2]
+    s_er2 = acc[contact.A_ER2]
+    s_time = acc[contact.A_TIME]
     done = 0
     cand = 0
     while done < max_collisions and time < max_time:
         wait, ux, uy, nc, returning = _next_arrival(vx, vy, n_f, sd_f, mean_f, n_r, sd_r, mean_r, rng)
         if not wait < _INF or not omega - omega == 0.0:
-            counts[K.C_ERROR] = K.ERR_CANDIDATES if nc < 0 else K.ERR_NONFINITE
+            counts[contact.C_ERROR] = contact.ERR_CANDIDATES if nc < 0 else contact.ERR_NONFINITE
             break
         cand += nc
         cut = time + wait > max_time
@@ -422,36 +422,36 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
         s_er2 += e_r * e_r * wait
         s_time += wait
         _tally_wait(vx, vy, wait, m, sd, speed_unit, tally)
-        fill = state[K.S_BINFILL] + wait
+        fill = state[contact.S_BINFILL] + wait
         if fill < h:
-            state[K.S_BINFILL] = fill
-            state[K.S_BINT] += e_t * wait
-            state[K.S_BINR] += e_r * wait
+            state[contact.S_BINFILL] = fill
+            state[contact.S_BINT] += e_t * wait
+            state[contact.S_BINR] += e_r * wait
         else:
-            K._add_flight(e_t, e_r, wait, state[K.S_THETA0], vx, vy, omega, state, params,
+            contact._add_flight(e_t, e_r, wait, state[contact.S_THETA0], vx, vy, omega, state, params,
                           counts, blocks, hist, hmom)
         if cut:
             time = max_time
-            state[K.S_THETA0] = np.fmod(state[K.S_THETA0] + omega * wait, _TWO_PI)
+            state[contact.S_THETA0] = np.fmod(state[contact.S_THETA0] + omega * wait, _TWO_PI)
             break
         time += wait
         before = tally[X_COLL]
         vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, returning, m, inertia, alpha, vc,
                                                       budget, collapse, vs, tally, rng)
-        state[K.S_THETA0] = _TWO_PI * uniform(rng)
+        state[contact.S_THETA0] = _TWO_PI * uniform(rng)
         done += int(tally[X_COLL] - before)
-    acc[K.A_ET] = s_et
-    acc[K.A_ER] = s_er
-    acc[K.A_ET2] = s_et2
-    acc[K.A_ER2] = s_er2
-    acc[K.A_TIME] = s_time
-    state[K.S_VX] = vx
-    state[K.S_VY] = vy
-    state[K.S_OMEGA] = omega
-    state[K.S_THETA] = state[K.S_THETA0]
-    state[K.S_TIME] = time
-    counts[K.C_COLL] += done
-    counts[K.C_CAND] += cand
+    acc[contact.A_ET] = s_et
+    acc[contact.A_ER] = s_er
+    acc[contact.A_ET2] = s_et2
+    acc[contact.A_ER2] = s_er2
+    acc[contact.A_TIME] = s_time
+    state[contact.S_VX] = vx
+    state[contact.S_VY] = vy
+    state[contact.S_OMEGA] = omega
+    state[contact.S_THETA] = state[contact.S_THETA0]
+    state[contact.S_TIME] = time
+    counts[contact.C_COLL] += done
+    counts[contact.C_CAND] += cand
     return done
 
 
@@ -463,9 +463,9 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
     collisions = -1 when a wait could not be drawn."""
     m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r, sd = \
         _constants(params)
-    vx = state[K.S_VX]
-    vy = state[K.S_VY]
-    omega = state[K.S_OMEGA]
+    vx = state[contact.S_VX]
+    vy = state[contact.S_VY]
+    omega = state[contact.S_OMEGA]
     t = 0.0
     j = 0
     nt = times.shape[0]
@@ -489,7 +489,7 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally
         vx, vy, omega, contacts = _encounter_at_entry(vx, vy, omega, ux, uy, returning, m, inertia, alpha, vc,
                                                       budget, collapse, vs, tally, rng)
         ncoll += int(tally[X_COLL] - before)
-    state[K.S_VX] = vx
-    state[K.S_VY] = vy
-    state[K.S_OMEGA] = omega
+    state[contact.S_VX] = vx
+    state[contact.S_VY] = vy
+    state[contact.S_OMEGA] = omega
     return ncoll, cand

@@ -8,15 +8,15 @@ from __future__ import annotations
 import math
 import threading
 import time as _time
+from typing import NamedTuple
 
 import numpy as np
 
 from needlebath._rng import maxwellian_start, seed_states
-from needlebath.dsmc import contact as K
-from needlebath.dsmc import encounter as E
+from needlebath.dsmc import contact, encounter
 from needlebath.scene import M, InputError, Scene
 
-__all__ = ["kernel_params", "frozen_arg", "private", "initial_state", "warm", "run_replica", "relax_replicas", "KernelError",
+__all__ = ["ReplicaArrays", "ReplicaRun", "kernel_params", "frozen_arg", "private", "initial_state", "warm", "run_replica", "relax_replicas", "KernelError",
            "CHUNK", "HIST_BINS", "HIST_SPAN"]
 
 #: Collisions per kernel call: bounds the time between progress reports.
@@ -37,24 +37,24 @@ def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed
     v_c and v_s (units of sqrt(T/M)), the contact budget and the arrival processes
     (``arrivals``: a :class:`needlebath.dsmc.arrivals.ArrivalProcesses`, None for the
     equilibrium bath)."""
-    p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
+    p = np.zeros(encounter.PARAM_SIZE if operator == "encounter" else contact.PARAM_SIZE)
     if operator == "encounter":
         rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else arrivals.kernel_rates()
-        p[E.P_FRESH_N], p[E.P_FRESH_SD], p[E.P_RETURN_N], p[E.P_RETURN_SD] = rates
-        p[E.P_VC] = collapse_speed * math.sqrt(scene.temperature / M)  # as the MD's fp[P_VC]
-        p[E.P_BUDGET] = budget
-        p[E.P_COLLAPSE] = E.COLLAPSE_MODELS[collapse]
-        p[E.P_VS] = snap_speed * math.sqrt(scene.temperature / M)
-    p[K.P_N] = scene.density
-    p[K.P_M] = scene.mass_ratio
-    p[K.P_I] = scene.inertia
-    p[K.P_ALPHA] = scene.alpha
-    p[K.P_T] = scene.temperature
-    p[K.P_H] = h
-    p[K.P_FROZEN] = 1.0 if rate == "frozen" else 0.0
-    p[K.P_HIST] = 1.0 if histograms else 0.0
-    p[K.P_VMAX] = HIST_SPAN * math.sqrt(scene.temperature / M)
-    p[K.P_WMAX] = HIST_SPAN * math.sqrt(scene.temperature / scene.inertia)
+        p[encounter.P_FRESH_N], p[encounter.P_FRESH_SD], p[encounter.P_RETURN_N], p[encounter.P_RETURN_SD] = rates
+        p[encounter.P_VC] = collapse_speed * math.sqrt(scene.temperature / M)  # as the MD's fp[P_VC]
+        p[encounter.P_BUDGET] = budget
+        p[encounter.P_COLLAPSE] = encounter.COLLAPSE_MODELS[collapse]
+        p[encounter.P_VS] = snap_speed * math.sqrt(scene.temperature / M)
+    p[contact.P_N] = scene.density
+    p[contact.P_M] = scene.mass_ratio
+    p[contact.P_I] = scene.inertia
+    p[contact.P_ALPHA] = scene.alpha
+    p[contact.P_T] = scene.temperature
+    p[contact.P_H] = h
+    p[contact.P_FROZEN] = 1.0 if rate == "frozen" else 0.0
+    p[contact.P_HIST] = 1.0 if histograms else 0.0
+    p[contact.P_VMAX] = HIST_SPAN * math.sqrt(scene.temperature / M)
+    p[contact.P_WMAX] = HIST_SPAN * math.sqrt(scene.temperature / scene.inertia)
     return p
 
 
@@ -79,10 +79,10 @@ def initial_state(rng_state, scene, gamma_T, gamma_R):
     """The kernels' state of a needle drawn from the Maxwellian at (gamma_T, gamma_R) with a
     uniform orientation (:func:`needlebath._rng.maxwellian_start`, from the replica's own
     stream, advanced in place)."""
-    st = private(np.zeros(K.STATE_SIZE))
-    st[K.S_VX], st[K.S_VY], st[K.S_OMEGA], st[K.S_THETA] = maxwellian_start(
+    st = private(np.zeros(contact.STATE_SIZE))
+    st[contact.S_VX], st[contact.S_VY], st[contact.S_OMEGA], st[contact.S_THETA] = maxwellian_start(
         rng_state, scene.temperature, M, scene.inertia, gamma_T, gamma_R)
-    st[K.S_THETA0] = st[K.S_THETA]
+    st[contact.S_THETA0] = st[contact.S_THETA]
     return st
 
 
@@ -105,16 +105,51 @@ def warm(rate, relax=False, operator="contact") -> float:
         if operator == "encounter":
             if relax:
                 out = np.zeros((4, 1))
-                E.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], E.new_tally())
+                encounter.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], encounter.new_tally())
             else:
-                E.run_chunk(st, rng, p, *K.new_arrays(4), E.new_tally(), 1, math.inf)
+                encounter.run_chunk(st, rng, p, *contact.new_arrays(4), encounter.new_tally(), 1, math.inf)
         elif relax:
             out = np.zeros((4, 1))
-            K.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], frozen_arg(rate))
+            contact.relax_replica(st, rng, p, np.zeros(1), out[0], out[1], out[2], out[3], frozen_arg(rate))
         else:
-            K.run_chunk(st, rng, p, *K.new_arrays(4), 1, math.inf, frozen_arg(rate))
+            contact.run_chunk(st, rng, p, *contact.new_arrays(4), 1, math.inf, frozen_arg(rate))
         _compiled.add(key)
         return _time.perf_counter() - t0
+
+
+class ReplicaArrays(NamedTuple):
+    """The accumulators one replica's kernel writes (``dsmc.contact.new_arrays``, and the
+    encounter tallies)."""
+
+    acc: np.ndarray
+    """Time integrals (``contact.A_*``): E_T/T, E_R/T and their squares times the flight
+    durations, the total time."""
+    counts: np.ndarray
+    """Event counters (``contact.C_*``): collisions, thinning candidates, samples, errors."""
+    blocks: np.ndarray
+    """Blocking accumulators of E_T and E_R on the uniform time grid, shape (NSERIES,
+    NLEVELS, BLOCK_FIELDS)."""
+    hist: np.ndarray
+    """Histogram counts of v.u_perp, v.u and omega at the grid times, shape (3, bins)."""
+    hmom: np.ndarray
+    """Their first two moments, shape (3, 2)."""
+    tally: np.ndarray | None
+    """Encounter tallies (``encounter.X_*``); None for the contact operator."""
+
+
+class ReplicaRun(NamedTuple):
+    """What :func:`run_replica` returns."""
+
+    arrays: ReplicaArrays
+    """The measurement's accumulators (burn-in excluded)."""
+    burn_in_collisions: int
+    """Collisions of the burn-in."""
+    burn_in_time: float
+    """Simulated time of the burn-in (absolute units)."""
+    cpu_seconds: float
+    """CPU seconds of this replica's thread."""
+    burn_in_capped: int
+    """Encounters capped at the contact budget during the burn-in (encounter operator)."""
 
 
 class KernelError(InputError):
@@ -122,11 +157,11 @@ class KernelError(InputError):
 
 
 def _kernel_check(counts, scene, index, phase):
-    code = int(counts[K.C_ERROR])
+    code = int(counts[contact.C_ERROR])
     if code == 0:
         return
-    what = ("the needle's state became non-finite (NaN or inf)" if code == K.ERR_NONFINITE else
-            f"a free flight needed more than {K.MAX_CANDIDATES:.0e} thinning candidates")
+    what = ("the needle's state became non-finite (NaN or inf)" if code == contact.ERR_NONFINITE else
+            f"a free flight needed more than {contact.MAX_CANDIDATES:.0e} thinning candidates")
     raise KernelError(f"DSMC stopped in replica {index} ({phase}): {what}; the scene (n L^2 = "
                       f"{scene.density:.3g}, m/M = {scene.mass_ratio:.3g}, I/(ML^2) = {scene.inertia:.3g}, "
                       f"T = {scene.temperature:.3g}) is outside what the kernel can represent")
@@ -139,56 +174,57 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_co
 
     The burn-in lasts exactly ``burn_time`` (absolute time units) when ``burn_collisions``
     is None, else ``burn_collisions`` collisions. Returns (accumulators, burn-in
-    collisions, burn-in time, CPU seconds, burn-in capped encounters); with the encounter
-    operator the accumulators end with the encounter tallies (``encounter.X_*``). Chunks
+    collisions, burn-in time, CPU seconds, burn-in capped encounters) as a :class:`ReplicaRun`.
+    Chunks
     bound the time between two reports to ``tracker`` (slot ``index``: burn-in
     collisions, up to ``burn_expected``, plus measured ones), where the replica also learns
     that the run was stopped."""
     t_cpu = _time.thread_time()
     st = initial_state(rng_state, scene, *start)
-    nbins = HIST_BINS if params[K.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
-    encounter = operator == "encounter"
+    nbins = HIST_BINS if params[contact.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
+    is_encounter = operator == "encounter"
 
     def fresh():
-        return K.new_arrays(nbins) + ((E.new_tally(),) if encounter else ())
+        return ReplicaArrays(*contact.new_arrays(nbins), encounter.new_tally() if is_encounter else None)
 
-    def step(arrays, chunk, max_time):
+    def step(a, chunk, max_time):
         """At most ``chunk`` collisions (an encounter is finished: it may make a few more);
         returns the collisions made."""
-        if encounter:
-            return E.run_chunk(st, rng_state, params, *arrays, chunk, max_time)
-        return K.run_chunk(st, rng_state, params, *arrays, chunk, max_time, frozen)
+        if is_encounter:
+            return encounter.run_chunk(st, rng_state, params, a.acc, a.counts, a.blocks, a.hist, a.hmom, a.tally, chunk,
+                               max_time)
+        return contact.run_chunk(st, rng_state, params, a.acc, a.counts, a.blocks, a.hist, a.hmom, chunk, max_time, frozen)
 
     arrays = fresh()
     if burn_collisions is None:
-        # the kernel cuts the last flight at burn_time exactly (see K.run_chunk)
-        while st[K.S_TIME] < burn_time:
+        # the kernel cuts the last flight at burn_time exactly (see contact.run_chunk)
+        while st[contact.S_TIME] < burn_time:
             tracker.check()
             step(arrays, CHUNK, burn_time)
-            _kernel_check(arrays[1], scene, index, "burn-in")
-            tracker.update(index, min(int(arrays[1][K.C_COLL]), burn_expected))
+            _kernel_check(arrays.counts, scene, index, "burn-in")
+            tracker.update(index, min(int(arrays.counts[contact.C_COLL]), burn_expected))
     else:
-        while arrays[1][K.C_COLL] < burn_collisions:
+        while arrays.counts[contact.C_COLL] < burn_collisions:
             tracker.check()
-            step(arrays, min(CHUNK, burn_collisions - int(arrays[1][K.C_COLL])), math.inf)
-            _kernel_check(arrays[1], scene, index, "burn-in")
-            tracker.update(index, min(int(arrays[1][K.C_COLL]), burn_expected))
-    burned = int(arrays[1][K.C_COLL])
-    burned_time = float(st[K.S_TIME])
-    burn_capped = int(arrays[5][E.X_CAPPED]) if encounter else 0
+            step(arrays, min(CHUNK, burn_collisions - int(arrays.counts[contact.C_COLL])), math.inf)
+            _kernel_check(arrays.counts, scene, index, "burn-in")
+            tracker.update(index, min(int(arrays.counts[contact.C_COLL]), burn_expected))
+    burned = int(arrays.counts[contact.C_COLL])
+    burned_time = float(st[contact.S_TIME])
+    burn_capped = int(arrays.tally[encounter.X_CAPPED]) if is_encounter else 0
     burn_expected = tracker.done[index]
-    st[K.S_TIME] = 0.0
-    st[K.S_BINFILL] = st[K.S_BINT] = st[K.S_BINR] = 0.0
-    st[K.S_THETA0] = st[K.S_THETA]
+    st[contact.S_TIME] = 0.0
+    st[contact.S_BINFILL] = st[contact.S_BINT] = st[contact.S_BINR] = 0.0
+    st[contact.S_THETA0] = st[contact.S_THETA]
     arrays = fresh()
     left = collisions
     while left > 0:
         tracker.check()
         done = step(arrays, min(CHUNK, left), math.inf)
-        _kernel_check(arrays[1], scene, index, "measurement")
+        _kernel_check(arrays.counts, scene, index, "measurement")
         left -= done
         tracker.update(index, burn_expected + collisions - max(left, 0))
-    return arrays, burned, burned_time, _time.thread_time() - t_cpu, burn_capped
+    return ReplicaRun(arrays, burned, burned_time, _time.thread_time() - t_cpu, burn_capped)
 
 
 def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operator, tracker, slot):
@@ -200,15 +236,15 @@ def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operato
     """
     sums = np.zeros((4, t_abs.size))
     coll = cand = 0
-    tally = E.new_tally() if operator == "encounter" else None
+    tally = encounter.new_tally() if operator == "encounter" else None
     for i in indices:
         tracker.check()
         rng = private(states[i])
         st = initial_state(rng, scene, *start)
         if operator == "encounter":
-            c, nc = E.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], tally)
+            c, nc = encounter.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], tally)
         else:
-            c, nc = K.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
+            c, nc = contact.relax_replica(st, rng, params, t_abs, sums[0], sums[1], sums[2], sums[3], frozen)
         if c < 0:
             raise KernelError(f"DSMC relax stopped in replica {i}: a free flight could not be drawn "
                               f"(non-finite state or runaway thinning) for n L^2 = {scene.density:.3g}, "

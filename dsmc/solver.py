@@ -13,18 +13,19 @@ from __future__ import annotations
 
 import math
 import time as _time
+from typing import NamedTuple
 
 import numpy as np
 
 from needlebath._contact import DEFAULT_SNAP_SPEED, default_collapse_speed
 from needlebath._rng import replica_streams, seed_states
 from needlebath.arrival_measures import arrival_measures
-from needlebath.dsmc import arrivals as A
-from needlebath.dsmc import contact as K
-from needlebath.dsmc.arrivals import Arrivals
-from needlebath.dsmc import encounter as E
-from needlebath.dsmc import plan as P
-from needlebath.dsmc import replica as R
+from needlebath.dsmc import contact
+from needlebath.dsmc.arrivals import Arrivals, at_rest, needs_pilot
+from needlebath.dsmc.arrivals import solve as solve_processes
+from needlebath.dsmc import encounter
+from needlebath.dsmc import plan
+from needlebath.dsmc import replica
 from needlebath.dsmc.results import AutocorrelationTime, DSMCRelaxation, DSMCResult, EncounterResult
 from needlebath.limits import (MAX_COLLISIONS, MAX_REPLICAS, check_collapse_speed, check_count, check_progress,
                                check_seed, check_start, check_times, check_workers)
@@ -95,9 +96,9 @@ def _encounter_options(scene, operator, collapse_speed, contact_budget, collapse
         return "hops", 0.0, 0.0, 0
     if collapse is None:
         collapse = "hops" if collapse_speed is not None else "slide"
-    if collapse not in E.COLLAPSE_MODELS:
-        raise InputError(f"collapse must be one of {tuple(E.COLLAPSE_MODELS)}, got {collapse!r}")
-    budget = E.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
+    if collapse not in encounter.COLLAPSE_MODELS:
+        raise InputError(f"collapse must be one of {tuple(encounter.COLLAPSE_MODELS)}, got {collapse!r}")
+    budget = encounter.DEFAULT_CONTACT_BUDGET if contact_budget is None else \
         check_count("contact_budget", contact_budget, 1, MAX_CONTACT_BUDGET)
     if collapse == "slide":
         if collapse_speed is not None:
@@ -139,8 +140,8 @@ def speed_distribution(tally):
     (speeds, weights) : ndarray, ndarray
         |V| / sqrt(T/M) at each bin's mean, and the time spent there (absolute units).
     """
-    t = tally[E.X_SPEED_TIME:E.X_SPEED_TIME + E.SPEED_BINS]
-    sv = tally[E.X_SPEED_SUM:E.X_SPEED_SUM + E.SPEED_BINS]
+    t = tally[encounter.X_SPEED_TIME:encounter.X_SPEED_TIME + encounter.SPEED_BINS]
+    sv = tally[encounter.X_SPEED_SUM:encounter.X_SPEED_SUM + encounter.SPEED_BINS]
     keep = t > 0
     return sv[keep] / t[keep], t[keep]
 
@@ -154,8 +155,8 @@ def _fed_processes(scene, feed, seed, replicas, collisions, workers, progress, b
     ... (:func:`needlebath._rng.replica_streams`; the production draws stream 0).
     Returns (processes, pilot collisions, pilot CPU seconds); no pilot where the processes
     do not depend on the distribution (:func:`needlebath.dsmc.arrivals.needs_pilot`)."""
-    processes = A.at_rest(feed)
-    if not A.needs_pilot(feed):
+    processes = at_rest(feed)
+    if not needs_pilot(feed):
         return processes, 0, 0.0
     streams = replica_streams(seed, replicas, 1 + PILOT_ROUNDS)
     per = max(PILOT_MIN_COLLISIONS, int(collisions * PILOT_SHARE) // replicas)
@@ -163,18 +164,18 @@ def _fed_processes(scene, feed, seed, replicas, collisions, workers, progress, b
                       workers == 1 or replicas == 1)
     done, cpu = 0, 0.0
     for k in range(PILOT_ROUNDS):
-        params = R.kernel_params(scene, "exact", h, False, "encounter", vc, budget, model, vs, processes)
+        params = replica.kernel_params(scene, "exact", h, False, "encounter", vc, budget, model, vs, processes)
 
         def task(i, params=params, k=k):
-            return R.run_replica(R.private(streams[i, 1 + k].copy()), scene, params, None, per, burn_time,
+            return replica.run_replica(replica.private(streams[i, 1 + k].copy()), scene, params, None, per, burn_time,
                                  burn_collisions, burn_each, g0, i, _Offset(tracker, k * (per + burn_each)),
                                  "encounter")
 
         outs = list(replica_map(task, range(replicas), workers, tracker))
-        tally = np.array([o[0][5] for o in outs]).sum(0)
-        processes = A.solve(feed, *speed_distribution(tally), scene)
-        done += int(sum(o[0][1][K.C_COLL] for o in outs))
-        cpu += float(sum(o[3] for o in outs))
+        tally = np.array([o.arrays.tally for o in outs]).sum(0)
+        processes = solve_processes(feed, *speed_distribution(tally), scene)
+        done += int(sum(o.arrays.counts[contact.C_COLL] for o in outs))
+        cpu += float(sum(o.cpu_seconds for o in outs))
     return processes, done, cpu
 
 
@@ -199,6 +200,72 @@ class _Offset:
 def _scaled(progress, lo, hi):
     """A progress callback mapping 0..1 onto lo..hi of ``progress`` (None stays None)."""
     return None if progress is None else (lambda x: progress(lo + (hi - lo) * x))
+
+
+class _BurnIn(NamedTuple):
+    """The burn-in of every replica of :func:`run`."""
+
+    time: float
+    """Its duration (absolute time units; the expected one when given in collisions)."""
+    collisions: int | None
+    """Its collisions when given so, else None (a burn-in in time)."""
+    rule: str
+    """How it was chosen."""
+    expected: float
+    """Collisions it is expected to take (``plan.check_feasible``)."""
+
+
+def _start(burn_plan, start):
+    """(gamma_T0, gamma_R0) of the initial Maxwellian and the rule that chose them: the
+    plan's (the stationary Gaussian theory) or the given pair."""
+    if start is None:
+        g0 = tuple(float(x) for x in burn_plan["start"])
+        return g0, "stationary Gaussian theory" if burn_plan["start"] != (1.0, 1.0) else "bath temperature"
+    if isinstance(start, (str, bytes)) or not hasattr(start, "__len__") or len(start) != 2:
+        raise InputError(f"start must be a pair (gamma_T0, gamma_R0), got {start!r}")
+    return check_start(*start, names=("start gamma_T", "start gamma_R")), "given"
+
+
+def _burn_in(scene, operator, burn_plan, burn_in_time, burn_in_collisions, time_unit) -> _BurnIn:
+    """The burn-in of :func:`run` from its arguments (at most one given) or the plan's
+    default, checked for feasibility."""
+    burn_collisions = None
+    if burn_in_time is not None and burn_in_collisions is not None:
+        raise InputError("give burn_in_time or burn_in_collisions, not both")
+    if burn_in_time is None and burn_in_collisions is None:
+        burn_time = burn_plan["time"]
+        rule = (f"{plan.BURN_IN_RELAXATION_TIMES:g} x max(slowest decay time of the linearised Gaussian "
+                f"energy balance, sqrt(I/(gamma_R T))), at least {plan.MIN_BURN_IN_COLLISIONS} collisions, "
+                "per replica") if operator == "contact" else (
+                f"{plan.BURN_IN_RELAXATION_TIMES:g} x the slowest decay time of the linearised Gaussian energy "
+                f"balance (contact theory), at least {plan.MIN_BURN_IN_COLLISIONS} collisions, per replica")
+    elif burn_in_time is not None:
+        burn_time = time_unit * check_number("burn_in_time", burn_in_time, low=0.0, low_open=False,
+                                             unit="L sqrt(M/T)")
+        rule = "given time"
+    else:
+        burn_collisions = check_count("burn_in_collisions", burn_in_collisions, 0, plan.MAX_BURN_IN_COLLISIONS)
+        burn_time = burn_collisions / burn_plan["nu"]  # its expected duration, for the feasibility check
+        rule = "given collisions"
+    return _BurnIn(burn_time, burn_collisions, rule, plan.check_feasible(scene, burn_plan, burn_time, operator))
+
+
+def _gamma_estimates(outs, acc, counts, t_run, time_unit, replicas):
+    """gamma_T, gamma_R with the error bars of the one rule, their error-bar notes and
+    warnings, the autocorrelation times and the replicas' own values."""
+    g_t = acc[:, contact.A_ET] / t_run
+    g_r = 2.0 * acc[:, contact.A_ER] / t_run
+    by_replicas = {"gamma_T": replica_estimate(g_t, t_run), "gamma_R": replica_estimate(g_r, t_run)}
+    auto = _autocorrelation(outs, acc, t_run, time_unit, float(counts[:, contact.C_COLL].sum() / t_run.sum()))
+    estimates, error_bars, warnings = {}, {}, []
+    for name in ("gamma_T", "gamma_R"):
+        rep, a = by_replicas[name], auto[name]
+        est, info, warn = choose_error_bar(name, rep.value, rep.error, a.error_blocking, a.degrees_of_freedom,
+                                           a.converged, replicas)
+        estimates[name] = est
+        error_bars[name] = info
+        warnings.extend(warn)
+    return estimates, error_bars, warnings, auto, g_t, g_r
 
 
 def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, workers: int | None = 1,
@@ -294,39 +361,15 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         raise InputError(f"histograms must be True or False, got {histograms!r}")
 
     time_unit = math.sqrt(M / scene.temperature) * L  # L sqrt(M/T) in absolute units
-    plan = P.burn_in_plan(scene, operator)
-    if start is None:
-        g0 = tuple(float(x) for x in plan["start"])
-        start_rule = "stationary Gaussian theory" if plan["start"] != (1.0, 1.0) else "bath temperature"
-    else:
-        if isinstance(start, (str, bytes)) or not hasattr(start, "__len__") or len(start) != 2:
-            raise InputError(f"start must be a pair (gamma_T0, gamma_R0), got {start!r}")
-        g0 = check_start(*start, names=("start gamma_T", "start gamma_R"))
-        start_rule = "given"
-    tau_relax = plan["relaxation_time"]
-    burn_collisions = None
-    if burn_in_time is not None and burn_in_collisions is not None:
-        raise InputError("give burn_in_time or burn_in_collisions, not both")
-    if burn_in_time is None and burn_in_collisions is None:
-        burn_time = plan["time"]
-        rule = (f"{P.BURN_IN_RELAXATION_TIMES:g} x max(slowest decay time of the linearised Gaussian "
-                f"energy balance, sqrt(I/(gamma_R T))), at least {P.MIN_BURN_IN_COLLISIONS} collisions, "
-                "per replica") if operator == "contact" else (
-                f"{P.BURN_IN_RELAXATION_TIMES:g} x the slowest decay time of the linearised Gaussian energy "
-                f"balance (contact theory), at least {P.MIN_BURN_IN_COLLISIONS} collisions, per replica")
-    elif burn_in_time is not None:
-        burn_time = time_unit * check_number("burn_in_time", burn_in_time, low=0.0, low_open=False,
-                                             unit="L sqrt(M/T)")
-        rule = "given time"
-    else:
-        burn_collisions = check_count("burn_in_collisions", burn_in_collisions, 0, P.MAX_BURN_IN_COLLISIONS)
-        burn_time = burn_collisions / plan["nu"]  # its expected duration, for the feasibility check
-        rule = "given collisions"
-    burn_expected = P.check_feasible(scene, plan, burn_time, operator)
-    scales = P.time_scales(scene, *plan["start"])
-    compile_seconds = R.warm(rate, operator=operator)
+    burn_plan = plan.burn_in_plan(scene, operator)
+    g0, start_rule = _start(burn_plan, start)
+    burn = _burn_in(scene, operator, burn_plan, burn_in_time, burn_in_collisions, time_unit)
+    burn_time, burn_collisions, burn_expected = burn.time, burn.collisions, burn.expected
+    tau_relax = burn_plan["relaxation_time"]
+    scales = plan.time_scales(scene, *burn_plan["start"])
+    compile_seconds = replica.warm(rate, operator=operator)
     h = (BIN_FREE_TIMES_HISTOGRAMS if histograms else BIN_FREE_TIMES) / scales["collision_frequency"]
-    frozen = R.frozen_arg(rate)
+    frozen = replica.frozen_arg(rate)
     states = seed_states(seed, replicas)
     per = [collisions // replicas + (1 if i < collisions % replicas else 0) for i in range(replicas)]
     if histograms and per[-1] < 100:
@@ -336,17 +379,17 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     processes, pilot_collisions, pilot_cpu, share = None, 0, 0.0, 0.0
     if feed is not None:
         extra = PILOT_ROUNDS * PILOT_SHARE
-        share = extra / (1.0 + extra) if A.needs_pilot(feed) else 0.0
+        share = extra / (1.0 + extra) if needs_pilot(feed) else 0.0
         processes, pilot_collisions, pilot_cpu = _fed_processes(
             scene, feed, seed, replicas, collisions, workers, _scaled(progress, 0.0, share), burn_time,
             burn_collisions, burn_each, g0, h, model, vc, vs, budget)
-    params = R.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs, processes)
+    params = replica.kernel_params(scene, rate, h, histograms, operator, vc, budget, model, vs, processes)
     tracker = Tracker(replicas, collisions + replicas * burn_each, _scaled(progress, share, 1.0),
                       workers == 1 or replicas == 1)
 
     def task(i):
-        return R.run_replica(R.private(states[i]), scene, params, frozen, per[i], burn_time, burn_collisions,
-                             burn_each, g0, i, tracker, operator)
+        return replica.run_replica(replica.private(states[i]), scene, params, frozen, per[i], burn_time,
+                                   burn_collisions, burn_each, g0, i, tracker, operator)
 
     t0 = _time.perf_counter()
     outs = list(replica_map(task, range(replicas), workers, tracker))
@@ -354,39 +397,30 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
     if progress is not None:
         progress(1.0)
 
-    acc = np.array([o[0][0] for o in outs])          # (R, ACC_SIZE), energies in units of T
-    counts = np.array([o[0][1] for o in outs])       # (R, COUNT_SIZE)
-    t_run = acc[:, K.A_TIME]
-    g_t = acc[:, K.A_ET] / t_run
-    g_r = 2.0 * acc[:, K.A_ER] / t_run
-    by_replicas = {"gamma_T": replica_estimate(g_t, t_run), "gamma_R": replica_estimate(g_r, t_run)}
-    auto = _autocorrelation(outs, acc, t_run, time_unit, float(counts[:, K.C_COLL].sum() / t_run.sum()))
-    estimates, error_bars, warnings = {}, {}, []
-    for name in ("gamma_T", "gamma_R"):
-        rep, a = by_replicas[name], auto[name]
-        est, info, warn = choose_error_bar(name, rep.value, rep.error, a.error_blocking, a.degrees_of_freedom,
-                                           a.converged, replicas)
-        estimates[name] = est
-        error_bars[name] = info
-        warnings.extend(warn)
+    acc = np.array([o.arrays.acc for o in outs])          # (R, ACC_SIZE), energies in units of T
+    counts = np.array([o.arrays.counts for o in outs])       # (R, COUNT_SIZE)
+    t_run = acc[:, contact.A_TIME]
+    estimates, error_bars, warnings, auto, g_t, g_r = _gamma_estimates(outs, acc, counts, t_run, time_unit,
+                                                                        replicas)
 
-    nu = replica_estimate(counts[:, K.C_COLL] / t_run * time_unit, t_run)
-    burned = np.array([o[1] for o in outs], dtype=float)
-    plan_info = {"rule": rule, "expected_collisions": float(burn_expected),
+    nu = replica_estimate(counts[:, contact.C_COLL] / t_run * time_unit, t_run)
+    burned = np.array([o.burn_in_collisions for o in outs], dtype=float)
+    plan_info = {"rule": burn.rule, "expected_collisions": float(burn_expected),
                  "total_collisions": int(burned.sum()), "relaxation_time": tau_relax / time_unit,
-                 "relaxation_time_source": plan["source"], "start": list(g0), "start_rule": start_rule}
-    burn_in_time_mean = float(np.mean([o[2] for o in outs])) / time_unit
+                 "relaxation_time_source": burn_plan["source"], "start": list(g0), "start_rule": start_rule}
+    burn_in_time_mean = float(np.mean([o.burn_in_time for o in outs])) / time_unit
     given_time = burn_time / time_unit if burn_collisions is None else None
     hist = _histograms(scene, outs, counts) if histograms else None
-    collisions_done = int(counts[:, K.C_COLL].sum())
-    events = int(counts[:, K.C_CAND].sum())
+    collisions_done = int(counts[:, contact.C_COLL].sum())
+    events = int(counts[:, contact.C_CAND].sum())
     if operator == "encounter":
-        tally = np.array([o[0][5] for o in outs]).sum(0)
-        encounters, hops, events = int(tally[E.X_HIT]), int(tally[E.X_HOPS]), events + int(tally[E.X_CONTACTS])
+        tally = np.array([o.arrays.tally for o in outs]).sum(0)
+        encounters, hops = int(tally[encounter.X_HIT]), int(tally[encounter.X_HOPS])
+        events += int(tally[encounter.X_CONTACTS])
     else:
         encounters, hops = collisions_done, 0
     cost = Cost(collisions=collisions_done, encounters=encounters, hops=hops, events=events, wall_seconds=wall,
-                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)) + pilot_cpu)
+                compile_seconds=compile_seconds, cpu_seconds=float(sum(o.cpu_seconds for o in outs)) + pilot_cpu)
     fields = dict(scene=scene, gamma_T=estimates["gamma_T"], gamma_R=estimates["gamma_R"], cost=cost,
                   autocorrelation_time=auto, burn_in_time=burn_in_time_mean,
                   burn_in_collisions=float(burned.mean()), burn_in_plan=plan_info, histograms=hist,
@@ -414,11 +448,11 @@ def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
     """Integrated autocorrelation times of E_T and E_R from each replica's blocking
     accumulator, and the blocking error of the time-weighted mean over the replicas."""
     auto = {}
-    for q, (name, col, col2, scale) in enumerate((("gamma_T", K.A_ET, K.A_ET2, 1.0),
-                                                 ("gamma_R", K.A_ER, K.A_ER2, 2.0))):
+    for q, (name, col, col2, scale) in enumerate((("gamma_T", contact.A_ET, contact.A_ET2, 1.0),
+                                                 ("gamma_R", contact.A_ER, contact.A_ER2, 2.0))):
         taus, vars_, weights, conv, dof = [], [], [], True, 0
         for r, o in enumerate(outs):
-            levels = blocking_from_levels(o[0][2][q])
+            levels = blocking_from_levels(o.arrays.blocks[q])
             vom, level, ok = blocking_plateau(levels)
             conv &= ok
             mean = acc[r, col] / t_run[r]
@@ -444,54 +478,54 @@ def _autocorrelation(outs, acc, t_run, time_unit, rate_coll):
 
 
 #: The encounter tallies of the arrival measures (needlebath.arrival_measures.TALLIES).
-_ARRIVAL_TALLIES = {"entries": E.X_ENTRIES, "returning_entries": E.X_ENTER_RET, "fresh_energy": E.X_EKIN_FRESH,
-                    "returning_energy": E.X_EKIN_RET, "equilibrium_flux": E.X_FLUX,
-                    "equilibrium_energy_flux": E.X_EFLUX}
+_ARRIVAL_TALLIES = {"entries": encounter.X_ENTRIES, "returning_entries": encounter.X_ENTER_RET, "fresh_energy": encounter.X_EKIN_FRESH,
+                    "returning_energy": encounter.X_EKIN_RET, "equilibrium_flux": encounter.X_FLUX,
+                    "equilibrium_energy_flux": encounter.X_EFLUX}
 
 
 def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse="hops", error_bars=None):
     """The encounter counters of :class:`EncounterResult`, pooled over replicas (appends a
     warning when encounters were capped), and the arrival measures by the MD's estimators
     (:func:`needlebath.arrival_measures.arrival_measures`, replica errors)."""
-    tal = np.array([o[0][5] for o in outs])  # (R, TALLY_SIZE)
+    tal = np.array([o.arrays.tally for o in outs])  # (R, TALLY_SIZE)
     measures, _ = arrival_measures({k: tal[:, c] for k, c in _ARRIVAL_TALLIES.items()}, None, scene.density,
                                    [], {} if error_bars is None else error_bars)
-    hit = tal[:, E.X_HIT]
-    entries = tal[:, E.X_ENTRIES]
-    coll = tal[:, E.X_COLL]
+    hit = tal[:, encounter.X_HIT]
+    entries = tal[:, encounter.X_ENTRIES]
+    coll = tal[:, encounter.X_COLL]
 
     def ratio(num, den):
         with np.errstate(divide="ignore", invalid="ignore"):
             return replica_estimate(num / den, den) if den.sum() > 0 else Estimate(math.nan, math.nan)
 
-    capped = int(tal[:, E.X_CAPPED].sum())
+    capped = int(tal[:, encounter.X_CAPPED].sum())
     if capped:
         warnings.append(f"{capped} of {int(entries.sum())} encounters reached the contact budget of {budget} "
                         "contacts and were ended there (capped_encounters)")
     with np.errstate(divide="ignore", invalid="ignore"):
-        overlap = scene.density * t_run / tal[:, E.X_DURATION]
+        overlap = scene.density * t_run / tal[:, encounter.X_DURATION]
     return {
         "entries": int(entries.sum()),
-        "contacts_per_encounter": ratio(tal[:, E.X_CONTACTS], hit),
-        "contacts_per_entry": ratio(tal[:, E.X_CONTACTS], entries),
-        "recollision_fraction": ratio(tal[:, E.X_RECOLL], coll),
-        "hops_per_collision": ratio(tal[:, E.X_HOPS], coll),
-        "slides_per_collision": ratio(tal[:, E.X_SLIDES], coll),
+        "contacts_per_encounter": ratio(tal[:, encounter.X_CONTACTS], hit),
+        "contacts_per_entry": ratio(tal[:, encounter.X_CONTACTS], entries),
+        "recollision_fraction": ratio(tal[:, encounter.X_RECOLL], coll),
+        "hops_per_collision": ratio(tal[:, encounter.X_HOPS], coll),
+        "slides_per_collision": ratio(tal[:, encounter.X_SLIDES], coll),
         "miss_fraction": ratio(entries - hit, entries),
-        "encounter_time": ratio(tal[:, E.X_DURATION] / time_unit, entries),
-        "overlap_density": replica_estimate(overlap, tal[:, E.X_DURATION]),
+        "encounter_time": ratio(tal[:, encounter.X_DURATION] / time_unit, entries),
+        "overlap_density": replica_estimate(overlap, tal[:, encounter.X_DURATION]),
         "capped_encounters": capped,
         **measures,
         "diagnostics": {
-            "suspended_searches": int(tal[:, E.X_RESCAN].sum()),
-            "not_approaching_contacts": int(tal[:, E.X_NOTAPP].sum()),
-            "anomalies": int(tal[:, E.X_ANOM].sum()),
-            "encounter_time_hit": float(tal[:, E.X_DURATION_HIT].sum() / time_unit / max(hit.sum(), 1.0)),
-            "burn_in_capped_encounters": int(sum(o[4] for o in outs)),
+            "suspended_searches": int(tal[:, encounter.X_RESCAN].sum()),
+            "not_approaching_contacts": int(tal[:, encounter.X_NOTAPP].sum()),
+            "anomalies": int(tal[:, encounter.X_ANOM].sum()),
+            "encounter_time_hit": float(tal[:, encounter.X_DURATION_HIT].sum() / time_unit / max(hit.sum(), 1.0)),
+            "burn_in_capped_encounters": int(sum(o.burn_in_capped for o in outs)),
             "simulated_time": float(t_run.sum() / time_unit),
-            **({"slides": int(tal[:, E.X_SLIDES].sum()), "tip_exits": int(tal[:, E.X_TIP_EXITS].sum()),
-                "lift_offs": int(tal[:, E.X_LIFT_OFFS].sum()), "releases": int(tal[:, E.X_RELEASES].sum()),
-                "slide_time": float(tal[:, E.X_SLIDE_TIME].sum() / time_unit / max(tal[:, E.X_SLIDES].sum(), 1.0))}
+            **({"slides": int(tal[:, encounter.X_SLIDES].sum()), "tip_exits": int(tal[:, encounter.X_TIP_EXITS].sum()),
+                "lift_offs": int(tal[:, encounter.X_LIFT_OFFS].sum()), "releases": int(tal[:, encounter.X_RELEASES].sum()),
+                "slide_time": float(tal[:, encounter.X_SLIDE_TIME].sum() / time_unit / max(tal[:, encounter.X_SLIDES].sum(), 1.0))}
                if collapse == "slide" else {}),
         },
     }
@@ -501,11 +535,11 @@ def _histograms(scene, outs, counts):
     """Histograms of v.u_perp, v.u and omega sampled at the uniform grid times, in the units
     of the variable (:func:`needlebath.stats.histogram`): +-6 sqrt(T/M) for velocities,
     +-6 sqrt(T/I) for omega."""
-    spans = (R.HIST_SPAN * math.sqrt(scene.temperature / M),) * 2 + \
-            (R.HIST_SPAN * math.sqrt(scene.temperature / scene.inertia),)
-    samples = counts[:, K.C_SAMPLES]
-    return {name: histogram(np.linspace(-span, span, R.HIST_BINS + 1), [o[0][3][q] for o in outs], samples,
-                            [o[0][4][q] for o in outs])
+    spans = (replica.HIST_SPAN * math.sqrt(scene.temperature / M),) * 2 + \
+            (replica.HIST_SPAN * math.sqrt(scene.temperature / scene.inertia),)
+    samples = counts[:, contact.C_SAMPLES]
+    return {name: histogram(np.linspace(-span, span, replica.HIST_BINS + 1), [o.arrays.hist[q] for o in outs], samples,
+                            [o.arrays.hmom[q] for o in outs])
             for q, (name, span) in enumerate(zip(("v_normal", "v_axial", "omega"), spans))}
 
 
@@ -549,39 +583,39 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     t = check_times(times)
     time_unit = math.sqrt(M / scene.temperature) * L
     t_abs = t * time_unit
-    nu = P.time_scales(scene, max(g0[0], 1.0), max(g0[1], 1.0))["collision_frequency"]
+    nu = plan.time_scales(scene, max(g0[0], 1.0), max(g0[1], 1.0))["collision_frequency"]
     expected = replicas * t_abs[-1] * nu
     if expected > MAX_COLLISIONS:
         raise InputError(f"relax would need about {expected:.2g} collisions (replicas x collision "
                          f"frequency x last time), more than {MAX_COLLISIONS:.0e}")
     if t_abs[-1] > 0 and operator == "contact" and g0[1] > 0:
-        sc = P.time_scales(scene, *g0)
+        sc = plan.time_scales(scene, *g0)
         turn = 1.0 / (sc["rotation_time"] * nu)
-        if not turn <= P.MAX_TURN_PER_FLIGHT:
+        if not turn <= plan.MAX_TURN_PER_FLIGHT:
             raise InputError(f"density n L^2 = {scene.density:.3g} is too small: the needle turns ~{turn:.2g} "
                              "rad between collisions, so its orientation at a collision is lost to rounding")
-    compile_seconds = R.warm(rate, relax=True, operator=operator)
+    compile_seconds = replica.warm(rate, relax=True, operator=operator)
     processes, pilot_cpu = None, 0.0
     if feed is not None:
         # the fed bath's processes, solved over a stationary pilot run in that bath
-        plan = P.burn_in_plan(scene, operator)
-        burn_each = int(math.ceil(P.check_feasible(scene, plan, plan["time"], operator)))
-        h = BIN_FREE_TIMES / P.time_scales(scene, *plan["start"])["collision_frequency"]
-        R.warm(rate, operator=operator)
+        burn_plan = plan.burn_in_plan(scene, operator)
+        burn_each = int(math.ceil(plan.check_feasible(scene, burn_plan, burn_plan["time"], operator)))
+        h = BIN_FREE_TIMES / plan.time_scales(scene, *burn_plan["start"])["collision_frequency"]
+        replica.warm(rate, operator=operator)
         processes, _, pilot_cpu = _fed_processes(
-            scene, feed, seed, RELAX_PILOT_REPLICAS, RELAX_PILOT_COLLISIONS, workers, None, plan["time"], None,
-            burn_each, tuple(float(x) for x in plan["start"]), h, model, vc, vs, budget)
-    params = R.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs, processes)
-    frozen = R.frozen_arg(rate)
+            scene, feed, seed, RELAX_PILOT_REPLICAS, RELAX_PILOT_COLLISIONS, workers, None, burn_plan["time"], None,
+            burn_each, tuple(float(x) for x in burn_plan["start"]), h, model, vc, vs, budget)
+    params = replica.kernel_params(scene, rate, 1.0, False, operator, vc, budget, model, vs, processes)
+    frozen = replica.frozen_arg(rate)
     states = seed_states(seed, replicas)
     batches = [range(a, min(a + RELAX_BATCH, replicas)) for a in range(0, replicas, RELAX_BATCH)]
     tracker = Tracker(len(batches), replicas, progress, workers == 1 or len(batches) == 1)
 
     def task(b):
-        return R.relax_replicas(states, batches[b], scene, params, frozen, t_abs, g0, operator, tracker, b)
+        return replica.relax_replicas(states, batches[b], scene, params, frozen, t_abs, g0, operator, tracker, b)
 
     total = np.zeros((4, t.size))
-    tallies = E.new_tally()
+    tallies = encounter.new_tally()
     coll = cand = 0
     t0, c0 = _time.perf_counter(), _time.process_time()
     # a bounded window of batches in flight, merged in batch order (the sums do not depend
@@ -603,7 +637,7 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
     else:
         et = er = np.full(t.size, np.nan)
     if operator == "encounter":
-        encounters, hops, events = int(tallies[E.X_HIT]), int(tallies[E.X_HOPS]), int(cand + tallies[E.X_CONTACTS])
+        encounters, hops, events = int(tallies[encounter.X_HIT]), int(tallies[encounter.X_HOPS]), int(cand + tallies[encounter.X_CONTACTS])
     else:
         encounters, hops, events = int(coll), 0, int(cand)
     cost = Cost(collisions=int(coll), encounters=encounters, hops=hops, events=events, wall_seconds=wall,
