@@ -51,6 +51,10 @@ class Budget:
     # --- the encounter rung (the exact dilute limit) ---
     enc_collisions: int = 1_000_000     # encounter DSMC points of Figs 2-4 and the breakdown
     enc_replicas: int = 8
+    #: Replicas of the fed rung's points (their collisions are ``enc_collisions``): its own
+    #: arrival measures are held to their targets by replica error bars, which need the
+    #: degrees of freedom (with 8, a t of 7 degrees exceeds 3 in 2 % of the comparisons)
+    fed_replicas: int = 32
     breakdown_needles: tuple = (1.0, 0.1, 10.0)  # m/M of the breakdown: M = m, a heavy and a light needle
     breakdown_densities: tuple = ()     # MD densities at M = m (empty: ``densities``)
     needle_densities: tuple = (0.1, 0.3, 1.0)  # MD densities of the heavy and light needles

@@ -55,7 +55,7 @@ def studies(b) -> list[Study]:
     return [Study("density", "Breakdown of the dilute limit: MD against the encounter limit as n L^2 grows",
                   "density", tuple(pts), {"alphas": b.breakdown_alphas, "configs": tuple(configs),
                                           "fit_max_density": b.fit_max_density, "fed_collisions": b.enc_collisions,
-                                          "fed_replicas": b.enc_replicas})]
+                                          "fed_replicas": b.fed_replicas})]
 
 
 def followups(st, get) -> list:
@@ -308,6 +308,12 @@ def split_text(splits, unsplit) -> list:
            "the overlaps nor the mean arrivals carry. The fed rung's arrivals are solved so that its own measures, by "
            "the MD's estimators, equal the MD's; its value's error includes what it inherits from the MD's errors of "
            "its inputs, with their correlations (dsmc.arrivals.input_error)."]
+    held = fed_arrivals_held(splits)
+    if held["compared"]:
+        worst = max(held["deviations"], key=lambda d: abs(d[1]))
+        out.append(f"The fed rung reproduces what it is fed: {held['within']} of {held['compared']} of its own arrival "
+                   f"measures (flux, T_f, T_r, f, measured by the MD's estimators) are within k = {K_AGREE:g} of their "
+                   f"error bars of the arrivals fed; the largest deviation is {worst[1]:+.1f}σ ({worst[0]}).")
     for sp in splits:
         carried = ", ".join(f"{name} {sp['carrier'][q]}" for q, name in QUANTITIES)
         out.append(f"{scene_label(sp['scene'], density=True)}: the part carrying MD − encounter (the larger one "
@@ -316,6 +322,21 @@ def split_text(splits, unsplit) -> list:
         out.append(f"Not split ({len(unsplit)} MD point(s) without measured arrivals in their records): "
                    + "; ".join(unsplit) + ".")
     return out
+
+
+def fed_arrivals_held(splits, k: float = K_AGREE) -> dict:
+    """The fed rung's own arrival measures (``fed_arrivals``) against the arrivals it was fed
+    (``arrivals``), in units of their error bars: ``compared``, ``within`` k, and the
+    ``deviations`` as (label, sigma)."""
+    devs = []
+    for sp in splits:
+        own = sp.get("fed_arrivals") or {}
+        for key, want in sp["arrivals"].items():
+            got, err = own.get(key), own.get(f"{key}_err")
+            if got is None or not err or not math.isfinite(got) or not math.isfinite(err):
+                continue
+            devs.append((f"{scene_label(sp['scene'], density=True)} {key}", (got - want) / err))
+    return {"compared": len(devs), "within": sum(abs(d) <= k for _, d in devs), "deviations": devs}
 
 
 def _split_rows(splits) -> list:
