@@ -56,12 +56,39 @@ QUANTITIES = (("gamma_T", "γT"), ("gamma_R", "γR"))
 
 
 def is_ok(rec) -> bool:
-    """Whether a record holds a result (status ok and a gamma_T)."""
+    """Whether a record holds a result (status ok and a gamma_T).
+
+    Parameters
+    ----------
+    rec : dict or None
+        A record (:func:`needlebath.result.record`); a record without ``status`` counts as ok.
+
+    Returns
+    -------
+    bool
+        False for None, a failed record, or one whose ``gamma_T`` is None.
+    """
     return rec is not None and rec.get("status", "ok") == "ok" and rec.get("gamma_T") is not None
 
 
 def compare(a: dict, b: dict, quantity: str):
-    """(a - b, combined error, deviation in error bars, relative difference) for ``quantity``."""
+    """Difference of two records in one quantity, with its combined error bar.
+
+    Parameters
+    ----------
+    a, b : dict
+        Records holding ``quantity`` and, optionally, ``quantity + "_err"`` (a missing or
+        None error counts as 0).
+    quantity : str
+        The field compared, e.g. ``gamma_T`` or ``gamma_R``.
+
+    Returns
+    -------
+    tuple of float
+        (a - b, combined error hypot(err_a, err_b), deviation (a - b) / error in error bars
+        (0 for 0 ± 0, ±inf for a nonzero difference with no error), relative difference
+        (a - b) / b, NaN when b is 0).
+    """
     x, y = a[quantity], b[quantity]
     ex, ey = a.get(f"{quantity}_err") or 0.0, b.get(f"{quantity}_err") or 0.0
     err = math.hypot(ex, ey)
@@ -75,7 +102,21 @@ def _sigma(diff, err) -> float:
 
 
 def value_text(rec, q) -> str:
-    """``value ± error`` of a record's quantity, or why there is none."""
+    """``value ± error`` of a record's quantity, or why there is none.
+
+    Parameters
+    ----------
+    rec : dict or None
+        A record.
+    q : str
+        The quantity, e.g. ``gamma_T``.
+
+    Returns
+    -------
+    str
+        ``"0.9876 ± 0.0012"`` (the value alone when the error is 0 or missing), ``"-"`` for no
+        record, ``"failed (<failure>)"`` for a record without a result.
+    """
     if not is_ok(rec):
         return "-" if rec is None else f"failed ({rec.get('failure')})"
     e = rec.get(f"{q}_err") or 0.0
@@ -83,7 +124,21 @@ def value_text(rec, q) -> str:
 
 
 def scene_label(s: dict, density=False) -> str:
-    """``alpha=0.5, m/M=1, I=1/12`` (and the density when ``density``)."""
+    """``alpha=0.5, m/M=1, I=1/12`` (and the density when ``density``).
+
+    Parameters
+    ----------
+    s : dict
+        The scene's fields: ``restitution``, ``mass_ratio``, ``inertia`` (the needle's reduced
+        moment of inertia, I / (M L^2)) and, when ``density``, ``density`` (n L^2).
+    density : bool
+        Whether to append ``nL²=...``.
+
+    Returns
+    -------
+    str
+        The label; inertias 1/12, 1/16, 1/48, 1/24 are written as fractions.
+    """
     lab = f"alpha={s['restitution']:g}, m/M={s['mass_ratio']:g}, I={_frac(s['inertia'])}"
     return lab + (f", nL²={s['density']:g}" if density else "")
 
@@ -104,6 +159,18 @@ def pair_cell(upper: dict | None, lower: dict | None, k: float = K_AGREE) -> str
 
     ``"agree within k=3: γT +0.12% (+1.3σ), γR -0.05% (-0.4σ)"`` when both are within k
     error bars, ``"differ: ..."`` otherwise, ``"-"`` when either record is missing.
+
+    Parameters
+    ----------
+    upper, lower : dict or None
+        Records of the upper and the lower rung of a pair (:data:`PAIRS`).
+    k : float
+        Agreement threshold in combined error bars.
+
+    Returns
+    -------
+    str
+        The cell's text.
     """
     if not (is_ok(upper) and is_ok(lower)):
         return "-"
@@ -119,9 +186,23 @@ def pair_cell(upper: dict | None, lower: dict | None, k: float = K_AGREE) -> str
 def verdict(recs: dict, k: float = K_AGREE):
     """Agreement along the ladder on one scene: (text, worst deviation in error bars).
 
-    ``recs`` maps rung (``theory``, ``dsmc``, ``encounter``, ``md``) to record (None when not
-    run). Only neighbouring rungs are compared (:data:`PAIRS`), since each such pair differs
-    by one approximation; pairs with a zero combined error bar are skipped.
+    Only neighbouring rungs are compared (:data:`PAIRS`), since each such pair differs by one
+    approximation; pairs with a zero combined error bar are skipped.
+
+    Parameters
+    ----------
+    recs : dict
+        Rung (``theory``, ``dsmc``, ``encounter``, ``md``) -> record, None when not run.
+    k : float
+        Agreement threshold in combined error bars.
+
+    Returns
+    -------
+    tuple of (str, float)
+        ``"agree (k=3; worst 1.2σ)"`` or ``"differ: ..."`` naming up to two pairs beyond k
+        (with the rungs missing appended), and the largest abs(deviation) over the compared
+        pairs and quantities; ``("no comparison possible ...", nan)`` when no pair can be
+        compared.
     """
     pairs = []
     for hi, lo, name in PAIRS:
@@ -159,6 +240,8 @@ def attribute(scene_recs: list, quantity: str, *, align: bool = False, k: float 
         ``k`` error bars, and count each scene's differences with the sign of its gap, so
         that gaps of opposite signs add up instead of cancelling (``total`` is then the sum
         of the abs(gaps); the shares still add up to 1).
+    k : float
+        Threshold in combined error bars of a scene's gap, used with ``align``.
 
     Returns
     -------
@@ -168,7 +251,7 @@ def attribute(scene_recs: list, quantity: str, *, align: bool = False, k: float 
         ``diff`` (summed upper − lower), ``err``, and ``share`` = diff / total with
         ``share_err`` (linear propagation with the full Jacobian over the distinct records).
         The three diffs add up to ``total`` exactly, so the shares add up to 1. None when a
-        rung is missing in any scene.
+        rung is missing in any scene, or (with ``align``) no scene has a gap beyond ``k``.
     """
     if not scene_recs:
         return None
@@ -227,7 +310,26 @@ def attribute(scene_recs: list, quantity: str, *, align: bool = False, k: float 
 
 
 def attribution_text(att, k=K_AGREE, of=None) -> str:
-    """'MD − theory −7.0% (−14σ): Gaussian ansatz 3 ± 2 %, recollisions 60 ± 5 %, density 37 ± 6 %'."""
+    """The one-line text of :func:`attribute`'s split.
+
+    ``"MD − theory −7.00% (−14.0σ): Gaussian ansatz 3 ± 2 %, recollisions 60 ± 5 %, density
+    37 ± 6 %"``; for an aligned split, the mean abs(gap) over the scenes with a gap beyond k.
+
+    Parameters
+    ----------
+    att : dict or None
+        The result of :func:`attribute`.
+    k : float
+        Agreement threshold in combined error bars: a single gap within it is not attributed.
+    of : int or None
+        For an aligned split, the number of scenes it was taken from.
+
+    Returns
+    -------
+    str
+        The text; ``"-"`` for no split, or, when ``of`` is given, that no scene has a gap
+        beyond k.
+    """
     if att is None:
         return "-" if of is None else f"no scene with |MD − theory| beyond k={k:g}"
     if att["aligned"]:
@@ -248,6 +350,17 @@ def density_slope(densities, values, errors, limit: float, limit_err: float, n_m
     The data are the MD values at the densities n L^2 <= ``n_max`` and the encounter limit,
     taken as the point n = 0 with its own error bar (so the common error of the limit enters
     the fit once, not once per density).
+
+    Parameters
+    ----------
+    densities : sequence of float
+        The MD bath densities n L^2.
+    values, errors : sequence of float
+        The MD values of the quantity at those densities and their error bars.
+    limit, limit_err : float
+        The encounter (dilute) limit and its error bar, the point at n = 0.
+    n_max : float
+        The largest density n L^2 taken into the fit.
 
     Returns
     -------
@@ -282,7 +395,22 @@ VERDICT_TITLES = VERDICT_HEADER[:9] + [PAIR_TITLE[n] for _, _, n in PAIRS] + ["v
 
 
 def verdict_cells(scene: dict, recs: dict, density: bool = False) -> list:
-    """One row of the verdict table: the scene, each rung's values, each pair's cell, the verdict."""
+    """One row of the verdict table: the scene, each rung's values, each pair's cell, the verdict.
+
+    Parameters
+    ----------
+    scene : dict
+        The scene's fields (:func:`scene_label`).
+    recs : dict
+        Rung -> record (None when not run).
+    density : bool
+        Whether the scene's label shows the bath density.
+
+    Returns
+    -------
+    list of str
+        The cells in the order of :data:`VERDICT_HEADER`.
+    """
     text, _ = verdict(recs)
     return ([scene_label(scene, density)] + [value_text(recs.get(m), q) for m in RUNGS for q, _ in QUANTITIES]
             + [pair_cell(recs.get(hi), recs.get(lo)) for hi, lo, _ in PAIRS] + [text])
@@ -350,7 +478,25 @@ def _gap(why) -> VerdictCell:
 
 def difference_cell(upper, lower, quantity: str, upper_rung: str, lower_rung: str,
                     k: float = K_AGREE) -> VerdictCell:
-    """upper − lower for ``quantity`` as a verdict-figure cell (% of lower, combined error bars)."""
+    """upper − lower for ``quantity`` as a verdict-figure cell (% of lower, combined error bars).
+
+    Parameters
+    ----------
+    upper, lower : dict or None
+        Records of the upper and the lower rung.
+    quantity : str
+        ``gamma_T`` or ``gamma_R``.
+    upper_rung, lower_rung : str
+        The rungs' names (keys of :data:`RUNG_LABEL`), for the text of a missing cell.
+    k : float
+        Agreement threshold in combined error bars.
+
+    Returns
+    -------
+    VerdictCell
+        The difference; an empty cell (NaN, with ``missing`` saying why) when a record holds
+        no result or the lower value is 0.
+    """
     why = _absent(upper, upper_rung) or _absent(lower, lower_rung)
     if why:
         return _gap(why)
@@ -394,17 +540,32 @@ def split_density(md: dict, encounter: dict, fed: dict, input_err: dict, overlap
 
     bath + overlap + correlation = total, and bath + remainder = total, in value (to
     rounding). Errors: the records' statistical errors as independent (separate runs), the
-    fed value's with its inherited error from the inputs (``input_err``: quantity -> error,
-    :func:`needlebath.dsmc.arrivals.input_error`) taken as independent of the MD's gamma
-    error: err(total) = hypot(MD, enc), err(bath) = hypot(fed, input, enc), err(remainder) =
-    hypot(MD, fed, input), err(overlap) = hypot(ovl, enc), err(correlation) = hypot(MD, ovl,
-    fed, input, enc) (correlation = MD − ovl − fed + enc). The parts share
-    records, so their errors do not add in quadrature to the total's. ``overlap`` and
-    ``correlation`` are None without the overlap-only record. None when a record holds no
-    result.
+    fed value's with its inherited error from the inputs taken as independent of the MD's
+    gamma error: err(total) = hypot(MD, enc), err(bath) = hypot(fed, input, enc),
+    err(remainder) = hypot(MD, fed, input), err(overlap) = hypot(ovl, enc), err(correlation)
+    = hypot(MD, ovl, fed, input, enc) (correlation = MD − ovl − fed + enc). The parts share
+    records, so their errors do not add in quadrature to the total's.
 
-    Returns ``{part: {quantity: {"value", "err"}}}`` for ``total``, ``remainder`` and
-    :data:`DENSITY_PARTS`.
+    Parameters
+    ----------
+    md : dict
+        The MD record at the bath density.
+    encounter : dict
+        The encounter DSMC record (the dilute limit).
+    fed : dict
+        The fed encounter DSMC record (fed the MD's arrivals).
+    input_err : dict
+        Quantity -> the fed value's error inherited from its inputs
+        (:func:`needlebath.dsmc.arrivals.input_error`).
+    overlap : dict or None
+        The overlap-only MD record; without it ``overlap`` and ``correlation`` are None.
+
+    Returns
+    -------
+    dict or None
+        ``{part: {quantity: {"value", "err"}}}`` for ``total``, ``remainder`` and
+        :data:`DENSITY_PARTS`, over ``gamma_T`` and ``gamma_R``. None when the MD, encounter
+        or fed record holds no result.
     """
     if not (is_ok(md) and is_ok(encounter) and is_ok(fed)):
         return None
@@ -428,9 +589,26 @@ def split_density(md: dict, encounter: dict, fed: dict, input_err: dict, overlap
 
 
 def split_carrier(split: dict, quantity: str, k: float = K_AGREE) -> str:
-    """Which part of MD − encounter carries the gap in ``quantity``: of the parts resolved
-    (abs(value) beyond ``k`` of its own error bars), the one with the larger abs(value);
-    ``"neither resolved"`` when neither part is."""
+    """Which part of MD − encounter carries the gap in ``quantity``.
+
+    Of the parts of :data:`DENSITY_PARTS` present (or ``bath`` and ``remainder`` when the
+    split has no overlap part) that are resolved, abs(value) beyond ``k`` of its own error
+    bars, the one with the largest abs(value).
+
+    Parameters
+    ----------
+    split : dict
+        A split of :func:`split_density`.
+    quantity : str
+        ``gamma_T`` or ``gamma_R``.
+    k : float
+        Resolution threshold in error bars.
+
+    Returns
+    -------
+    str
+        The part's name, or ``"neither resolved"`` when no part is resolved.
+    """
     parts = {p: split[p][quantity] for p in DENSITY_PARTS if split.get(p)}
     if "overlap" not in parts:  # no overlap-only MD: the remainder is one part
         parts["remainder"] = split["remainder"][quantity]
@@ -486,7 +664,20 @@ def verdict_matrix(rows, k: float = K_AGREE) -> VerdictMatrix:
 
 
 def pair_counts(rows):
-    """Per pair: (scenes within k, scenes judged), each distinct pair of records counted once."""
+    """Per pair: (scenes within k, scenes judged), each distinct pair of records counted once.
+
+    A scene is within when both γT and γR agree within :data:`K_AGREE` combined error bars.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Ladder rows, each with ``recs``: rung -> record.
+
+    Returns
+    -------
+    dict
+        Approximation name of :data:`PAIRS` -> (scenes within k, scenes judged).
+    """
     out = {}
     for hi, lo, name in PAIRS:
         seen, agree, judged = set(), 0, 0
@@ -505,7 +696,22 @@ def pair_counts(rows):
 
 
 def study_summary(rows):
-    """Per study: agreement of each pair, and how the theory-to-MD gap splits."""
+    """Per study: agreement of each pair, and how the theory-to-MD gap splits.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Ladder rows of all studies, each with ``study`` (its name) and ``recs``: rung ->
+        record.
+
+    Returns
+    -------
+    tuple of (list, dict)
+        The summary table (per study: name, number of rows, ``"a of n"`` per pair, the
+        aligned attribution text of γT and γR), and the same numbers per study:
+        ``pairs_within_k`` and, per quantity, the aligned :func:`attribute` over the rows with
+        all four rungs.
+    """
     table, numbers = [], {}
     for study in dict.fromkeys(r["study"] for r in rows):
         sr = [r for r in rows if r["study"] == study]
