@@ -61,6 +61,22 @@ CATEGORIES = (
 
 
 def new_figure(nrows=1, ncols=1, *, height_ratios=None, size=(6.4, 4.4)):
+    """A new figure with a grid of Axes (constrained layout).
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid's rows and columns.
+    height_ratios : sequence of float, optional
+        Relative heights of the rows.
+    size : (float, float)
+        Figure size in inches (width, height).
+
+    Returns
+    -------
+    tuple of (matplotlib.figure.Figure, numpy.ndarray)
+        The figure and its Axes, an array of shape (nrows, ncols) even for one.
+    """
     fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained",
                              gridspec_kw={"height_ratios": height_ratios} if height_ratios else None)
     return fig, axes
@@ -74,6 +90,20 @@ def _ax(ax):
 
 
 def png_bytes(fig_or_ax, dpi=110) -> bytes:
+    """The PNG image of a figure; the figure is closed.
+
+    Parameters
+    ----------
+    fig_or_ax : matplotlib.figure.Figure or matplotlib.axes.Axes
+        The figure, or an Axes of it.
+    dpi : int
+        Resolution in dots per inch.
+
+    Returns
+    -------
+    bytes
+        The PNG file's content (tight bounding box).
+    """
     fig = fig_or_ax.figure if hasattr(fig_or_ax, "figure") and not isinstance(fig_or_ax, plt.Figure) else fig_or_ax
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
@@ -96,6 +126,19 @@ def temperatures(x, theory_curve, series, *, xlabel, xlog=False, ax=None, title=
         ``{"x": array, "gamma_T": array, "gamma_R": array}`` (dense theory line).
     series : dict
         ``label -> {"x", "gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err"}`` (arrays).
+    xlabel : str
+        The x axis' label.
+    xlog : bool
+        Whether the x axis is logarithmic.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    title : str, optional
+        The panel's title.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     if theory_curve is not None:
@@ -122,7 +165,24 @@ def temperatures(x, theory_curve, series, *, xlabel, xlog=False, ax=None, title=
 def residuals(series, *, xlabel, k=3.0, xlog=False, ax=None):
     """Deviation from the theory in units of the error bar, (x - theory)/err, with a +-k band.
 
-    ``series``: ``label -> {"x", "dev_T", "dev_R"}``.
+    Parameters
+    ----------
+    series : dict
+        ``label -> {"x", "dev_T", "dev_R"}``: the deviations of gamma_T (filled markers) and
+        gamma_R (open markers) in error bars.
+    xlabel : str
+        The x axis' label.
+    k : float
+        Half-width of the grey band, in error bars.
+    xlog : bool
+        Whether the x axis is logarithmic.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     ax.axhspan(-k, k, color="0.9", label=f"|dev| <= {k:g} error bars")
@@ -146,8 +206,23 @@ def residuals(series, *, xlabel, k=3.0, xlog=False, ax=None):
 def histogram(curves, *, xlabel, ax=None, log=True):
     """Measured distributions (with error bars) against N(0, theory variance) (dashed).
 
-    ``curves``: list of ``{"label", "edges", "density", "error", "variance"}`` where
-    ``variance`` is the theory's variance of the variable in the histogram's units.
+    Parameters
+    ----------
+    curves : list of dict
+        ``{"label", "edges", "density", "error", "variance"}``: bin edges, probability density
+        per bin and its error bar, and ``variance``, the theory's variance of the variable in
+        the histogram's units (no Gaussian drawn when it is missing or 0).
+    xlabel : str
+        The x axis' label (the variable and its units).
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    log : bool
+        Whether the density axis is logarithmic (five decades below the highest bin).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     for i, c in enumerate(curves):
@@ -177,10 +252,29 @@ def histogram(curves, *, xlabel, ax=None, log=True):
 def ladder_residuals(series, *, quantity, xlabel, xlog=False, ax=None, legend=True):
     """Each rung of the ladder minus the rung before it, in % with one error bar, against x.
 
-    ``series``: ``label -> {"x", "rel", "rel_err"}`` (percent of the lower rung's value);
-    the labels name the approximation the pair isolates (``Gaussian ansatz``,
-    ``recollisions``, ``density``). Series are nudged apart along x so their bars stay
-    readable.
+    Series are nudged apart along x so their bars stay readable.
+
+    Parameters
+    ----------
+    series : dict
+        ``label -> {"x", "rel", "rel_err"}`` (percent of the lower rung's value); the labels
+        name the approximation the pair isolates (``Gaussian ansatz``, ``recollisions``,
+        ``density``).
+    quantity : str
+        The quantity's name in the y label (e.g. ``γT``).
+    xlabel : str
+        The x axis' label.
+    xlog : bool
+        Whether the x axis is logarithmic.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    legend : bool
+        Whether to draw the legend.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     ax.axhline(0, color="black", lw=0.8)
@@ -221,8 +315,19 @@ def density_breakdown(md, *, quantity, encounter=None, contact=None, theory=None
         The encounter solver's ``overlap_density`` (dotted vertical line): beyond it the
         encounters overlap.
     fit : dict or None
-        ``{"intercept", "slope", "n_max"}``: the fitted leading density correction, drawn
-        over 0 < n L^2 <= n_max.
+        ``{"intercept", "slope", "slope_err", "n_max"}``: the fitted leading density
+        correction, drawn over 0 < n L^2 <= n_max.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    title : str, optional
+        The panel's title.
+    legend : bool
+        Whether to draw the legend (below the panel).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     if encounter is not None:
@@ -264,9 +369,19 @@ def density_breakdown(md, *, quantity, encounter=None, contact=None, theory=None
 def contact_diagnostics(md, *, ax=None):
     """MD recollision and contact-time fractions against n L^2, with the encounter limit.
 
-    ``md``: list of ``{"label", "density", "recollision_fraction", "contact_time_fraction"}``
-    and optionally ``"limit_recollision_fraction"`` (the encounter DSMC's, n L^2 -> 0,
-    drawn as a horizontal line of the same colour).
+    Parameters
+    ----------
+    md : list of dict
+        ``{"label", "density", "recollision_fraction", "contact_time_fraction"}`` and
+        optionally ``"limit_recollision_fraction"`` (the encounter DSMC's, n L^2 -> 0, drawn
+        as a horizontal line of the same colour).
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     drawn = False
@@ -295,7 +410,18 @@ def contact_diagnostics(md, *, ax=None):
 def relaxation(curves, *, ax=None):
     """gamma_T(t) (solid) and gamma_R(t) (dashed) per method, with error bars where stochastic.
 
-    ``curves``: ``label -> {"times", "gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err"}``.
+    Parameters
+    ----------
+    curves : dict
+        ``label -> {"times", "gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err"}``, times in
+        the scaled time n L^2 t (t in L sqrt(M/T)); a curve without errors is drawn as a line.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     seen = {}
@@ -324,7 +450,17 @@ def relaxation(curves, *, ax=None):
 def frozen_rate(series, *, ax=None):
     """Relative deviation from the theory (%) of exact and frozen-rate DSMC against n L^2.
 
-    ``series``: ``label -> {"density", "dev_T", "err_T", "dev_R", "err_R"}`` in percent.
+    Parameters
+    ----------
+    series : dict
+        ``label -> {"density", "dev_T", "err_T", "dev_R", "err_R"}`` in percent.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     ax.axhline(0, color="black", lw=0.8, label="theory")
@@ -346,10 +482,24 @@ def frozen_rate(series, *, ax=None):
 def work_precision(series, *, quantity, ax=None, targets=(), unit=""):
     """abs(error) of gamma against CPU seconds (log-log), with the 1/sqrt(cost) slope.
 
-    ``series``: ``label -> {"cpu", "abs_error", "error_bar"}``; markers are the measured
-    abs(x - reference), the thin line through open markers the run's own error bar.
-    ``targets``: error levels drawn as horizontal lines (e.g. 1 and 0.1 for errors in %),
-    ``unit`` the unit of the errors (``"%"`` for relative errors, empty: dimensionless).
+    Parameters
+    ----------
+    series : dict
+        ``label -> {"cpu", "abs_error", "error_bar"}``; markers are the measured
+        abs(x - reference), the thin line through open markers the run's own error bar.
+    quantity : str
+        The quantity's name in the labels.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    targets : sequence of float
+        Error levels drawn as horizontal lines (e.g. 1 and 0.1 for errors in %).
+    unit : str
+        The unit of the errors (``"%"`` for relative errors, empty: dimensionless).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _ax(ax)
     for level in targets:
@@ -383,7 +533,26 @@ def work_precision(series, *, quantity, ax=None, targets=(), unit=""):
 
 
 def stability_map(categories, xvalues, yvalues, *, xlabel, ylabel="restitution alpha", ax=None, notes=None):
-    """Coloured grid of categories, shape (len(yvalues), len(xvalues)), legend with reasons."""
+    """Coloured grid of categories, shape (len(yvalues), len(xvalues)), legend with reasons.
+
+    Parameters
+    ----------
+    categories : list of list of str
+        One code of :data:`CATEGORIES` per cell, rows along ``yvalues``.
+    xvalues, yvalues : sequence of float
+        The grid's values along x and y (tick labels).
+    xlabel, ylabel : str
+        The axes' labels.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    notes : list of list of str, optional
+        Text written in each cell.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _ax(ax)
     codes = [c[0] for c in CATEGORIES]
     cmap = ListedColormap([c[1] for c in CATEGORIES])
@@ -413,11 +582,30 @@ def value_map(values, xvalues, yvalues, *, xlabel, ylabel="restitution alpha", c
     ----------
     values : array_like
         One number per cell (NaN: not measured, drawn white).
+    xvalues, yvalues : sequence of float
+        The grid's values along x and y (tick labels).
+    xlabel, ylabel : str
+        The axes' labels.
+    cbar_label : str
+        The colour bar's label.
     notes : list of list of str, optional
         Text written in each cell (the value with its error, in % and in error bars).
+    log : bool
+        Whether the colour scale is logarithmic (non-positive values then drawn white).
     mark : array_like of bool, optional
         Cells outlined in black (e.g. where the paper's equation is within 1 % of its
-        dilute limit); ``mark_label`` names them in the legend.
+        dilute limit).
+    mark_label : str, optional
+        The outlined cells' name in the legend.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure when None.
+    vmin, vmax : float, optional
+        The colour scale's range (default: the finite values' range).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     from matplotlib.colors import LogNorm, Normalize
     from matplotlib.patches import Rectangle
@@ -469,7 +657,20 @@ _WASH = 0.6
 
 
 def verdict_limit(values, steps=VERDICT_STEPS) -> float:
-    """The half-range of a symmetric colour scale: the first step >= every finite abs(value) (%)."""
+    """The half-range of a symmetric colour scale: the first step >= every finite abs(value) (%).
+
+    Parameters
+    ----------
+    values : iterable of float or None
+        The cells' values in % (None and non-finite values ignored).
+    steps : sequence of float
+        The candidate half-ranges in %, increasing.
+
+    Returns
+    -------
+    float
+        The first step at or above the largest abs(value); the last step when none is.
+    """
     v = np.abs(np.array([x for x in values if x is not None], dtype=float))
     top = float(np.nanmax(v[np.isfinite(v)])) if np.isfinite(v).any() else 0.0
     return next((s for s in steps if s >= top), steps[-1])
@@ -497,10 +698,12 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
     that differences of 0.1 % stay visible next to tens of %; beyond ±``vmax`` the colours
     clip), and carries its value and its size in combined error bars; the cells within
     ``matrix.k`` combined error bars are marked ``≈``, washed towards white and hatched, grey
-    crossed cells are missing (a
-    rung holds no result; the cell says which). Columns with ``parts`` (the density column
-    split into bath | overlap | correlation) are drawn as sub-columns; a scene without the split fills
-    the column with its whole difference.
+    crossed cells are missing (a rung holds no result; the cell says which). Columns with
+    ``parts`` (the density column split into bath | overlap | correlation) are drawn as
+    sub-columns; a scene without the split fills the column with its whole difference.
+
+    Each cell patch has the gid ``"cell i j p"`` (scene, column, part) and each mark
+    ``"within i j p"``, so that what was drawn can be read back.
 
     Parameters
     ----------
@@ -511,9 +714,15 @@ def verdict_grid(matrix, *, vmax=None, linthresh=VERDICT_LINEAR, ax=None, title=
         Half-range of the colour scale in % (default :func:`verdict_limit` of the cells).
     linthresh : float
         Half-width in % of the linear part of the colour scale.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw on; a new figure sized to the grid when None.
+    title : str, optional
+        The figure's title.
 
-    Each cell patch has the gid ``"cell i j p"`` (scene, column, part) and each mark
-    ``"within i j p"``, so that what was drawn can be read back.
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import SymLogNorm
