@@ -79,6 +79,34 @@ class Point:
 
     @classmethod
     def make(cls, method: str, scene: Scene, task: str = "steady", **options) -> "Point":
+        """A point with its options cleaned into the canonical form of :attr:`options`.
+
+        Options given as None, and ``operator="contact"`` (the default operator), are left out, so
+        that such a point keeps the key and the seed it has without them; sequences become tuples
+        of float and numpy scalars Python numbers.
+
+        Parameters
+        ----------
+        method : str
+            ``theory``, ``dsmc``, ``md`` (or a name registered with :func:`register_method`).
+        scene : Scene
+            The physical scene.
+        task : str
+            ``steady`` or ``relax`` (:data:`TASKS`).
+        **options
+            Method options, names from the options of :class:`Point` (``collisions``,
+            ``replicas``, ``rate``, ...).
+
+        Returns
+        -------
+        Point
+            The point, its options sorted by name.
+
+        Raises
+        ------
+        InputError
+            For an unknown task or option name.
+        """
         if task not in TASKS:
             raise InputError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
         bad = set(options) - OPTION_NAMES
@@ -97,10 +125,19 @@ class Point:
 
     @property
     def opts(self) -> dict:
+        """The method options as a dict, name -> value."""
         return dict(self.options)
 
     def describe(self) -> str:
-        """Short human label, e.g. ``dsmc alpha=0.9 m/M=1 I=0.0833 n=1``."""
+        """Short human label, e.g. ``dsmc alpha=0.9 m/M=1 I=0.0833 nL2=1``.
+
+        Returns
+        -------
+        str
+            The method (with ``/relax`` for a relaxation), the scene, and those of the options
+            ``rate``, ``walls``, ``operator``, ``collapse_speed``, ``arrivals``, ``returns`` that
+            differ from ``exact``, ``thermal`` and ``contact``.
+        """
         s = self.scene
         extra = {k: v for k, v in self.options if k in ("rate", "walls", "operator", "collapse_speed", "arrivals",
                                                         "returns")
@@ -123,7 +160,18 @@ def _canonical(x):
 
 
 def point_key(point: Point) -> str:
-    """Canonical identity of a point (scene + method + task + options), as a JSON string."""
+    """Canonical identity of a point (scene + method + task + options), as a JSON string.
+
+    Parameters
+    ----------
+    point : Point
+        The point.
+
+    Returns
+    -------
+    str
+        Compact JSON with sorted keys, floats written so that they round-trip exactly.
+    """
     body = {"method": point.method, "task": point.task, "scene": point.scene.to_dict(),
             "options": dict(point.options)}
     return json.dumps(_canonical(body), sort_keys=True, separators=(",", ":"))
@@ -134,6 +182,18 @@ def point_seed(root_seed: int, point: Point) -> int:
 
     It depends on the root seed and the point only, never on the scheduling order, the
     executor or the number of workers.
+
+    Parameters
+    ----------
+    root_seed : int
+        The sweep's root seed.
+    point : Point
+        The point; its :func:`point_key` enters through the first 16 bytes of its SHA-256.
+
+    Returns
+    -------
+    int
+        A seed in [0, 2^32).
     """
     digest = hashlib.sha256(point_key(point).encode()).digest()
     words = np.frombuffer(digest[:16], dtype="<u4").tolist()
@@ -142,9 +202,20 @@ def point_seed(root_seed: int, point: Point) -> int:
 
 
 def rung(point: Point) -> str:
-    """The ladder rung a point belongs to: ``theory``, ``dsmc`` (contact), ``encounter``, ``md``,
-    ``fed`` (the encounter operator with ``arrivals``) or ``overlap`` (the overlap-only MD,
-    ``returns=False``)."""
+    """The ladder rung a point belongs to.
+
+    Parameters
+    ----------
+    point : Point
+        The point.
+
+    Returns
+    -------
+    str
+        ``theory``, ``dsmc`` (contact), ``encounter``, ``md``, ``fed`` (the encounter operator
+        with ``arrivals``) or ``overlap`` (the overlap-only MD, ``returns=False``); for a
+        registered method, its name.
+    """
     if point.method == "dsmc" and point.opts.get("operator") == "encounter":
         return "fed" if point.opts.get("arrivals") is not None else "encounter"
     if point.method == "md" and point.opts.get("returns") is False:
@@ -158,6 +229,34 @@ def grid_points(method: str, *, alpha: Iterable[float], mass_ratio: Iterable[flo
     """The outer product of the scene grids as points (alpha varies fastest last).
 
     Every scene is validated here, so a bad value fails before anything runs.
+
+    Parameters
+    ----------
+    method : str
+        The method of every point.
+    alpha : iterable of float
+        Restitution coefficients alpha of the needle-point collisions.
+    mass_ratio : iterable of float
+        Mass ratios m/M of a bath point to the needle.
+    inertia : iterable of float
+        The needle's moments of inertia I in units of M L^2 (1/12: a uniform rod).
+    density : iterable of float
+        Bath densities n L^2.
+    task : str
+        ``steady`` or ``relax``.
+    **options
+        Method options of every point (:meth:`Point.make`).
+
+    Returns
+    -------
+    list of Point
+        One point per scene, in the order alpha, mass ratio, inertia, density (the last
+        varying fastest).
+
+    Raises
+    ------
+    InputError
+        For an invalid scene, option or task, or an empty grid.
     """
     points = []
     for a, m, i, n in itertools.product(np.atleast_1d(alpha), np.atleast_1d(mass_ratio),
@@ -253,12 +352,37 @@ def register_method(name: str, function: Callable, task: str = "steady") -> None
     Used by tests to drive the sweep machinery with a tiny stochastic stand-in. The
     function must be importable by reference (a module-level function) to run in a
     process pool or on a dask cluster.
+
+    Parameters
+    ----------
+    name : str
+        The method's name, as a point's ``method``.
+    function : callable
+        ``function(scene, seed, **options)`` returning a record dict.
+    task : str
+        The task it computes (``steady`` or ``relax``).
     """
     _ADAPTERS[(name, task)] = function
 
 
 def method_function(point: Point) -> Callable:
-    """The adapter that computes ``point`` (InputError for an unknown method/task)."""
+    """The adapter that computes ``point``.
+
+    Parameters
+    ----------
+    point : Point
+        The point.
+
+    Returns
+    -------
+    callable
+        ``function(scene, seed, **options) -> record dict`` for the point's method and task.
+
+    Raises
+    ------
+    InputError
+        For an unknown method/task.
+    """
     try:
         return _ADAPTERS[(point.method, point.task)]
     except KeyError:
