@@ -97,7 +97,24 @@ def output_lock(target, what: str | None = None):
     dies, so no stale lock survives a crash (a crash leaves the empty file, which the next
     holder takes over); the holder removes the file when it releases the lock. A file that
     was removed while this process waited on it is not the lock any more: it is opened again.
-    Re-entrant within one process.
+    Re-entrant within one process. A context manager; the lock file holds the holder's pid.
+
+    Parameters
+    ----------
+    target : str or os.PathLike
+        The file or directory about to be written.
+    what : str, optional
+        How the error message names the output (default: ``target``).
+
+    Yields
+    ------
+    pathlib.Path
+        The lock file's path (no lock is taken where ``fcntl`` is missing).
+
+    Raises
+    ------
+    InputError
+        When another process holds the lock, or the lock file cannot be created.
     """
     target = Path(target)
     lock_path = target / ".lock" if target.is_dir() else target.with_name(target.name + ".lock")
@@ -150,6 +167,12 @@ def die_with_parent(parent: int) -> None:
 
     A child that outlives its parent also holds the parent's inherited pipes open, among
     them a pool worker's sentinel, on which the pool's owner waits for that worker to end.
+    Elsewhere than on Linux it does nothing.
+
+    Parameters
+    ----------
+    parent : int
+        The parent's process id; when the parent has already ended, the child exits at once.
     """
     if sys.platform.startswith("linux"):
         with contextlib.suppress(Exception):
@@ -207,6 +230,9 @@ def _kill_workers(ex) -> None:
 def executor(workers: int = 1, scheduler: str | None = None, *, timeout: float = 30.0):
     """An executor for :func:`run_points` (context manager; shut down on exit).
 
+    On an exception in the ``with`` block (Ctrl-C included) the points left are cancelled: a
+    local pool's workers are killed, a Dask executor is shut down without waiting.
+
     Parameters
     ----------
     workers : int
@@ -215,6 +241,17 @@ def executor(workers: int = 1, scheduler: str | None = None, *, timeout: float =
         Address of a Dask distributed scheduler, e.g. ``tcp://10.0.0.1:8786``.
     timeout : float
         Seconds to wait for the scheduler to answer.
+
+    Yields
+    ------
+    concurrent.futures.Executor
+        A Dask client's executor, a process pool of ``workers`` processes, or an executor
+        that runs each task in this process.
+
+    Raises
+    ------
+    InputError
+        When the scheduler cannot be reached.
     """
     if scheduler:
         try:
@@ -262,6 +299,17 @@ def load_results(path) -> dict[str, dict]:
 
     A last line cut short by an interruption is dropped (and cut from the file, so that
     appending continues on a fresh line); any other unreadable line is an InputError.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A JSON Lines results file of :func:`run_points`.
+
+    Returns
+    -------
+    dict
+        Identity (the point's key with the root seed) -> record; empty when the file does
+        not exist. A point recorded twice keeps its last record.
     """
     path = Path(path)
     if not path.exists():
@@ -312,13 +360,20 @@ def run_points(points: list[Point], seed: int, *, workers: int = 1, scheduler: s
                accept: Callable[[dict], bool] | None = None) -> list[dict]:
     """Compute ``points`` and return their records in the order given.
 
+    An exception while the points run (KeyboardInterrupt included) stops the remaining
+    points (a local pool's workers are terminated) and propagates; the records already
+    appended to ``results`` are kept.
+
     Parameters
     ----------
     points : list of Point
+        The points; a point given twice is computed once.
     seed : int
         Root seed; each point's seed is derived from it and the point.
-    workers, scheduler :
-        See :func:`executor` (ignored when ``pool`` is given).
+    workers : int
+        Local worker processes, see :func:`executor` (ignored when ``pool`` is given).
+    scheduler : str, optional
+        Address of a Dask scheduler, see :func:`executor` (ignored when ``pool`` is given).
     results : path, optional
         JSON Lines file: points already in it are not recomputed, new ones are appended
         (and flushed) as they finish. Held under :func:`output_lock` while the points run.
@@ -333,9 +388,10 @@ def run_points(points: list[Point], seed: int, *, workers: int = 1, scheduler: s
         A record read back from ``results`` is reused only if ``accept(record)`` is true
         (e.g. only records of this needlebath version); the others are recomputed.
 
-    An exception while the points run (KeyboardInterrupt included) stops the remaining
-    points (a local pool's workers are terminated) and propagates; the records already
-    appended to ``results`` are kept.
+    Returns
+    -------
+    list of dict
+        One record (:func:`run_point`) per point, in the order of ``points``.
     """
     seed = check_seed(seed)
     keys = [point_key(p) for p in points]
@@ -392,6 +448,18 @@ def classify_failure(exc: BaseException) -> str:
 
     Every category but ``"error"`` is a physical failure (record status ``"failed"``);
     ``"error"`` is anything else (status ``"error"``).
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception the method raised.
+
+    Returns
+    -------
+    str
+        ``"slow"`` for :class:`TimeLimitExceeded`; otherwise read from the exception's type
+        and message: ``"stall"`` (stall, budget exceeded, timeout, too many), ``"collapse"``,
+        ``"no root"`` (root, converge, bracket), or ``"error"``.
     """
     if isinstance(exc, TimeLimitExceeded):
         return "slow"
@@ -492,11 +560,26 @@ def run_point(point: Point, root_seed: int, function: Callable | None = None) ->
     Parameters
     ----------
     point : Point
+        The point; its ``time_limit`` option (CPU seconds) runs it in a child process killed
+        after them, its ``repeat`` option only enters its seed.
     root_seed : int
         Root seed of the sweep; the point's own seed is :func:`point_seed`.
     function : callable, optional
         The adapter (looked up from the registry when None). Passing it explicitly lets
         a registered stand-in run in a worker process that never registered it.
+
+    Returns
+    -------
+    dict
+        The adapter's record with ``status`` (``ok``, ``failed`` for a physical failure,
+        ``error`` otherwise or for a steady point without finite gammas), ``point`` (its key),
+        ``root_seed`` and ``options``; a failed point's record carries ``failure``
+        (:func:`classify_failure`), ``message``, None for the gammas, and its cost.
+
+    Raises
+    ------
+    InputError
+        For bad input to the point (a count, an option).
     """
     function = function or method_function(point)
     seed = point_seed(root_seed, point)
