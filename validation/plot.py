@@ -48,6 +48,21 @@ def load_points(path) -> list[dict]:
 
     A last line cut short by an interruption is skipped; any other unreadable line is an
     InputError naming the line.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The points or sweep file.
+
+    Returns
+    -------
+    list of dict
+        The records (entries that are not JSON objects left out).
+
+    Raises
+    ------
+    InputError
+        For a path that is not a readable file, an unreadable line, or a file without records.
     """
     path = Path(path)
     if not path.is_file():
@@ -87,7 +102,21 @@ def _check_records(path, recs):
 
 
 def value(rec: dict, name: str):
-    """The value of field ``name`` in a record (scene and options included), or None."""
+    """The value of field ``name`` in a record (scene and options included), or None.
+
+    Parameters
+    ----------
+    rec : dict
+        A record.
+    name : str
+        A scene field (or an alias of :data:`ALIASES`), a top-level field, a method option or
+        a parameter, looked up in that order.
+
+    Returns
+    -------
+    object or None
+        The field's value; None when the record has no such field.
+    """
     name = ALIASES.get(name, name)
     if name in _SCENE:
         return (rec.get("scene") or {}).get(name)
@@ -104,7 +133,19 @@ def _scalar(x) -> bool:
 
 
 def field_names(recs: list[dict]) -> list[str]:
-    """Every numeric field some record has (scene, top level, options), sorted."""
+    """Every numeric field some record has (scene, top level, options), sorted.
+
+    Parameters
+    ----------
+    recs : list of dict
+        Records.
+
+    Returns
+    -------
+    list of str
+        The names of the scene fields, top-level fields (error bars ``*_err`` aside) and
+        options whose value is a number in some record.
+    """
     names = set()
     for r in recs:
         names.update(k for k, v in (r.get("scene") or {}).items() if _scalar(v))
@@ -118,7 +159,19 @@ def _label_value(v):
 
 
 def is_geometric(xs) -> bool:
-    """True for >= 3 positive values spaced geometrically and not linearly (a ``:log`` grid)."""
+    """True for >= 3 positive values spaced geometrically and not linearly (a ``:log`` grid).
+
+    Parameters
+    ----------
+    xs : iterable of float or None
+        The values (None ignored, repeated values counted once).
+
+    Returns
+    -------
+    bool
+        Whether the distinct values are at least three, positive, with neighbour ratios equal
+        to a relative 1e-6 and differences not equal.
+    """
     x = np.unique(np.asarray([v for v in xs if v is not None], dtype=float))
     if len(x) < 3 or np.any(x <= 0):
         return False
@@ -132,6 +185,9 @@ def is_geometric(xs) -> bool:
 def curves(recs: list[dict], x: str, ys: list[str], *, by: list[str] | None = None, xscale: str = "auto",
            ax=None, title: str | None = None):
     """Draw ``ys`` against ``x`` with error bars, one curve per group of records; returns the Axes.
+
+    Records whose ``x`` or ``y`` is missing or not a finite number (failed points, relaxation
+    curves) are left out.
 
     Parameters
     ----------
@@ -149,10 +205,19 @@ def curves(recs: list[dict], x: str, ys: list[str], *, by: list[str] | None = No
         ``auto``: logarithmic for a geometric grid (:func:`is_geometric`).
     ax : matplotlib Axes, optional
         Axes to draw on (a new figure when None).
+    title : str, optional
+        The panel's title.
 
-    Records whose ``x`` or ``y`` is missing or not a finite number (failed points, relaxation
-    curves) are left out. InputError (one line, listing the fields present) for a field
-    no record has.
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+
+    Raises
+    ------
+    InputError
+        One line, listing the fields present, for a field no record has; or when no record
+        has finite values of ``x`` and ``ys``.
     """
     present = field_names(recs)
     names = set(present) | set(ALIASES)
@@ -211,7 +276,29 @@ def curves(recs: list[dict], x: str, ys: list[str], *, by: list[str] | None = No
 
 
 def save(ax, path, fmt: str | None = None) -> Path:
-    """Write the Axes' figure to ``path`` as png, svg or pdf (``fmt``, or the file's suffix)."""
+    """Write the Axes' figure to ``path`` as png, svg or pdf (``fmt``, or the file's suffix).
+
+    The figure is closed afterwards.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        An Axes of the figure.
+    path : str or os.PathLike
+        The output file.
+    fmt : str, optional
+        One of :data:`FORMATS`; default the file's suffix, or png without one.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    InputError
+        For an unknown format or a file that cannot be written.
+    """
     path = Path(path)
     fmt = fmt or path.suffix.lstrip(".").lower() or "png"
     if fmt not in FORMATS:
