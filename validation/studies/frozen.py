@@ -21,6 +21,20 @@ RATES = (("exact", "dsmc"), ("frozen", "dsmc frozen"))
 
 
 def studies(b) -> list[Study]:
+    """The frozen-rate study's points: the theory at alpha = 0.5, and the exact and the frozen-rate
+    contact DSMC at each of the budget's densities.
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``frozen``.
+    """
     pts = [theory_point(Scene(restitution=0.5))]
     for n in b.densities:
         for rate, _ in RATES:
@@ -30,6 +44,22 @@ def studies(b) -> list[Study]:
 
 
 def analyse(st, get) -> Analysis:
+    """Each DSMC's deviation from the theory by density, and frozen − exact at each density.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``series`` (rate label -> density and the deviations of gamma_T and
+        gamma_R from the theory in %, with error bars) and ``frozen_minus_exact`` (per density,
+        :func:`~needlebath.validation.ladder.compare` of frozen against exact for each quantity).
+    """
     t = next((get(p) for p in st.points if p.method == "theory"), None)
     series = {}
     for rate, label in RATES:
@@ -59,6 +89,21 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The frozen-rate chart and the table of frozen − exact by density.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The figure ``frozen_rate.png`` (when any DSMC has a result) and the table, with
+        the differences in % and in combined error bars.
+    """
     figs = []
     if a.numbers["series"]:
         ax = charts.frozen_rate(a.numbers["series"])

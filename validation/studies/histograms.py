@@ -21,6 +21,20 @@ VARIABLES = (("v_normal", "normal velocity v·u_perp / sqrt(T/M)", "gamma_T", 5)
 
 
 def studies(b) -> list[Study]:
+    """The points of Figs 5 and 6: the contact DSMC with histograms and the theory, at each alpha
+    of :data:`~needlebath.validation.studies.steady.HISTOGRAM_ALPHAS` (M = m, I = 1/12).
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``fig56``.
+    """
     pts = [dsmc_point(Scene(restitution=a, inertia=1 / 12), b, histograms=True) for a in HISTOGRAM_ALPHAS]
     pts += [theory_point(Scene(restitution=a, inertia=1 / 12)) for a in HISTOGRAM_ALPHAS]
     return [Study("fig56", "Figs. 5, 6: distributions of the normal velocity and of omega (DSMC)",
@@ -31,6 +45,22 @@ def omega_in_reduced_units(h, scene, gamma_R):
     """Express an omega histogram in units of sqrt(T/I), so that its variance is gamma_R.
 
     Histograms record omega itself (``needlebath.result.Histogram``: variance gamma_R T/I).
+
+    Parameters
+    ----------
+    h : dict
+        The histogram's dict: ``edges``, ``density``, ``error`` and optionally ``variance``
+        (``{"value", "error"}``).
+    scene : Scene
+        The scene, for the needle's inertia I (M L^2) and the bath temperature T.
+    gamma_R : float or None
+        The theory's gamma_R (not used in the conversion).
+
+    Returns
+    -------
+    dict
+        A copy of ``h`` with the edges scaled by sqrt(I/T), the densities and their errors by
+        sqrt(T/I), and the variance by I/T.
     """
     scale = math.sqrt(scene.inertia / scene.temperature)  # omega -> omega sqrt(I/T)
     out = dict(h)
@@ -44,6 +74,23 @@ def omega_in_reduced_units(h, scene, gamma_R):
 
 
 def analyse(st, get) -> Analysis:
+    """The measured distributions of the normal velocity and of omega, and their moments, against
+    the theory's temperatures.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``curves`` (variable -> list of :func:`~needlebath.validation.charts.histogram`
+        curves, omega in units of sqrt(T/I), the theory's gamma as the variance) and ``moments``
+        (per DSMC point and variable: measured variance, theory, excess kurtosis).
+    """
     theo = {p.scene.restitution: get(p) for p in st.points if p.method == "theory"}
     curves, moments = {}, []
     for var, _, q, _ in VARIABLES:
@@ -67,6 +114,21 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """Figs 5 and 6 (log-scale distributions against the Gaussian) and the table of moments.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The figures ``fig5.png`` and ``fig6.png`` (those with curves) and the table of the
+        measured variance and excess kurtosis.
+    """
     figs = []
     for var, xlabel, _, fig_no in VARIABLES:
         curves = a.numbers["curves"][var]

@@ -28,6 +28,21 @@ _REF_NAME = {"theory": "the exact contact DSMC", "dsmc": "the Gaussian theory",
 
 
 def studies(b) -> list[Study]:
+    """The stability maps' points: for each method (theory, dsmc, md) and each axis (m/M, n L^2),
+    every cell of (alpha, axis) as a pair (the method's point, its reference).
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        Six studies ``map_<method>_<axis>``, the points laid out in pairs, alpha-major. The
+        MD's map over m/M runs at the budget's ``md_density``.
+    """
     out = []
     for method in ("theory", "dsmc", "md"):
         for axis, values in (("mass_ratio", b.map_mass_ratios), ("density", b.map_densities)):
@@ -53,7 +68,26 @@ def studies(b) -> list[Study]:
 
 
 def classify(rec, ref, method, k=K_AGREE):
-    """(category, note): the note gives the worst departure in % and in error bars."""
+    """(category, note): the note gives the worst departure in % and in error bars.
+
+    Parameters
+    ----------
+    rec : dict or None
+        The method's record of the cell.
+    ref : dict or None
+        Its reference's record.
+    method : str
+        ``theory``, ``dsmc`` or ``md`` (the key of :data:`SLOW_TARGET`).
+    k : float
+        Threshold in combined error bars beyond which a cell is ``biased``.
+
+    Returns
+    -------
+    tuple of (str, str)
+        ``missing`` (no record), the failure's category (note ``killed`` past a time limit),
+        ``biased`` (worst of γT, γR beyond k from the reference), ``slow`` (a relative error
+        bar above :data:`SLOW_TARGET`) or ``converges``; and the note.
+    """
     if rec is None:
         return "missing", ""
     if not is_ok(rec):
@@ -73,6 +107,21 @@ def classify(rec, ref, method, k=K_AGREE):
 
 
 def analyse(st, get) -> Analysis:
+    """Every cell of the map classified against its reference (:func:`classify`).
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``categories`` and ``notes``, grids of shape (alphas, values);
+        ``record``: the categories.
+    """
     method, alphas, values = st.meta["method"], st.meta["alphas"], st.meta["values"]
     cats = [["missing"] * len(values) for _ in alphas]
     notes = [[""] * len(values) for _ in alphas]
@@ -82,6 +131,20 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The stability map of the study's method over (alpha, axis).
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        One figure, ``<study name>.png``, with its caption.
+    """
     method, axis = st.meta["method"], st.meta["axis"]
     xlabel = "mass ratio m/M" if axis == "mass_ratio" else "bath density n L^2"
     ax = charts.stability_map(a.numbers["categories"], st.meta["values"], st.meta["alphas"], xlabel=xlabel,

@@ -29,6 +29,22 @@ RUNG_PAIRS = (("MD", "encounter DSMC"), ("encounter DSMC", "contact DSMC"))
 
 
 def studies(b) -> list[Study]:
+    """The relaxation's points from gamma_T = 3, gamma_R = 0.2 (alpha = 0.5, M = m, I = 1/12):
+    the theory and the contact DSMC at n L^2 = 1, and the contact DSMC, the MD and the
+    encounter DSMC at the budget's ``md_density``, all on the same grid of n t in [0, 6].
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``relax``; each point's times are n t divided by its density (t in
+        L sqrt(M/T)).
+    """
     s = Scene(restitution=0.5, mass_ratio=1.0, inertia=1 / 12, density=1.0)
     scaled = np.linspace(0.0, 6.0, b.relax_times)
     start = dict(gamma_T0=3.0, gamma_R0=0.2)
@@ -47,6 +63,24 @@ def studies(b) -> list[Study]:
 
 
 def analyse(st, get) -> Analysis:
+    """Each ensemble's curves on n t, and their worst deviation from the theory and from the rung
+    below at the same density.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``curves`` (label -> times in n t, gamma_T, gamma_R and errors, none
+        for the theory), ``failures`` ((rung label, message) of failed points) and
+        ``comparisons`` (per pair and quantity: worst deviation in combined error bars, the
+        fraction of times within k, the worst abs(difference)).
+    """
     curves, failures = {}, []
     for p in st.points:
         r = get(p)
@@ -87,6 +121,21 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The relaxation chart and the table of comparisons.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The failures as text; when any curve has a result, the figure ``relaxation.png``
+        and the table.
+    """
     n = a.numbers
     text = [f"{label} relaxation failed: {message}" for label, message in n["failures"]]
     if not n["curves"]:
