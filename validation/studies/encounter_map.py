@@ -27,6 +27,20 @@ DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "miss_fraction", "e
 
 
 def studies(b) -> list[Study]:
+    """The encounter map's points: the encounter DSMC at each (alpha, m/M) of the map's grid, with
+    the exact slide (the default) and with hops at :data:`SMALL_COLLAPSE_SPEED`.
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``map_encounter_mass_ratio``, the points laid out in pairs, alpha-major.
+    """
     pts = []
     for a in b.map_alphas:  # (default: the exact slide, hops at SMALL_COLLAPSE_SPEED) pairs, alpha-major
         for m in b.map_mass_ratios:
@@ -39,6 +53,23 @@ def studies(b) -> list[Study]:
 
 
 def analyse(st, get) -> Analysis:
+    """Each cell's CPU microseconds per encounter, the solver's diagnostics, capped encounters
+    (both runs), and hops − slide.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``cost`` and ``matters`` (hops − slide beyond k combined error bars),
+        grids of shape (alphas, values); ``failures``, ``cells`` and the default run's
+        ``collapse_speed``.
+    """
     alphas, values = st.meta["alphas"], st.meta["values"]
     cost = np.full((len(alphas), len(values)), np.nan)
     matters = np.zeros((len(alphas), len(values)), dtype=bool)
@@ -68,6 +99,20 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The map of the cost per encounter, outlined where v_c matters, and the diagnostics' table.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The table and one figure, ``<study name>.png``.
+    """
     alphas, values, small = st.meta["alphas"], st.meta["values"], st.meta["small_vc"]
     n = a.numbers
     notes = cell_notes(alphas, values, n["failures"])

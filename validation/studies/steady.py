@@ -27,6 +27,22 @@ HISTOGRAM_ALPHAS = (0.5, 0.9)
 
 
 def studies(b) -> list[Study]:
+    """The points of Figs 2-4: every scene by the four rungs (theory, contact DSMC, encounter DSMC,
+    and the MD at the budget's ``md_density``).
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        ``fig2`` (against alpha, M = m, I = 1/12; the contact DSMC also samples the
+        distributions at :data:`HISTOGRAM_ALPHAS`), ``fig3`` (against alpha, I = 1/16) and
+        ``fig4`` (against m/M, alpha = 0.9, I = 1/12).
+    """
     out = []
     for name, inertia, fig in (("fig2", 1 / 12, 2), ("fig3", 1 / 16, 3)):
         pts = []
@@ -48,7 +64,21 @@ def studies(b) -> list[Study]:
 
 
 def theory_curve(x, restitution, mass_ratio, inertia):
-    """The theory's gamma_T, gamma_R along a line of scenes (None if it cannot be solved there)."""
+    """The theory's gamma_T, gamma_R along a line of scenes (None if it cannot be solved there).
+
+    Parameters
+    ----------
+    x : array_like
+        The abscissa of each scene (what the chart draws them against).
+    restitution, mass_ratio, inertia : array_like
+        The scenes: alpha, m/M and I/(M L^2), one value per entry of ``x``.
+
+    Returns
+    -------
+    dict or None
+        ``{"x", "gamma_T", "gamma_R"}`` as float arrays (``theory.solve_grid``); None when
+        the theory fails anywhere on the line.
+    """
     try:
         from needlebath import theory
         g = theory.solve_grid(restitution=np.asarray(restitution, float), mass_ratio=np.asarray(mass_ratio, float),
@@ -60,7 +90,21 @@ def theory_curve(x, restitution, mass_ratio, inertia):
 
 
 def series(recs, xkey) -> dict:
-    """x, gamma_T, gamma_R and their errors of the records that hold a result."""
+    """x, gamma_T, gamma_R and their errors of the records that hold a result.
+
+    Parameters
+    ----------
+    recs : iterable of dict or None
+        Records.
+    xkey : str
+        The scene field on the x axis (``restitution`` or ``mass_ratio``).
+
+    Returns
+    -------
+    dict
+        ``{"x", "gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err"}``: lists, a missing
+        value or error as 0.
+    """
     s = {"x": [], "gamma_T": [], "gamma_T_err": [], "gamma_R": [], "gamma_R_err": []}
     for r in recs:
         if not is_ok(r):
@@ -72,7 +116,26 @@ def series(recs, xkey) -> dict:
 
 
 def pair_series(groups, keys, xkey, quantity) -> dict:
-    """Residual panel data: each neighbouring pair's difference in % of the lower rung."""
+    """Residual panel data: each neighbouring pair's difference in % of the lower rung.
+
+    Parameters
+    ----------
+    groups : dict
+        Scene key -> ``{"scene": scene dict, rung: record, ...}``.
+    keys : sequence
+        The scene keys in the order drawn.
+    xkey : str
+        The scene field on the x axis.
+    quantity : str
+        ``gamma_T`` or ``gamma_R``.
+
+    Returns
+    -------
+    dict
+        ``"<approximation>: <upper> − <lower>"`` -> ``{"x", "rel", "rel_err"}`` in % of the
+        lower rung's value, for each pair of :data:`~needlebath.validation.ladder.PAIRS` with
+        any scene where both rungs hold a result.
+    """
     out = {}
     for hi, lo, name in PAIRS:
         s = {"x": [], "rel": [], "rel_err": []}
@@ -89,7 +152,25 @@ def pair_series(groups, keys, xkey, quantity) -> dict:
 
 
 def ladder_numbers(groups, keys, xkey, curve) -> dict:
-    """What a ladder chart draws: the theory curve, each simulated rung's series, the residuals."""
+    """What a ladder chart draws: the theory curve, each simulated rung's series, the residuals.
+
+    Parameters
+    ----------
+    groups : dict
+        Scene key -> ``{"scene": scene dict, rung: record, ...}``.
+    keys : sequence
+        The scene keys in the order drawn.
+    xkey : str
+        The scene field on the x axis.
+    curve : dict or None
+        The dense theory curve (:func:`theory_curve`); None: the theory's points instead.
+
+    Returns
+    -------
+    dict
+        ``xkey``, ``theory`` (the curve), ``series`` (rung label -> :func:`series`) and
+        ``residuals`` (quantity -> :func:`pair_series`).
+    """
     rungs = {}
     for r in ("dsmc", "encounter", "md"):
         s = series([groups[k].get(r) for k in keys], xkey)
@@ -104,7 +185,28 @@ def ladder_numbers(groups, keys, xkey, curve) -> dict:
 
 
 def ladder_figure(filename, title, caption, chart, xlabel, xlog) -> Figure:
-    """Values on top, the three neighbouring pairs' residuals below (one panel per quantity)."""
+    """Values on top, the three neighbouring pairs' residuals below (one panel per quantity).
+
+    Parameters
+    ----------
+    filename : str
+        The figure's file name in the report.
+    title : str
+        The top panel's title.
+    caption : str
+        The figure's caption.
+    chart : dict
+        What it draws (:func:`ladder_numbers`).
+    xlabel : str
+        The x axes' label.
+    xlog : bool
+        Whether the x axes are logarithmic.
+
+    Returns
+    -------
+    Figure
+        The PNG figure with its caption (:class:`validation.report.Figure`).
+    """
     fig, axes = charts.new_figure(3, 1, height_ratios=(3, 1.4, 1.4), size=(6.8, 9.0))
     charts.temperatures(chart["xkey"], chart["theory"], chart["series"], xlabel=xlabel, xlog=xlog, ax=axes[0, 0],
                         title=title)
@@ -115,6 +217,23 @@ def ladder_figure(filename, title, caption, chart, xlabel, xlog) -> Figure:
 
 
 def analyse(st, get) -> Analysis:
+    """Each scene's records along the ladder: the chart's numbers, the verdict rows, and each
+    scene's theory-to-MD gap split into the three approximations.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``chart`` (:func:`ladder_numbers`, with the dense theory curve),
+        ``md_densities`` and ``attribution`` ((scene, [:func:`~needlebath.validation.ladder.attribute`
+        of gamma_T, gamma_R]) per scene); ``ladder``: the judged scenes.
+    """
     alpha = st.kind == "alpha"
     xkey = "restitution" if alpha else "mass_ratio"
     groups = {}
@@ -139,6 +258,20 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The ladder figure of the study and its two tables, the verdict rows and the gap's split.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        One figure, ``<study name>.png``, and the two tables.
+    """
     n = a.numbers
     alpha = st.kind == "alpha"
     xlabel, xlog = (("normal restitution alpha (dimensionless)", False) if alpha

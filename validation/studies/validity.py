@@ -26,6 +26,21 @@ _AXIS_NAME = {"mass_ratio": "m/M", "inertia": "I/(M L^2)"}
 
 
 def studies(b) -> list[Study]:
+    """The validity planes' points: contact and encounter DSMC at each (alpha, m/M) and each
+    (alpha, I/(M L^2)) of the budget's grids, four times the collisions where m/M < 0.05.
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        ``validity_mass_ratio`` and ``validity_inertia``, the points laid out in pairs
+        (contact, encounter), alpha-major.
+    """
     out = []
     for axis, values in (("mass_ratio", b.validity_mass_ratios), ("inertia", b.validity_inertias)):
         pts = []
@@ -42,7 +57,26 @@ def studies(b) -> list[Study]:
 
 
 def headline(alphas, values, within, worst, name) -> str:
-    """One sentence: the scenes where the paper's equation is within 1 % of its dilute limit."""
+    """One sentence: the scenes where the paper's equation is within 1 % of its dilute limit.
+
+    Parameters
+    ----------
+    alphas : sequence of float
+        The plane's restitutions (rows).
+    values : sequence of float
+        The plane's values of the other axis (columns).
+    within : numpy.ndarray of bool
+        Shape (len(alphas), len(values)): both temperatures within 1 %, resolved.
+    worst : numpy.ndarray of float
+        Same shape: the worse of the two departures in % (NaN: not measured).
+    name : str
+        The other axis' name (``m/M`` or ``I/(M L^2)``).
+
+    Returns
+    -------
+    str
+        The sentence, with the largest departure measured.
+    """
     parts = []
     for i, a in enumerate(alphas):
         ok = [v for j, v in enumerate(values) if within[i, j]]
@@ -57,6 +91,23 @@ def headline(alphas, values, within, worst, name) -> str:
 
 
 def analyse(st, get) -> Analysis:
+    """Contact against encounter DSMC in each cell: the relative differences of γT and γR, and
+    whether both are within 1 % with an error bar of at most 1 %.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``worst`` and ``within`` (grids of shape (alphas, values)), ``missing``
+        and ``cells``; ``summary``: ``validity`` with the headline and the cells;
+        ``headline``: :func:`headline`.
+    """
     axis, alphas, values = st.meta["axis"], st.meta["alphas"], st.meta["values"]
     worst = np.full((len(alphas), len(values)), np.nan)
     within = np.zeros((len(alphas), len(values)), dtype=bool)
@@ -87,6 +138,20 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The validity map over the plane, its headline and the table of cells.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The headline, the table and one figure, ``<study name>.png``.
+    """
     axis, alphas, values = st.meta["axis"], st.meta["alphas"], st.meta["values"]
     n = a.numbers
     notes = cell_notes(alphas, values, n["missing"])
