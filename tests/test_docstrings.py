@@ -90,12 +90,6 @@ ALLOWLIST: set[str] = {
     "needlebath.validation.studies.density.slope_text",
     "needlebath.validation.studies.density.split_text",
     "needlebath.validation.studies.density.studies",
-    "needlebath.validation.studies.work_precision.analyse",
-    "needlebath.validation.studies.work_precision.render",
-    "needlebath.validation.studies.work_precision.studies",
-    "needlebath.validation.studies.work_precision_dilute.analyse",
-    "needlebath.validation.studies.work_precision_dilute.render",
-    "needlebath.validation.studies.work_precision_dilute.studies",
 }
 
 

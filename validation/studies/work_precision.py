@@ -21,6 +21,21 @@ SUMMARY = {"work_precision": []}
 
 
 def studies(b) -> list[Study]:
+    """The Gaussian ansatz's speed-against-accuracy points (alpha = 0.5, M = m, I = 1/12): the
+    theory, a high-precision exact contact DSMC (the reference, ``wp_reference`` collisions),
+    and ``wp_repeats`` independent exact and frozen-rate DSMC runs at each of ``wp_dsmc``.
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``work_precision``.
+    """
     s = Scene(restitution=0.5, mass_ratio=1.0, inertia=1 / 12, density=1.0)
     pts = [theory_point(s), Point.make("dsmc", s, collisions=b.wp_reference, replicas=max(8, b.dsmc_replicas),
                                        rate="exact")]
@@ -39,6 +54,22 @@ def _variant(p) -> str:
 
 
 def analyse(st, get) -> Analysis:
+    """Each variant's error against the reference at each cost: RMS error over the repeats, mean
+    error bar, bias with its error, and how the error bar falls with CPU time.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``reference`` (None when it has no result) and ``variants`` (label ->
+        one entry per collision count); ``summary``: ``work_precision``, every entry.
+    """
     ref_p = next(p for p in st.points if p.method == "dsmc" and p.opts["collisions"] == st.meta["reference_collisions"])
     ref = get(ref_p)
     if not is_ok(ref):
@@ -71,6 +102,21 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The work-precision chart of γT and γR and the table of errors and biases.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The text on bias floors, the table and the figure ``work_precision.png``; only a
+        line of text when the reference is missing.
+    """
     ref, agg = a.numbers["reference"], a.numbers.get("variants")
     if ref is None:
         return Rendering(text=["the high-precision DSMC reference is missing: no work-precision chart"])

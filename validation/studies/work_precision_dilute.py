@@ -25,6 +25,22 @@ TARGETS = (0.01, 0.001)
 
 
 def studies(b) -> list[Study]:
+    """The dilute bath's speed-against-accuracy points (alpha = ``wp_dilute_alpha``, M = m,
+    I = 1/12): the theory, a high-precision encounter DSMC (the reference), and ``wp_repeats``
+    independent runs of the exact contact DSMC, the encounter DSMC, and the MD at
+    ``wp_dilute_density``, at each of their collision counts.
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``work_precision_dilute``.
+    """
     s = Scene(restitution=b.wp_dilute_alpha, mass_ratio=1.0, inertia=1 / 12, density=1.0)
     sd = dataclasses.replace(s, density=b.wp_dilute_density)
     pts = [theory_point(s), encounter_point(s, b, collisions=b.wp_enc_reference, replicas=max(8, b.enc_replicas))]
@@ -40,6 +56,24 @@ def studies(b) -> list[Study]:
 
 
 def analyse(st, get) -> Analysis:
+    """Each rung's relative error against the encounter reference at each cost, and which reaches
+    each of :data:`TARGETS` for the least CPU, measured and extrapolated as 1/sqrt(CPU).
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``reference`` (None when it has no result), ``rungs`` (rung -> one
+        entry per collision count), ``winners`` and ``extrapolated`` per target, the
+        reference's collisions, density and restitution; ``summary``:
+        ``work_precision_dilute``.
+    """
     ref_n = st.meta["reference_collisions"]
     ref_p = next(p for p in st.points if rung(p) == "encounter" and p.opts.get("collisions") == ref_n)
     ref = get(ref_p)
@@ -94,6 +128,21 @@ def analyse(st, get) -> Analysis:
 
 
 def render(st, a) -> Rendering:
+    """The dilute work-precision chart of γT and γR, the winners per target and the table.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The text, the table and the figure ``work_precision_dilute.png``; only a line of
+        text when the reference is missing.
+    """
     n = a.numbers
     ref = n["reference"]
     if ref is None:
