@@ -81,15 +81,6 @@ ALLOWLIST: set[str] = {
     "needlebath.reference.slide.encounter",
     "needlebath.reference.slide.slide",
     "needlebath.validation.budget.Budget",
-    "needlebath.validation.studies.Rendering",
-    "needlebath.validation.studies.Study",
-    "needlebath.validation.studies.all_studies",
-    "needlebath.validation.studies.density.analyse",
-    "needlebath.validation.studies.density.followups",
-    "needlebath.validation.studies.density.render",
-    "needlebath.validation.studies.density.slope_text",
-    "needlebath.validation.studies.density.split_text",
-    "needlebath.validation.studies.density.studies",
 }
 
 

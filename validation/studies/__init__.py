@@ -38,6 +38,19 @@ class Study:
     ``density``, ``relax``, ``frozen``, ``work_precision``, ``work_precision_dilute``,
     ``validity``, ``map``, ``encounter_map``); ``meta`` holds what its analysis needs to know
     beyond the points (axes, grids, the reference's collisions).
+
+    Parameters
+    ----------
+    name : str
+        The study's name, unique in a report (its figures' and entries' name).
+    title : str
+        Its title in the report.
+    kind : str
+        The chart it is, as above.
+    points : tuple of Point
+        The points it needs.
+    meta : dict
+        What its analysis needs beyond the points.
     """
 
     name: str
@@ -78,7 +91,17 @@ class Analysis:
 
 @dataclasses.dataclass
 class Rendering:
-    """A study's part of the report: paragraphs, tables (validation.report.Table) and figures."""
+    """A study's part of the report: paragraphs, tables (validation.report.Table) and figures.
+
+    Parameters
+    ----------
+    text : list of str
+        Paragraphs.
+    tables : list of Table
+        Tables (:class:`validation.report.Table`).
+    figures : list of Figure
+        Figures (:class:`validation.report.Figure`).
+    """
 
     text: list = dataclasses.field(default_factory=list)
     tables: list = dataclasses.field(default_factory=list)
@@ -94,5 +117,16 @@ def registry() -> tuple:
 
 
 def all_studies(budget) -> list:
-    """(module, study) for every study of every module at ``budget``, in report order."""
+    """(module, study) for every study of every module at ``budget``, in report order.
+
+    Parameters
+    ----------
+    budget : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`).
+
+    Returns
+    -------
+    list of tuple
+        (study module, :class:`Study`) pairs, modules in their ``ORDER``.
+    """
     return [(module, st) for module in registry() for st in module.studies(budget)]

@@ -42,6 +42,23 @@ ENCOUNTER_DIAGNOSTICS = ("recollision_fraction", "hops_per_collision", "contacts
 
 
 def studies(b) -> list[Study]:
+    """The breakdown's points: for each needle (alpha of ``breakdown_alphas``, m/M of
+    ``breakdown_needles``, I = 1/12) the theory, the contact and the encounter DSMC, and the MD and
+    the overlap-only MD at each density (``breakdown_densities``, or ``densities``, for M = m;
+    ``needle_densities`` otherwise).
+
+    Parameters
+    ----------
+    b : Budget
+        The report's budget (:class:`needlebath.validation.budget.Budget`): collisions,
+        replicas and grids.
+
+    Returns
+    -------
+    list of Study
+        One study, ``density``; its ``meta`` holds the needles and their densities, the
+        fit's largest density and the fed points' collisions and replicas.
+    """
     pts, configs = [], []
     for a in b.breakdown_alphas:
         for m in b.breakdown_needles:
@@ -61,7 +78,20 @@ def studies(b) -> list[Study]:
 def followups(st, get) -> list:
     """The study's second phase: one fed encounter point per MD point whose record holds the
     measured arrivals (:func:`needlebath.dsmc.arrivals.from_record`), at the encounter
-    limit's collisions and replicas."""
+    limit's collisions and replicas.
+
+    Parameters
+    ----------
+    st : Study
+        The density study.
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    list of Point
+        The fed encounter points (:func:`needlebath.validation.budget.fed_point`).
+    """
     out = []
     for p in st.points:
         if rung(p) == "md":
@@ -104,6 +134,25 @@ def _slope_entry(a, m, q, e, good, n_max):
 
 
 def analyse(st, get) -> Analysis:
+    """Per needle and quantity, the MD against n L^2 with its dilute limit and the fitted leading
+    density correction; per MD density, the verdict row and the split of MD − encounter at the
+    fed rung and the overlap-only MD.
+
+    Parameters
+    ----------
+    st : Study
+        The study (one of :func:`studies`).
+    get : callable
+        ``get(point)``: the point's record, or None when it was not run.
+
+    Returns
+    -------
+    Analysis
+        ``numbers``: ``panels`` (per needle, one per quantity), ``diagnostic_curves``,
+        ``diagnostics``, ``slopes``, ``n_max``, ``splits`` and ``unsplit`` (the MD points
+        without measured arrivals); ``ladder``: one judged row per MD density; ``summary``:
+        ``density_slopes`` and ``density_split``; ``notes`` for the unsplit points.
+    """
     configs, n_max = st.meta["configs"], st.meta["fit_max_density"]
     ladder, slopes, panels, diag_curves, diag_rows = [], [], [], [], []
     splits, unsplit = [], []
@@ -183,7 +232,21 @@ def _split_entry(scene, md, enc, fed, overlap=None) -> dict | None:
 
 
 def slope_text(slopes) -> list:
-    """One sentence per fitted slope: the correction per unit n L^2 and where it reaches 1 %."""
+    """One sentence per fitted slope: the correction per unit n L^2 and where it reaches 1 %.
+
+    Parameters
+    ----------
+    slopes : list of dict
+        The analysis' slope entries: needle, quantity, ``fit``
+        (:func:`~needlebath.validation.ladder.density_slope`), the relative slope and the
+        density ``n_one_percent`` where the MD departs by 1 % (None when the slope is not
+        resolved).
+
+    Returns
+    -------
+    list of str
+        The sentences; entries without a fit are left out.
+    """
     out = []
     for s in slopes:
         f = s["fit"]
@@ -232,6 +295,22 @@ def _diagnostic_rows(diags) -> list:
 
 
 def render(st, a) -> Rendering:
+    """The density breakdown figure, the recollision diagnostics, and the tables of slopes,
+    verdicts, diagnostics and (when any scene was split) the density split.
+
+    Parameters
+    ----------
+    st : Study
+        The study.
+    a : Analysis
+        Its analysis (:func:`analyse`).
+
+    Returns
+    -------
+    Rendering
+        The slope and split sentences, the tables, and the figures
+        ``density_breakdown.png`` and ``density_diagnostics.png``.
+    """
     n = a.numbers
     panels = n["panels"]
     fig, axes = charts.new_figure(len(panels), 2, size=(12.5, 3.6 * len(panels)))
@@ -295,7 +374,21 @@ def render(st, a) -> Rendering:
 
 
 def split_text(splits, unsplit) -> list:
-    """What the fed rung is, and for each scene which part carries the density gap."""
+    """What the fed rung is, and for each scene which part carries the density gap.
+
+    Parameters
+    ----------
+    splits : list of dict
+        The analysis' split entries (:func:`~needlebath.validation.ladder.split_density` with
+        the scene and the part carrying each quantity's gap).
+    unsplit : list of str
+        Labels of the MD points without measured arrivals.
+
+    Returns
+    -------
+    list of str
+        The paragraphs; empty when there is neither a split nor an unsplit point.
+    """
     if not splits and not unsplit:
         return []
     out = ["The density gap MD − encounter splits at the fed encounter rung (the encounter operator fed the arrivals "
