@@ -80,7 +80,6 @@ ALLOWLIST: set[str] = {
     "needlebath.reference.encounter.entry_position",
     "needlebath.reference.slide.encounter",
     "needlebath.reference.slide.slide",
-    "needlebath.validation.budget.Budget",
 }
 
 

@@ -23,7 +23,78 @@ __all__ = ["Budget", "QUICK", "FULL", "budget", "theory_point", "dsmc_point", "e
 class Budget:
     """How much work each kind of point gets.
 
-    Collision counts are totals over replicas, after burn-in. Densities are n L^2.
+    Collision counts are totals over replicas, after burn-in. Densities are n L^2; CPU times
+    in seconds.
+
+    Parameters
+    ----------
+    name : str
+        The budget's name (``quick``, ``full``).
+    dsmc_collisions, dsmc_replicas : int
+        Collisions and replicas of the contact DSMC points of the paper figures and the
+        density breakdown (:func:`dsmc_point`).
+    md_collisions, md_replicas : int
+        Collisions and replicas of the MD points of the paper figures and the density
+        breakdown (:func:`md_point`).
+    md_density : float
+        The MD's bath density for the paper figures, the relaxation and the MD's map over
+        m/M (near the dilute limit).
+    alphas : tuple of float
+        Restitutions of Figs 2 and 3.
+    mass_ratios : tuple of float
+        Mass ratios m/M of Fig 4 (alpha = 0.9).
+    densities : tuple of float
+        Densities of the frozen-rate study, and of the density breakdown at M = m when
+        ``breakdown_densities`` is empty.
+    breakdown_alphas : tuple of float
+        Restitutions of the density breakdown.
+    relax_replicas : int
+        Ensemble size of each stochastic relaxation.
+    relax_times : int
+        Number of times on the relaxation grid.
+    wp_dsmc : tuple of int
+        Collisions per contact DSMC run of the Gaussian ansatz's work-precision levels.
+    wp_md : tuple of int
+        Collisions per MD run of a work-precision level; no study reads it (the dilute
+        study's MD levels are ``wp_dilute_md``).
+    wp_reference : int
+        Collisions of the high-precision contact DSMC reference.
+    map_collisions : int
+        Collisions of the stability maps' contact DSMC points.
+    map_md_collisions : int
+        Collisions of the stability maps' MD points.
+    map_alphas, map_mass_ratios, map_densities : tuple of float
+        The stability maps' grids (also the encounter map's alphas and mass ratios).
+    map_time_limit : float or None
+        CPU seconds per MD map cell (None: no limit).
+    wp_repeats : int
+        Independent runs per work-precision level (RMS error).
+    enc_collisions, enc_replicas : int
+        Collisions and replicas of the encounter DSMC points of Figs 2-4 and the breakdown,
+        and of the density study's fed points.
+    breakdown_needles : tuple of float
+        m/M of the breakdown: M = m, a heavy and a light needle.
+    breakdown_densities : tuple of float
+        MD densities at M = m (empty: ``densities``).
+    needle_densities : tuple of float
+        MD densities of the breakdown's other needles.
+    fit_max_density : float
+        The density slope is fitted over n L^2 <= this.
+    validity_alphas, validity_mass_ratios, validity_inertias : tuple of float
+        The validity planes' grids (inertias I/(M L^2)).
+    validity_collisions : int
+        Collisions of the contact and the encounter DSMC per validity cell (four times as
+        many where m/M < 0.05).
+    wp_dilute_density : float
+        n L^2 of the MD in the dilute speed-accuracy study.
+    wp_dilute_alpha : float
+        Its restitution.
+    wp_enc, wp_dilute_dsmc, wp_dilute_md : tuple of int
+        Collisions per run of its encounter DSMC, contact DSMC and MD levels.
+    wp_enc_reference : int
+        Collisions of its high-precision encounter limit.
+    enc_map_collisions : int
+        Collisions of the encounter map's cells and of the MD map's encounter references.
     """
 
     name: str
