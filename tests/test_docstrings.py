@@ -67,11 +67,6 @@ ALLOWLIST: set[str] = {
     "needlebath.explicit_md.replica.Replica.total_energy",
     "needlebath.explicit_md.replica.Replica.total_momentum",
     "needlebath.explicit_md.results.MDResult",
-    "needlebath.reference.dsmc.simulate",
-    "needlebath.reference.encounter.EncounterReference",
-    "needlebath.reference.encounter.EncounterReference.next_collision",
-    "needlebath.reference.encounter.encounter",
-    "needlebath.reference.encounter.entry_position",
     "needlebath.reference.slide.encounter",
     "needlebath.reference.slide.slide",
 }

@@ -111,11 +111,30 @@ def collision(rng, scene, vx, vy, omega, theta, rate="exact"):
 def simulate(scene, collisions, seed, vx, vy, omega, theta, *, rate="exact"):
     """``collisions`` successive collisions of one needle from the given state.
 
+    Parameters
+    ----------
+    scene : Scene
+        The scene (density n L^2, mass ratio m/M, inertia I in M L^2, restitution, bath
+        temperature T).
+    collisions : int
+        Number of collisions.
+    seed : int or numpy.random.SeedSequence
+        Seed of numpy's generator (:func:`numpy.random.default_rng`).
+    vx, vy : float
+        The needle's velocity at the start, in sqrt(T/M).
+    omega : float
+        Its angular velocity, in sqrt(T/M) / L.
+    theta : float
+        Its angle (rad).
+    rate : {"exact", "frozen"}
+        The exact thinning, or the paper's frozen rate (module doc).
+
     Returns
     -------
-    dict with the time integrals ``sum_et``, ``sum_er`` of E_T = M v^2/2 and
-    E_R = I omega^2/2 over the free flights, the total ``time``, ``candidates`` and the
-    final state ``state`` = (vx, vy, omega, theta).
+    dict
+        The time integrals ``sum_et``, ``sum_er`` of E_T = M v^2/2 and E_R = I omega^2/2
+        over the free flights, the total ``time`` (in L sqrt(M/T)), ``candidates`` and the
+        final state ``state`` = (vx, vy, omega, theta).
     """
     rng = np.random.default_rng(seed)
     out = {"sum_et": 0.0, "sum_er": 0.0, "time": 0.0, "candidates": 0}

@@ -25,9 +25,25 @@ HALF = 0.5 * L
 
 
 def entry_position(w, b):
-    """Where a point with relative velocity ``w`` (point minus needle centre) and impact
-    parameter ``b`` enters the disk |r| <= L/2: -sqrt(R^2 - b^2) w/|w| + b e_perp,
-    e_perp = (-w_y, w_x)/|w|."""
+    """Where a point enters the needle's disk |r| <= L/2.
+
+    The entry point is -sqrt(R^2 - b^2) w/|w| + b e_perp, with R = L/2 and
+    e_perp = (-w_y, w_x)/|w|.
+
+    Parameters
+    ----------
+    w : sequence of float
+        The point's velocity relative to the needle's centre (point minus needle), shape
+        (2,), nonzero, in sqrt(T/M).
+    b : float
+        The impact parameter, in L, with abs(b) <= L/2 (beyond, the point enters at
+        b e_perp).
+
+    Returns
+    -------
+    numpy.ndarray
+        The entry position relative to the needle's centre, shape (2,), in L.
+    """
     w = np.asarray(w, dtype=float)
     e = w / math.sqrt(float(w @ w))
     s = math.sqrt(max(HALF * HALF - b * b, 0.0))
@@ -35,8 +51,40 @@ def entry_position(w, b):
 
 
 def encounter(v, omega, u, b, theta, *, restitution, collapse_speed, m, inertia, grid=40_001):
-    """One encounter by plain stepping. Returns (v', omega', u', contacts) with
-    ``contacts`` the list of (t, lam, kind, gout) of every contact."""
+    """One encounter by plain stepping (:func:`~needlebath.reference.contact.two_body_encounter`).
+
+    The needle sits at the origin; the point enters its disk at :func:`entry_position` and the
+    two move alone until the point has left the disk.
+
+    Parameters
+    ----------
+    v : sequence of float
+        The needle's velocity, shape (2,), in sqrt(T/M).
+    omega : float
+        Its angular velocity, in sqrt(T/M) / L.
+    u : sequence of float
+        The entering point's velocity, shape (2,), in sqrt(T/M).
+    b : float
+        The impact parameter, in L.
+    theta : float
+        The needle's angle at entry (rad).
+    restitution : float
+        Normal restitution coefficient alpha.
+    collapse_speed : float
+        v_c of the collapse regularisation, in sqrt(T/M).
+    m : float
+        The point's mass m/M.
+    inertia : float
+        The needle's moment of inertia I, in M L^2.
+    grid : int
+        Grid times of each first-contact scan.
+
+    Returns
+    -------
+    tuple
+        (v', omega', u', contacts): the needle's and the point's velocities after the
+        encounter, and ``contacts``, the list of (t, lam, kind, gout) of every contact.
+    """
     v = np.asarray(v, dtype=float)
     u = np.asarray(u, dtype=float)
     p = entry_position(u - v, b)
@@ -49,14 +97,36 @@ def encounter(v, omega, u, b, theta, *, restitution, collapse_speed, m, inertia,
 class EncounterReference:
     """The operator's stationary run, one encounter with a contact at a time.
 
-    Parameters: the scene's numbers (density n, mass ratio m, inertia I, restitution,
-    temperature T), v_c, the initial needle state and a generator state (uint64[4])
-    shared with nothing else; ``arrivals``: the arrival processes as (density, temperature)
-    pairs in the kernel's draw order (the fed rung's returning points, then its fresh ones),
-    None for the equilibrium bath (density n, temperature T). Attributes ``v``, ``omega``, ``time``, ``sum_et``,
-    ``sum_er`` (time integrals of M v^2/(2T) and I omega^2/(2T)), ``entries``, ``hits``
-    (entries with a contact),
+    Attributes ``v``, ``omega``, ``time``, ``sum_et``, ``sum_er`` (time integrals of
+    M v^2/(2T) and I omega^2/(2T)), ``entries``, ``hits`` (entries with a contact),
     ``collisions``, ``recollisions``, ``hops``, ``contacts``.
+
+    Parameters
+    ----------
+    density : float
+        The bath density n L^2.
+    mass_ratio : float
+        The point's mass m/M.
+    inertia : float
+        The needle's moment of inertia I, in M L^2.
+    restitution : float
+        Normal restitution coefficient alpha.
+    temperature : float
+        The bath temperature T.
+    collapse_speed : float
+        v_c of the collapse regularisation, in sqrt(T/M).
+    v : sequence of float
+        The needle's initial velocity, shape (2,), in sqrt(T/M).
+    omega : float
+        Its initial angular velocity, in sqrt(T/M) / L.
+    rng_state : array_like
+        A generator state (uint64[4]) shared with nothing else.
+    grid : int
+        Grid times of each first-contact scan.
+    arrivals : sequence of (float, float), optional
+        The arrival processes as (density, temperature) pairs in the kernel's draw order
+        (the fed rung's returning points, then its fresh ones; a zero density is not
+        drawn); None for the equilibrium bath (density n, temperature T).
     """
 
     def __init__(self, density, mass_ratio, inertia, restitution, temperature, collapse_speed,
@@ -103,8 +173,18 @@ class EncounterReference:
                 return wait, u
 
     def next_collision(self):
-        """Advance to the end of the next encounter with at least one collision (a contact
-        that is not a hop); returns its contacts."""
+        """Advance to the end of the next encounter with at least one collision (a contact that is
+        not a hop).
+
+        Each entry is the earliest of the arrival processes' next entries, drawn by thinning;
+        the time integrals, counters and the needle's state are updated for every entry,
+        with contact or not.
+
+        Returns
+        -------
+        list of tuple
+            That encounter's contacts, (t, lam, kind, gout) each.
+        """
         r = self.rng
         while True:
             vx, vy = self.v
