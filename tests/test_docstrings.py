@@ -67,8 +67,6 @@ ALLOWLIST: set[str] = {
     "needlebath.explicit_md.replica.Replica.total_energy",
     "needlebath.explicit_md.replica.Replica.total_momentum",
     "needlebath.explicit_md.results.MDResult",
-    "needlebath.reference.slide.encounter",
-    "needlebath.reference.slide.slide",
 }
 
 

@@ -52,10 +52,46 @@ def slide(x_needle, v_needle, theta, omega, x_point, v_point, *, side, m, inerti
           t_max=1e3, rtol=1e-13, atol=1e-15):
     """Integrate a slide from the given lab-frame state to lift-off or tip exit.
 
-    The point must start on the needle (r.n = 0) with zero normal relative velocity. Returns a
-    dict: ``kind`` ("tip" or "lift-off"), ``duration``, final ``x_needle``, ``v_needle``,
-    ``theta``, ``omega``, ``x_point``, ``v_point``, ``lam``, the time integrals ``int_v2``,
-    ``int_om2``, ``int_vn2``, ``int_vu2``, and ``sol`` (the solve_ivp result, dense output).
+    The point must start on the needle (r.n = 0) with zero normal relative velocity.
+
+    Parameters
+    ----------
+    x_needle, v_needle : sequence of float
+        The needle's centre (L) and velocity (sqrt(T/M)), shape (2,).
+    theta : float
+        The needle's angle (rad).
+    omega : float
+        Its angular velocity, in sqrt(T/M) / L.
+    x_point, v_point : sequence of float
+        The point's position (L) and velocity (sqrt(T/M)), shape (2,).
+    side : int
+        +1 or -1: the side of the needle the point is on; lift-off is side * N falling
+        through zero.
+    m : float
+        The point's mass.
+    inertia : float
+        The needle's moment of inertia I, in M L^2.
+    M : float
+        The needle's mass.
+    half : float
+        The needle's half-length L/2: tip exit is abs(lam) reaching it.
+    t_max : float
+        The longest slide integrated, in L sqrt(M/T).
+    rtol, atol : float
+        DOP853's relative and absolute tolerances.
+
+    Returns
+    -------
+    dict
+        ``kind`` ("tip" or "lift-off"), ``duration``, final ``x_needle``, ``v_needle``,
+        ``theta``, ``omega``, ``x_point``, ``v_point``, ``lam``, the time integrals
+        ``int_v2``, ``int_om2``, ``int_vn2``, ``int_vu2`` of abs(V)^2, omega^2, (V.n)^2 and
+        (V.u)^2 over the slide, and ``sol`` (the solve_ivp result, dense output).
+
+    Raises
+    ------
+    RuntimeError
+        When neither event happens before ``t_max``.
     """
     def rhs(t, y):
         N, lam, u, n = _force(y, m, M, inertia)
@@ -102,15 +138,55 @@ def encounter(v, omega, u, b, theta, *, restitution, snap_speed, m, inertia, M=1
               max_contacts=200):
     """One encounter in the exact collapse model, by plain stepping.
 
-    Inputs as :func:`needlebath.reference.encounter.encounter` (needle velocity v,
-    angular velocity omega, point velocity u, impact parameter b, orientation theta).
-    A contact of approach speed g_in leaves separation alpha g_in, set to 0 when
-    alpha < 1 and alpha g_in <= snap_speed; at zero separation the pair slides
-    (:func:`slide`) when the contact force 2 mu I lam' omega/(I + mu lam^2) (sign side)
-    pushes, and is released otherwise. After a release or lift-off the scan restarts on
-    a geometric grid of times once side * d exceeds 1e-9 (the face falling away from
-    the point is clear of it by then). Returns (v', omega', u', events), events the
-    list of ("contact", t, lam, g_in) and ("slide", t, kind, duration).
+    A contact of approach speed g_in leaves separation alpha g_in, set to 0 when alpha < 1
+    and alpha g_in <= snap_speed; at zero separation the pair slides (:func:`slide`) when the
+    contact force 2 mu I lam' omega/(I + mu lam^2) (sign side, mu = m M/(m + M)) pushes;
+    when it does not, the contact is a plain bounce at alpha g_in (for alpha > 0) or a
+    release at zero separation (alpha = 0). After a release or lift-off the scan restarts on
+    a geometric grid of times once side * d exceeds 1e-9 (the face falling away from the
+    point is clear of it by then); a slide that ends at a tip ends the encounter.
+
+    Parameters
+    ----------
+    v : sequence of float
+        The needle's velocity, shape (2,), in sqrt(T/M).
+    omega : float
+        Its angular velocity, in sqrt(T/M) / L.
+    u : sequence of float
+        The entering point's velocity, shape (2,), in sqrt(T/M).
+    b : float
+        The impact parameter, in L (entry at
+        :func:`needlebath.reference.encounter.entry_position`).
+    theta : float
+        The needle's angle at entry (rad).
+    restitution : float
+        Normal restitution coefficient alpha.
+    snap_speed : float
+        The separation speed at or below which an inelastic contact ends at zero
+        separation, in sqrt(T/M).
+    m : float
+        The point's mass.
+    inertia : float
+        The needle's moment of inertia I, in M L^2.
+    M : float
+        The needle's mass.
+    half : float
+        The needle's half-length L/2, the disk's radius.
+    grid : int
+        Grid times of each first-contact scan.
+    max_contacts : int
+        The most contacts followed.
+
+    Returns
+    -------
+    tuple
+        (v', omega', u', events), events the list of ("contact", t, lam, g_in) and
+        ("slide", t, kind, duration).
+
+    Raises
+    ------
+    RuntimeError
+        Beyond ``max_contacts`` contacts.
     """
     from needlebath.reference.encounter import entry_position
     from needlebath.reference.contact import disk_window, first_contact_scan, signed_distance
