@@ -44,10 +44,15 @@ class DSMCResult(SteadyResult):
     """
 
     scene: Scene
+    """The scene simulated."""
     gamma_T: Estimate
+    """gamma_T = <M v^2>/(2T), the translational temperature over the bath's."""
     gamma_R: Estimate
+    """gamma_R = <I omega^2>/T, the rotational temperature over the bath's."""
     cost: Cost
+    """Collisions (after burn-in, all replicas), encounters, hops and seconds."""
     provenance: Provenance
+    """Method ``dsmc``, root seed, parameters and version."""
     autocorrelation_time: dict
     """``{"gamma_T": AutocorrelationTime, "gamma_R": AutocorrelationTime}``."""
     burn_in_time: float
@@ -63,11 +68,16 @@ class DSMCResult(SteadyResult):
     histograms: dict | None
     """``{"v_normal", "v_axial", "omega"}`` -> Histogram, or None."""
     replicas: int
+    """Independent replicas pooled."""
     rate: str
+    """Waiting times: ``exact`` (thinning) or ``frozen`` (the paper's rate at the start of
+    each flight; contact operator only)."""
     workers: int
+    """Worker processes that ran the replicas (the result does not depend on it)."""
     replica_gamma_T: np.ndarray
     """Per-replica time averages of gamma_T, shape (replicas,)."""
     replica_gamma_R: np.ndarray
+    """Per-replica time averages of gamma_R, shape (replicas,)."""
     collision_frequency: Estimate
     """Collisions per unit time (L sqrt(M/T)) per needle: compare ``theory.collision_frequency``."""
     error_bars: dict = dataclasses.field(default_factory=dict)
@@ -177,5 +187,8 @@ class DSMCRelaxation(EnsembleRelaxation):
     their errors, scene, replicas, cost, provenance) with the DSMC's rate and operator."""
 
     rate: str = "exact"
+    """Waiting times: ``exact`` (thinning) or ``frozen`` (the paper's rate at the start of
+    each flight)."""
     operator: str = "contact"
+    """Collision operator: ``contact`` (the paper's equation) or ``encounter`` (its dilute limit)."""
     provenance: Provenance = Provenance.of("dsmc")
