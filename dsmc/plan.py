@@ -27,10 +27,20 @@ def time_scales(scene: Scene, gamma_T: float = 1.0, gamma_R: float = 1.0) -> dic
     (gamma_T, gamma_R), from the theory (:func:`needlebath.theory.collision_rate`,
     :func:`needlebath.theory.energy_balance`), and the rotation time.
 
-    ``collision_frequency`` nu = n L sqrt(2/pi) s0 J1 (collisions per unit time), ``nu_T``
-    and ``nu_R`` the loss rates of the two energies, ``rotation_time`` sqrt(I/(gamma_R T))
-    (the axial velocity only relaxes as the needle turns; inf when gamma_R = 0). Rates per
-    absolute reduced time unit (M = L = 1), i.e. per L sqrt(M/T) divided by L sqrt(M/T).
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    gamma_T, gamma_R : float
+        The needle's temperatures over the bath's at which the rates are taken.
+
+    Returns
+    -------
+    dict
+        ``collision_frequency`` nu = n L sqrt(2/pi) s0 J1 (collisions per unit time), ``nu_T``
+        and ``nu_R`` the loss rates of the two energies, ``rotation_time`` sqrt(I/(gamma_R T))
+        (the axial velocity only relaxes as the needle turns; inf when gamma_R = 0). Rates per
+        absolute reduced time unit (M = L = 1), i.e. per L sqrt(M/T) divided by L sqrt(M/T).
     """
     from needlebath.theory.gaussian import collision_rate
     from needlebath.theory.relaxation import energy_balance
@@ -65,10 +75,20 @@ def burn_in_plan(scene: Scene, operator: str = "contact") -> dict:
     range (k > theory.gaussian.K_MAX) the start is the bath temperature and the energy time
     is 10 x the slowest decay time at the bath temperature (cruder; ``source`` says so).
 
-    Returns a dict: ``start`` (gamma_T0, gamma_R0), ``relaxation_time``, ``energy_time``,
-    ``rotation_time`` and ``time`` (burn-in), all in absolute time units (M = L = 1), the
-    collision frequency ``nu`` there, the estimated burn-in ``collisions`` per replica and
-    ``source``.
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    operator : {"contact", "encounter"}
+        The collision operator the replica runs.
+
+    Returns
+    -------
+    dict
+        ``start`` (gamma_T0, gamma_R0), ``relaxation_time``, ``energy_time``,
+        ``rotation_time`` and ``time`` (burn-in), all in absolute time units (M = L = 1), the
+        collision frequency ``nu`` there, the estimated burn-in ``collisions`` per replica and
+        ``source``.
     """
     from needlebath.theory.gaussian import solve
     from needlebath.theory.relaxation import relaxation_times
@@ -101,7 +121,30 @@ def burn_in_plan(scene: Scene, operator: str = "contact") -> dict:
 def check_feasible(scene, plan, burn_time, operator="contact"):
     """InputError when a replica's burn-in would be absurdly long, or (contact operator) the
     needle turns so far between collisions that its orientation is lost to rounding (the
-    encounter operator draws a fresh orientation at each encounter)."""
+    encounter operator draws a fresh orientation at each encounter).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    plan : dict
+        Its :func:`burn_in_plan` (``nu``, ``rotation_time``, ``energy_time``).
+    burn_time : float
+        The burn-in time of a replica, in L sqrt(M/T).
+    operator : {"contact", "encounter"}
+        The collision operator.
+
+    Returns
+    -------
+    float
+        The expected burn-in collisions per replica, burn_time * nu.
+
+    Raises
+    ------
+    InputError
+        Beyond :data:`MAX_TURN_PER_FLIGHT` radians per mean free flight (contact operator), or
+        :data:`MAX_BURN_IN_COLLISIONS` burn-in collisions, with the reason in the scene's words.
+    """
     nu = plan["nu"]
     turn = 1.0 / (plan["rotation_time"] * nu)  # radians per mean free flight
     if operator == "contact" and not turn <= MAX_TURN_PER_FLIGHT:
