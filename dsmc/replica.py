@@ -32,11 +32,39 @@ _compile_lock = threading.Lock()
 def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed=0.0, budget=0,
                   collapse="hops", snap_speed=0.0, arrivals=None):
     """The kernels' parameter array (``contact.P_*``, and ``encounter.P_*`` for the encounter
-    operator): the scene, the blocking grid's bin width ``h`` (absolute time units), whether
-    histograms are sampled and their spans; for the encounter operator the collapse model,
-    v_c and v_s (units of sqrt(T/M)), the contact budget and the arrival processes
-    (``arrivals``: a :class:`needlebath.dsmc.arrivals.ArrivalProcesses`, None for the
-    equilibrium bath)."""
+    operator).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene: density n L^2, m/M, I/(M L^2), restitution alpha, bath temperature T.
+    rate : {"exact", "frozen"}
+        The waiting times (``frozen`` sets ``P_FROZEN``).
+    h : float
+        The blocking grid's bin width, in absolute time units (L sqrt(M/T) at T = 1).
+    histograms : bool
+        Whether histograms are sampled (their spans :data:`HIST_SPAN` sqrt(T/M) and
+        sqrt(T/I) are set either way).
+    operator : {"contact", "encounter"}
+        The collision operator.
+    collapse_speed : float
+        v_c of the hop regularisation, in sqrt(T/M) (encounter operator).
+    budget : int
+        Contacts allowed in one encounter (encounter operator).
+    collapse : {"hops", "slide"}
+        The collapse model (encounter operator).
+    snap_speed : float
+        v_s of the sliding model, in sqrt(T/M) (encounter operator).
+    arrivals : ArrivalProcesses, optional
+        The arrival processes (:class:`needlebath.dsmc.arrivals.ArrivalProcesses`), None for
+        the equilibrium bath (encounter operator).
+
+    Returns
+    -------
+    numpy.ndarray
+        The float64 parameter array, of ``encounter.PARAM_SIZE`` or ``contact.PARAM_SIZE``;
+        speeds converted to absolute units.
+    """
     p = np.zeros(E.PARAM_SIZE if operator == "encounter" else K.PARAM_SIZE)
     if operator == "encounter":
         rates = (1.0, 1.0, 0.0, 1.0) if arrivals is None else arrivals.kernel_rates()
@@ -68,7 +96,18 @@ _PAD_WORDS = 8
 
 def private(a):
     """A copy of the 1-D array ``a`` in a buffer of its own, a cache line of padding on
-    each side (see ``_PAD_WORDS``)."""
+    each side (see ``_PAD_WORDS``).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        A 1-D array (a generator state, a needle state).
+
+    Returns
+    -------
+    numpy.ndarray
+        The copy, a view into the padded buffer, of ``a``'s size and dtype.
+    """
     buf = np.zeros(a.size + 2 * _PAD_WORDS, dtype=a.dtype)
     out = buf[_PAD_WORDS:_PAD_WORDS + a.size]
     out[:] = a
@@ -78,7 +117,23 @@ def private(a):
 def initial_state(rng_state, scene, gamma_T, gamma_R):
     """The kernels' state of a needle drawn from the Maxwellian at (gamma_T, gamma_R) with a
     uniform orientation (:func:`needlebath._rng.maxwellian_start`, from the replica's own
-    stream, advanced in place)."""
+    stream, advanced in place).
+
+    Parameters
+    ----------
+    rng_state : numpy.ndarray
+        The replica's generator state (uint64[4]), advanced in place.
+    scene : Scene
+        The scene (bath temperature T, inertia I).
+    gamma_T, gamma_R : float
+        The start's temperatures over the bath's.
+
+    Returns
+    -------
+    numpy.ndarray
+        The state (``contact.S_*``, :func:`private`), time and accumulators at zero,
+        ``S_THETA0`` = ``S_THETA``.
+    """
     st = private(np.zeros(K.STATE_SIZE))
     st[K.S_VX], st[K.S_VY], st[K.S_OMEGA], st[K.S_THETA] = maxwellian_start(
         rng_state, scene.temperature, M, scene.inertia, gamma_T, gamma_R)
@@ -87,12 +142,38 @@ def initial_state(rng_state, scene, gamma_T, gamma_R):
 
 
 def frozen_arg(rate):
-    """The kernels' compile-time switch: None for the exact thinning, 1 for the frozen rate."""
+    """The kernels' compile-time switch: None for the exact thinning, 1 for the frozen rate.
+
+    Parameters
+    ----------
+    rate : {"exact", "frozen"}
+        The waiting times.
+
+    Returns
+    -------
+    int or None
+        None for ``exact``, 1 otherwise.
+    """
     return None if rate == "exact" else 1
 
 
 def warm(rate, relax=False, operator="contact") -> float:
-    """Compile (or load from the cache) the kernel for ``rate`` and ``operator``; seconds it took."""
+    """Compile (or load from the cache) the kernel for ``rate`` and ``operator``; seconds it took.
+
+    Parameters
+    ----------
+    rate : {"exact", "frozen"}
+        The waiting times.
+    relax : bool
+        The relaxation kernel instead of the stationary one.
+    operator : {"contact", "encounter"}
+        The collision operator.
+
+    Returns
+    -------
+    float
+        Wall seconds of the first call of the kernel (0 when this process already warmed it).
+    """
     key = (rate, relax, operator)
     with _compile_lock:
         if key in _compiled:
@@ -138,12 +219,50 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_co
     """Burn-in, then ``collisions`` collisions, in chunks.
 
     The burn-in lasts exactly ``burn_time`` (absolute time units) when ``burn_collisions``
-    is None, else ``burn_collisions`` collisions. Returns (accumulators, burn-in
-    collisions, burn-in time, CPU seconds, burn-in capped encounters); with the encounter
-    operator the accumulators end with the encounter tallies (``encounter.X_*``). Chunks
-    bound the time between two reports to ``tracker`` (slot ``index``: burn-in
-    collisions, up to ``burn_expected``, plus measured ones), where the replica also learns
-    that the run was stopped."""
+    is None, else ``burn_collisions`` collisions. Chunks bound the time between two reports
+    to ``tracker`` (slot ``index``: burn-in collisions, up to ``burn_expected``, plus
+    measured ones), where the replica also learns that the run was stopped.
+
+    Parameters
+    ----------
+    rng_state : numpy.ndarray
+        The replica's generator state (uint64[4]), advanced in place.
+    scene : Scene
+        The scene.
+    params : numpy.ndarray
+        The kernels' parameters (:func:`kernel_params`).
+    frozen : int or None
+        :func:`frozen_arg` of the rate.
+    collisions : int
+        Collisions measured after the burn-in.
+    burn_time : float
+        Burn-in time, in absolute time units (L sqrt(M/T) at T = 1).
+    burn_collisions : int or None
+        Burn-in in collisions instead of time (None: ``burn_time``).
+    burn_expected : int
+        The burn-in collisions the tracker counts on.
+    start : (float, float)
+        The start's (gamma_T, gamma_R).
+    index : int
+        The replica's index, its tracker slot and the name in error messages.
+    tracker : needlebath.parallel.Tracker
+        Progress and the stop flag.
+    operator : {"contact", "encounter"}
+        The collision operator.
+
+    Returns
+    -------
+    tuple
+        (accumulators, burn-in collisions, burn-in time, CPU seconds, burn-in capped
+        encounters): the accumulators are ``contact.new_arrays``' (acc, counts, blocks, hist,
+        hmom) of the measurement, and with the encounter operator end with the encounter
+        tallies (``encounter.X_*``).
+
+    Raises
+    ------
+    KernelError
+        When the kernel cannot draw a flight.
+    """
     t_cpu = _time.thread_time()
     st = initial_state(rng_state, scene, *start)
     nbins = HIST_BINS if params[K.P_HIST] != 0.0 else 1  # no histogram memory unless sampled
@@ -196,7 +315,39 @@ def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operato
 
     Replica i starts from the Maxwellian at ``start`` drawn from ``states[i]`` and adds
     E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 at the sorted times ``t_abs`` (absolute units).
-    Returns (sums of shape (4, len(t_abs)), collisions, candidates, encounter tallies or None).
+
+    Parameters
+    ----------
+    states : numpy.ndarray
+        Generator states of all replicas, shape (replicas, 4), uint64 (copied, not advanced).
+    indices : iterable of int
+        The batch's replicas.
+    scene : Scene
+        The scene.
+    params : numpy.ndarray
+        The kernels' parameters (:func:`kernel_params`).
+    frozen : int or None
+        :func:`frozen_arg` of the rate (contact operator).
+    t_abs : numpy.ndarray
+        Sorted times, in absolute units (L sqrt(M/T) at T = 1).
+    start : (float, float)
+        The start's (gamma_T, gamma_R).
+    operator : {"contact", "encounter"}
+        The collision operator.
+    tracker : needlebath.parallel.Tracker
+        Progress and the stop flag.
+    slot : int
+        The batch's tracker slot, advanced by the batch's size at its end.
+
+    Returns
+    -------
+    tuple
+        (sums of shape (4, len(t_abs)), collisions, candidates, encounter tallies or None).
+
+    Raises
+    ------
+    KernelError
+        When a replica's flight cannot be drawn.
     """
     sums = np.zeros((4, t_abs.size))
     coll = cand = 0
