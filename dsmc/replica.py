@@ -41,7 +41,7 @@ def kernel_params(scene, rate, h, histograms, operator="contact", collapse_speed
     rate : {"exact", "frozen"}
         The waiting times (``frozen`` sets ``P_FROZEN``).
     h : float
-        The blocking grid's bin width, in absolute time units (L sqrt(M/T) at T = 1).
+        The blocking grid's bin width, in absolute reduced time units (M = L = 1, the scene's T).
     histograms : bool
         Whether histograms are sampled (their spans :data:`HIST_SPAN` sqrt(T/M) and
         sqrt(T/I) are set either way).
@@ -236,7 +236,7 @@ def run_replica(rng_state, scene, params, frozen, collisions, burn_time, burn_co
     collisions : int
         Collisions measured after the burn-in.
     burn_time : float
-        Burn-in time, in absolute time units (L sqrt(M/T) at T = 1).
+        Burn-in time, in absolute reduced time units (M = L = 1, the scene's T).
     burn_collisions : int or None
         Burn-in in collisions instead of time (None: ``burn_time``).
     burn_expected : int
@@ -329,7 +329,7 @@ def relax_replicas(states, indices, scene, params, frozen, t_abs, start, operato
     frozen : int or None
         :func:`frozen_arg` of the rate (contact operator).
     t_abs : numpy.ndarray
-        Sorted times, in absolute units (L sqrt(M/T) at T = 1).
+        Sorted times, in absolute reduced time units (M = L = 1, the scene's T).
     start : (float, float)
         The start's (gamma_T, gamma_R).
     operator : {"contact", "encounter"}
