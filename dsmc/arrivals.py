@@ -104,11 +104,36 @@ class Arrivals:
             object.__setattr__(self, key, value)
 
     def to_dict(self) -> dict:
+        """The fields as a dict (the record's ``arrivals``).
+
+        Returns
+        -------
+        dict
+            ``flux``, ``fresh_temperature``, ``returning_temperature``, ``returning_fraction``.
+        """
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, d) -> "Arrivals":
-        """From a dict of the fields (the record's ``arrivals``); unknown keys are an InputError."""
+        """From a dict of the fields (the record's ``arrivals``); unknown keys are an InputError.
+
+        Parameters
+        ----------
+        d : dict or Arrivals
+            The fields (missing ones take their defaults); an :class:`Arrivals` is returned as
+            it is.
+
+        Returns
+        -------
+        Arrivals
+            The arrivals, checked.
+
+        Raises
+        ------
+        InputError
+            For a value that is not a dict or an Arrivals, an unknown field, or a value out of
+            its range.
+        """
         if isinstance(d, Arrivals):
             return d
         if not isinstance(d, dict):
@@ -295,7 +320,18 @@ def from_record(rec) -> Arrivals | None:
     """The arrivals an MD record measured (its ``arrival_flux``, ``arrival_temperature_fresh``,
     ``arrival_temperature_returning``, ``returning_fraction``), or None when it lacks any of them
     (or holds a value outside their ranges). A returning temperature is irrelevant without
-    returning points: with f = 0 it is taken as 1 when the record has none."""
+    returning points: with f = 0 it is taken as 1 when the record has none.
+
+    Parameters
+    ----------
+    rec : dict or None
+        An MD record (:func:`needlebath.result.record`).
+
+    Returns
+    -------
+    Arrivals or None
+        The measured arrivals.
+    """
     if not rec:
         return None
     values = {name: rec.get(key) for name, key in MD_FIELDS.items()}
