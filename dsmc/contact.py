@@ -351,6 +351,38 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, max_collision
     All arrays are updated in place, so a run may be split into chunks without changing
     a single number. On a non-finite state or a runaway flight, counts[C_ERROR] is set
     (ERR_NONFINITE, ERR_CANDIDATES) and the kernel returns at once, state unchanged.
+
+    Parameters
+    ----------
+    state : numpy.ndarray
+        The needle's state (``S_*``, float64, :data:`STATE_SIZE`), updated in place.
+    rng : numpy.ndarray
+        The replica's generator state (uint64[4]), advanced in place.
+    params : numpy.ndarray
+        The parameters (``P_*``, :func:`needlebath.dsmc.replica.kernel_params`).
+    acc : numpy.ndarray
+        Time integrals of E_T/T, E_R/T, 1, (E_T/T)^2, (E_R/T)^2 (``A_*``).
+    counts : numpy.ndarray
+        Collisions, candidates, bins, samples and the error code (``C_*``, int64).
+    blocks : numpy.ndarray
+        The blocking accumulators of E_T and E_R, shape (NSERIES, NLEVELS, BLOCK_FIELDS).
+    hist : numpy.ndarray
+        Histograms of v_normal, v_axial and omega at the grid times, shape (3, nbins), int64
+        (untouched unless ``P_HIST``).
+    hmom : numpy.ndarray
+        Their sums of x^2 and x^4, shape (3, 2).
+    max_collisions : int
+        Collisions to accept in this call.
+    max_time : float
+        The time at which the call stops at the latest, in absolute reduced time units
+        (``math.inf``: none).
+    frozen : int or None
+        None for the exact thinning, 1 for the frozen rate (a compile-time switch).
+
+    Returns
+    -------
+    int
+        The collisions accepted in this call.
     """
     n, m, inertia, alpha, sd, inv_temp, mean_abs_y = _constants(params)
     vx = state[S_VX]
@@ -429,9 +461,28 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, froze
     (absolute time units) to the ensemble sums (in units of T, so that nothing overflows
     for any T).
 
-    The state at time t is the one after all collisions before t. Returns (collisions,
-    candidates); collisions = -1 when a flight could not be drawn (non-finite state or
-    runaway thinning), the sums then incomplete.
+    The state at time t is the one after all collisions before t.
+
+    Parameters
+    ----------
+    state : numpy.ndarray
+        The needle's state (``S_*``, float64, :data:`STATE_SIZE`), updated in place.
+    rng : numpy.ndarray
+        The replica's generator state (uint64[4]), advanced in place.
+    params : numpy.ndarray
+        The parameters (``P_*``, :func:`needlebath.dsmc.replica.kernel_params`).
+    times : numpy.ndarray
+        Sorted times, in absolute reduced time units.
+    sum_t, sum_t2, sum_r, sum_r2 : numpy.ndarray
+        The ensemble sums of E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 at ``times``, added to in place.
+    frozen : int or None
+        None for the exact thinning, 1 for the frozen rate (a compile-time switch).
+
+    Returns
+    -------
+    tuple of (int, int)
+        (collisions, candidates); collisions = -1 when a flight could not be drawn
+        (non-finite state or runaway thinning), the sums then incomplete.
     """
     n, m, inertia, alpha, sd, inv_temp, mean_abs_y = _constants(params)
     vx = state[S_VX]
@@ -468,8 +519,20 @@ def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, froze
 
 
 def new_arrays(nbins: int):
-    """Fresh accumulators (acc, counts, blocks, hist, hmom) for one replica (``nbins`` = 1
-    when no histograms are sampled: the kernel then never touches ``hist``)."""
+    """Fresh accumulators (acc, counts, blocks, hist, hmom) for one replica.
+
+    Parameters
+    ----------
+    nbins : int
+        Histogram bins; 1 when no histograms are sampled (the kernel then never touches
+        ``hist``).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Zeroed ``acc`` (ACC_SIZE,), ``counts`` (COUNT_SIZE,) int64, ``blocks`` (NSERIES,
+        NLEVELS, BLOCK_FIELDS), ``hist`` (3, nbins) int64 and ``hmom`` (3, 2).
+    """
     return (np.zeros(ACC_SIZE), np.zeros(COUNT_SIZE, dtype=np.int64),
             np.zeros((NSERIES, NLEVELS, BLOCK_FIELDS)), np.zeros((3, nbins), dtype=np.int64),
             np.zeros((3, 2)))

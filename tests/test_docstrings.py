@@ -35,9 +35,6 @@ SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "
 #: Public objects still without a complete numpydoc docstring. It only shrinks: an entry
 #: that has become complete fails ``test_allowlist_only_shrinks``.
 ALLOWLIST: set[str] = {
-    "needlebath.dsmc.contact.new_arrays",
-    "needlebath.dsmc.contact.relax_replica",
-    "needlebath.dsmc.contact.run_chunk",
     "needlebath.dsmc.encounter.new_tally",
     "needlebath.dsmc.encounter.relax_replica",
     "needlebath.dsmc.encounter.run_chunk",
