@@ -157,7 +157,14 @@ _INF = math.inf
 
 
 def new_tally():
-    """Fresh encounter tallies of one replica (float64, see X_*)."""
+    """Fresh encounter tallies of one replica (float64, see X_*).
+
+    Returns
+    -------
+    numpy.ndarray
+        Zeros, shape (TALLY_SIZE,): the encounter counters, the arrival measures' sums and
+        the time and speed sums per speed bin.
+    """
     return np.zeros(TALLY_SIZE)
 
 
@@ -377,7 +384,6 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     """Run encounters until they have made ``max_collisions`` more collisions (contacts
     that are not hops; the encounter that reaches the count is finished), or the time
     reaches ``max_time``; the arrays are those of ``dsmc.contact.run_chunk`` plus ``tally``.
-    Returns the collisions made.
 
     A wait that would end after ``max_time`` is cut there (its part before ``max_time`` is
     accumulated, the entry is dropped): the entries are a Poisson process of constant
@@ -387,6 +393,29 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
     after each encounter it is redrawn uniform (the orientation at a typical time of the
     dilute limit is independent of v and omega) and turns at omega during the wait.
     On a non-finite state or a runaway wait, counts[C_ERROR] is set and the kernel returns.
+
+    Parameters
+    ----------
+    state : numpy.ndarray
+        The needle's state (``contact.S_*``, float64), updated in place.
+    rng : numpy.ndarray
+        The replica's generator state (uint64[4]), advanced in place.
+    params : numpy.ndarray
+        The parameters (``contact.P_*`` and ``P_*``, :func:`needlebath.dsmc.replica.kernel_params`).
+    acc, counts, blocks, hist, hmom : numpy.ndarray
+        The accumulators of ``dsmc.contact.run_chunk`` (``dsmc.contact.new_arrays``).
+    tally : numpy.ndarray
+        The encounter tallies (``X_*``, :func:`new_tally`), added to in place.
+    max_collisions : int
+        Collisions to make in this call (the last encounter is finished).
+    max_time : float
+        The time at which the call stops at the latest, in absolute reduced time units
+        (``math.inf``: none).
+
+    Returns
+    -------
+    int
+        The collisions made.
     """
     m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r, sd = \
         _constants(params)
@@ -459,8 +488,28 @@ def run_chunk(state, rng, params, acc, counts, blocks, hist, hmom, tally, max_co
 def relax_replica(state, rng, params, times, sum_t, sum_t2, sum_r, sum_r2, tally):
     """As ``dsmc.contact.relax_replica`` with the encounter operator: add E_T/T, (E_T/T)^2,
     E_R/T, (E_R/T)^2 of one replica at the sorted ``times`` to the ensemble sums (the state
-    at t is the one after every encounter before t). Returns (collisions, candidates);
-    collisions = -1 when a wait could not be drawn."""
+    at t is the one after every encounter before t).
+
+    Parameters
+    ----------
+    state : numpy.ndarray
+        The needle's state (``contact.S_*``, float64), updated in place.
+    rng : numpy.ndarray
+        The replica's generator state (uint64[4]), advanced in place.
+    params : numpy.ndarray
+        The parameters (``contact.P_*`` and ``P_*``, :func:`needlebath.dsmc.replica.kernel_params`).
+    times : numpy.ndarray
+        Sorted times, in absolute reduced time units.
+    sum_t, sum_t2, sum_r, sum_r2 : numpy.ndarray
+        The ensemble sums of E_T/T, (E_T/T)^2, E_R/T, (E_R/T)^2 at ``times``, added to in place.
+    tally : numpy.ndarray
+        The encounter tallies (``X_*``, :func:`new_tally`), added to in place.
+
+    Returns
+    -------
+    tuple of (int, int)
+        (collisions, candidates); collisions = -1 when a wait could not be drawn.
+    """
     m, inertia, alpha, vc, budget, collapse, vs, inv_temp, n_f, sd_f, mean_f, n_r, sd_r, mean_r, sd = \
         _constants(params)
     vx = state[K.S_VX]

@@ -35,9 +35,6 @@ SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "
 #: Public objects still without a complete numpydoc docstring. It only shrinks: an entry
 #: that has become complete fails ``test_allowlist_only_shrinks``.
 ALLOWLIST: set[str] = {
-    "needlebath.dsmc.encounter.new_tally",
-    "needlebath.dsmc.encounter.relax_replica",
-    "needlebath.dsmc.encounter.run_chunk",
     "needlebath.explicit_md.plan.check_inputs",
     "needlebath.explicit_md.plan.default_burn_in",
     "needlebath.explicit_md.replica.Replica",
