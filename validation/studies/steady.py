@@ -77,7 +77,7 @@ def theory_curve(x, restitution, mass_ratio, inertia):
     -------
     dict or None
         ``{"x", "gamma_T", "gamma_R"}`` as float arrays (``theory.solve_grid``); None when
-        the theory fails anywhere on the line.
+        ``theory.solve_grid`` raises (the chart then draws the theory's points alone).
     """
     try:
         from needlebath import theory
