@@ -201,6 +201,11 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
     """
     start = acc[A_COLL]
     events = 0
+    if implicit is not None:
+        # the ring of flights changes at a push and its horizon at a fresh entry: each is
+        # followed by this test, so the next push never drops a flight the checks may need
+        if IB.ring_short(fs, cnt, flights):
+            return -3
     hist_on = ip[I_HIST] != 0
     bath_on = ip[I_BATH] != 0
     sig = math.sqrt(fp[P_T] / fp[P_M])  # thermal speed of a bath point per component
@@ -209,9 +214,6 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
         if implicit is not None:
             if cnt[C_NFREE] < ip[I_MARGIN]:
                 status = -2
-                break
-            if IB.ring_short(fs, cnt, flights):
-                status = -3
                 break
         tstop = t_stop - fs[S_ORIGIN]
         te = hkey[0]
@@ -236,6 +238,9 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
                 if implicit is not None:
                     IB.fresh_entry(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos,
                                    cnt, freel, epochs, flights, rng)
+                    if IB.ring_short(fs, cnt, flights):
+                        status = -3
+                        break
             elif g == G_REPLAN:
                 replan(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
             else:
@@ -310,6 +315,10 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
             if acc[A_COLL] - start >= target:
                 status = 0
                 break
+            if implicit is not None:
+                if IB.ring_short(fs, cnt, flights):
+                    status = -3
+                    break
         else:
             acc[A_ANOM] += 1.0
         if again:

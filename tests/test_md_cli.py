@@ -75,6 +75,26 @@ def test_md_implicit_with_specular_walls_is_an_input_error(capsys):
     assert err.count("\n") == 1 and "implicit" in err
 
 
+def test_md_no_returns(capsys):
+    """--no-returns runs the overlap-only MD (in the record, its parameters and the text);
+    the default record says returns true; with the explicit far bath it is one-line input
+    error."""
+    base = ["md", "--alpha", "0.8", "--density", "0.5", "--collisions", "2000", "--replicas", "2",
+            "--seed", "5"]
+    assert main(base + ["--json", "--no-returns"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["returns"] is False and d["parameters"]["returns"] is False and d["returning_fraction"] == 0.0
+    assert main(base + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["returns"] is True
+    assert main(base + ["--no-returns"]) == 0
+    assert "overlap-only" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(base + ["--far-bath", "explicit", "--no-returns"]))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "implicit" in err
+
+
 def test_md_one_replica_gets_a_blocking_error_bar(capsys):
     """--replicas 1 runs (it was refused) and reports the blocking error of its time series."""
     assert main(["md", "--alpha", "0.5", "--collisions", "4000", "--replicas", "1", "--seed", "2",
