@@ -1,10 +1,11 @@
 """DSMC speed against the C yardstick, measured in the same run at the same scene.
 
-usage: python benchmarks/bench_dsmc.py [--yardstick ../shared/bench/yardstick.sh]
+usage: python benchmarks/bench_dsmc.py [--yardstick benchmarks/yardstick/yardstick.c]
            [--collisions 1e7] [--alpha 0.5 --mass-ratio 1 --inertia 1/12 --density 1]
            [--rounds 3] [--workers N] [--out bench_dsmc.json] [--no-cold]
 
-Each round runs the yardstick (compiled with gcc -O3 -march=native, single thread), then
+Each round runs the yardstick (benchmarks/yardstick.py: a plain C loop of the same exact DSMC,
+cc -O2, single thread), then
 needlebath on one worker (one replica) and on all cores (one replica per worker pair), all
 at the same scene and collision count; speeds are collisions per wall second with the
 compilation excluded. Ratios are taken within a round and the median over rounds is
@@ -12,7 +13,8 @@ reported (the machine is shared, so single timings are noisy). The yardstick tim
 with clock(), i.e. CPU time, which a loaded machine does not slow down; the one-worker
 ratio is therefore also given per CPU second (like for like). The first-call cost
 (compile or cache load in this process) and, unless --no-cold, a cold compilation in a
-fresh process with an empty numba cache are reported separately.
+fresh process with an empty numba cache are reported separately. Runs with the installed
+package (``pip install .`` or ``pip install -e .``), from any directory.
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import statistics
 import subprocess
 import sys
@@ -29,22 +30,16 @@ import time
 from fractions import Fraction
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import yardstick as ys  # benchmarks/yardstick.py, beside this script
 
 
 def _num(text):
     return float(Fraction(text)) if "/" in text else float(text)
 
 
-def yardstick(path, scene, collisions):
-    out = subprocess.run(["bash", str(path), repr(scene.alpha), repr(scene.mass_ratio), repr(scene.inertia),
-                          repr(scene.density), str(collisions)], capture_output=True, text=True, check=True)
-    m = re.search(r"([0-9.]+) Mcoll/s", out.stdout)
-    if not m:
-        raise RuntimeError(f"cannot read the yardstick's output: {out.stdout!r}")
-    g = re.search(r"gT=([0-9.]+) gR=([0-9.]+)", out.stdout)
-    return float(m.group(1)) * 1e6, out.stdout.strip(), (float(g.group(1)), float(g.group(2))) if g else None
+def yardstick(source, scene, collisions):
+    out = ys.run(scene.alpha, scene.mass_ratio, scene.inertia, scene.density, collisions, source=source)
+    return ys.rate(out), out, ys.gammas(out)
 
 
 def cold_compile_seconds():
@@ -53,14 +48,14 @@ def cold_compile_seconds():
         code = ("import time; from needlebath import dsmc; from needlebath.scene import Scene; "
                 "t = time.perf_counter(); "
                 "r = dsmc.run(Scene(0.5), 1000, replicas=1); print(r.cost.compile_seconds)")
-        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, PYTHONPATH=str(ROOT))
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
         return float(out.stdout.split()[-1])
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description="DSMC speed against the C yardstick")
-    ap.add_argument("--yardstick", default=str(ROOT.parent / "shared" / "bench" / "yardstick.sh"))
+    ap.add_argument("--yardstick", default=str(ys.SOURCE), help="the yardstick's C source")
     ap.add_argument("--collisions", type=float, default=1e7)
     ap.add_argument("--alpha", type=_num, default=0.5)
     ap.add_argument("--mass-ratio", type=_num, default=1.0)

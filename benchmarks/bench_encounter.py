@@ -16,6 +16,8 @@ the ratio is that of the medians of CPU-time rates:
 
 The JSON (``--out``) records the version, scene, both rates per round, the ratios and the
 machine load (os.getloadavg before and after, and the cores).
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

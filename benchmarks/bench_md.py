@@ -5,8 +5,8 @@ to the C yardstick of the exact DSMC run in the same round.
                                   [--modes implicit] [--collisions 2e5] [--alpha 0.9]
                                   [--rounds 2] [--workers 2] [--yardstick PATH] [--out FILE]
 
-Each round runs the yardstick (``../shared/bench/yardstick.sh``: gcc -O3, one thread, it
-times itself in CPU seconds) and then, per far-bath mode, one replica at each density
+Each round runs the yardstick (``benchmarks/yardstick.py``: a plain C loop of the exact DSMC,
+cc -O2, one thread, it times itself in CPU seconds) and then, per far-bath mode, one replica at each density
 n L^2 in each window of ``--boxes`` (M = m, I = 1/12, restitution ``--alpha``), and at
 n L^2 = 1 in each window of ``--window`` (the cost per collision in the largest over the
 smallest); after a burn-in, ``--collisions`` timed collisions (regularised hops of sustained
@@ -18,6 +18,8 @@ the median ratio. Compilation (or loading the numba cache) is timed separately; 
 profile is sampled, as in a default run. Runs with any tree whose Replica takes
 ``(scene, box, walls, seed, collapse_speed, far_bath=...)`` (for side-by-side comparisons
 run it with that tree's interpreter from outside the checkout).
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations
@@ -25,24 +27,17 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import statistics
-import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+import yardstick as ys  # benchmarks/yardstick.py, beside this script
 
 
-def yardstick(path):
+def yardstick(source=ys.SOURCE):
     """The yardstick's collisions per CPU second (its default scene, 1e7 collisions)."""
-    out = subprocess.run(["bash", str(path)], capture_output=True, text=True, check=True)
-    m = re.search(r"([0-9.]+) Mcoll/s", out.stdout)
-    if not m:
-        raise RuntimeError(f"cannot read the yardstick's output: {out.stdout!r}")
-    return float(m.group(1)) * 1e6
+    return ys.rate(ys.run(source=source))
 
 
 def main(argv=None) -> int:
@@ -55,8 +50,7 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", type=str, default="implicit")
     ap.add_argument("--rounds", type=int, default=2, help="repeat the whole set, interleaved")
     ap.add_argument("--workers", type=int, default=2, help="also time this many replicas in as many threads")
-    ap.add_argument("--yardstick", type=str, default=os.environ.get(
-        "NEEDLEBATH_YARDSTICK", str(ROOT.parent / "shared" / "bench" / "yardstick.sh")))
+    ap.add_argument("--yardstick", type=str, default=str(ys.SOURCE), help="the yardstick's C source")
     ap.add_argument("--out", type=str, default=None, help="write the results as JSON")
     args = ap.parse_args(argv)
 

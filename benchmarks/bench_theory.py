@@ -4,7 +4,9 @@ Times solve_grid on 10,000 restitutions and on 10,000 mass ratios (best of --rep
 and, in the same run, the scalar ``theory.solve`` loop on a subset, so that the speed-up
 is a ratio measured on the same machine at the same time.
 
-    /work/venv/bin/python benchmarks/bench_theory.py [--points 10000] [--repeats 5] [--out FILE]
+    python benchmarks/bench_theory.py [--points 10000] [--repeats 5] [--out FILE]
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

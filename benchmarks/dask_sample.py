@@ -12,6 +12,8 @@ the two ``results.json`` likewise. Prints a table and writes ``OUT/dask_sample.j
     python benchmarks/dask_sample.py --local full_local --out full_dask --budget full [--sample 20]
 
 ``--sample 0`` recomputes every point: the whole report run again on the cluster.
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

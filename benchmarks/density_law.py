@@ -22,6 +22,8 @@ but within reach; a point's value is then the inverse-variance mean of its runs 
 kept in ``runs``).
 
     python benchmarks/density_law.py --out density_law.json [--workers 2] [--quick] [--refine]
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

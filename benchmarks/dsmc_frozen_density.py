@@ -5,6 +5,8 @@ usage: python benchmarks/dsmc_frozen_density.py [--collisions 4e6] [--replicas 8
 In the exact Boltzmann equation the density only sets the collision rate relative to the
 needle's rotation; the frozen rate (waiting time from the rate at the start of the flight)
 adds an error that depends on it. Prints gamma_T, gamma_R of both methods per density.
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations
@@ -14,12 +16,10 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from needlebath import dsmc  # noqa: E402
-from needlebath import theory  # noqa: E402
-from needlebath.result import jsonable  # noqa: E402
-from needlebath.scene import Scene  # noqa: E402
+from needlebath import dsmc
+from needlebath import theory
+from needlebath.result import jsonable
+from needlebath.scene import Scene
 
 
 def main(argv=None):

@@ -6,6 +6,8 @@ usage: python benchmarks/dsmc_vs_theory.py [--collisions 2e7] [--replicas 8] [--
                                            [--workers 2] [--density 1] [--rate exact]
                                            [--out dsmc_vs_theory.json]
 Prints a table (deviation in % and in units of the DSMC error bar) and writes JSON.
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations
@@ -16,12 +18,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from needlebath import dsmc  # noqa: E402
-from needlebath import theory  # noqa: E402
-from needlebath.result import jsonable  # noqa: E402
-from needlebath.scene import Scene  # noqa: E402
+from needlebath import dsmc
+from needlebath import theory
+from needlebath.result import jsonable
+from needlebath.scene import Scene
 
 
 def paper_scenes(density=1.0):

@@ -14,6 +14,8 @@ least-squares line through zero (the bias vanishes with v_c). Also the hops per 
 and the CPU seconds per collision (one core per run, shared machine: ratios only).
 
 Resumable: each finished run is appended to ``--out`` (JSON Lines) and skipped next time.
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

@@ -8,6 +8,8 @@ n L^2 = 0.01, 0.1, 0.3, 1, 3, and alpha = 0.5 with m/M = 10 at n L^2 = 0.1, 0.3,
 scene (README, "explicit_md"): arrival_flux, arrival_temperature (all entries, fresh,
 returning), returning_fraction and overlap_fraction, each with its error bar, and gamma_T,
 gamma_R for reference.
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

@@ -9,6 +9,8 @@ gamma_R from the MD (default window and far bath) and the DSMC (5x the MD's coll
 their difference in combined standard errors, the recollision fraction, the fraction of
 time in sustained contact, and the bath's temperature and density in the innermost
 annuli around the needle (r < 0.25 L and 0.25 < r < 0.5 L).
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

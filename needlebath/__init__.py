@@ -24,7 +24,7 @@ Example::
 
 from __future__ import annotations
 
-import os as _os
+import importlib.util as _importlib_util
 
 from needlebath.result import VERSION, Cost, Estimate, Provenance
 from needlebath.scene import InputError, Scene
@@ -33,11 +33,13 @@ __version__ = VERSION
 
 __all__ = ["Scene", "InputError", "Estimate", "Cost", "Provenance", "VERSION"]
 
-# In a source checkout the method folders (theory/, dsmc/, ...) stand beside this folder,
-# not inside it (the installed wheel maps them under needlebath through package-dir). Let
-# ``python -m pytest`` or ``python -m needlebath`` run from the checkout's root find them.
-_root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
-if (not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "theory"))
-        and _os.path.isfile(_os.path.join(_root, "pyproject.toml"))
-        and _os.path.isfile(_os.path.join(_root, "theory", "__init__.py"))):
-    __path__.append(_root)  # noqa: F821 - a package's __path__
+# The method packages (theory/, dsmc/, ...) stand beside this folder in a source checkout and
+# are mapped under needlebath by installation alone (pyproject.toml's package-dir). Imported as
+# the bare folder (``python -m needlebath`` or ``python -c 'import needlebath'`` run in the
+# checkout's root, whose folder then shadows the installed package), it would be half a
+# package: say so at once instead of failing later on a missing subpackage.
+if _importlib_util.find_spec("needlebath.theory") is None:
+    raise ImportError(
+        f"needlebath was imported from {__path__[0]}, a source checkout's folder that holds only the "  # noqa: F821
+        "package root; its method packages are mapped in at installation. Install it (pip install . "
+        "or pip install -e .) and run from outside the checkout's root, or use the `needlebath` command.")

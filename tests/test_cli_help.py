@@ -22,7 +22,9 @@ import pytest
 from needlebath.cli import SUBCOMMANDS, build_parser
 from needlebath.cli.args import number
 
-ROOT = Path(__file__).resolve().parent.parent
+#: The working directory of the commands run here: not the checkout's root, whose needlebath/
+#: folder would shadow the installed package.
+HERE = Path(__file__).resolve().parent
 #: Options whose value is not a default to state (flags, or required).
 FLAG_ACTIONS = (argparse._StoreTrueAction, argparse._StoreConstAction, argparse._HelpAction,
                 argparse._VersionAction)
@@ -33,7 +35,7 @@ RELAX_OPTIONS = {"--gamma-T0", "--gamma-R0", "--t-max", "--points"}
 def _cli(*args, timeout=180):
     env = dict(os.environ, COLUMNS="100")
     return subprocess.run([sys.executable, "-m", "needlebath", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=str(ROOT), env=env)
+                          timeout=timeout, cwd=str(HERE), env=env)
 
 
 def help_options(text: str) -> dict[str, str]:

@@ -19,7 +19,9 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+#: The working directory of the commands run here: not the checkout's root, whose needlebath/
+#: folder would shadow the installed package.
+HERE = Path(__file__).resolve().parent
 
 DRIVER = textwrap.dedent('''
     import math, os, sys, time
@@ -78,7 +80,7 @@ def _start(args, *, driver=None, sleep="0.2", long_from="2", hang=False):
     # SIGINT at its default, as in a terminal's foreground job (a shell starts background
     # jobs, e.g. a CI runner launched with `&`, with SIGINT ignored, and Python then keeps it
     # ignored: these tests failed so in 3 runs launched that way)
-    return subprocess.Popen(cmd, cwd=str(ROOT), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    return subprocess.Popen(cmd, cwd=str(HERE), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True, preexec_fn=_default_sigint)
 
 
@@ -270,7 +272,7 @@ def test_pool_with_time_limited_points_stops_at_once(tmp_path):
     open and the parent waits for it at exit."""
     path = tmp_path / "driver.py"
     path.write_text(TIME_LIMIT_DRIVER)
-    proc = subprocess.Popen([sys.executable, str(path)], cwd=str(ROOT), stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, str(path)], cwd=str(HERE), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True,
                             preexec_fn=_default_sigint)
     assert proc.stdout.readline().strip() == "started"

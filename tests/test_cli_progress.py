@@ -13,7 +13,9 @@ from pathlib import Path
 
 from needlebath.cli.progress import Progress
 
-ROOT = Path(__file__).resolve().parent.parent
+#: The working directory of the commands run here: not the checkout's root, whose needlebath/
+#: folder would shadow the installed package.
+HERE = Path(__file__).resolve().parent
 
 
 class FakeTTY(io.StringIO):
@@ -48,7 +50,7 @@ def test_points_count_resumed_points_as_done():
 def _run_on_a_pty(args):
     """Run the CLI with stderr on a pseudo-terminal and stdout on a pipe."""
     master, slave = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "needlebath", *args], cwd=str(ROOT), stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-m", "needlebath", *args], cwd=str(HERE), stdout=subprocess.PIPE,
                             stderr=slave, text=True)
     os.close(slave)
     chunks = []
@@ -78,6 +80,6 @@ def test_dsmc_on_a_terminal_draws_on_stderr_and_keeps_stdout_clean():
 
 def test_no_bar_when_stderr_is_not_a_terminal():
     out = subprocess.run([sys.executable, "-m", "needlebath", "dsmc", "--collisions", "5e6", "--replicas", "2",
-                          "--json"], cwd=str(ROOT), capture_output=True, text=True, timeout=120)
+                          "--json"], cwd=str(HERE), capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and json.loads(out.stdout)
     assert "dsmc:" not in out.stderr and "\r" not in out.stderr

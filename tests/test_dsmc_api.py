@@ -181,12 +181,13 @@ def _make_unwritable(path: Path):
 
 
 def test_compiles_where_no_cache_is_writable(tmp_path):
-    # copy the packages, make every numba cache location unusable, and run
-    # the source layout (the root package and the method folders beside it) on PYTHONPATH
-    for pkg in ("needlebath", "dsmc", "theory"):
-        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
-    for pkg in ("needlebath", "dsmc"):
+    # copy the packages in their installed layout (the methods inside needlebath/), make every
+    # numba cache location unusable, and run the copy from PYTHONPATH
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(ROOT / "needlebath", tmp_path / "needlebath", ignore=ignore)
+    for pkg in ("dsmc", "theory"):
+        shutil.copytree(ROOT / pkg, tmp_path / "needlebath" / pkg, ignore=ignore)
+    for pkg in ("needlebath", "needlebath/dsmc"):
         (tmp_path / pkg / "__pycache__").write_text("a file where the in-tree cache would go")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(_make_unwritable(tmp_path)),
                XDG_CACHE_HOME=str(_make_unwritable(tmp_path / "x")), HOME=str(_make_unwritable(tmp_path / "h")),

@@ -12,13 +12,8 @@ from needlebath._rng import seed_states
 from needlebath import InputError, Scene
 from needlebath.theory import solve
 
-# REGRESSION VALUE, produced by the DSMC itself (not an independent reference), for
-# Scene(0.5) (alpha = 0.5, m/M = 1, I = 1/12, n L^2 = 1, T = 1): dsmc.run(Scene(0.5),
-# 80_000_000, replicas=16, seed=20261213, workers=1), needlebath 0.1.0 (working tree of
-# 2026-12-13 with the error-bar and burn-in fixes); 16 replicas, replica and blocking errors
-# agree within 6 %. (The Gaussian theory gives 0.518954 and 0.480019: the documented few 0.1 %.)
-REGRESSION_REF = {"gamma_T": (0.5180736888234939, 0.00011124346521318607),
-       "gamma_R": (0.4800192963867892, 9.695726813111127e-05)}
+from helpers import REGRESSION_REF
+
 
 
 def test_error_bars_with_four_replicas_cover():

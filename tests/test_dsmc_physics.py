@@ -66,10 +66,10 @@ def test_non_rotating_needle_is_a_disk_tracer():
 def test_exact_method_does_not_depend_on_density():
     """In the exact Boltzmann equation the density only sets the time scale: n = 0.1 and
     n = 10 (3 x the collisions: the axial correlation time grows with n) agree with each
-    other and with the regression reference at n = 1 (test_dsmc_errors.REGRESSION_REF,
+    other and with the regression reference at n = 1 (helpers.REGRESSION_REF,
     8e7 collisions) within k = 4 error bars: 0.36 % at n = 0.1, 0.5 % at n = 10 (the
     old pairwise comparison at 4e6 each allowed 0.9 %). See also the slow test below."""
-    from test_dsmc_errors import REGRESSION_REF
+    from helpers import REGRESSION_REF
 
     a = dsmc.run(Scene(0.5, density=0.1), 4_000_000, replicas=8, seed=5, workers=2)
     b = dsmc.run(Scene(0.5, density=10.0), 12_000_000, replicas=8, seed=6, workers=2)
@@ -177,13 +177,8 @@ def test_paper_scenes_within_one_percent_of_theory_long():
     # the paper: "the discrepancy between simulation and theory is never greater than 1 %"
     # (Figs 2-3, M = m); measured by benchmarks/dsmc_vs_theory.py (2e7 x 8, seed 1): at most
     # 0.35 % at M = m, 0.75 % at m/M = 100 (alpha = 0.9)
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    from dsmc_vs_theory import paper_scenes
-
-    for _, scene in paper_scenes():
+    scenes = [Scene(a / 10, 1.0, inertia) for inertia in (1 / 12, 1 / 16) for a in range(11)]
+    for scene in scenes + [Scene(0.9, m, 1 / 12) for m in (0.01, 0.1, 1.0, 10.0, 100.0)]:
         r = dsmc.run(scene, 20_000_000, replicas=8, seed=1, workers=None)
         th = theory.solve(scene)
         assert abs(r.gamma_T.value / th.gamma_T - 1) < 0.01

@@ -13,6 +13,8 @@ from needlebath.explicit_md import _layout as L
 from needlebath.explicit_md import Replica
 from needlebath.scene import Scene
 
+from helpers import rings
+
 
 def replica(alpha=1.0, density=1.0, box=8.0, walls="thermal", seed=0, vc=0.01, **kw):
     return Replica(Scene(alpha, density=density), box, walls, np.random.SeedSequence(seed), vc, **kw)
@@ -121,14 +123,6 @@ def test_reemitted_velocities_are_flux_weighted():
     assert stats.kstest(v[:, 0] / sig, stats.halfnorm.cdf).pvalue < 1e-6
 
 
-def _rings(profile, edges):
-    """Density and temperature of a bath profile in coarser rings (test_md_slow._rebin)."""
-    from test_md_slow import _rebin
-
-    h = profile.radii[1] - profile.radii[0]
-    return _rebin(profile, np.round(np.asarray(edges) / h) * h)
-
-
 def _slab_groups(b, groups):
     """Mean slab temperature and its error over groups of slab indices."""
     out = []
@@ -152,12 +146,12 @@ def test_bath_far_from_the_needle_explicit_window():
     the centre (k = 4)."""
     edges = [2.0, 3.0, 4.0]
     el = explicit_md.run(Scene(1.0, density=1.0), 60_000, replicas=8, seed=4, box=16.0, far_bath="explicit")
-    d, de, T, Te = _rings(el.bath, edges)
+    d, de, T, Te = rings(el.bath, edges)
     assert np.all(np.abs(d - 1) <= 4 * de) and np.all(np.abs(T - 1) <= 4 * Te)  # k = 4
     assert np.all(de < 0.01) and np.all(Te < 0.01)
     r = explicit_md.run(Scene(0.5, density=1.0), 60_000, replicas=8, seed=4, box=16.0, far_bath="explicit")
     b = r.bath
-    d, de, T, Te = _rings(b, edges)
+    d, de, T, Te = rings(b, edges)
     assert np.all(np.abs(d - 1) <= 4 * de)  # k = 4
     assert np.all((T < 0.985) & (T > 0.94)), T
     # the cooled, slow points gather near the needle (PHYSICS.md: depletion and cooling)

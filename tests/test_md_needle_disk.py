@@ -18,6 +18,8 @@ from needlebath.explicit_md import plan as md
 from needlebath.explicit_md import Replica
 from needlebath.scene import InputError, Scene
 
+from helpers import rings
+
 
 # ---- the backward check against a plain replay ---------------------------------------------
 def _history(rng, n_flights, hb):
@@ -335,13 +337,6 @@ def test_cost_per_collision_does_not_grow_with_the_box():
     assert tr[60.0] < 3 * tr[10.0]
 
 
-def _rings(profile, edges):
-    from test_md_slow import _rebin
-
-    h = profile.radii[1] - profile.radii[0]
-    return _rebin(profile, np.round(np.asarray(edges) / h) * h)
-
-
 @pytest.mark.parametrize("density, collisions", [(1.0, 150_000), (0.02, 60_000)])
 def test_bath_around_an_elastic_needle_is_at_equilibrium(density, collisions):
     """alpha = 1: the bath has density n and temperature T in rings of width L/2 around the
@@ -352,7 +347,7 @@ def test_bath_around_an_elastic_needle_is_at_equilibrium(density, collisions):
     s = Scene(1.0, density=density)
     r = explicit_md.run(s, collisions, replicas=8, seed=6, far_bath="implicit")
     b = r.bath
-    d, de, T, Te = _rings(b, [0.25, 0.75, 1.25, 1.75, 2.25])
+    d, de, T, Te = rings(b, [0.25, 0.75, 1.25, 1.75, 2.25])
     assert np.all(np.abs(d - 1) <= 4 * de)  # k = 4
     assert np.all(np.abs(T - 1) <= 4 * Te)  # k = 4
     assert abs(r.gamma_T.value - 1) <= 4 * r.gamma_T.error  # k = 4

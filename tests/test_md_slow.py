@@ -5,8 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from needlebath import explicit_md
+from needlebath import dsmc, explicit_md
 from needlebath.scene import Scene
+
+from helpers import rebin
 
 pytestmark = pytest.mark.slow
 
@@ -44,7 +46,6 @@ def test_heavy_slowly_turning_needle_agrees_with_dsmc_long():
     (0.44 %) and the MD agrees with the exact Boltzmann equation (DSMC). Measured with 4e6
     collisions, 16 replicas, seed 4, 20 L window: gamma_T -0.0, gamma_R -0.2 standard
     errors."""
-    dsmc = pytest.importorskip("needlebath.dsmc")
     s = Scene(0.5, mass_ratio=0.01, inertia=1.0, density=0.1)
     r = explicit_md.run(s, 4_000_000, replicas=16, seed=4)
     ref = dsmc.run(s, 16_000_000, replicas=16, seed=4)
@@ -56,7 +57,7 @@ def test_heavy_slowly_turning_needle_agrees_with_dsmc_long():
 
 @pytest.mark.parametrize("mass_ratio, recollisions", [(0.003, (0.012, 0.025)), (0.01, (0.03, 0.08))])
 def test_heavy_needle_leading_face_recollisions(mass_ratio, recollisions):
-    """m/M = 0.01 and 0.003, I = M L^2 / 12, n L^2 = 0.1 (the issue's heavy needle): gamma_T
+    """m/M = 0.01 and 0.003, I = M L^2 / 12, n L^2 = 0.1 (a heavy needle): gamma_T
     agrees with the DSMC, gamma_R is low by about the recollision fraction. A light point
     on the leading face of the turning needle is struck again (5.1 % of the collisions at
     m/M = 0.01, 1.8 % at 0.003), which the Boltzmann equation omits; with I = M L^2 the
@@ -64,7 +65,6 @@ def test_heavy_needle_leading_face_recollisions(mass_ratio, recollisions):
     the hard needle, not an error of the MD. Measured with 4e6 collisions, 16 replicas,
     seed 4, 20 L window: gamma_R -5.0 % (-14.6 standard errors) at m/M = 0.01, -3.1 %
     (-3.8) at 0.003; gamma_T -2.3 and +0.2 standard errors."""
-    dsmc = pytest.importorskip("needlebath.dsmc")
     s = Scene(0.5, mass_ratio=mass_ratio, density=0.1)
     r = explicit_md.run(s, 4_000_000, replicas=16, seed=4)
     ref = dsmc.run(s, 16_000_000, replicas=16, seed=4)
@@ -87,25 +87,6 @@ def test_elastic_equipartition_long():
 # ---- implicit far bath against the explicit window (same scene, seed, statistics) ------
 def _combined(a, b):
     return abs(a.value - b.value) / math.hypot(a.error, b.error)
-
-
-def _rebin(profile, edges):
-    """Density (area-weighted) and temperature (weighted by the number of points) of a
-    profile in coarser annuli whose edges are edges of its bins, with error bars."""
-    r = profile.radii
-    h = r[1] - r[0]
-    lo, hi = r - h / 2, r + h / 2
-    area = np.pi * (hi ** 2 - lo ** 2)
-    out = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        sel = (lo >= a - 1e-9) & (hi <= b + 1e-9)
-        w = area[sel] / area[sel].sum()
-        wt = w * profile.density[sel]
-        wt /= wt.sum()
-        out.append((np.sum(w * profile.density[sel]), np.sqrt(np.sum((w * profile.density_err[sel]) ** 2)),
-                    np.sum(wt * profile.temperature[sel]),
-                    np.sqrt(np.sum((wt * profile.temperature_err[sel]) ** 2))))
-    return np.array(out).T
 
 
 @pytest.mark.parametrize("alpha, density", [(0.5, 1.0), (0.9, 1.0), (0.5, 0.1), (0.9, 0.1)])
@@ -137,8 +118,8 @@ def test_implicit_far_bath_agrees_with_explicit_window(alpha, density):
     # value at 1.75 < r < 2 L (the absolute level of the fixed-N explicit window is still
     # ~1 % low at 20 L: see above)
     edges = np.arange(0.0, 2.01, 0.25)
-    di, ei, ti, eti = _rebin(imp.bath, edges)
-    de, ee, te, ete = _rebin(big.bath, edges)
+    di, ei, ti, eti = rebin(imp.bath, edges)
+    de, ee, te, ete = rebin(big.bath, edges)
     assert np.all(np.abs(ti[1:] - te[1:]) <= 4 * np.hypot(eti[1:], ete[1:]))  # k = 4
     qi, qe = di[1:-1] / di[-1], de[1:-1] / de[-1]
     eqi = qi * np.hypot(ei[1:-1] / di[1:-1], ei[-1] / di[-1])

@@ -124,7 +124,7 @@ def swapped_dsmc():
 
 
 def _bug_at_high_alpha(scene, seed, **kw):
-    from test_validation_sweep import fake
+    from helpers import fake
     if scene.restitution > 0.7:
         raise KeyError("gamma")          # a bug
     if scene.restitution < 0.3:
@@ -163,7 +163,7 @@ def test_validate_exits_1_and_lists_error_points(monkeypatch, tmp_path, capsys):
 
 
 def _dsmc_stand_in(scene, seed, **kw):
-    from test_validation_sweep import fake
+    from helpers import fake
     return dict(fake(scene, seed, **kw), method="dsmc")
 
 

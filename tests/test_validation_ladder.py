@@ -20,7 +20,7 @@ from needlebath.validation.ladder import (K_AGREE, PAIRS, attribute, density_slo
                                           split_density, verdict, verdict_matrix)
 from needlebath.validation.suite import run_validation
 
-from test_validation_report import DENSITY_T, RECOLLISION_R, RECOLLISION_T, TINY, fakes  # noqa: F401
+from helpers import DENSITY_T, RECOLLISION_R, RECOLLISION_T, TINY
 
 
 def _rec(gT, eT, gR, eR):

@@ -13,7 +13,7 @@ from needlebath.validation import points as runner
 from needlebath.cli import main
 from needlebath.validation.executors import run_points
 from needlebath.validation.points import grid_points
-from test_validation_sweep import fake
+from helpers import fake
 
 runner.register_method("fake", fake)
 

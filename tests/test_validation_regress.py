@@ -8,7 +8,6 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from test_validation_report import fakes  # noqa: F401 - fixture: stand-in methods
 from needlebath.scene import InputError
 from needlebath.cli import main
 from needlebath.validation.regress import load_baseline, regress

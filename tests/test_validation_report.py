@@ -8,114 +8,18 @@ self-contained HTML, the Markdown twin, results.json - not the physics.
 from __future__ import annotations
 
 import base64
-import dataclasses
 import json
 import math
 import re
 
-import numpy as np
 import pytest
 
-from needlebath.result import Cost, Estimate, Histogram, Provenance, Relaxation, record
-from needlebath.validation import budget
+from helpers import TINY, fake_dsmc, fake_md
 from needlebath.validation import points as runner
 from needlebath.validation.points import rung as rung_of
 from needlebath.validation.ladder import K_AGREE, VERDICT_TITLES, verdict
 from needlebath.validation.report import Figure, Section, Table, write_report
 from needlebath.validation.suite import run_validation, verdict_sections
-
-
-def _gauss(scene):
-    g = (1 + scene.restitution) / 2
-    return g, g * (1 - 0.02 * (1 - scene.restitution))
-
-
-def fake_theory(scene, seed, **_):
-    gT, gR = _gauss(scene)
-    return record(scene, Provenance.of("theory"), Estimate(gT), Estimate(gR), Cost(wall_seconds=1e-4, cpu_seconds=1e-4))
-
-
-def _noisy(scene, seed, collisions, replicas, bias=0.0):
-    gT, gR = _gauss(scene)
-    rng = np.random.default_rng(seed)
-    err = 0.5 / math.sqrt(collisions)
-    return Estimate(gT + bias + err * rng.normal(), err), Estimate(gR + err * rng.normal(), err)
-
-
-#: The stand-ins' ladder: the encounter limit differs from the contact operator by a
-#: "recollision" shift, the MD from the encounter limit by a "density" shift.
-RECOLLISION_T, RECOLLISION_R = 0.01, -0.03
-DENSITY_T = 0.02
-
-
-def fake_dsmc(scene, seed, collisions=1000, replicas=4, rate="exact", operator="contact", histograms=False, **_):
-    if operator == "encounter":
-        T, R = _noisy(scene, seed, collisions, replicas, bias=RECOLLISION_T * (1 - scene.restitution))
-        R = Estimate(R.value + RECOLLISION_R * (1 - scene.restitution), R.error)
-        return record(scene, Provenance.of("dsmc", seed, operator="encounter"), T, R,
-                      Cost(collisions=collisions, wall_seconds=collisions * 1e-6, cpu_seconds=collisions * 1e-6),
-                      operator="encounter", contacts_per_encounter=1.5, recollision_fraction=0.3 * (1 - scene.restitution),
-                      hops_per_collision=0.5, miss_fraction=0.4, encounter_time=0.3, overlap_density=2.0,
-                      capped_encounters=0)
-    T, R = _noisy(scene, seed, collisions, replicas, bias=0.0 if rate == "exact" else 0.01 / scene.density ** 0.5)
-    extra = {}
-    if histograms:
-        edges = np.linspace(-4, 4, 41)
-        c = 0.5 * (edges[1:] + edges[:-1])
-        h = lambda v: Histogram(edges, np.exp(-c ** 2 / (2 * v)) / math.sqrt(2 * math.pi * v), np.full(40, 1e-3),
-                                Estimate(v, 1e-3), Estimate(0.0, 1e-2))
-        extra["histograms"] = {"v_normal": h(T.value), "omega": h(R.value), "v_axial": h(T.value)}
-    return record(scene, Provenance.of("dsmc", seed, rate=rate), T, R,
-                  Cost(collisions=collisions, wall_seconds=collisions * 3e-7, cpu_seconds=collisions * 3e-7), **extra)
-
-
-def fake_md(scene, seed, collisions=1000, replicas=4, **_):
-    if scene.restitution == 0.0:
-        raise RuntimeError("stall: 10^6 events without advancing time")
-    T, R = _noisy(scene, seed, collisions, replicas,
-                  bias=RECOLLISION_T * (1 - scene.restitution) + DENSITY_T * scene.density)
-    R = Estimate(R.value + RECOLLISION_R * (1 - scene.restitution), R.error)
-    return record(scene, Provenance.of("md", seed), T, R,
-                  Cost(collisions=collisions, wall_seconds=collisions * 2e-5, cpu_seconds=collisions * 2e-5),
-                  recollision_fraction=0.01 * (1 + scene.density), contact_time_fraction=0.001 * scene.density)
-
-
-def _relax(scene, gT0, gR0, times, err):
-    gT, gR = _gauss(scene)
-    t = np.asarray(times)
-    method, seed, cost = ("theory", None, Cost()) if err is None else ("dsmc", 1, Cost(wall_seconds=0.1, cpu_seconds=0.1))
-    return Relaxation(t, gT + (gT0 - gT) * np.exp(-t), gR + (gR0 - gR) * np.exp(-t),
-                      None if err is None else np.full_like(t, err), None if err is None else np.full_like(t, err),
-                      scene=scene, cost=cost, provenance=Provenance.of(method, seed))
-
-
-def fake_theory_relax(scene, seed, gamma_T0, gamma_R0, times, **_):
-    return _relax(scene, gamma_T0, gamma_R0, times, None).to_dict()
-
-
-def fake_dsmc_relax(scene, seed, gamma_T0, gamma_R0, times, replicas=10, **_):
-    return _relax(scene, gamma_T0, gamma_R0, times, 0.01).to_dict()
-
-
-TINY = dataclasses.replace(
-    budget.QUICK, name="tiny", alphas=(0.5, 0.9, 1.0), mass_ratios=(0.1, 1.0, 10.0), densities=(0.1, 1.0),
-    dsmc_collisions=10_000, md_collisions=1000, relax_times=5, relax_replicas=10,
-    wp_dsmc=(1000, 10_000), wp_md=(1000,), wp_reference=100_000, map_alphas=(0.0, 0.9),
-    map_mass_ratios=(0.1, 1.0), map_densities=(0.1, 1.0), enc_collisions=10_000, needle_densities=(0.1, 1.0),
-    validity_alphas=(0.5, 0.9), validity_mass_ratios=(0.1, 1.0), validity_inertias=(1 / 12, 0.25),
-    validity_collisions=10_000, wp_enc=(1000, 10_000), wp_dilute_dsmc=(1000, 10_000), wp_dilute_md=(1000,),
-    wp_enc_reference=100_000, enc_map_collisions=10_000)
-
-
-@pytest.fixture
-def fakes():
-    saved = dict(runner._ADAPTERS)
-    for name, fn, task in (("theory", fake_theory, "steady"), ("dsmc", fake_dsmc, "steady"), ("md", fake_md, "steady"),
-                           ("theory", fake_theory_relax, "relax"), ("dsmc", fake_dsmc_relax, "relax")):
-        runner.register_method(name, fn, task)
-    yield
-    runner._ADAPTERS.clear()
-    runner._ADAPTERS.update(saved)
 
 
 def test_verdict_states_k_and_the_difference():

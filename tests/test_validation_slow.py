@@ -4,7 +4,6 @@ budget, and `needlebath regress` against the stored baseline in tests/validation
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -17,16 +16,17 @@ ROOT = HERE.parent
 
 def _needlebath(*args, timeout):
     return subprocess.run([sys.executable, "-m", "needlebath", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=str(ROOT))
+                          timeout=timeout, cwd=str(HERE))  # not the root: its needlebath/ would shadow the package
 
 
-#: The C yardstick of the project (an independent plain DSMC; prints "... N Mcoll/s ...", CPU
-#: time): shared/bench/ beside the checkout, or NEEDLEBATH_YARDSTICK.
-YARDSTICK = Path(os.environ.get("NEEDLEBATH_YARDSTICK", ROOT.parent / "shared" / "bench" / "yardstick.sh"))
+#: The project's C yardstick (an independent plain DSMC; its driver compiles it with cc -O2 and
+#: prints "... N Mcoll/s ...", N in million collisions per CPU second).
+YARDSTICK = ROOT / "benchmarks" / "yardstick.py"
 #: The budget of `validate --quick` in CPU seconds of the whole process tree, as a multiple of
 #: the yardstick's CPU seconds for 1e7 collisions: 480 CPU s (4 minutes on 2 cores) where the
 #: yardstick takes 2.7 s (3.7 Mcoll/s). Measured: a first run (numba compiling every kernel) took
-#: 334 CPU s, about 125 of them, on a shared 2-core machine.
+#: 334 CPU s, about 125 of them, on a shared 2-core machine (the yardstick then was the same loop
+#: built with -O3 -march=native, measured 5 % faster than the -O2 build benchmarks/yardstick.py makes).
 BUDGET_YARDSTICKS = 180
 #: Without a yardstick (no compiler), the budget in CPU seconds.
 BUDGET_CPU_SECONDS = 480
@@ -37,7 +37,7 @@ def _yardstick_seconds():
     import re
     if not YARDSTICK.is_file():
         return None
-    out = subprocess.run(["bash", str(YARDSTICK)], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, str(YARDSTICK)], capture_output=True, text=True, timeout=120)
     m = re.search(r"([0-9.]+) Mcoll/s", out.stdout)
     return 10.0 / float(m.group(1)) if out.returncode == 0 and m else None
 
@@ -74,7 +74,6 @@ def test_validate_quick_within_budget(tmp_path):
 @pytest.mark.slow
 def test_regress_against_stored_baseline(tmp_path):
     base = HERE / "validation" / "regress_baseline.json"
-    if not base.exists():
-        pytest.skip("no stored baseline (see tests/validation/README.md)")
+    assert base.is_file(), "the stored baseline is missing (see tests/validation/README.md)"
     out = _needlebath("regress", "--baseline", str(base), "--junit", str(tmp_path / "j.xml"), timeout=600)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-1000:]

@@ -7,42 +7,18 @@ for the real methods; the CLI tests at the end use the theory when it is importa
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 
+import distributed
 import numpy as np
 import pytest
 
-from needlebath.result import Cost, Estimate, Provenance, record
+from helpers import fake
 from needlebath.scene import InputError, Scene
 from needlebath.validation import points as runner
 from needlebath.validation.executors import load_results, run_point, run_points
 from needlebath.validation.points import Point, grid_points, point_key, point_seed
-
-CALLS = []
-
-
-def fake(scene, seed, collisions=1000, replicas=4, **_):
-    """Stand-in stochastic method: (1+alpha)/2 plus replica noise of size 1/sqrt(collisions)."""
-    CALLS.append(seed)
-    streams = np.random.SeedSequence(seed).spawn(replicas)
-    draws = np.array([np.random.default_rng(s).normal(0.0, 1.0, 2) for s in streams])
-    scale = math.sqrt(replicas / collisions)
-    t = (1 + scene.restitution) / 2 + scale * draws[:, 0]
-    r = (1 + scene.restitution) / 2 + scale * draws[:, 1]
-    est = lambda x: Estimate(float(x.mean()), float(x.std(ddof=1) / math.sqrt(len(x))))
-    return record(scene, Provenance.of("fake", seed, collisions=collisions, replicas=replicas),
-                  est(t), est(r), Cost(collisions=collisions, wall_seconds=1e-3, cpu_seconds=1e-3))
-
-
-def broken(scene, seed, **_):
-    raise RuntimeError("inelastic collapse detected: 100000 contacts in 1e-3 time units")
-
-
-runner.register_method("fake", fake)
-runner.register_method("broken", broken)
-
 
 def _points(**kw):
     return grid_points("fake", alpha=[0.2, 0.6, 0.9], mass_ratio=[0.5, 2.0], collisions=400, replicas=4, **kw)
@@ -82,7 +58,6 @@ def test_same_numbers_inline_pool_and_reversed_order():
 
 
 def test_dask_local_cluster_gives_the_same_numbers():
-    distributed = pytest.importorskip("distributed")
     pts = _points()
     local = run_points(pts, 3)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
@@ -146,7 +121,7 @@ def test_failing_method_is_a_recorded_failure_not_a_crash():
 
 def _cli(*args, timeout=120):
     return subprocess.run([sys.executable, "-m", "needlebath", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=str(__import__("pathlib").Path(__file__).parent.parent))
+                          timeout=timeout, cwd=str(__import__("pathlib").Path(__file__).parent))  # not the root: see test_layout
 
 
 @pytest.mark.parametrize("args", [
@@ -162,7 +137,7 @@ def test_cli_bad_input_is_one_line(args):
 
 
 def test_cli_sweep_json_and_resume(tmp_path, capsys):
-    from test_validation_report import fake_dsmc
+    from helpers import fake_dsmc
     from needlebath.cli import main
     saved = dict(runner._ADAPTERS)
     runner.register_method("dsmc", fake_dsmc)
@@ -203,7 +178,6 @@ def sleepy(scene, seed, **kw):
     """2 wall seconds that cost no CPU, then a result."""
     import time
     time.sleep(2.0)
-    from test_validation_sweep import fake
     return fake(scene, seed, **kw)
 
 

@@ -52,7 +52,7 @@ def _interrupt_line(args, signum) -> str:
 def _end_after_grace(signum) -> None:
     """Started by the first signal: if the command is still running after STOP_GRACE seconds
     (its main thread held up in the clean-up), kill the pool's workers and end now."""
-    if _STOPPING.is_set() or _in_test_runner():
+    if _STOPPING.is_set():
         return
     _STOPPING.set()
 
@@ -101,11 +101,6 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"needlebath.cli.{name}")
         module.add_parser(sub)
     return parser
-
-
-def _in_test_runner() -> bool:
-    """main() called inside a test process (pytest), which must not be ended by os._exit."""
-    return "pytest" in sys.modules
 
 
 def main(argv=None) -> int:
