@@ -13,7 +13,7 @@ units M = L = 1. The bath enters only through its Maxwellian flux: a bath point 
 needle at signed distance lambda from the centre, with normal velocity Y ~ N(0, T/m), at
 rate density n |g| dlambda (both faces summed), g = v.u_perp + lambda omega - Y.
 
-Exact method (Lewis-Shedler thinning; PHYSICS.md "DSMC"). Between collisions v and omega
+Exact method (Lewis-Shedler thinning; docs/physics.md "DSMC of the homogeneous Boltzmann equation"). Between collisions v and omega
 are constant but theta turns, so the collision rate changes during a free flight. Since
 E|w - Y| <= |w| + |Y| and |v.u_perp + lambda omega| <= |v| + |lambda||omega| =: B(lambda),
 the candidate intensity

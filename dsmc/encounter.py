@@ -11,7 +11,7 @@ chatter of an inelastic collapse and sustained sliding. What it still leaves out
 with the MD, are the many-body effects of a finite density (depletion and cooling of the
 needle's neighbourhood, overlapping encounters).
 
-Construction (PHYSICS.md, "The dilute limit is an encounter operator"). Reduced units
+Construction (docs/physics.md, "The dilute limit is an encounter operator"). Reduced units
 M = L = 1, bath temperature T, point mass m, sd = sqrt(T/m).
 
 * Candidates are fresh thermal points ENTERING the disk of radius L/2 around the needle
@@ -44,7 +44,7 @@ M = L = 1, bath temperature T, point mass m, sd = sqrt(T/m).
   gamma_T, gamma_R are time averages over the waits between encounters (rejected
   candidates' waits included): E_T and E_R are constant during a wait.
 
-The two traps (PHYSICS.md), avoided by construction and caught by the equipartition test
+The two traps (docs/physics.md, "The dilute limit is an encounter operator"), avoided by construction and caught by the equipartition test
 at alpha = 1 (tests/test_encounter.py):
 
 1. Starting from the contact DSMC's sampled contact (lambda uniform, flux |g|) and then

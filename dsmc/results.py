@@ -134,7 +134,7 @@ class EncounterResult(DSMCResult):
     """n* L^2 = 1 / (c tau_e), where c = entries per unit time per unit density (c =
     L E|u - v| averaged over the stationary state): by Little's law the disk holds on
     average n c tau_e points in encounter, one at n = n*. Independent of the scene's n;
-    the dilute limit needs n << n* (PHYSICS.md: encounters overlap when n L E|u - v| tau_e
+    the dilute limit needs n << n* (docs/physics.md, "The dilute limit is an encounter operator": encounters overlap when n L E|u - v| tau_e
     is no longer small). Pooled over replicas: n sum(T_run) / sum(encounter durations)
     (the replicas' ratios weighted by their summed durations), its error from the
     replicas' spread."""

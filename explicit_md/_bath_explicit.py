@@ -5,7 +5,7 @@ Private module; the event loop is ``_events.run``. The window is the square
 |X|, |Y| <= W = B/4 around it (``conf_time``), and the window is re-centred on the needle
 when it leaves (``recentre``), so the needle never comes near a wall however far it
 drifts. A point's PTW is the time it reaches a wall, where it is re-emitted (thermal
-walls, PHYSICS.md: flux-weighted inward normal component, Gaussian tangential one) or
+walls, docs/physics.md "Explicit event-driven MD": flux-weighted inward normal component, Gaussian tangential one) or
 reflected (specular walls) (``wall_hit``).
 """
 

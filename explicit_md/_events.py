@@ -17,7 +17,7 @@ time, needle histogram sample, bath profile sample, a fresh entry into the needl
 (implicit), re-plan of every point, re-centring of the window). A point event is one of
 ``_layout``'s EV_*: a wall (re-emission; implicit: deletion), a wake-up, an entry into or
 exit from the needle's disk (implicit: an untouched point is forgotten there) or the
-active zone, a resumed contact search, or a contact (``collide``, PHYSICS.md collision
+active zone, a resumed contact search, or a contact (``collide``, docs/physics.md "Collision rule"
 rule), after which every active point is re-examined.
 """
 
@@ -53,7 +53,7 @@ _inline = jit(error_model="python", inline="always")
 # ---- the contact and the needle samples ---------------------------------------------------
 @_jit
 def collide(i, t, fs, fp, acc, fpt, ipt):
-    """Needle-point collision at time t (PHYSICS.md collision rule, paper eq 7).
+    """Needle-point collision at time t (docs/physics.md "Collision rule", paper eq 7).
 
     The shared rule (``needlebath._contact.contact_impulse``) with the collapse
     regularisation v_c = P_VC: the pair leaves with normal speed max(alpha |g|, v_c), so on

@@ -9,7 +9,7 @@ constants, and its cache of a kernel is renewed only when the kernel's own file 
 not when an imported constant does: so a field is added at the end of its array (after
 those of the far-bath modes, under "added later"), and no cached kernel's index moves.
 
-Units: reduced units M = L = k_B = 1 (PHYSICS.md); lengths in L, masses in M, the bath
+Units: reduced units M = L = k_B = 1 (docs/physics.md); lengths in L, masses in M, the bath
 temperature T in M L^2 per time unit squared, velocities in L per time unit, the time unit
 that of the scene (L sqrt(M/T) at T = 1). Positions are in *window coordinates*: relative
 to the current window centre, which the re-centrings move onto the needle (its absolute

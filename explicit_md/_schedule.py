@@ -4,7 +4,7 @@ and when a point's next event is.
 Private module; the layout of the arrays is in ``_layout``. Relative to the needle centre a
 point is at r(t) = p + dv t, the axis is u = (cos th, sin th), the normal
 n = (-sin th, cos th), th(t) = th0 + omega t; the signed distance d = r.n has
-d' = dv.n - omega lam and d'' = -2 omega dv.u - omega^2 d, lam = r.u (PHYSICS.md,
+d' = dv.n - omega lam and d'' = -2 omega dv.u - omega^2 d, lam = r.u (docs/physics.md "Explicit event-driven MD",
 "Explicit event-driven MD"). A contact needs |r| <= L/2 (the disk swept by the needle),
 and inside that disk every root of d lies on the segment.
 

@@ -2,9 +2,9 @@
 
 The needle (mass M = 1, length L = 1, inertia I) moves among point particles of mass m
 at density n inside a square window of side ``box`` (units of L) whose walls are
-thermal (flux-weighted re-emission at the bath temperature T, PHYSICS.md) or specular
+thermal (flux-weighted re-emission at the bath temperature T, docs/physics.md "Explicit event-driven MD") or specular
 (for conservation tests). Points do not interact with each other; needle-point
-collisions follow the rule of PHYSICS.md with restitution alpha. The window is
+collisions follow docs/physics.md "Collision rule" with restitution alpha. The window is
 re-centred on the needle whenever the needle centre has moved a quarter of a box
 side from the window's centre, so the needle never comes near a wall however far it
 drifts.
@@ -19,7 +19,7 @@ does not depend on the box; it is the default (:data:`DEFAULT_FAR_BATH`) with th
 ``"explicit"`` simulates every point of the window (and is the mode of specular walls).
 
 gamma_T = M <v^2>_t / (2T) and gamma_R = I <omega^2>_t / T are exact time averages over
-free flights (PHYSICS.md: averages at collisions are biased), pooled over the replicas
+free flights (docs/physics.md "DSMC of the homogeneous Boltzmann equation": averages at collisions are biased), pooled over the replicas
 (each replica's ratio weighted by its denominator: its simulated time, or its collisions).
 Error bars follow the one rule of :func:`needlebath.stats.choose_error_bar`: the standard
 error over independent replicas with at least :data:`needlebath.stats.FEW_REPLICAS`
@@ -29,7 +29,7 @@ each replica's own time series (one replica: the blocking error alone). The seri
 time average is a ratio, so blocking is applied to its linearisation
 (:func:`needlebath.stats.ratio_blocking_error`).
 
-Inelastic collapse (PHYSICS.md) is regularised with a named parameter
+Inelastic collapse (docs/physics.md "Inelastic collapse") is regularised with a named parameter
 ``collapse_speed`` v_c (for alpha < 1): a collision leaves the pair separating with
 normal speed max(alpha |g|, v_c) instead of alpha |g|. The geometric bouncing sequence
 on the leading face of a turning needle then ends, after ~log(v_c/|g|)/log(alpha)

@@ -6,7 +6,7 @@ needle's velocity V during a free flight. Points of an equilibrium bath (density
 Maxwellian phi(u) at T, thermal speed sd = sqrt(T/m) per component) cross into it at the
 rate n L |u - V| phi(u) d^2u: whatever the direction of the relative velocity w = u - V,
 the disk's cross-section is its diameter L, and the impact parameter b (the signed distance
-of the point's relative line from the centre) is uniform on [-L/2, L/2] (PHYSICS.md, "The
+of the point's relative line from the centre) is uniform on [-L/2, L/2] (docs/physics.md, "The
 dilute limit is an encounter operator").
 
 Exact thinning (Lewis-Shedler): |u - V| <= |V| + |u|, so candidates arrive at the constant

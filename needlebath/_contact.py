@@ -1,6 +1,6 @@
 """The needle-point contact, shared by the explicit MD and the encounter operator (numba).
 
-One implementation of each piece that a two-body needle-point motion needs (PHYSICS.md,
+One implementation of each piece that a two-body needle-point motion needs (docs/physics.md,
 "Collision rule" and "Explicit event-driven MD"); :mod:`needlebath.explicit_md._events`
 and :mod:`needlebath.dsmc.encounter` both import them, so the MD at vanishing density and
 the dilute-limit encounter operator follow the same motion, contact by contact.
@@ -24,7 +24,7 @@ on the segment; a point inside the disk cannot change side without a contact.
   starts a slide), :func:`slide_end`, :func:`slide_state_at`, :func:`slide_integrals`,
   :func:`slide_pair_state` and :func:`release_time`.
 
-Sliding phase (PHYSICS.md, "Inelastic collapse"). A point on the leading face of a turning
+Sliding phase (docs/physics.md, "Inelastic collapse"). A point on the leading face of a turning
 needle is pushed back by the face like a ball bouncing under gravity; for alpha < 1 its
 bounces accumulate geometrically and the pair goes on in sustained frictionless contact:
 the point slides along the turning needle. In the two-body centre-of-mass frame (the centre
@@ -274,7 +274,7 @@ def contact_lever(rx, ry, cs, sn, half):
 
 @_jit
 def contact_impulse(g, side, lam, alpha, vc, m, inertia):
-    """Normal impulse of one needle-point contact (PHYSICS.md "Collision rule", paper eq 7).
+    """Normal impulse of one needle-point contact (docs/physics.md "Collision rule", paper eq 7).
 
     Parameters
     ----------

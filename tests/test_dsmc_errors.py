@@ -41,7 +41,7 @@ def test_error_bars_with_four_replicas_cover():
 
 def test_regression_reference_is_within_the_documented_deviation_of_theory():
     """The independent check of REGRESSION_REF: within the few 0.1 % (0.3 %) by which the
-    exact Boltzmann equation departs from the Gaussian theory at M = m (PHYSICS.md)."""
+    exact Boltzmann equation departs from the Gaussian theory at M = m (docs/physics.md "The Gaussian ansatz")."""
     th = solve(Scene(0.5))
     for q in ("gamma_T", "gamma_R"):
         assert abs(REGRESSION_REF[q][0] / getattr(th, q) - 1) <= 0.003

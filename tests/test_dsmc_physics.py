@@ -108,7 +108,7 @@ def test_frozen_rate_is_biased_in_a_density_dependent_way():
 # rate exact, density 1, workers 2, needlebath 0.1.0, i.e.
 #   dsmc.run(Scene(alpha, m, I), 200_000_000, replicas=16, seed=11) - theory.solve(...)
 # (value, one standard error). Relative: -0.19 % / -0.02 % at M = m; -1.14 % / -0.59 % for the
-# light needle m/M = 5 (PHYSICS.md: "a few 0.1 % at M = m, about 1 % for m/M = 5").
+# light needle m/M = 5 (docs/physics.md "DSMC of the homogeneous Boltzmann equation": "a few 0.1 % at M = m, about 1 % for m/M = 5").
 REGRESSION_DEVIATION = {
     # (alpha, m/M, I): (gamma_T dev, err, gamma_R dev, err)
     (0.5, 1.0, 1 / 12): (-0.000989, 0.000086, -0.000088, 0.000086),
@@ -116,7 +116,7 @@ REGRESSION_DEVIATION = {
 }
 
 
-#: The independent bound (PHYSICS.md, Piasecki & Viot): the exact Boltzmann equation departs
+#: The independent bound (docs/physics.md "The Gaussian ansatz", Piasecki & Viot): the exact Boltzmann equation departs
 #: from the Gaussian theory by a few 0.1 % at M = m and about 1 % for the light needle.
 DOCUMENTED_DEVIATION = {1.0: 0.003, 5.0: 0.012}
 

@@ -25,7 +25,7 @@ def _check_within(value, target, error, k=K_SIGMA, what=""):
         f"{what}: {value:.6f} vs {target:.6f}, {abs(value - target) / error:.1f} sigma (k = {k})")
 
 
-# --- equipartition at alpha = 1 (catches both traps of PHYSICS.md) ----------------------
+# --- equipartition at alpha = 1 (catches both traps of docs/physics.md "The dilute limit is an encounter operator") ----------------------
 
 @pytest.mark.parametrize("scene, collisions", [
     (Scene(1.0), 4 * 10**6),
@@ -230,7 +230,7 @@ def test_non_turning_needle_gives_the_contact_operators_answer():
     """I = 1e4: the needle does not turn during an encounter, so there are no
     recollisions and the encounter operator is the contact operator; gamma_T of both
     equals the disk-tracer value (1 + alpha) M / (2M + (1 - alpha) m) = 0.6 at alpha = 0.5,
-    M = m (PHYSICS.md, k -> 0). n L^2 = 1e-4, so that the contact operator's needle turns
+    M = m (docs/physics.md "Theory", k -> 0). n L^2 = 1e-4, so that the contact operator's needle turns
     ~70 rad between collisions (its orientation is isotropic, as the encounter's is)."""
     scene = Scene(0.5, inertia=1e4, density=1e-4)
     enc = dsmc.run(scene, 2 * 10**6, replicas=8, seed=3, operator="encounter", workers=2)

@@ -75,3 +75,128 @@ def test_the_check_reads_imports_inside_functions(tmp_path):
     probe = tmp_path / "probe.py"
     probe.write_text("def f():\n    from needlebath.explicit_md import run\n    import needlebath.validation.x\n")
     assert _imports(probe, "dsmc") == {"explicit_md", "validation"}
+
+
+# --- the repository stands alone, and its import names come from packaging alone ----------
+
+#: References that lead out of the repository (spelled in pieces, so that this file does not
+#: match itself): the steering folder beside the checkout, the machine's work folder, and the
+#: physics notes by their old name (they are docs/physics.md).
+OUTSIDE = ("../" + "shared", "shared" + "/bench", "/wo" + "rk/", "PHYSICS" + ".md")
+
+
+def _tracked_text_files():
+    """The files git tracks (or, outside a git checkout, every file below the root but the
+    virtual environments and caches), read as text where they are text."""
+    import subprocess
+    try:
+        out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True, timeout=60)
+        paths = [ROOT / p for p in out.stdout.decode().split("\0") if p]
+    except (OSError, subprocess.CalledProcessError):
+        skip = {".git", ".venv", "venv", "__pycache__", "build"}
+        paths = [p for p in ROOT.rglob("*") if p.is_file() and not skip & set(p.relative_to(ROOT).parts)]
+    for path in paths:
+        try:
+            yield path, path.read_text()
+        except (UnicodeDecodeError, OSError):
+            continue
+
+
+def test_no_reference_leads_outside_the_repository():
+    bad = [f"{path.relative_to(ROOT)}:{n}: {line.strip()[:80]}"
+           for path, text in _tracked_text_files() for n, line in enumerate(text.splitlines(), 1)
+           if any(ref in line for ref in OUTSIDE)]
+    assert not bad, "references outside the repository (the physics notes are docs/physics.md):\n" + "\n".join(bad)
+
+
+def test_the_physics_notes_are_in_the_repository_with_the_sections_the_code_names():
+    import re
+    notes = (ROOT / "docs" / "physics.md").read_text()
+    headings = set(re.findall(r"^#+ (.+)$", notes, flags=re.M))
+    named = set()
+    for path, text in _tracked_text_files():
+        named |= set(re.findall(r'docs/physics\.md,? \(?"([^"]+)"', " ".join(text.split())))
+    assert named, "no reference to a section of docs/physics.md was found"
+    assert named <= headings, f"sections named but not in docs/physics.md: {sorted(named - headings)}"
+
+
+def _python(code, cwd, *args):
+    import subprocess
+    import sys
+    import os
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.run([sys.executable, *args, "-c", code] if code else [sys.executable, *args], cwd=cwd,
+                          env=env, capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("name", ["needlebath.needlebath", "needlebath.tests", "needlebath.benchmarks"])
+@pytest.mark.parametrize("where", ["outside", "root"])
+def test_checkout_folders_are_no_subpackages(name, where, tmp_path):
+    out = _python(f"import {name}", tmp_path if where == "outside" else ROOT)
+    assert out.returncode != 0 and ("ModuleNotFoundError" in out.stderr or "source checkout" in out.stderr), (
+        out.stdout, out.stderr[-500:])
+
+
+def _installed_from_the_checkout() -> bool:
+    """True for an editable install of this checkout: the method packages are its folders."""
+    import needlebath.theory
+    return Path(needlebath.theory.__file__).resolve().parent == ROOT / "theory"
+
+
+def test_python_dash_m_needlebath_in_the_checkout_root():
+    """From the checkout's root ``python -m needlebath`` finds the root's needlebath/ folder
+    first. With an editable install of this checkout that folder is the package and the
+    command works; with any other install it is half a package and must say so at once."""
+    out = _python(None, ROOT, "-m", "needlebath", "--help")
+    if _installed_from_the_checkout():
+        assert out.returncode == 0 and "usage: needlebath" in out.stdout, out.stderr[-500:]
+    else:
+        assert out.returncode == 1 and "source checkout" in out.stderr and "pip install" in out.stderr, out.stderr
+        assert "No module named 'needlebath." not in out.stderr  # not a later, obscure failure
+
+
+def test_the_tests_import_the_installed_package():
+    """Not the checkout's bare needlebath/ folder: its methods are there, mapped by packaging."""
+    import importlib.metadata
+
+    import needlebath
+    import needlebath.dsmc
+    import needlebath.theory
+    dist = importlib.metadata.distribution("needlebath")
+    assert dist.version == needlebath.__version__
+    assert Path(needlebath.dsmc.__file__).resolve().parent.name == "dsmc"
+    assert not hasattr(needlebath, "needlebath")
+
+
+def _production_modules():
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT).parts
+        if rel[0] in ("tests", "benchmarks", "build", "docs") or rel[0].startswith("."):
+            continue
+        yield path
+
+
+def _knows_pytest(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] in ("pytest", "_pytest")]
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in ("pytest", "_pytest"):
+            found.append(node.module)
+        elif isinstance(node, ast.Constant) and node.value in ("pytest", "_pytest"):
+            found.append(repr(node.value))  # e.g. "pytest" in sys.modules
+    return found
+
+
+def test_production_code_does_not_know_its_tests():
+    modules = list(_production_modules())
+    assert any(p.parent.name == "cli" for p in modules) and any(p.parent.name == "dsmc" for p in modules)
+    bad = [f"{p.relative_to(ROOT)}: {', '.join(found)}" for p in modules if (found := _knows_pytest(p))]
+    assert not bad, "; ".join(bad)
+
+
+def test_the_pytest_check_sees_a_test_runner_check(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("import sys\ndef f():\n    return 'pytest' in sys.modules\n")
+    assert _knows_pytest(probe) == ["'pytest'"]

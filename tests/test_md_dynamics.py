@@ -154,7 +154,7 @@ def test_bath_far_from_the_needle_explicit_window():
     d, de, T, Te = rings(b, edges)
     assert np.all(np.abs(d - 1) <= 4 * de)  # k = 4
     assert np.all((T < 0.985) & (T > 0.94)), T
-    # the cooled, slow points gather near the needle (PHYSICS.md: depletion and cooling)
+    # the cooled, slow points gather near the needle (docs/physics.md "Invariants and legitimate disagreements": depletion and cooling)
     assert b.temperature[0] < 0.9
     walls, centre = _slab_groups(b, [[0, 1, 18, 19], [8, 9, 10, 11]])
     assert walls[0] - centre[0] > 4 * math.hypot(walls[1], centre[1])  # k = 4

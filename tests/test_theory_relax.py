@@ -15,7 +15,7 @@ SCENES = [Scene(0.5, 1.0, 1 / 12), Scene(0.2, 1e-4, 1 / 12), Scene(0.9, 1e3, 1e-
 
 
 def mc_energy_rates(scene, gamma_T, gamma_R, samples, seed):
-    """d<E_T>/dt, d<E_R>/dt by Monte Carlo of the collision rule itself (PHYSICS.md):
+    """d<E_T>/dt, d<E_R>/dt by Monte Carlo of the collision rule itself (docs/physics.md "Collision rule"):
     rate = n L E_lambda E[|g| Delta E], lambda uniform on the needle, v_n, Y, omega
     Gaussian; physical time units. Returns means and standard errors."""
     rng = np.random.default_rng(seed)

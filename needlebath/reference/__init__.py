@@ -1,6 +1,6 @@
 """Plain, slow reference implementations that the tests hold the compiled kernels against.
 
-Nothing here is used by the methods themselves. Each module is written from PHYSICS.md
+Nothing here is used by the methods themselves. Each module is written from docs/physics.md
 independently of the kernel it checks:
 
 - :mod:`~needlebath.reference.contact`: the two-body needle-point motion (signed distance,

@@ -1,4 +1,4 @@
-"""Plain reference of the two-body needle-point motion, written from PHYSICS.md apart from
+"""Plain reference of the two-body needle-point motion, written from docs/physics.md apart from
 :mod:`needlebath._contact`: the signed distance, a brute-force first-contact scan, the
 collision rule with the collapse regularisation, and a whole two-body encounter. The MD's
 event kernel and the encounter operator are held to it."""
@@ -69,7 +69,7 @@ def first_contact_scan(p, dv, theta, omega, side, t0, t1, *, grid=200_001, tol=1
 
 
 def collide(v1, omega, v2, theta, lam, restitution, m, M, inertia):
-    """The collision rule of PHYSICS.md, written out plainly.
+    """The collision rule of docs/physics.md ("Collision rule"), written out plainly.
 
     Returns the needle's velocity, angular velocity and the point's velocity after the
     contact at signed distance ``lam`` along the axis u = (cos theta, sin theta).

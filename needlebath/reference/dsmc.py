@@ -1,6 +1,6 @@
 """Plain-Python reference of the DSMC of one needle (slow; for tests only).
 
-Written from PHYSICS.md ("DSMC of the homogeneous Boltzmann equation") independently of
+Written from docs/physics.md ("DSMC of the homogeneous Boltzmann equation") independently of
 :mod:`needlebath.dsmc.contact`: numpy's random Generator (not the kernel's xoshiro, ziggurat or
 sincos), the simplest exact bound and plain rejection. The kernel is held to it
 statistically (``tests/test_dsmc_reference.py``), never step by step.
@@ -101,7 +101,7 @@ def collision(rng, scene, vx, vy, omega, theta, rate="exact"):
                 break
     else:
         raise ValueError(f"rate must be 'exact' or 'frozen', got {rate!r}")
-    # PHYSICS.md collision rule: normal impulse J along u_perp at lambda
+    # docs/physics.md "Collision rule": normal impulse J along u_perp at lambda
     J = -(1.0 + alpha) * g / (1.0 / m + 1.0 / M + lam * lam / inertia)
     return {"flight": t, "vx": vx - J * math.sin(th) / M, "vy": vy + J * math.cos(th) / M,
             "omega": omega + lam * J / inertia, "theta": th, "lam": lam, "g": g,
