@@ -10,7 +10,7 @@ the ratio is that of the medians of CPU-time rates:
 
 * encounter collisions per CPU second, where a collision is an encounter with at least
   one contact (what ``dsmc.run(..., operator="encounter")`` counts), against the MD's
-  needle collisions (hops excluded) per CPU second: the ratio issue 9 asks for (>= 10);
+  needle collisions (hops excluded) per CPU second: the ratio the encounter operator is held to (>= 10);
 * the same per MD-defined collision (the encounter's non-hop contacts, which is what the
   MD's ``collisions`` counts), a contact-for-contact comparison.
 

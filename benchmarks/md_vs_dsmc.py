@@ -1,5 +1,5 @@
 """The explicit MD next to the exact Boltzmann equation (DSMC), with the diagnostics of the
-difference (issue 4's table).
+difference in one table.
 
     python benchmarks/md_vs_dsmc.py [--collisions 2e6] [--replicas 8] [--seed 1] [--workers 1]
                                     [--far-bath implicit|explicit] [--out md_vs_dsmc.json]

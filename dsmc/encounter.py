@@ -1,7 +1,7 @@
 """Rung 3 of the ladder: the encounter operator, the exact dilute limit of the explicit bath
 (numba kernels).
 
-The ladder (issue 9): theory (contact operator, Gaussian ansatz) -> ``dsmc`` with the
+The ladder: theory (contact operator, Gaussian ansatz) -> ``dsmc`` with the
 contact operator (the paper's Boltzmann equation, exact) -> ``dsmc`` with the encounter
 operator (this module) -> the explicit MD at bath density n. This rung drops what rung 2
 assumes about a collision: that it is a single contact with a fresh thermal point, which

@@ -7,7 +7,7 @@ written, so a field is added by adding one line, and the fields that only one fa
 mode uses follow the shared ones. Numba reads these module-level integers as compile-time
 constants, and its cache of a kernel is renewed only when the kernel's own file changes,
 not when an imported constant does: so a field is added at the end of its array (after
-those of the far-bath modes, under "added later"), and no cached kernel's index moves.
+those of the far-bath modes, under "appended (shared)"), and no cached kernel's index moves.
 
 Units: reduced units M = L = k_B = 1 (docs/physics.md); lengths in L, masses in M, the bath
 temperature T in M L^2 per time unit squared, velocities in L per time unit, the time unit
@@ -125,7 +125,7 @@ P_WSQ = _FP("half-side of the square of the wake-up test, W + R_wake (L; inf: no
 # the implicit far bath's own
 P_DENS = _FP("implicit: bath density n (points per L^2)")
 P_NMC = _FP("implicit: Monte Carlo candidates per bath profile sample")
-# added later (shared)
+# appended (shared): kept after the far-bath modes' fields so that no cached kernel's index moves
 P_SIG = _FP("thermal speed sqrt(T/m) of a bath point per velocity component")
 NFP = _FP.size
 
@@ -184,7 +184,7 @@ A_RECDEL = _ACC("implicit: touched points deleted at a re-centring (outside the 
 A_TRACE = _ACC("implicit: past flights examined by the backward checks of the fresh entries")
 A_LOOKBACK = _ACC("implicit: fresh entries whose backward check needed windows or flights older "
                   "than the rings keep (accepted)")
-# added later (shared)
+# appended (shared): kept after the far-bath modes' fields so that no cached kernel's index moves
 A_FLUX = _ACC("int E|u - V| dt over the equilibrium bath's velocities u at the needle's velocity V "
               "(``needlebath._flux`` f1 times sd = sqrt(T/m); L): n L A_FLUX is the equilibrium "
               "number of entries into the needle's disk")

@@ -147,7 +147,7 @@ def test_theory_relax_help_defaults_are_what_a_run_uses():
     run = _cli("theory", "--relax", "--points", "3", "--json")
     assert run.returncode == 0, run.stderr
     rec = json.loads(run.stdout)
-    rec["gamma_T0"], rec["gamma_R0"]  # recorded at the top level
+    assert all(isinstance(rec.get(k), float) for k in ("gamma_T0", "gamma_R0")), sorted(rec)  # at the top level
     checked = _check_run("theory", help_text, rec, overridden={"--points"}, special={"--t-max"})
     assert {"--alpha", "--mass-ratio", "--inertia", "--density", "--gamma-T0", "--gamma-R0"} <= checked
 

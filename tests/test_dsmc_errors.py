@@ -222,7 +222,7 @@ def test_fully_inelastic_needle_matches_theory():
     (I = 1e6, k -> 0): the normal velocity is the 1D tracer's, variance
     (1+alpha) M / (2M + (1-alpha) m) = 1/3 (Martin & Piasecki), read from the grid-time
     histogram (the axial component of a needle that does not turn relaxes only through
-    rotation, so gamma_T at I = 1e3 had a large error bar: k = 4 came to ~26 %, issue 10):
+    rotation, so gamma_T at I = 1e3 had a large error bar: k = 4 came to ~26 %):
     k = 4 error bars, 0.36 % (measured -0.15(9) %)."""
     scene = Scene(0.0)
     r = dsmc.run(scene, 1_600_000, replicas=8, seed=9, workers=2)

@@ -98,8 +98,9 @@ def test_frozen_rate_is_biased_in_a_density_dependent_way():
     high = dsmc.run(Scene(0.5, density=10.0), 2_000_000, replicas=8, seed=9, workers=2, rate="frozen")
     assert low.gamma_T.deviation(exact.gamma_T) > 10  # k = 10: biased upwards at low density
     assert high.gamma_T.deviation(exact.gamma_T) < -10  # k = 10: downwards at high density
-    assert low.gamma_T.deviation(high.gamma_T) > 10  # k = 10: it changes with density
-    assert low.provenance.parameters == tuple(sorted(low.provenance.parameters))
+    # and by the measured amounts (the benchmark's runs above, other seeds): k = 4
+    assert abs(low.gamma_T.value - 0.5847) <= 4 * math.hypot(low.gamma_T.error, 0.0006)  # k = 4
+    assert abs(high.gamma_T.value - 0.4935) <= 4 * math.hypot(high.gamma_T.error, 0.0008)  # k = 4
     assert dict(low.provenance.parameters)["rate"] == "frozen"
 
 

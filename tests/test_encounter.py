@@ -266,9 +266,14 @@ def test_result_fields_json_and_provenance():
     # an entry misses about a third of the time; every encounter with a contact has >= 1
     assert 0.2 < r.miss_fraction.value < 0.6 and r.contacts_per_encounter.value >= 1.0
     assert r.entries > r.cost.encounters
-    # Little's law, pooled over replicas: n* = n T_run / (entries tau_e), from the other fields
-    pooled = r.scene.density * r.diagnostics["simulated_time"] / (r.entries * r.encounter_time.value)
-    assert r.overlap_density.value == pytest.approx(pooled, rel=1e-12)
+    # Little's law n* = 1 / (c tau_e), with the entry rate per unit density c = L E|u - V| of
+    # the equilibrium flux, not the run's own count of entries: for a Gaussian needle at
+    # gamma_T and bath points at T/m the relative velocity is Gaussian, E|u - V| =
+    # sqrt(pi/2) sqrt(T/m + gamma_T T/M) (L = M = m = T = 1); allowance k = 4 and 1 % for the
+    # needle's departure from the Gaussian
+    flux = math.sqrt(math.pi / 2) * math.sqrt(1.0 + r.gamma_T.value)
+    little = 1.0 / (flux * r.encounter_time.value)
+    assert abs(r.overlap_density.value - little) <= 4 * r.overlap_density.error + 0.01 * little  # k = 4
     c = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, workers=1)
     assert c.to_dict()["operator"] == "contact" and type(c) is dsmc.DSMCResult
 

@@ -13,6 +13,7 @@ import math
 
 import pytest
 
+from needlebath import theory
 from needlebath.result import VERSION
 from needlebath.scene import Scene
 from needlebath.validation import points as runner
@@ -29,8 +30,8 @@ STEADY = [
 ]
 RELAX = [
     ("theory", Scene(0.5), {}),
-    ("dsmc", Scene(0.5), dict(replicas=64)),
-    ("dsmc", Scene(0.5, density=0.1), dict(replicas=64, operator="encounter")),
+    ("dsmc", Scene(0.5), dict(replicas=256)),
+    ("dsmc", Scene(0.5, density=0.1), dict(replicas=256, operator="encounter")),
     ("md", Scene(0.5, density=0.5), dict(replicas=2)),
 ]
 
@@ -66,16 +67,25 @@ def test_steady_adapter_runs_and_records_its_fields(method, scene, opts):
 
 @pytest.mark.parametrize("method,scene,opts", RELAX, ids=["theory", "dsmc", "dsmc-encounter", "md"])
 def test_relax_adapter_runs_and_records_its_fields(method, scene, opts):
-    point = Point.make(method, scene, task="relax", gamma_T0=1.0, gamma_R0=1.0, times=TIMES, **opts)
+    # an initial state away from the defaults (1, 1) and from the stationary one, so that an
+    # adapter that drops it, or a curve that does not move, is seen
+    start = {"gamma_T": 2.0, "gamma_R": 0.2}
+    point = Point.make(method, scene, task="relax", gamma_T0=start["gamma_T"], gamma_R0=start["gamma_R"],
+                       times=TIMES, **opts)
     rec = run_point(point, 4)
     _common(rec, point, 4)
     assert rec["times"] == list(TIMES)
+    stationary = theory.solve(scene)
     for q in ("gamma_T", "gamma_R"):
         assert len(rec[q]) == len(TIMES) and all(0 < v < 5 for v in rec[q])
         if method == "theory":
-            assert rec[q][0] == pytest.approx(1.0, abs=1e-12)
-        elif method == "dsmc":  # the ensemble starts from a Maxwellian at gamma = 1
-            assert abs(rec[q][0] - 1.0) <= 4 * rec[f"{q}_err"][0]   # k = 4
+            assert rec[q][0] == pytest.approx(start[q], abs=1e-12) and rec[q][1] != rec[q][0]
+        elif method == "dsmc":  # the ensemble starts from Maxwellians at the given gammas
+            assert abs(rec[q][0] - start[q]) <= 4 * rec[f"{q}_err"][0]   # k = 4
+    if method == "theory":  # the hot needle cools towards the stationary state, not past it
+        assert stationary.gamma_T < rec["gamma_T"][-1] < start["gamma_T"]
+    if method == "dsmc" and "operator" not in opts:  # ~2 collisions per unit time: it has moved
+        assert start["gamma_T"] - rec["gamma_T"][-1] > 4 * rec["gamma_T_err"][-1]  # k = 4
     if method != "theory":
         assert rec["seed"] == point_seed(4, point) and rec["parameters"]["replicas"] == opts["replicas"]
         assert all(e > 0 for e in rec["gamma_T_err"][1:])

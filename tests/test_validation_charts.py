@@ -8,18 +8,28 @@ import pytest
 from needlebath.validation import charts
 
 
-def _check(ax):
+def _check(ax, drawn=(), labels=()):
+    """Labelled axes, a legend naming ``labels``, every value of ``drawn`` among the y data of
+    the Axes' lines and markers, and a PNG."""
     assert ax.get_xlabel() and ax.get_ylabel()
     assert ax.get_legend() is not None and ax.get_legend().get_texts()
+    legend = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    assert all(label in legend for label in labels), (labels, legend)
+    ys = np.concatenate([np.ravel(line.get_ydata()).astype(float) for line in ax.get_lines()]
+                        + [np.ravel(c.get_offsets()[:, 1]) for c in ax.collections if len(c.get_offsets())]
+                        + [np.empty(0)])
+    missing = [y for y in drawn if not np.any(np.isclose(ys, y))]
+    assert not missing, f"values not drawn: {missing}"
     assert charts.png_bytes(ax)[:4] == b"\x89PNG"
 
 
 def test_charts_return_labelled_axes():
-    s = {"x": [0.1, 0.5], "gamma_T": [0.6, 0.8], "gamma_T_err": [0.01, 0.01], "gamma_R": [0.5, 0.7],
+    s = {"x": [0.1, 0.5], "gamma_T": [0.61, 0.83], "gamma_T_err": [0.01, 0.01], "gamma_R": [0.52, 0.73],
          "gamma_R_err": [0.01, 0.01]}
     curve = {"x": np.linspace(0, 1, 5), "gamma_T": np.linspace(0.5, 1, 5), "gamma_R": np.linspace(0.4, 1, 5)}
-    _check(charts.temperatures("x", curve, {"dsmc": s}, xlabel="alpha"))
-    _check(charts.residuals({"dsmc": {"x": [0.1], "dev_T": [1.0], "dev_R": [-2.0]}}, xlabel="alpha"))
+    _check(charts.temperatures("x", curve, {"dsmc": s}, xlabel="alpha"), drawn=(0.61, 0.83, 0.52, 0.73), labels=("dsmc",))
+    _check(charts.residuals({"dsmc": {"x": [0.1], "dev_T": [1.0], "dev_R": [-2.0]}}, xlabel="alpha"), drawn=(1.0, -2.0),
+           labels=("dsmc",))
     edges = np.linspace(-3, 3, 7)
     _check(charts.histogram([{"label": "a", "edges": edges, "density": np.full(6, 1 / 6), "error": np.zeros(6),
                               "variance": 1.0}], xlabel="v"))
@@ -32,10 +42,11 @@ def test_charts_return_labelled_axes():
     _check(charts.ladder_residuals({"recollisions: encounter DSMC − contact DSMC": {"x": [0.1, 0.5], "rel": [-3, -1],
                                                                                    "rel_err": [0.2, 0.2]}},
                                    quantity="gamma_R", xlabel="alpha"))
-    _check(charts.relaxation({"theory": {"times": [0, 1], "gamma_T": [2, 1], "gamma_R": [0.1, 0.9]}}))
+    _check(charts.relaxation({"theory": {"times": [0, 1], "gamma_T": [2, 1], "gamma_R": [0.1, 0.9]}}),
+           drawn=(2, 1, 0.1, 0.9), labels=("theory",))
     _check(charts.frozen_rate({"dsmc": {"density": [1], "dev_T": [0.1], "err_T": [0.1], "dev_R": [0], "err_R": [0.1]}}))
     _check(charts.work_precision({"dsmc": {"cpu": [0.1, 1], "abs_error": [0.01, 0.003], "error_bar": [0.01, 0.003]}},
-                                 quantity="gamma_T"))
+                                 quantity="gamma_T"), drawn=(0.01, 0.003), labels=("dsmc",))
     ax = charts.stability_map([["converges", "stall"], ["biased", "slow"]], [0.1, 1], [0.0, 0.5], xlabel="m/M")
     assert ax.get_xlabel() and ax.get_ylabel()
     texts = [t.get_text() for t in ax.get_legend().get_texts()]

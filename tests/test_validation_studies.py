@@ -1,10 +1,9 @@
-"""The registry of studies: every study module found, in report order, with the same points
-(keys, hence seeds) as the layout it replaced.
+"""The registry of studies: every study module found, in report order, with fixed points
+(keys, hence seeds).
 
-The digests are sha256 of the sorted point keys ("\\n"-joined) of needlebath 0.1.0 before the
-studies became modules (validation/scenes.py at e4967fd), for the points without a
-``collapse_speed`` option; the encounter map's small-v_c points were a method of their own
-then (``dsmc_encounter_small_vc``) and are ordinary dsmc points now.
+The digests are sha256 of the sorted point keys ("\\n"-joined) of the points without a
+``collapse_speed`` option (the encounter map's small-v_c points are ordinary dsmc points with
+that option); a change of a digest changes the seeds of a budget's points.
 """
 
 from __future__ import annotations
