@@ -1,5 +1,5 @@
 """The explicit MD next to the exact Boltzmann equation (DSMC), with the diagnostics of the
-difference (issue 4's table).
+difference in one table.
 
     python benchmarks/md_vs_dsmc.py [--collisions 2e6] [--replicas 8] [--seed 1] [--workers 1]
                                     [--far-bath implicit|explicit] [--out md_vs_dsmc.json]
@@ -9,6 +9,8 @@ gamma_R from the MD (default window and far bath) and the DSMC (5x the MD's coll
 their difference in combined standard errors, the recollision fraction, the fraction of
 time in sustained contact, and the bath's temperature and density in the innermost
 annuli around the needle (r < 0.25 L and 0.25 < r < 0.5 L).
+
+Needs the installed package (``pip install .`` or ``pip install -e .``); runs from any directory.
 """
 
 from __future__ import annotations

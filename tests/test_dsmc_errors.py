@@ -12,13 +12,8 @@ from needlebath._rng import seed_states
 from needlebath import InputError, Scene
 from needlebath.theory import solve
 
-# REGRESSION VALUE, produced by the DSMC itself (not an independent reference), for
-# Scene(0.5) (alpha = 0.5, m/M = 1, I = 1/12, n L^2 = 1, T = 1): dsmc.run(Scene(0.5),
-# 80_000_000, replicas=16, seed=20261213, workers=1), needlebath 0.1.0 (working tree of
-# 2026-12-13 with the error-bar and burn-in fixes); 16 replicas, replica and blocking errors
-# agree within 6 %. (The Gaussian theory gives 0.518954 and 0.480019: the documented few 0.1 %.)
-REGRESSION_REF = {"gamma_T": (0.5180736888234939, 0.00011124346521318607),
-       "gamma_R": (0.4800192963867892, 9.695726813111127e-05)}
+from helpers import REGRESSION_REF
+
 
 
 def test_error_bars_with_four_replicas_cover():
@@ -46,7 +41,7 @@ def test_error_bars_with_four_replicas_cover():
 
 def test_regression_reference_is_within_the_documented_deviation_of_theory():
     """The independent check of REGRESSION_REF: within the few 0.1 % (0.3 %) by which the
-    exact Boltzmann equation departs from the Gaussian theory at M = m (PHYSICS.md)."""
+    exact Boltzmann equation departs from the Gaussian theory at M = m (docs/physics.md "The Gaussian ansatz")."""
     th = solve(Scene(0.5))
     for q in ("gamma_T", "gamma_R"):
         assert abs(REGRESSION_REF[q][0] / getattr(th, q) - 1) <= 0.003
@@ -227,7 +222,7 @@ def test_fully_inelastic_needle_matches_theory():
     (I = 1e6, k -> 0): the normal velocity is the 1D tracer's, variance
     (1+alpha) M / (2M + (1-alpha) m) = 1/3 (Martin & Piasecki), read from the grid-time
     histogram (the axial component of a needle that does not turn relaxes only through
-    rotation, so gamma_T at I = 1e3 had a large error bar: k = 4 came to ~26 %, issue 10):
+    rotation, so gamma_T at I = 1e3 had a large error bar: k = 4 came to ~26 %):
     k = 4 error bars, 0.36 % (measured -0.15(9) %)."""
     scene = Scene(0.0)
     r = dsmc.run(scene, 1_600_000, replicas=8, seed=9, workers=2)

@@ -25,7 +25,7 @@ def _check_within(value, target, error, k=K_SIGMA, what=""):
         f"{what}: {value:.6f} vs {target:.6f}, {abs(value - target) / error:.1f} sigma (k = {k})")
 
 
-# --- equipartition at alpha = 1 (catches both traps of PHYSICS.md) ----------------------
+# --- equipartition at alpha = 1 (catches both traps of docs/physics.md "The dilute limit is an encounter operator") ----------------------
 
 @pytest.mark.parametrize("scene, collisions", [
     (Scene(1.0), 4 * 10**6),
@@ -230,7 +230,7 @@ def test_non_turning_needle_gives_the_contact_operators_answer():
     """I = 1e4: the needle does not turn during an encounter, so there are no
     recollisions and the encounter operator is the contact operator; gamma_T of both
     equals the disk-tracer value (1 + alpha) M / (2M + (1 - alpha) m) = 0.6 at alpha = 0.5,
-    M = m (PHYSICS.md, k -> 0). n L^2 = 1e-4, so that the contact operator's needle turns
+    M = m (docs/physics.md "Theory", k -> 0). n L^2 = 1e-4, so that the contact operator's needle turns
     ~70 rad between collisions (its orientation is isotropic, as the encounter's is)."""
     scene = Scene(0.5, inertia=1e4, density=1e-4)
     enc = dsmc.run(scene, 2 * 10**6, replicas=8, seed=3, operator="encounter", workers=2)
@@ -266,9 +266,14 @@ def test_result_fields_json_and_provenance():
     # an entry misses about a third of the time; every encounter with a contact has >= 1
     assert 0.2 < r.miss_fraction.value < 0.6 and r.contacts_per_encounter.value >= 1.0
     assert r.entries > r.cost.encounters
-    # Little's law, pooled over replicas: n* = n T_run / (entries tau_e), from the other fields
-    pooled = r.scene.density * r.diagnostics["simulated_time"] / (r.entries * r.encounter_time.value)
-    assert r.overlap_density.value == pytest.approx(pooled, rel=1e-12)
+    # Little's law n* = 1 / (c tau_e), with the entry rate per unit density c = L E|u - V| of
+    # the equilibrium flux, not the run's own count of entries: for a Gaussian needle at
+    # gamma_T and bath points at T/m the relative velocity is Gaussian, E|u - V| =
+    # sqrt(pi/2) sqrt(T/m + gamma_T T/M) (L = M = m = T = 1); allowance k = 4 and 1 % for the
+    # needle's departure from the Gaussian
+    flux = math.sqrt(math.pi / 2) * math.sqrt(1.0 + r.gamma_T.value)
+    little = 1.0 / (flux * r.encounter_time.value)
+    assert abs(r.overlap_density.value - little) <= 4 * r.overlap_density.error + 0.01 * little  # k = 4
     c = dsmc.run(Scene(0.5), 20_000, replicas=2, seed=1, workers=1)
     assert c.to_dict()["operator"] == "contact" and type(c) is dsmc.DSMCResult
 

@@ -1,4 +1,4 @@
-"""Plain reference of the two-body needle-point motion, written from PHYSICS.md apart from
+"""Plain reference of the two-body needle-point motion, written from docs/physics.md apart from
 :mod:`needlebath._contact`: the signed distance, a brute-force first-contact scan, the
 collision rule with the collapse regularisation, and a whole two-body encounter. The MD's
 event kernel and the encounter operator are held to it."""
@@ -128,7 +128,8 @@ def first_contact_scan(p, dv, theta, omega, side, t0, t1, *, grid=200_001, tol=1
 
 
 def collide(v1, omega, v2, theta, lam, restitution, m, M, inertia):
-    """The collision rule of PHYSICS.md, written out plainly (the paper's eqs 5-7).
+    """The collision rule of docs/physics.md ("Collision rule"), written out plainly (the
+    paper's eqs 5-7).
 
     With n = (-sin theta, cos theta) and g = (v1 - v2) . n + lam omega the normal relative
     velocity of the contact (eq 2), the impulse on the needle along n is
