@@ -419,8 +419,21 @@ def split_text(splits, unsplit) -> list:
 
 def fed_arrivals_held(splits, k: float = K_AGREE) -> dict:
     """The fed rung's own arrival measures (``fed_arrivals``) against the arrivals it was fed
-    (``arrivals``), in units of their error bars: ``compared``, ``within`` k, and the
-    ``deviations`` as (label, sigma)."""
+    (``arrivals``), in units of their error bars.
+
+    Parameters
+    ----------
+    splits : list of dict
+        The density study's split entries (``results.json`` ``density_split``).
+    k : float
+        The agreement threshold, in error bars.
+
+    Returns
+    -------
+    dict
+        ``compared`` (measures with a finite error bar), ``within`` (those within ``k``) and
+        ``deviations``, a list of (label, deviation in error bars).
+    """
     devs = []
     for sp in splits:
         own = sp.get("fed_arrivals") or {}
