@@ -4,7 +4,7 @@ needles and densities, and the parts of MD − encounter (``validation.ladder.sp
 
 Run (from a checkout, with the package installed)::
 
-    python benchmarks/density_split.py --out split.json [--md-collisions 2e6] [--seed 2026]
+    python benchmarks/density_split.py --out split.json [--md-collisions 2e6] [--seed 2026] [--densities 0.1,1]
 
 Writes one JSON object: the parameters, and per needle and density the four records' gamma
 values and errors, the fed rung's targets and own measured arrivals, and the split
@@ -25,8 +25,6 @@ from needlebath.validation.ladder import QUANTITIES, split_carrier, split_densit
 #: (alpha, m/M) of the needles, I = 1/12: alpha = 0.5 M = m (its rotational deficit and the
 #: sign change of its gamma_T), the light needle m/M = 10 (its translational excess).
 NEEDLES = ((0.5, 1.0), (0.5, 10.0))
-DENSITIES = (0.1, 1.0)
-
 
 def _values(rec):
     return {q: {"value": rec[q], "err": rec[f"{q}_err"]} for q, _ in QUANTITIES}
@@ -40,6 +38,7 @@ def main(argv=None):
                     help="collisions of each encounter and fed run (default 4e6)")
     ap.add_argument("--replicas", type=int, default=16, help="replicas of every run (default 16)")
     ap.add_argument("--seed", type=int, default=2026, help="root seed (default 2026)")
+    ap.add_argument("--densities", default="0.1,1", help="n L^2 of the MD, comma-separated (default 0.1,1)")
     ap.add_argument("--workers", type=int, default=2, help="threads (default 2)")
     a = ap.parse_args(argv)
     nmd, nenc = int(a.md_collisions), int(a.encounter_collisions)
@@ -51,7 +50,7 @@ def main(argv=None):
         base = Scene(alpha, mass_ratio=m)
         enc = dsmc.run(base, nenc, seed=seed, operator="encounter", **kw).to_dict()
         seed += 1
-        for n in DENSITIES:
+        for n in [float(x) for x in a.densities.split(",")]:
             scene = Scene(alpha, mass_ratio=m, density=n)
             t0 = time.process_time()
             md = explicit_md.run(scene, nmd, seed=seed, **kw).to_dict()
