@@ -17,7 +17,7 @@ def _overlap_only(scene, collisions, seed, **kw):
 
 def test_equipartition_at_alpha_1():
     """alpha = 1, n L^2 = 1 (most encounters overlap): gamma_T = gamma_R = 1 within k = 4
-    error bars (1e6 collisions, 8 replicas: errors ~0.003)."""
+    error bars (1e6 collisions, 8 replicas: errors ~0.002)."""
     r = _overlap_only(Scene(1.0, density=1.0), 1_000_000, seed=41)
     assert abs(r.gamma_T.value - 1.0) <= 4 * r.gamma_T.error  # k = 4
     assert abs(r.gamma_R.value - 1.0) <= 4 * r.gamma_R.error  # k = 4
@@ -55,7 +55,7 @@ def _encounter_limit_agrees(scene, md_collisions, dsmc_collisions, seed, k):
 def test_dilute_limit_is_the_encounter_operator():
     """alpha = 0.5, n L^2 = 0.01 (2 % of encounters overlap): the overlap-only MD's gamma_T,
     gamma_R against the encounter DSMC's within k = 4 combined error bars (MD 1e6
-    collisions, DSMC 2e5; errors ~0.003 and ~0.004)."""
+    collisions, DSMC 2e5; errors ~0.0015 and ~0.004)."""
     _encounter_limit_agrees(Scene(0.5, density=0.01), 1_000_000, 200_000, seed=43, k=4)
 
 
