@@ -77,11 +77,13 @@ def ratio_estimate(name, a, d, sa, sd, scale, warnings, error_bars):
     Returns
     -------
     Estimate
-        The replica mean weighted by d, with the replica error, or the blocking error of
-        the ratio where the rule takes it.
+        The replica mean weighted by d (a replica with d = 0 weighs nothing), with the
+        replica error, or the blocking error of the ratio where the rule takes it.
     """
     with np.errstate(divide="ignore", invalid="ignore"):
-        rep = replica_estimate(scale * a / d, d) if d.sum() > 0 else Estimate(math.nan, math.nan)
+        # a replica with an empty denominator (no returning entry, say) weighs nothing
+        ratios = np.where(d != 0, scale * a / np.where(d != 0, d, 1.0), 0.0)
+        rep = replica_estimate(ratios, d) if d.sum() > 0 else Estimate(math.nan, math.nan)
     err_b, dof_b, conv = math.nan, 0, False
     if sa is not None:
         blk = [ratio_blocking_error(x, y) for x, y in zip(sa, sd)]

@@ -196,3 +196,12 @@ def test_md_cli_prints_and_records_the_arrival_measures(capsys):
     out = capsys.readouterr().out
     assert "arrivals" in out and "returning" in out and "overlapped" in out
     assert f"{d['arrival_flux']:.4f}" in out
+
+
+def test_a_replica_without_returning_entries_weighs_nothing():
+    """A replica with an empty denominator (no returning entry) drops out of the pooled ratio
+    instead of making it NaN: the pooled value is that of the others, sum(a) / sum(d)."""
+    from needlebath.arrival_measures import ratio_estimate
+    a, d = np.array([2.0, 0.0, 3.0, 5.0]), np.array([4.0, 0.0, 5.0, 10.0])
+    e = ratio_estimate("x", a, d, None, None, 1.0, [], {})
+    assert e.value == pytest.approx(10.0 / 19.0, rel=1e-12) and math.isfinite(e.error) and e.error > 0
