@@ -1,0 +1,1003 @@
+"""The atlas of the dilute limit: the encounter operator tabulated on a fixed grid of needles,
+and its interpolation.
+
+The encounter DSMC (``needlebath.dsmc.run(scene, N, operator="encounter")``, default collapse
+model: the exact slide) is the exact n -> 0 limit of the explicit bath. It is tabulated here on
+the rectilinear grid
+
+- alpha: :data:`ALPHAS` = 0, 0.02, 0.05, 0.1, 0.2, ..., 0.9, 0.95, plus alpha = 1, where the limit is
+  equipartition, gamma_T = gamma_R = 1 exactly (not computed, error 0);
+- m/M: :data:`MASS_RATIOS` = ``numpy.geomspace(0.01, 100, 9)``;
+- I/(M L^2): :data:`INERTIAS` = ``numpy.geomspace(1/16, 1, 4)``,
+
+each node an ordinary validation :class:`~needlebath.validation.points.Point` (density
+n L^2 = 1: in the encounter limit the density only sets the clock), so that
+:func:`~needlebath.validation.executors.run_points` runs them resumably, on local workers or
+a Dask cluster, with the same numbers whatever the workers.
+
+Passes. Pass 0 runs every node at :data:`PASS0_COLLISIONS`. Pass k >= 1 adds one point
+(``repeat=k``) to every node whose pooled relative error bar (1 sigma) in either gamma is above
+:data:`TARGET`; its collisions (:func:`topup_collisions`) are sized from the measured error by
+error ~ N^-1/2 to bring the pooled error to :data:`REACH`, rounded up to two significant
+figures and held in [:data:`MIN_TOPUP`, :data:`POINT_MAX`]. A node's points are pooled by
+inverse variance (:func:`pool`). Top-up points are derived from the records of the passes
+before them only, so a rerun derives the same points (same keys, same seeds) and computes
+nothing twice.
+
+Held-out scenes (:data:`HELD_OUT`): scenes that are not nodes, drawn at random with
+:data:`HELD_OUT_SEED`, each run at :data:`HELD_OUT_FACTOR` = 4 times the pooled collisions of
+its nearest computed node ("4x the node precision" is read as 4x the collisions, so that,
+with error ~ N^-1/2, its error bars are about half the node's), split into points of at most
+:data:`POINT_MAX`. They measure the interpolation error (:func:`held_out_error`).
+
+The atlas file (:func:`build` writes ``OUT/atlas.json``; :meth:`Atlas.to_dict`) holds the axes,
+the pooled node values with their errors and collisions, the theory at the nodes, the held-out
+comparison, and the provenance. :class:`Atlas` interpolates the ratio limit / theory (smoother
+than either; the theory is exact and vectorised by :func:`needlebath.theory.solve_grid`) by a
+cubic spline on (alpha, log10 m/M, log10 I/(M L^2)).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import shlex
+import time
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from needlebath.limits import check_seed
+from needlebath.result import VERSION, Estimate, jsonable
+from needlebath.scene import InputError, Scene
+
+__all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "DENSITY", "REPLICAS", "PASS0_COLLISIONS",
+           "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX", "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT",
+           "HELD_OUT", "HELD_OUT_FACTOR", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
+           "pass0_points", "pool", "relative_error", "topup_collisions", "topup_points", "held_out_scenes",
+           "nearest_node", "held_out_points", "held_out_error", "assemble", "build", "interpolation_cost"]
+
+#: The computed alpha nodes (normal restitution); dense near 0, where the slide sets in.
+ALPHAS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+#: The alpha axis of the atlas: the computed nodes and alpha = 1 (equipartition, exact).
+ALPHA_AXIS = ALPHAS + (1.0,)
+#: The mass ratio nodes m/M.
+MASS_RATIOS = tuple(float(x) for x in np.geomspace(0.01, 100.0, 9))
+#: The inertia nodes I/(M L^2).
+INERTIAS = tuple(float(x) for x in np.geomspace(1.0 / 16.0, 1.0, 4))
+#: Bath density n L^2 of every atlas point (in the encounter limit it only sets the clock).
+DENSITY = 1.0
+#: Independent replicas per point (error bars from replicas, raised to blocking when larger).
+REPLICAS = 16
+#: Collisions per node in pass 0.
+PASS0_COLLISIONS = 10**6
+#: Relative error bar (1 sigma) every node should reach in both gammas.
+TARGET = 1e-3
+#: Relative error bar a top-up point is sized to reach (a margin below TARGET for the noise of the
+#: measured error bar itself).
+REACH = 9e-4
+#: Fewest collisions of a top-up point (a smaller point's own error bar is poorly measured).
+MIN_TOPUP = 10**6
+#: Most collisions of one point, so that a pass stays bounded (about 200 CPU s at M = m).
+POINT_MAX = 2 * 10**8
+#: Passes :func:`build` runs by default: pass 0 and three top-up passes.
+DEFAULT_PASSES = 4
+#: Seed of the held-out scenes' draw (the scenes, not their runs: those get the build's seed).
+HELD_OUT_SEED = 2004
+#: Number of held-out scenes.
+HELD_OUT_COUNT = 32
+#: A held-out scene runs this many times the pooled collisions of its nearest node.
+HELD_OUT_FACTOR = 4
+#: The atlas file's format name and version.
+FORMAT = ("needlebath-atlas", 1)
+
+_AXIS_NAMES = ("alpha", "log10_mass_ratio", "log10_inertia")
+#: Closeness in the atlas coordinates under which a query is taken to be on a node (round-off).
+_ON_NODE = 1e-12
+
+
+class Pooled(NamedTuple):
+    """The independent points of one node (or one held-out scene), pooled by inverse variance."""
+
+    gamma_T: Estimate
+    """Pooled gamma_T = <M v^2>/(2T) with its 1-sigma error bar."""
+    gamma_R: Estimate
+    """Pooled gamma_R = <I omega^2>/T with its 1-sigma error bar."""
+    collisions: int
+    """Collisions summed over the points."""
+    points: int
+    """Number of points pooled."""
+    cpu_seconds: float
+    """CPU seconds summed over the points (compilation excluded)."""
+
+
+class AtlasValues(NamedTuple):
+    """What :meth:`Atlas.interpolate` returns, each an array of the broadcast query shape."""
+
+    gamma_T: np.ndarray
+    """The encounter limit's gamma_T, interpolated."""
+    gamma_R: np.ndarray
+    """The encounter limit's gamma_R, interpolated."""
+    gamma_T_err: np.ndarray
+    """The nodes' statistical error bar (1 sigma) of gamma_T, interpolated (linearly, relative);
+    the interpolation error is not included (``Atlas.held_out``)."""
+    gamma_R_err: np.ndarray
+    """The nodes' statistical error bar (1 sigma) of gamma_R, interpolated likewise."""
+
+
+# --- the grid and its points ------------------------------------------------------------------
+
+def node_scenes() -> list[Scene]:
+    """The computed nodes' scenes, alpha slowest, then m/M, then I (alpha = 1 excluded).
+
+    Returns
+    -------
+    list of Scene
+        ``len(ALPHAS) * len(MASS_RATIOS) * len(INERTIAS)`` scenes at density :data:`DENSITY`.
+    """
+    return [Scene(restitution=a, mass_ratio=m, inertia=i, density=DENSITY)
+            for a in ALPHAS for m in MASS_RATIOS for i in INERTIAS]
+
+
+def node_point(scene: Scene, collisions: int, repeat: int):
+    """The atlas point of one scene: the encounter DSMC with :data:`REPLICAS` replicas.
+
+    Parameters
+    ----------
+    scene : Scene
+        A node's or a held-out scene.
+    collisions : int
+        Collisions of the point, total over replicas.
+    repeat : int
+        Its repetition index (the pass, or the part of a held-out scene): only changes the seed.
+
+    Returns
+    -------
+    needlebath.validation.points.Point
+        ``Point.make("dsmc", scene, operator="encounter", collisions=..., replicas=16, repeat=...)``.
+    """
+    from needlebath.validation.points import Point
+    return Point.make("dsmc", scene, operator="encounter", collisions=int(collisions), replicas=REPLICAS,
+                      repeat=int(repeat))
+
+
+def pass0_points() -> list:
+    """Pass 0: every computed node at :data:`PASS0_COLLISIONS`, ``repeat=0``.
+
+    Returns
+    -------
+    list of Point
+        In the order of :func:`node_scenes`.
+    """
+    return [node_point(s, PASS0_COLLISIONS, 0) for s in node_scenes()]
+
+
+def _node_index(scene: Scene) -> tuple[int, int, int] | None:
+    """The (alpha, m/M, I) indices of a node's scene, None for a scene off the grid."""
+    try:
+        return (ALPHAS.index(scene.restitution), MASS_RATIOS.index(scene.mass_ratio),
+                INERTIAS.index(scene.inertia))
+    except ValueError:
+        return None
+
+
+# --- pooling and top-ups ------------------------------------------------------------------------
+
+def pool(records: list[dict]) -> Pooled | None:
+    """Pool independent points of one scene by inverse variance, each gamma separately.
+
+    x = sum(w_i x_i) / sum(w_i), error = 1 / sqrt(sum(w_i)), w_i = 1 / error_i^2. Records whose
+    status is not ``ok`` or without a positive finite error bar are left out.
+
+    Parameters
+    ----------
+    records : list of dict
+        Records of :func:`~needlebath.validation.executors.run_point` (``gamma_T``,
+        ``gamma_T_err``, ``gamma_R``, ``gamma_R_err``, ``collisions``, ``cpu_seconds``).
+
+    Returns
+    -------
+    Pooled or None
+        None when no record is usable.
+    """
+    good = [r for r in records if r.get("status", "ok") == "ok"
+            and all(r.get(q) is not None and math.isfinite(r[q]) for q in ("gamma_T", "gamma_R"))
+            and all(r.get(q) is not None and math.isfinite(r[q]) and r[q] > 0
+                    for q in ("gamma_T_err", "gamma_R_err"))]
+    if not good:
+        return None
+    est = {}
+    for q in ("gamma_T", "gamma_R"):
+        w = np.array([1.0 / r[q + "_err"] ** 2 for r in good])
+        x = np.array([r[q] for r in good])
+        est[q] = Estimate(float(np.sum(w * x) / np.sum(w)), float(1.0 / math.sqrt(np.sum(w))))
+    return Pooled(est["gamma_T"], est["gamma_R"], int(sum(int(r.get("collisions") or 0) for r in good)), len(good),
+                  float(sum(float(r.get("cpu_seconds") or 0.0) for r in good)))
+
+
+def relative_error(pooled: Pooled) -> float:
+    """The larger relative error bar of the two gammas, error / |value|.
+
+    Parameters
+    ----------
+    pooled : Pooled
+        A node's pooled estimates.
+
+    Returns
+    -------
+    float
+        max(gamma_T.error / |gamma_T|, gamma_R.error / |gamma_R|), dimensionless.
+    """
+    return max(e.error / abs(e.value) for e in (pooled.gamma_T, pooled.gamma_R))
+
+
+def _round_up(n: float, digits: int = 2) -> int:
+    """``n`` rounded up to ``digits`` significant figures (stable keys whatever the last bits)."""
+    if n <= 0:
+        return 0
+    scale = 10 ** max(0, math.floor(math.log10(n)) - digits + 1)
+    return int(math.ceil(n / scale - 1e-9) * scale)
+
+
+def topup_collisions(rel_error: float, collisions: int) -> int:
+    """Collisions of a node's next point, sized by error ~ N^-1/2 to reach :data:`REACH`.
+
+    With pooled relative error e at N collisions, the pooled total needed is N (e / REACH)^2, so
+    the new point gets N ((e / REACH)^2 - 1), rounded up to two significant figures and held in
+    [:data:`MIN_TOPUP`, :data:`POINT_MAX`]; 0 when e <= :data:`TARGET` (no top-up).
+
+    Parameters
+    ----------
+    rel_error : float
+        The node's pooled relative error bar (:func:`relative_error`), dimensionless.
+    collisions : int
+        Collisions already pooled at the node.
+
+    Returns
+    -------
+    int
+        Collisions of the top-up point, or 0.
+
+    Raises
+    ------
+    InputError
+        For a negative or non-finite error, or a non-positive collision count.
+    """
+    if not (math.isfinite(rel_error) and rel_error >= 0):
+        raise InputError(f"relative error must be a finite number >= 0, got {rel_error!r}")
+    if not collisions > 0:
+        raise InputError(f"collisions must be positive, got {collisions!r}")
+    if rel_error <= TARGET:
+        return 0
+    need = collisions * ((rel_error / REACH) ** 2 - 1.0)
+    return int(min(POINT_MAX, max(MIN_TOPUP, _round_up(need))))
+
+
+def topup_points(pooled: dict, repeat: int) -> list:
+    """The top-up pass ``repeat``: one point for every node above :data:`TARGET`.
+
+    Parameters
+    ----------
+    pooled : dict
+        Node scene -> :class:`Pooled` (or None for a node without a usable record: it gets no
+        top-up, it is listed among the failed nodes).
+    repeat : int
+        The pass index (>= 1), the points' ``repeat``.
+
+    Returns
+    -------
+    list of Point
+        In the order of ``pooled``.
+    """
+    out = []
+    for scene, p in pooled.items():
+        if p is None:
+            continue
+        n = topup_collisions(relative_error(p), p.collisions)
+        if n:
+            out.append(node_point(scene, n, repeat))
+    return out
+
+
+# --- held-out scenes ----------------------------------------------------------------------------
+
+def held_out_scenes(count: int = HELD_OUT_COUNT, seed: int = HELD_OUT_SEED) -> tuple[Scene, ...]:
+    """Scenes drawn at random over the atlas range: alpha uniform in [0, 1), log m/M uniform in
+    [log 0.01, log 100], log I/(M L^2) uniform in [log 1/16, 0].
+
+    alpha is rounded to 4 decimals, m/M and I to 4 significant figures (readable tables, and
+    keys that do not depend on the last bits of a draw); a draw that lands on a node is redrawn.
+
+    Parameters
+    ----------
+    count : int
+        How many scenes.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    tuple of Scene
+        At density :data:`DENSITY`.
+    """
+    rng = np.random.default_rng(check_seed(seed))
+    lo_m, hi_m = math.log10(MASS_RATIOS[0]), math.log10(MASS_RATIOS[-1])
+    lo_i, hi_i = math.log10(INERTIAS[0]), math.log10(INERTIAS[-1])
+    out = []
+    while len(out) < count:
+        a, x, y = rng.random(3)
+        scene = Scene(restitution=round(float(a), 4),
+                      mass_ratio=float(f"{10 ** (lo_m + (hi_m - lo_m) * x):.4g}"),
+                      inertia=float(f"{10 ** (lo_i + (hi_i - lo_i) * y):.4g}"), density=DENSITY)
+        if _node_index(scene) is None:
+            out.append(scene)
+    return tuple(out)
+
+
+#: The held-out scenes of the atlas.
+HELD_OUT = held_out_scenes()
+
+
+def nearest_node(scene: Scene) -> Scene:
+    """The computed node nearest to ``scene`` in (alpha, log10 m/M, log10 I).
+
+    On a rectilinear grid the nearest node in any axis-weighted Euclidean metric is the
+    nearest value on each axis; alpha = 1 is not a computed node, so alpha snaps to
+    :data:`ALPHAS`.
+
+    Parameters
+    ----------
+    scene : Scene
+        Any scene in the atlas range.
+
+    Returns
+    -------
+    Scene
+        The node's scene.
+    """
+    a = ALPHAS[int(np.argmin(np.abs(np.array(ALPHAS) - scene.restitution)))]
+    m = MASS_RATIOS[int(np.argmin(np.abs(np.log10(MASS_RATIOS) - math.log10(scene.mass_ratio))))]
+    i = INERTIAS[int(np.argmin(np.abs(np.log10(INERTIAS) - math.log10(scene.inertia))))]
+    return Scene(restitution=a, mass_ratio=m, inertia=i, density=DENSITY)
+
+
+def held_out_points(scene: Scene, node_collisions: int) -> list:
+    """A held-out scene's points: :data:`HELD_OUT_FACTOR` times its nearest node's pooled
+    collisions, in equal parts (rounded up) of at most :data:`POINT_MAX` (``repeat`` = the part).
+
+    Parameters
+    ----------
+    scene : Scene
+        The held-out scene.
+    node_collisions : int
+        Pooled collisions of its nearest node (:func:`nearest_node`).
+
+    Returns
+    -------
+    list of Point
+        One or more points.
+    """
+    total = HELD_OUT_FACTOR * int(node_collisions)
+    parts = max(1, math.ceil(total / POINT_MAX))
+    each = -(-total // parts)  # integers: exact, so keys are stable
+    return [node_point(scene, each, j) for j in range(parts)]
+
+
+# --- the atlas file -----------------------------------------------------------------------------
+
+def _grid_array(pooled: dict, field: Callable, fill_alpha_1: float) -> np.ndarray:
+    """An array over the atlas axes of ``field(Pooled)`` (NaN where missing), alpha = 1 filled."""
+    shape = (len(ALPHA_AXIS), len(MASS_RATIOS), len(INERTIAS))
+    out = np.full(shape, np.nan)
+    out[-1] = fill_alpha_1
+    for scene, p in pooled.items():
+        idx = _node_index(scene)
+        if idx is not None and p is not None:
+            out[idx] = field(p)
+    return out
+
+
+def _nested(a: np.ndarray):
+    """An array as nested lists, NaN as None."""
+    return [[[None if not math.isfinite(v) else float(v) for v in row] for row in plane] for plane in a]
+
+
+def assemble(pooled: dict, held_out: list | None = None, provenance: dict | None = None) -> dict:
+    """The atlas record (the content of ``atlas.json``) from pooled node values.
+
+    Parameters
+    ----------
+    pooled : dict
+        Node scene -> :class:`Pooled` (None, or absent, for a node without a usable result:
+        its values are null).
+    held_out : list, optional
+        ``(scene, Pooled)`` pairs of held-out scenes; with a complete atlas, the interpolation
+        error at them is measured (:func:`held_out_error`).
+    provenance : dict, optional
+        Stored as the record's ``provenance``.
+
+    Returns
+    -------
+    dict
+        ``format``, ``format_version``, ``axes`` (``alpha``, ``log10_mass_ratio``,
+        ``log10_inertia``), ``shape``, ``nodes`` (``gamma_T``, ``gamma_T_err``, ``gamma_R``,
+        ``gamma_R_err``, ``collisions``, ``points``: nested lists indexed [alpha][m/M][I], null
+        where missing; alpha = 1 holds 1, 1 with error 0), ``theory`` (``gamma_T``, ``gamma_R``
+        at the nodes, :func:`needlebath.theory.solve_grid`), ``complete``, ``held_out`` (null or
+        :func:`held_out_error`'s record) and ``provenance``.
+    """
+    from needlebath import theory
+    nodes = {
+        "gamma_T": _grid_array(pooled, lambda p: p.gamma_T.value, 1.0),
+        "gamma_T_err": _grid_array(pooled, lambda p: p.gamma_T.error, 0.0),
+        "gamma_R": _grid_array(pooled, lambda p: p.gamma_R.value, 1.0),
+        "gamma_R_err": _grid_array(pooled, lambda p: p.gamma_R.error, 0.0),
+        "collisions": _grid_array(pooled, lambda p: p.collisions, 0.0),
+        "points": _grid_array(pooled, lambda p: p.points, 0.0),
+    }
+    a, m, i = np.meshgrid(ALPHA_AXIS, MASS_RATIOS, INERTIAS, indexing="ij")
+    th = theory.solve_grid(a, m, i)
+    rec = {
+        "format": FORMAT[0], "format_version": FORMAT[1],
+        "quantity": "the encounter limit (needlebath.dsmc.run(..., operator='encounter')), the exact dilute "
+                    "limit; gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T",
+        "axes": {"alpha": list(ALPHA_AXIS), "log10_mass_ratio": [float(x) for x in np.log10(MASS_RATIOS)],
+                 "log10_inertia": [float(x) for x in np.log10(INERTIAS)]},
+        "shape": list(a.shape),
+        "nodes": {k: _nested(v) for k, v in nodes.items()},
+        "theory": {"gamma_T": _nested(th["gamma_T"]), "gamma_R": _nested(th["gamma_R"])},
+        "complete": bool(np.all(np.isfinite(nodes["gamma_T"]))),
+        "held_out": None,
+        "provenance": provenance or {},
+    }
+    if held_out and rec["complete"]:
+        rec["held_out"] = held_out_error(Atlas.from_dict(rec), held_out)
+    return rec
+
+
+def held_out_error(atlas: "Atlas", held_out: list) -> dict:
+    """The interpolation error at held-out scenes, in combined error bars and relative.
+
+    For each scene and gamma: z = (atlas - measured) / sqrt(node_err^2 + measured_err^2) (the
+    atlas' interpolated node error, :class:`AtlasValues`) and rel = atlas / measured - 1. The
+    summary per gamma gives the rms and largest |z|, the fractions within 2 and 3, the rms and
+    largest |rel|, and ``excess_relative`` = sqrt(max(0, mean(rel^2) - mean(s^2))) with
+    s = the combined error bar relative to the measured value: the part of the relative
+    difference that the error bars do not explain, the estimate of the interpolation error.
+
+    Parameters
+    ----------
+    atlas : Atlas
+        A complete atlas.
+    held_out : list
+        ``(scene, Pooled)`` pairs (pairs whose Pooled is None are skipped).
+
+    Returns
+    -------
+    dict
+        ``scenes`` (one row per scene: scene, measured value and error, collisions, the atlas'
+        value and error, z and rel, for each gamma) and ``summary`` (per gamma, plus ``count``).
+    """
+    pairs = [(s, p) for s, p in held_out if p is not None]
+    rows, summary = [], {"count": len(pairs)}
+    if not pairs:
+        return {"scenes": rows, "summary": summary}
+    alpha = np.array([s.restitution for s, _ in pairs])
+    mass = np.array([s.mass_ratio for s, _ in pairs])
+    inertia = np.array([s.inertia for s, _ in pairs])
+    got = atlas.interpolate(alpha, mass, inertia)
+    stats = {}
+    for q in ("gamma_T", "gamma_R"):
+        meas = np.array([getattr(p, q).value for _, p in pairs])
+        merr = np.array([getattr(p, q).error for _, p in pairs])
+        val, err = getattr(got, q), getattr(got, q + "_err")
+        comb = np.hypot(err, merr)
+        stats[q] = dict(value=val, err=err, meas=meas, merr=merr, z=(val - meas) / comb, rel=val / meas - 1.0,
+                        s=comb / meas)
+        z, rel = stats[q]["z"], stats[q]["rel"]
+        summary[q] = {"rms_z": float(np.sqrt(np.mean(z ** 2))), "max_abs_z": float(np.max(np.abs(z))),
+                      "within_2": float(np.mean(np.abs(z) <= 2)), "within_3": float(np.mean(np.abs(z) <= 3)),
+                      "rms_relative": float(np.sqrt(np.mean(rel ** 2))), "max_abs_relative": float(np.max(np.abs(rel))),
+                      "excess_relative": float(math.sqrt(max(0.0, np.mean(rel ** 2) - np.mean(stats[q]["s"] ** 2))))}
+    for n, (s, p) in enumerate(pairs):
+        row = {"scene": {"alpha": s.restitution, "mass_ratio": s.mass_ratio, "inertia": s.inertia},
+               "collisions": p.collisions, "points": p.points}
+        for q in ("gamma_T", "gamma_R"):
+            st = stats[q]
+            row[q] = float(st["meas"][n])
+            row[q + "_err"] = float(st["merr"][n])
+            row["atlas_" + q] = float(st["value"][n])
+            row["atlas_" + q + "_err"] = float(st["err"][n])
+            row["z_" + q] = float(st["z"][n])
+            row["relative_" + q] = float(st["rel"][n])
+        rows.append(row)
+    return {"scenes": rows, "summary": summary}
+
+
+# --- the interpolation --------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Atlas:
+    """The tabulated encounter limit and its interpolation over (alpha, log10 m/M, log10 I).
+
+    The interpolated quantity is the ratio limit / theory of each gamma, a tensor-product cubic
+    spline (``scipy.interpolate.RegularGridInterpolator``, ``method="cubic"``, with a direct
+    sparse solver: its default iterative solver leaves errors of 1e-5 at the nodes) when every
+    axis has at least 4 nodes, else linear; the value is that ratio times
+    :func:`needlebath.theory.solve_grid` at the query. A query on a node returns the node's
+    stored value exactly. The nodes' error bars are interpolated linearly, relative to the value.
+
+    Parameters
+    ----------
+    alpha : numpy.ndarray
+        The alpha axis, shape (na,), increasing, from 0 to 1.
+    log10_mass_ratio : numpy.ndarray
+        The log10 m/M axis, shape (nm,), increasing.
+    log10_inertia : numpy.ndarray
+        The log10 I/(M L^2) axis, shape (ni,), increasing.
+    gamma_T, gamma_R : numpy.ndarray
+        The nodes' values, shape (na, nm, ni), all finite.
+    gamma_T_err, gamma_R_err : numpy.ndarray
+        Their 1-sigma error bars, shape (na, nm, ni).
+    collisions : numpy.ndarray
+        Pooled collisions per node, shape (na, nm, ni).
+    theory_gamma_T, theory_gamma_R : numpy.ndarray
+        The theory at the nodes, shape (na, nm, ni).
+    held_out : dict or None
+        The measured interpolation error (:func:`held_out_error`), if any.
+    provenance : dict
+        How the atlas was made (version, seed, command, CPU seconds, collapse model, ...).
+
+    Attributes
+    ----------
+    method : str
+        The interpolation of the ratios: ``cubic`` or ``linear``.
+    """
+
+    alpha: np.ndarray
+    log10_mass_ratio: np.ndarray
+    log10_inertia: np.ndarray
+    gamma_T: np.ndarray
+    gamma_R: np.ndarray
+    gamma_T_err: np.ndarray
+    gamma_R_err: np.ndarray
+    collisions: np.ndarray
+    theory_gamma_T: np.ndarray
+    theory_gamma_R: np.ndarray
+    held_out: dict | None = None
+    provenance: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        from scipy.interpolate import RegularGridInterpolator
+        from scipy.sparse.linalg import spsolve
+        axes = (self.alpha, self.log10_mass_ratio, self.log10_inertia)
+        shape = tuple(len(a) for a in axes)
+        for name in ("alpha", "log10_mass_ratio", "log10_inertia", "gamma_T", "gamma_R", "gamma_T_err",
+                     "gamma_R_err", "collisions", "theory_gamma_T", "theory_gamma_R"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+            if name not in _AXIS_NAMES and a.shape != shape:
+                raise InputError(f"atlas {name} has shape {a.shape}, the axes {shape}")
+        axes = (self.alpha, self.log10_mass_ratio, self.log10_inertia)
+        for name, a in zip(_AXIS_NAMES, axes):
+            if a.ndim != 1 or len(a) < 2 or np.any(np.diff(a) <= 0) or not np.all(np.isfinite(a)):
+                raise InputError(f"atlas axis {name} must be at least two increasing finite numbers")
+        missing = int(np.sum(~np.isfinite(self.gamma_T) | ~np.isfinite(self.gamma_R)))
+        if missing:
+            raise InputError(f"the atlas is incomplete: {missing} of {self.gamma_T.size} nodes have no value")
+        ratio = np.stack([self.gamma_T / self.theory_gamma_T, self.gamma_R / self.theory_gamma_R], axis=-1)
+        rel = np.stack([self.gamma_T_err / self.gamma_T, self.gamma_R_err / self.gamma_R], axis=-1)
+        method = "cubic" if min(shape) >= 4 else "linear"
+        kw = {"solver": spsolve} if method == "cubic" else {}
+        object.__setattr__(self, "method", method)
+        object.__setattr__(self, "_ratio", RegularGridInterpolator(axes, ratio, method=method, **kw))
+        object.__setattr__(self, "_rel", RegularGridInterpolator(axes, rel, method="linear"))
+
+    @classmethod
+    def from_dict(cls, record: dict) -> "Atlas":
+        """The atlas of an atlas record (:func:`assemble`, the content of ``atlas.json``).
+
+        Parameters
+        ----------
+        record : dict
+            The record.
+
+        Returns
+        -------
+        Atlas
+            The atlas.
+
+        Raises
+        ------
+        InputError
+            For a record of another format or version, or an incomplete atlas.
+        """
+        if not isinstance(record, dict) or record.get("format") != FORMAT[0]:
+            raise InputError(f"not a needlebath atlas (format {FORMAT[0]!r} expected)")
+        if record.get("format_version") != FORMAT[1]:
+            raise InputError(f"atlas format version {record.get('format_version')!r} is not {FORMAT[1]}")
+        arr = lambda x: np.array([[[np.nan if v is None else v for v in row] for row in plane] for plane in x],
+                                 dtype=float)
+        nodes, th = record["nodes"], record["theory"]
+        return cls(*(np.array(record["axes"][k], dtype=float) for k in _AXIS_NAMES),
+                   arr(nodes["gamma_T"]), arr(nodes["gamma_R"]), arr(nodes["gamma_T_err"]), arr(nodes["gamma_R_err"]),
+                   arr(nodes["collisions"]), arr(th["gamma_T"]), arr(th["gamma_R"]), record.get("held_out"),
+                   dict(record.get("provenance") or {}))
+
+    @classmethod
+    def load(cls, path) -> "Atlas":
+        """Read an atlas file (``atlas.json``).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file.
+
+        Returns
+        -------
+        Atlas
+            The atlas.
+
+        Raises
+        ------
+        InputError
+            When the file cannot be read or is not a complete atlas.
+        """
+        try:
+            record = json.loads(Path(path).read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise InputError(f"cannot read the atlas {path}: {exc.strerror or exc}") from None
+        except ValueError:
+            raise InputError(f"the atlas {path} is not JSON") from None
+        return cls.from_dict(record)
+
+    def coordinates(self, restitution, mass_ratio, inertia) -> np.ndarray:
+        """The atlas coordinates (alpha, log10 m/M, log10 I) of broadcast queries, checked.
+
+        Parameters
+        ----------
+        restitution : array_like
+            alpha, within the alpha axis (0 to 1).
+        mass_ratio : array_like
+            m/M, within the atlas' range.
+        inertia : array_like
+            I/(M L^2), within the atlas' range.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (..., 3), the broadcast query shape then the three coordinates.
+
+        Raises
+        ------
+        InputError
+            For a non-finite or non-positive value, or one outside the atlas' range, naming it.
+        """
+        a, m, i = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (restitution, mass_ratio, inertia)))
+        for name, x in (("restitution alpha", a), ("mass ratio m/M", m), ("inertia I/(M L^2)", i)):
+            if not np.all(np.isfinite(x)):
+                raise InputError(f"{name} must be finite numbers")
+        for name, x in (("mass ratio m/M", m), ("inertia I/(M L^2)", i)):
+            if np.any(x <= 0):
+                raise InputError(f"{name} must be positive, got {float(x[x <= 0].flat[0])!r}")
+        coords = np.stack([a, np.log10(m), np.log10(i)], axis=-1)
+        for n, (name, axis, unlog) in enumerate((("restitution alpha", self.alpha, False),
+                                                 ("mass ratio m/M", self.log10_mass_ratio, True),
+                                                 ("inertia I/(M L^2)", self.log10_inertia, True))):
+            c = coords[..., n]
+            bad = (c < axis[0] - _ON_NODE) | (c > axis[-1] + _ON_NODE)
+            if np.any(bad):
+                lo, hi = (10 ** axis[0], 10 ** axis[-1]) if unlog else (axis[0], axis[-1])
+                value = float((10 ** c[bad] if unlog else c[bad]).flat[0])
+                raise InputError(f"{name} = {value:.6g} is outside the atlas range [{lo:.6g}, {hi:.6g}]"
+                                 + (f" ({int(bad.sum())} of {bad.size} queries)" if bad.size > 1 else ""))
+            coords[..., n] = np.clip(c, axis[0], axis[-1])
+        return coords
+
+    def interpolate(self, restitution, mass_ratio=1.0, inertia=1.0 / 12.0) -> AtlasValues:
+        """The encounter limit's gamma_T, gamma_R and the nodes' error bars at any needles in range.
+
+        gamma = R(alpha, log10 m/M, log10 I) * gamma_theory(alpha, m/M, I), R the spline of the
+        nodes' ratios limit / theory; on a node (to 1e-12 in the coordinates) the node's stored
+        value itself. Vectorised over broadcast inputs.
+
+        Parameters
+        ----------
+        restitution : array_like
+            alpha in [0, 1].
+        mass_ratio : array_like
+            m/M, bath point mass over needle mass, within the atlas range.
+        inertia : array_like
+            I/(M L^2), within the atlas range.
+
+        Returns
+        -------
+        AtlasValues
+            Arrays of the broadcast shape of the inputs (0-d for scalars).
+
+        Raises
+        ------
+        InputError
+            For a query outside the atlas range, or not a finite number.
+        """
+        from needlebath import theory
+        coords = self.coordinates(restitution, mass_ratio, inertia)
+        shape = coords.shape[:-1]
+        flat = coords.reshape(-1, 3)
+        ratio = self._ratio(flat)
+        rel = self._rel(flat)
+        th = theory.solve_grid(flat[:, 0], 10 ** flat[:, 1], 10 ** flat[:, 2])
+        out = {"gamma_T": ratio[:, 0] * th["gamma_T"], "gamma_R": ratio[:, 1] * th["gamma_R"]}
+        index, on = [], np.ones(len(flat), dtype=bool)
+        for n, axis in enumerate((self.alpha, self.log10_mass_ratio, self.log10_inertia)):
+            j = np.clip(np.searchsorted(axis, flat[:, n]), 1, len(axis) - 1)
+            j = np.where(np.abs(axis[j - 1] - flat[:, n]) <= np.abs(axis[j] - flat[:, n]), j - 1, j)
+            on &= np.abs(axis[j] - flat[:, n]) <= _ON_NODE
+            index.append(j)
+        if np.any(on):
+            at = tuple(ix[on] for ix in index)
+            out["gamma_T"][on] = self.gamma_T[at]
+            out["gamma_R"][on] = self.gamma_R[at]
+            rel[on] = np.stack([self.gamma_T_err[at] / self.gamma_T[at], self.gamma_R_err[at] / self.gamma_R[at]], -1)
+        err_T, err_R = rel[:, 0] * np.abs(out["gamma_T"]), rel[:, 1] * np.abs(out["gamma_R"])
+        return AtlasValues(out["gamma_T"].reshape(shape), out["gamma_R"].reshape(shape), err_T.reshape(shape),
+                           err_R.reshape(shape))
+
+    def to_dict(self) -> dict:
+        """The atlas record (the format of ``atlas.json``, :func:`assemble`).
+
+        Returns
+        -------
+        dict
+            The record; :meth:`from_dict` reads it back.
+        """
+        nodes = {"gamma_T": self.gamma_T, "gamma_T_err": self.gamma_T_err, "gamma_R": self.gamma_R,
+                 "gamma_R_err": self.gamma_R_err, "collisions": self.collisions}
+        return {"format": FORMAT[0], "format_version": FORMAT[1],
+                "axes": {k: [float(x) for x in getattr(self, k)] for k in _AXIS_NAMES},
+                "shape": list(self.gamma_T.shape), "nodes": {k: _nested(v) for k, v in nodes.items()},
+                "theory": {"gamma_T": _nested(self.theory_gamma_T), "gamma_R": _nested(self.theory_gamma_R)},
+                "complete": True, "held_out": self.held_out, "provenance": self.provenance}
+
+
+def interpolation_cost(atlas: Atlas, scenes: int = 10**4, seed: int = 0, repeats: int = 20) -> dict:
+    """CPU seconds of one :meth:`Atlas.interpolate` call for one scene and for ``scenes`` scenes.
+
+    Parameters
+    ----------
+    atlas : Atlas
+        The atlas.
+    scenes : int
+        Scenes of the vectorised call, drawn uniformly over the atlas' coordinates.
+    seed : int
+        Seed of the draw.
+    repeats : int
+        Calls timed for one scene (the median is kept).
+
+    Returns
+    -------
+    dict
+        ``one_scene_cpu_seconds`` (median over ``repeats`` calls), ``scenes`` and
+        ``many_scenes_cpu_seconds`` (one call), ``per_scene_cpu_seconds``.
+    """
+    rng = np.random.default_rng(seed)
+    axes = (atlas.alpha, atlas.log10_mass_ratio, atlas.log10_inertia)
+    c = np.stack([ax[0] + (ax[-1] - ax[0]) * rng.random(scenes) for ax in axes], axis=-1)
+    a, m, i = c[:, 0], 10 ** c[:, 1], 10 ** c[:, 2]
+    one = []
+    for n in range(repeats):
+        t0 = time.process_time()
+        atlas.interpolate(a[n % scenes], m[n % scenes], i[n % scenes])
+        one.append(time.process_time() - t0)
+    t0 = time.process_time()
+    atlas.interpolate(a, m, i)
+    many = time.process_time() - t0
+    return {"one_scene_cpu_seconds": float(np.median(one)), "scenes": int(scenes),
+            "many_scenes_cpu_seconds": float(many), "per_scene_cpu_seconds": float(many / scenes)}
+
+
+# --- the build ----------------------------------------------------------------------------------
+
+def _pass_budget(number: int, kind: str, points: list, records: list[dict]) -> dict:
+    done = [r for r in records if r is not None]
+    return {"pass": number, "kind": kind, "points": len(points), "finished": len(done),
+            "collisions": int(sum(p.opts["collisions"] for p in points)),
+            "cpu_seconds": float(sum(float(r.get("cpu_seconds") or 0.0) for r in done)),
+            "compile_seconds": float(sum(float(r.get("compile_seconds") or 0.0) for r in done))}
+
+
+class _Offset:
+    """A progress reporter over several passes: points of the passes before counted as done."""
+
+    def __init__(self, progress):
+        self.progress, self.before = progress, 0
+
+    def points(self, done, total):
+        if hasattr(self.progress, "points"):
+            self.progress.points(self.before + done, self.before + total)
+        else:
+            self.progress(done / total if total else 1.0)
+
+
+def build(out_dir, seed: int = 0, workers: int = 2, scheduler: str | None = None, passes: int = DEFAULT_PASSES,
+          held_out: bool = True, progress=None, command: str | None = None,
+          log: Callable[[str], None] | None = None) -> dict:
+    """Compute the atlas resumably into ``out_dir/points.jsonl`` and write ``out_dir/atlas.json``.
+
+    Runs pass 0 and up to ``passes - 1`` top-up passes (fewer when every node is within
+    :data:`TARGET`), then, with ``held_out``, the held-out scenes sized from the final node
+    budgets. Every finished point is appended to ``points.jsonl`` at once; a rerun into the same
+    directory reads them back and computes only what is missing. ``atlas.json`` is written from
+    what is finished, also when the build is interrupted.
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        Output directory (created if needed).
+    seed : int
+        Root seed; every point's seed derives from it and the point.
+    workers : int
+        Local worker processes (ignored with ``scheduler``).
+    scheduler : str, optional
+        Address of a Dask distributed scheduler to run the points on.
+    passes : int
+        Passes at most, pass 0 included (1: pass 0 only).
+    held_out : bool
+        Whether to run the held-out scenes and measure the interpolation error.
+    progress : callable or needlebath.cli.progress.Progress, optional
+        Told the points done over the passes run so far.
+    command : str, optional
+        The command line stored in the provenance (default: the ``needlebath atlas`` command
+        that rebuilds this atlas).
+    log : callable, optional
+        Called with one line of text per pass.
+
+    Returns
+    -------
+    dict
+        The atlas record written to ``atlas.json`` (:func:`assemble`).
+
+    Raises
+    ------
+    InputError
+        For bad arguments, an output that cannot be written, or one another process is writing.
+    """
+    from needlebath.validation.executors import load_results, output_lock, run_points
+    from needlebath.validation.points import point_key
+    seed = check_seed(seed)
+    if isinstance(passes, bool) or not isinstance(passes, (int, np.integer)) or not passes >= 1:
+        raise InputError(f"passes must be a whole number >= 1, got {passes!r}")
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the output directory {out}: {exc.strerror or exc}") from None
+    if not out.is_dir():
+        raise InputError(f"--out {out} is not a directory")
+    results = out / "points.jsonl"
+    if command is None:
+        command = " ".join(["needlebath atlas --out", shlex.quote(str(out)), f"--seed {seed}", f"--passes {passes}"]
+                           + ([] if held_out else ["--no-held-out"]))
+    say = log or (lambda _msg: None)
+    reporter = _Offset(progress) if progress is not None else None
+    scenes = node_scenes()
+    runs: list[tuple[str, list]] = []  # (kind, points) of each pass begun
+    ended: dict[int, list] = {}  # pass number -> its records, for the passes that ended
+    t0 = time.time()
+
+    def run(kind, points):
+        runs.append((kind, points))
+        recs = run_points(points, seed, workers=workers, scheduler=scheduler, results=results, progress=reporter)
+        ended[len(runs) - 1] = recs
+        if reporter is not None:
+            reporter.before += len(points)
+        return recs
+
+    def finished_records():
+        """Records of every point begun: those a pass returned, else those already in the file."""
+        done = load_results(results)
+        got = []
+        for n, (_, points) in enumerate(runs):
+            if n in ended:
+                got.append(ended[n])
+            else:
+                got.append([done.get(f"{seed}|{point_key(p)}") for p in points])
+        return got
+
+    def pooled_nodes(upto):
+        by_scene = {s: [] for s in scenes}
+        for (kind, points), recs in zip(runs[:upto], finished_records()[:upto]):
+            if kind == "held-out":
+                continue
+            for p, r in zip(points, recs):
+                if r is not None:
+                    by_scene[p.scene].append(r)
+        return {s: pool(rs) for s, rs in by_scene.items()}
+
+    if workers > 1 and scheduler is None and _is_real_encounter():
+        from needlebath.validation.suite import _warm_one
+        _warm_one("encounter", say)  # compile once, before the pool forks
+    with output_lock(results, what=f"--out {out}"):
+        try:
+            recs = run("pass", pass0_points())
+            say(f"pass 0: {len(recs)} nodes at {PASS0_COLLISIONS:.0e} collisions")
+            for k in range(1, passes):
+                points = topup_points(pooled_nodes(len(runs)), k)
+                if not points:
+                    break
+                run("pass", points)
+                say(f"pass {k}: {len(points)} nodes topped up, {sum(p.opts['collisions'] for p in points):.3g} "
+                    f"collisions")
+            if held_out:
+                nodes = pooled_nodes(len(runs))
+                points = []
+                for s in HELD_OUT:
+                    near = nodes.get(nearest_node(s))
+                    points += held_out_points(s, near.collisions if near else PASS0_COLLISIONS)
+                run("held-out", points)
+                say(f"held-out: {len(HELD_OUT)} scenes, {len(points)} points")
+        finally:
+            record = _write(out, seed, command, runs, finished_records(), pooled_nodes, time.time() - t0)
+    return record
+
+
+def _is_real_encounter() -> bool:
+    """Whether the dsmc points run the package's own encounter DSMC (not a registered stand-in)."""
+    from needlebath.validation import points as registry
+    return registry._ADAPTERS.get(("dsmc", "steady")) is registry._dsmc_steady
+
+
+def _write(out: Path, seed: int, command: str, runs: list, records: list, pooled_nodes, wall: float) -> dict:
+    """Assemble the atlas from the records of the passes begun and write ``out/atlas.json``."""
+    nodes = pooled_nodes(len(runs))
+    held = None
+    for (kind, points), recs in zip(runs, records):
+        if kind == "held-out":
+            by_scene = {}
+            for p, r in zip(points, recs):
+                by_scene.setdefault(p.scene, []).append(r)
+            held = [(s, pool([r for r in rs if r is not None])) for s, rs in by_scene.items()]
+    flat = [r for recs in records for r in recs if r is not None]
+    budgets = [_pass_budget(n, kind, points, recs) for n, ((kind, points), recs) in enumerate(zip(runs, records))]
+    models = sorted({str((r.get("parameters") or {}).get("collapse")) for r in flat
+                     if (r.get("parameters") or {}).get("collapse") is not None})
+    snaps = sorted({(r.get("parameters") or {}).get("snap_speed") for r in flat
+                    if (r.get("parameters") or {}).get("snap_speed") is not None})
+    above = [{"alpha": s.restitution, "mass_ratio": s.mass_ratio, "inertia": s.inertia,
+              "relative_error": relative_error(p), "collisions": p.collisions}
+             for s, p in nodes.items() if p is not None and relative_error(p) > TARGET]
+    failed = [{"alpha": s.restitution, "mass_ratio": s.mass_ratio, "inertia": s.inertia}
+              for s, p in nodes.items() if p is None]
+    provenance = {
+        "version": VERSION, "seed": seed, "command": command,
+        "cpu_seconds": float(sum(float(r.get("cpu_seconds") or 0.0) for r in flat)),
+        "compile_seconds": float(sum(float(r.get("compile_seconds") or 0.0) for r in flat)),
+        "wall_seconds_this_build": float(wall),
+        "collapse_model": models[0] if len(models) == 1 else (models or "slide (the encounter operator's default)"),
+        "snap_speed": snaps[0] if len(snaps) == 1 else snaps,
+        "operator": "encounter", "density": DENSITY, "replicas": REPLICAS,
+        "pass0_collisions": PASS0_COLLISIONS, "target": TARGET, "reach": REACH, "min_topup": MIN_TOPUP,
+        "point_max": POINT_MAX, "held_out_seed": HELD_OUT_SEED, "held_out_factor": HELD_OUT_FACTOR,
+        "passes": [b for b in budgets if b["kind"] == "pass"],
+        "held_out_budget": next((b for b in budgets if b["kind"] == "held-out"), None),
+        "above_target": above, "failed_nodes": failed,
+        "errors": [{"point": r.get("point"), "message": r.get("message")} for r in flat
+                   if r.get("status") not in ("ok", "failed")],
+    }
+    record = jsonable(assemble(nodes, held, provenance))
+    if record["complete"]:
+        with contextlib.suppress(Exception):
+            record["provenance"]["interpolation_cost"] = interpolation_cost(Atlas.from_dict(record))
+    path = out / "atlas.json"
+    tmp = out / ".atlas.json.tmp"
+    try:
+        tmp.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return record
