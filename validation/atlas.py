@@ -406,6 +406,22 @@ def _nested(a: np.ndarray):
     return [[[None if not math.isfinite(v) else float(v) for v in row] for row in plane] for plane in a]
 
 
+def _record(axes, nodes: dict, theory_T: np.ndarray, theory_R: np.ndarray, held_out, provenance: dict) -> dict:
+    """The atlas record of axes, node arrays and the theory at the nodes (the file's one layout)."""
+    return {
+        "format": FORMAT[0], "format_version": FORMAT[1],
+        "quantity": "the encounter limit (needlebath.dsmc.run(..., operator='encounter')), the exact dilute "
+                    "limit; gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T",
+        "axes": {k: [float(x) for x in ax] for k, ax in zip(_AXIS_NAMES, axes)},
+        "shape": list(np.shape(nodes["gamma_T"])),
+        "nodes": {k: _nested(v) for k, v in nodes.items()},
+        "theory": {"gamma_T": _nested(theory_T), "gamma_R": _nested(theory_R)},
+        "complete": bool(np.all(np.isfinite(nodes["gamma_T"]) & np.isfinite(nodes["gamma_R"]))),
+        "held_out": held_out,
+        "provenance": provenance,
+    }
+
+
 def assemble(pooled: dict, held_out: list | None = None, provenance: dict | None = None) -> dict:
     """The atlas record (the content of ``atlas.json``) from pooled node values.
 
@@ -441,19 +457,8 @@ def assemble(pooled: dict, held_out: list | None = None, provenance: dict | None
     }
     a, m, i = np.meshgrid(ALPHA_AXIS, MASS_RATIOS, INERTIAS, indexing="ij")
     th = theory.solve_grid(a, m, i)
-    rec = {
-        "format": FORMAT[0], "format_version": FORMAT[1],
-        "quantity": "the encounter limit (needlebath.dsmc.run(..., operator='encounter')), the exact dilute "
-                    "limit; gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T",
-        "axes": {"alpha": list(ALPHA_AXIS), "log10_mass_ratio": [float(x) for x in np.log10(MASS_RATIOS)],
-                 "log10_inertia": [float(x) for x in np.log10(INERTIAS)]},
-        "shape": list(a.shape),
-        "nodes": {k: _nested(v) for k, v in nodes.items()},
-        "theory": {"gamma_T": _nested(th["gamma_T"]), "gamma_R": _nested(th["gamma_R"])},
-        "complete": bool(np.all(np.isfinite(nodes["gamma_T"]))),
-        "held_out": None,
-        "provenance": provenance or {},
-    }
+    axes = (ALPHA_AXIS, np.log10(MASS_RATIOS), np.log10(INERTIAS))
+    rec = _record(axes, nodes, th["gamma_T"], th["gamma_R"], None, provenance or {})
     if held_out and rec["complete"]:
         rec["held_out"] = held_out_error(Atlas.from_dict(rec), held_out)
     return rec
@@ -758,11 +763,8 @@ class Atlas:
         """
         nodes = {"gamma_T": self.gamma_T, "gamma_T_err": self.gamma_T_err, "gamma_R": self.gamma_R,
                  "gamma_R_err": self.gamma_R_err, "collisions": self.collisions}
-        return {"format": FORMAT[0], "format_version": FORMAT[1],
-                "axes": {k: [float(x) for x in getattr(self, k)] for k in _AXIS_NAMES},
-                "shape": list(self.gamma_T.shape), "nodes": {k: _nested(v) for k, v in nodes.items()},
-                "theory": {"gamma_T": _nested(self.theory_gamma_T), "gamma_R": _nested(self.theory_gamma_R)},
-                "complete": True, "held_out": self.held_out, "provenance": self.provenance}
+        return _record((self.alpha, self.log10_mass_ratio, self.log10_inertia), nodes, self.theory_gamma_T,
+                       self.theory_gamma_R, self.held_out, self.provenance)
 
 
 def interpolation_cost(atlas: Atlas, scenes: int = 10**4, seed: int = 0, repeats: int = 20) -> dict:
