@@ -301,7 +301,7 @@ def test_a_resumed_build_computes_nothing_twice(stand_in, tmp_path):
 
 def test_the_same_seed_gives_the_same_atlas_whatever_the_run(stand_in, tmp_path):
     a = A.build(tmp_path / "a", seed=1, workers=1, passes=1, held_out=False)
-    b = A.build(tmp_path / "b", seed=1, workers=1, passes=1, held_out=False)
+    b = A.build(tmp_path / "b", seed=1, workers=2, passes=1, held_out=False)  # a process pool
     c = A.build(tmp_path / "c", seed=2, workers=1, passes=1, held_out=False)
     assert a["nodes"] == b["nodes"] and a["nodes"] != c["nodes"]
     assert a["provenance"]["above_target"] and len(a["provenance"]["passes"]) == 1
