@@ -31,7 +31,33 @@ from needlebath.scene import InputError, Scene
 
 __version__ = VERSION
 
-__all__ = ["Scene", "InputError", "Estimate", "Cost", "Provenance", "VERSION"]
+__all__ = ["Scene", "InputError", "Estimate", "Cost", "Provenance", "VERSION", "predict"]
+
+
+def predict(scene, tolerance=0.01, **options):
+    """gamma_T, gamma_R of a scene within a relative tolerance, from the cheapest source good enough.
+
+    A thin entry to :func:`needlebath.validation.predict.predict`, imported inside the call so
+    that the package root imports no rung (the one exception of ``tests/test_layout.py``).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (reduced units, T = 1).
+    tolerance : float or str
+        Relative tolerance tau on both gammas, 1 sigma (``0.01`` or ``"1%"``).
+    **options
+        ``max_cpu``, ``plan``, ``seed``, ``workers``, ``atlas``, ``density_law``, ``work_precision``:
+        as for :func:`needlebath.validation.predict.predict`.
+
+    Returns
+    -------
+    needlebath.validation.predict.Prediction
+        The frozen answer: values with total error bars, source, error budget, the theory's
+        distance, cost and provenance.
+    """
+    from needlebath.validation.predict import predict as _predict
+    return _predict(scene, tolerance, **options)
 
 # The method packages (theory/, dsmc/, ...) stand beside this folder in a source checkout and
 # are mapped under needlebath by installation alone (pyproject.toml's package-dir). Imported as

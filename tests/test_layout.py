@@ -3,7 +3,9 @@
 - ``theory`` imports no other package of needlebath (only the ground floor);
 - ``dsmc`` and ``explicit_md`` import neither each other nor ``validation`` or the CLI
   (the DSMC's plan may ask the theory for its time scales);
-- the ground floor (``needlebath/`` outside ``cli/`` and ``__main__``) imports no rung.
+- the ground floor (``needlebath/`` outside ``cli/`` and ``__main__``) imports no rung, but for
+  one documented exception (:data:`EXCEPTIONS`): ``needlebath.predict``, a thin function that
+  imports ``validation.predict`` inside the call, so that ``needlebath.predict(scene)`` works.
 
 Read from the source with :mod:`ast`, so imports inside functions count too.
 """
@@ -27,12 +29,27 @@ FORBIDDEN = {
 }
 
 
+#: (file, function) -> the rung it may import inside that function, and nowhere else.
+EXCEPTIONS = {("needlebath/__init__.py", "predict"): "validation"}
+
+
 def _imports(path: Path, package: str) -> set[str]:
     """The needlebath subpackages a module imports (``needlebath.X...`` -> X; relative imports
     inside a rung resolve to the rung itself)."""
     tree = ast.parse(path.read_text(), filename=str(path))
+    rel = path.resolve().relative_to(ROOT).as_posix() if path.resolve().is_relative_to(ROOT) else None
+    allowed = {n for (f, fn), n in EXCEPTIONS.items() if f == rel}
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef) and (rel, node.name) in EXCEPTIONS and node in tree.body:
+            for sub in ast.walk(node):
+                if isinstance(sub, ast.ImportFrom) and not sub.level and \
+                        (sub.module or "").split(".")[:2] == ["needlebath", EXCEPTIONS[(rel, node.name)]]:
+                    skip.add(id(sub))
     names = set()
     for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
         if isinstance(node, ast.Import):
             mods = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -69,6 +86,26 @@ def test_no_rung_reaches_past_the_ground_floor(folder):
         if found:
             bad.append(f"{path.relative_to(ROOT)} imports {', '.join(sorted(found))}")
     assert not bad, "; ".join(bad)
+
+
+def test_the_one_exception_is_the_thin_predict_function():
+    """needlebath.predict may import validation.predict inside its body; the same import at the
+    root's top level, or in another function, is still caught."""
+    import textwrap
+    path = ROOT / "needlebath" / "__init__.py"
+    assert "validation" not in _imports(path, "needlebath")
+    tree = ast.parse(path.read_text())
+    fn = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "predict"]
+    assert len(fn) == 1 and len(fn[0].body) <= 3, "the exception is for a thin function only"
+    probe = ROOT / "needlebath" / "_layout_probe.py"
+    try:
+        probe.write_text(textwrap.dedent("""
+            def predict():
+                from needlebath.validation.predict import predict
+        """))
+        assert _imports(probe, "needlebath") == {"validation"}
+    finally:
+        probe.unlink()
 
 
 def test_the_check_reads_imports_inside_functions(tmp_path):

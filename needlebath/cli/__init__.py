@@ -24,7 +24,7 @@ import time
 from needlebath.scene import InputError
 
 #: Subcommands in the order ``--help`` lists them.
-SUBCOMMANDS = ("theory", "dsmc", "md", "sweep", "validate", "atlas", "baseline", "regress", "plot")
+SUBCOMMANDS = ("theory", "dsmc", "md", "sweep", "validate", "atlas", "predict", "baseline", "regress", "plot")
 
 
 class Terminated(KeyboardInterrupt):

@@ -243,3 +243,31 @@ def scene_from_args(args) -> Scene:
 __all__ = ["number", "grid", "count", "add_scene_arguments", "add_seed_argument", "add_workers_argument",
            "add_relax_arguments", "refuse_relax_options", "add_quiet_argument", "scene_from_args", "InputError",
            "MAX_SEED"]
+
+
+def scene_grid(args):
+    """The scenes of the outer product of --alpha, --mass-ratio, --inertia, --density grids.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options whose ``alpha``, ``mass_ratio``, ``inertia``, ``density`` are grids.
+
+    Returns
+    -------
+    list of Scene
+        The scenes, alpha slowest; each value validated by :class:`~needlebath.scene.Scene`
+        (one-line errors).
+
+    Raises
+    ------
+    InputError
+        For a grid of more than ``MAX_GRID`` points.
+    """
+    axes = [np.atleast_1d(v) for v in (args.alpha, args.mass_ratio, args.inertia, args.density)]
+    size = int(np.prod([len(v) for v in axes], dtype=float))
+    if size > MAX_GRID:
+        raise InputError(f"the grid has {size} points, more than {MAX_GRID}")
+    mesh = [v.ravel() for v in np.meshgrid(*axes, indexing="ij")]
+    return [Scene(restitution=float(al), mass_ratio=float(m), inertia=float(i), density=float(n))
+            for al, m, i, n in zip(*mesh)]

@@ -39,6 +39,14 @@ def add_parser(subparsers):
                    help=f"passes at most, pass 0 included; 1 runs pass 0 only (default {DEFAULT_PASSES})")
     p.add_argument("--no-held-out", dest="held_out", action="store_false",
                    help="do not run the held-out scenes (no interpolation error is measured)")
+    p.add_argument("--density-law", action="store_true",
+                   help="instead of the atlas, measure the density law a n (MD at n L^2 = 0.1 and 0.3 against the "
+                        "encounter limit) on the builder's needles into OUT/density_law.json, resumable "
+                        "(OUT/density_points.jsonl)")
+    p.add_argument("--md-collisions", type=count("md-collisions"), default=4 * 10**6,
+                   help="with --density-law: collisions of each MD point (default 4e6)")
+    p.add_argument("--limit-collisions", type=count("limit-collisions"), default=4 * 10**7,
+                   help="with --density-law: collisions of each encounter-limit point (default 4e7)")
     add_quiet_argument(p)
     p.set_defaults(run=run)
     return p
@@ -59,6 +67,8 @@ def run(args) -> int:
     """
     from needlebath.cli.progress import Progress
     from needlebath.validation.atlas import build
+    if args.density_law:
+        return _run_density_law(args)
 
     log = lambda msg: print(f"needlebath atlas: {msg}", file=sys.stderr)
     with Progress("atlas", unit="pt", quiet=args.quiet) as bar:
@@ -81,6 +91,18 @@ def run(args) -> int:
         print(f"needlebath atlas: {len(prov['errors'])} point(s) ended in an error (a bug, not physics)",
               file=sys.stderr)
         return 1
+    return 0
+
+
+def _run_density_law(args) -> int:
+    from needlebath.cli.progress import Progress
+    from needlebath.validation.predict import DENSITY_LAW_NEEDLES, build_density_law
+    with Progress("density law", unit="pt", quiet=args.quiet) as bar:
+        law = build_density_law(args.out, DENSITY_LAW_NEEDLES, md_collisions=args.md_collisions,
+                                limit_collisions=args.limit_collisions, seed=args.seed, workers=args.workers,
+                                scheduler=args.scheduler, progress=bar)
+    print(f"wrote {args.out}/density_law.json ({len(law.entries)} of {len(DENSITY_LAW_NEEDLES)} needles; "
+          f"{law.provenance.get('cpu_seconds', 0.0):.0f} CPU s)")
     return 0
 
 

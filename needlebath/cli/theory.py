@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from needlebath.cli.args import InputError, add_relax_arguments, grid, refuse_relax_options
 from needlebath.cli.output import print_json, scene_text
-from needlebath.limits import MAX_GRID
 
 _NOTE = ("gamma_T = <M v^2>/(2T), gamma_R = <I omega^2>/T: needle temperatures over the bath's; "
          "a, b: eqs (16)-(17); k = L^2/(4 I (1/m + 1/M)); nu: mean collision rate per unit "
@@ -47,18 +46,8 @@ def add_parser(subparsers):
 
 
 def _scenes(args):
-    import numpy as np
-
-    from needlebath.scene import Scene
-
-    axes = [np.atleast_1d(v) for v in (args.alpha, args.mass_ratio, args.inertia, args.density)]
-    size = int(np.prod([len(v) for v in axes], dtype=float))
-    if size > MAX_GRID:
-        raise InputError(f"the grid has {size} points, more than {MAX_GRID}")
-    mesh = [v.ravel() for v in np.meshgrid(*axes, indexing="ij")]
-    # Scene validates each value (alpha in [0, 1], positive finite m, I, n): one-line errors
-    return [Scene(restitution=float(al), mass_ratio=float(m), inertia=float(i), density=float(n))
-            for al, m, i, n in zip(*mesh)]
+    from needlebath.cli.args import scene_grid
+    return scene_grid(args)
 
 
 def _results(scenes):

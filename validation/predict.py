@@ -1,0 +1,1144 @@
+"""predict: gamma_T, gamma_R of any needle at a stated tolerance, from the cheapest rung that
+is good enough.
+
+Given a scene (alpha, m/M, I/(M L^2), n L^2) and a relative tolerance tau on both gammas,
+:func:`predict` answers from the first of three sources whose total error bar (1 sigma,
+relative) is within tau:
+
+1. ``atlas``: the tabulated encounter limit (:class:`needlebath.validation.atlas.Atlas`, the
+   exact dilute limit) plus the leading density correction a n (:class:`DensityLaw`). The
+   error budget is the atlas' measured interpolation error (``excess_relative`` of its
+   held-out scenes), the nodes' statistical error and n times the error of a. Needs
+   n L^2 <= :data:`MAX_DENSITY` (where the linear law was measured to hold), a known slope,
+   and (|a| + 2 err a) n <= tau |gamma| (a correction that might exceed the tolerance is one
+   whose next order is not known to be negligible).
+2. ``encounter``: an encounter DSMC run at the scene's needle, sized to tau by its
+   work-precision law error = c N^-1/2 (:class:`WorkPrecision`), plus the density law as in 1.
+3. ``md``: the event-driven MD at the scene itself (no density law), sized likewise.
+
+Every stochastic run is a validation :class:`~needlebath.validation.points.Point`, split into
+parts of at most :data:`PART_MAX` collisions whatever the workers, so the same seed gives the
+same answer with any ``workers``. A run whose measured error bar misses its budget gets one
+top-up sized by error ~ N^-1/2 from the measured error; the parts are pooled by inverse
+variance (:func:`needlebath.validation.atlas.pool`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from needlebath.limits import MAX_COLLISIONS, check_seed
+from needlebath.result import VERSION, Estimate, jsonable
+from needlebath.scene import InputError, Scene
+
+__all__ = ["MAX_DENSITY", "SOURCES", "ENCOUNTER_REPLICAS", "MD_REPLICAS", "MIN_COLLISIONS", "PART_MAX",
+           "RUN_MARGIN", "SIZING_SAFETY", "MD_ERROR_FACTOR", "MD_CPU_FACTOR", "MD_SLOW_ALPHA", "MD_SLOW_FACTOR",
+           "MD_LOW_DENSITY", "MD_LOW_DENSITY_FACTOR", "OUTSIDE_FACTOR", "ATLAS_CPU_ESTIMATE", "DensitySlopes",
+           "DensityLaw", "WorkPrecision", "Plan", "Prediction", "parse_tolerance", "plan", "predict",
+           "predict_many", "default_atlas", "DENSITY_LAW_NEEDLES", "work_precision_from_records", "density_law_points", "density_law_from_records",
+           "build_density_law", "BUILD_DENSITIES"]
+
+#: Largest n L^2 at which the linear density law a n was measured to hold (README, "Known limitations").
+MAX_DENSITY = 0.3
+#: The sources, cheapest first.
+SOURCES = ("atlas", "encounter", "md")
+#: Replicas of an encounter DSMC run (as the atlas' nodes, whose error law it uses).
+ENCOUNTER_REPLICAS = 16
+#: Replicas of an MD run.
+MD_REPLICAS = 8
+#: Fewest collisions of a run (a smaller run's own error bar is poorly measured).
+MIN_COLLISIONS = 10**5
+#: Most collisions of one part of a run (about 16 CPU s of the encounter DSMC at M = m).
+PART_MAX = 2 * 10**7
+#: A run is sized for this fraction of the statistical budget it may spend, so that the noise of
+#: its measured error bar (about 18 % with 16 replicas) rarely takes it over.
+RUN_MARGIN = 0.8
+#: The work-precision constant c read at the nearest tabulated needle is multiplied by this
+#: (between nodes c changes by up to about 30 % per step on the atlas grid).
+SIZING_SAFETY = 1.3
+#: c of the MD over c of the encounter DSMC at the same needle: 2.15 / 1.80 (gamma_T) and
+#: 2.56 / 2.93 (gamma_R) at 1e6 collisions, alpha = 0.9, M = m, n L^2 = 0.03 (full report of
+#: 2026-12-18, "Speed against accuracy in a dilute bath"); the larger, rounded up.
+MD_ERROR_FACTOR = 1.2
+#: CPU per collision of the MD over that of the encounter DSMC: 4.33 / 0.794 CPU s per 1e6
+#: collisions in the same study, rounded up.
+MD_CPU_FACTOR = 5.5
+#: Below this alpha the MD's hops cost more (README: 4.2x per collision below alpha = 0.02).
+MD_SLOW_ALPHA = 0.02
+#: The MD's CPU per collision is multiplied by this below :data:`MD_SLOW_ALPHA`.
+MD_SLOW_FACTOR = 4.2
+#: Below this n L^2 the MD's window is re-centred several times per collision.
+MD_LOW_DENSITY = 0.03
+#: The MD's CPU per collision is multiplied by this below :data:`MD_LOW_DENSITY` (collisions per
+#: CPU second 0.039 at n L^2 = 0.01 against 0.070 at 0.1, README's MD speed table).
+MD_LOW_DENSITY_FACTOR = 2.0
+#: A needle outside the work-precision table's range gets its nearest edge entry's c times this.
+OUTSIDE_FACTOR = 2.0
+#: CPU seconds an atlas answer is counted as costing in a plan (measured: README, "predict").
+ATLAS_CPU_ESTIMATE = 0.003
+
+_HERE = Path(__file__).resolve().parent
+_DENSITY_LAW_FILE = _HERE / "density_law.json"
+_WORK_PRECISION_FILE = _HERE / "work_precision.json"
+_DENSITY_FORMAT = ("needlebath-density-law", 1)
+_WORK_FORMAT = ("needlebath-work-precision", 1)
+_Q = ("gamma_T", "gamma_R")
+
+
+# --- the tolerance ---------------------------------------------------------------------------
+
+def parse_tolerance(value) -> float:
+    """A relative tolerance from a number (``0.01``) or a percentage (``"1%"``).
+
+    Parameters
+    ----------
+    value : float or str
+        The tolerance, relative (dimensionless), or a string ending in ``%``.
+
+    Returns
+    -------
+    float
+        tau in (0, 1).
+
+    Raises
+    ------
+    InputError
+        For a value that is not a finite number in (0, 1).
+    """
+    x = value
+    if isinstance(value, str):
+        t = value.strip()
+        try:
+            x = float(t[:-1]) / 100.0 if t.endswith("%") else float(t)
+        except ValueError:
+            raise InputError(f"tolerance must be a number such as 0.01 or 1%, got {value!r}") from None
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x):
+        raise InputError(f"tolerance must be a finite number such as 0.01 or 1%, got {value!r}")
+    if not 0.0 < x < 1.0:
+        raise InputError(f"tolerance must be in (0, 1) (relative; 1% = 0.01), got {value!r}")
+    return float(x)
+
+
+# --- the density law ---------------------------------------------------------------------------
+
+class DensitySlopes(NamedTuple):
+    """The density law at queried needles, arrays of the query shape (NaN where not known)."""
+
+    gamma_T: np.ndarray
+    """Slope a of gamma_T, d gamma_T / d(n L^2) at n -> 0 (per unit n L^2)."""
+    gamma_T_err: np.ndarray
+    """Its 1-sigma error bar."""
+    gamma_R: np.ndarray
+    """Slope a of gamma_R (per unit n L^2)."""
+    gamma_R_err: np.ndarray
+    """Its 1-sigma error bar."""
+    known: np.ndarray
+    """Whether the needle lies in the cell of a measured needle."""
+
+
+def _read_record(path, what: str) -> dict:
+    """The JSON record of a file, with one-line errors naming ``what`` it should be."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"cannot read the {what} {path}: {exc.strerror or exc}") from None
+    except ValueError:
+        raise InputError(f"the {what} {path} is not JSON") from None
+
+
+def _coords(alpha, mass_ratio, inertia) -> np.ndarray:
+    a, m, i = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (alpha, mass_ratio, inertia)))
+    return np.stack([a, np.log10(m), np.log10(i)], axis=-1)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class DensityLaw:
+    """Slopes a of the leading density correction gamma(n) = gamma(0) + a n, MD against the
+    encounter limit, at measured needles, each valid in a cell around it.
+
+    A needle is known when it lies in an entry's cell: |alpha - alpha_j| <= h_alpha,
+    |log10 m/M - log10 m_j| <= h_m and |log10 I - log10 I_j| <= h_I (the entry's half-widths);
+    it takes that entry's slopes (the nearest, if cells overlap). Elsewhere the law is not
+    known and predict runs the MD.
+
+    Parameters
+    ----------
+    entries : tuple of dict
+        Each ``{"alpha", "mass_ratio", "inertia", "half_width": {"alpha", "log10_mass_ratio",
+        "log10_inertia"}, "gamma_T": {"slope", "slope_err"}, "gamma_R": {...}}``.
+    max_density : float
+        n L^2 up to which the linear law holds.
+    provenance : dict
+        Where the slopes come from.
+    """
+
+    entries: tuple
+    max_density: float = MAX_DENSITY
+    provenance: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        e = tuple(self.entries)
+        object.__setattr__(self, "entries", e)
+        if not e:
+            c = np.zeros((0, 3))
+            h = np.zeros((0, 3))
+            s = np.zeros((0, 4))
+        else:
+            c = _coords([x["alpha"] for x in e], [x["mass_ratio"] for x in e], [x["inertia"] for x in e])
+            h = np.array([[x["half_width"][k] for k in ("alpha", "log10_mass_ratio", "log10_inertia")] for x in e],
+                         dtype=float)
+            s = np.array([[x[q][k] for q in _Q for k in ("slope", "slope_err")] for x in e], dtype=float)
+        object.__setattr__(self, "_c", c)
+        object.__setattr__(self, "_h", h)
+        object.__setattr__(self, "_s", s)
+
+    @classmethod
+    def from_dict(cls, record: dict) -> "DensityLaw":
+        """The law of a density-law record (the content of ``density_law.json``).
+
+        Parameters
+        ----------
+        record : dict
+            ``format``, ``format_version``, ``max_density``, ``entries``, ``provenance``.
+
+        Returns
+        -------
+        DensityLaw
+            The law.
+
+        Raises
+        ------
+        InputError
+            For a record of another format.
+        """
+        if not isinstance(record, dict) or record.get("format") != _DENSITY_FORMAT[0] \
+                or record.get("format_version") != _DENSITY_FORMAT[1]:
+            raise InputError(f"not a needlebath density law ({_DENSITY_FORMAT[0]!r} version {_DENSITY_FORMAT[1]})")
+        return cls(tuple(record["entries"]), float(record.get("max_density", MAX_DENSITY)),
+                   dict(record.get("provenance") or {}))
+
+    @classmethod
+    def load(cls, path=None) -> "DensityLaw":
+        """Read a density-law file; without a path, the package's (``validation/density_law.json``).
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            The file.
+
+        Returns
+        -------
+        DensityLaw
+            The law.
+
+        Raises
+        ------
+        InputError
+            When the file cannot be read or is not a density law.
+        """
+        return cls.from_dict(_read_record(_DENSITY_LAW_FILE if path is None else path, "density law"))
+
+    def to_dict(self) -> dict:
+        """The density-law record (:meth:`from_dict` reads it back).
+
+        Returns
+        -------
+        dict
+            The record.
+        """
+        return {"format": _DENSITY_FORMAT[0], "format_version": _DENSITY_FORMAT[1],
+                "quantity": "slope a of gamma(n) = gamma(0) + a n, MD against the encounter limit, per unit n L^2",
+                "max_density": self.max_density, "entries": list(self.entries), "provenance": self.provenance}
+
+    def slopes(self, alpha, mass_ratio, inertia) -> DensitySlopes:
+        """The slopes at broadcast queries of needles (vectorised).
+
+        Parameters
+        ----------
+        alpha : array_like
+            Restitution in [0, 1].
+        mass_ratio : array_like
+            m/M, positive.
+        inertia : array_like
+            I/(M L^2), positive.
+
+        Returns
+        -------
+        DensitySlopes
+            Arrays of the broadcast shape; NaN slopes and ``known`` False outside every cell.
+        """
+        q = _coords(alpha, mass_ratio, inertia)
+        shape = q.shape[:-1]
+        flat = q.reshape(-1, 3)
+        out = np.full((len(flat), 4), np.nan)
+        known = np.zeros(len(flat), dtype=bool)
+        if len(self._c):
+            d = (flat[:, None, :] - self._c[None, :, :]) / np.maximum(self._h[None, :, :], 1e-300)
+            inside = np.all(np.abs(d) <= 1.0 + 1e-12, axis=-1)
+            dist = np.where(inside, np.sum(d ** 2, axis=-1), np.inf)
+            j = np.argmin(dist, axis=1)
+            known = np.isfinite(dist[np.arange(len(flat)), j])
+            out[known] = self._s[j[known]]
+        r = lambda k: out[:, k].reshape(shape)
+        return DensitySlopes(r(0), r(1), r(2), r(3), known.reshape(shape))
+
+
+# --- the work-precision law ---------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class WorkPrecision:
+    """The encounter DSMC's cost of precision per needle: relative error = c / sqrt(N) at N
+    collisions (``ENCOUNTER_REPLICAS`` replicas), and CPU seconds per collision.
+
+    Tabulated at needles (the atlas nodes' own records: :func:`work_precision_from_records`) and
+    read at the nearest one in (alpha, log10 m/M, log10 I/(M L^2)) (alpha weighted x 3, so that one
+    alpha step of 0.1 counts like about a third of a decade), times :data:`SIZING_SAFETY`, and
+    :data:`OUTSIDE_FACTOR` more outside the table's range.
+
+    Parameters
+    ----------
+    alpha, mass_ratio, inertia : numpy.ndarray
+        The tabulated needles, shape (n,).
+    c : numpy.ndarray
+        max over the two gammas of (error / |gamma|) sqrt(N), shape (n,), dimensionless.
+    cpu_per_collision : numpy.ndarray
+        CPU seconds per collision, shape (n,).
+    provenance : dict
+        Where the table comes from.
+    """
+
+    alpha: np.ndarray
+    mass_ratio: np.ndarray
+    inertia: np.ndarray
+    c: np.ndarray
+    cpu_per_collision: np.ndarray
+    provenance: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("alpha", "mass_ratio", "inertia", "c", "cpu_per_collision"):
+            a = np.array(getattr(self, name), dtype=float).ravel()
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        if not len(self.c) or len({len(getattr(self, n)) for n in ("alpha", "mass_ratio", "inertia", "c",
+                                                                      "cpu_per_collision")}) != 1:
+            raise InputError("a work-precision table needs at least one needle and equal-length columns")
+        object.__setattr__(self, "_x", _coords(self.alpha, self.mass_ratio, self.inertia) * np.array([3.0, 1, 1]))
+
+    @classmethod
+    def from_dict(cls, record: dict) -> "WorkPrecision":
+        """The table of a work-precision record (the content of ``work_precision.json``).
+
+        Parameters
+        ----------
+        record : dict
+            ``format``, ``format_version``, ``needles`` (columns ``alpha``, ``mass_ratio``,
+            ``inertia``, ``c``, ``cpu_per_collision``) and ``provenance``.
+
+        Returns
+        -------
+        WorkPrecision
+            The table.
+
+        Raises
+        ------
+        InputError
+            For a record of another format.
+        """
+        if not isinstance(record, dict) or record.get("format") != _WORK_FORMAT[0]:
+            raise InputError(f"not a needlebath work-precision table ({_WORK_FORMAT[0]!r})")
+        n = record["needles"]
+        return cls(n["alpha"], n["mass_ratio"], n["inertia"], n["c"], n["cpu_per_collision"],
+                   dict(record.get("provenance") or {}))
+
+    @classmethod
+    def load(cls, path=None) -> "WorkPrecision":
+        """Read a work-precision file; without a path, the package's (``validation/work_precision.json``).
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            The file.
+
+        Returns
+        -------
+        WorkPrecision
+            The table.
+
+        Raises
+        ------
+        InputError
+            When the file cannot be read or is not a work-precision table.
+        """
+        return cls.from_dict(_read_record(_WORK_PRECISION_FILE if path is None else path, "work-precision table"))
+
+    def to_dict(self) -> dict:
+        """The work-precision record (:meth:`from_dict` reads it back).
+
+        Returns
+        -------
+        dict
+            The record.
+        """
+        return {"format": _WORK_FORMAT[0], "format_version": _WORK_FORMAT[1],
+                "quantity": "relative error = c / sqrt(collisions) of the encounter DSMC "
+                            f"({ENCOUNTER_REPLICAS} replicas), max over gamma_T, gamma_R; CPU s per collision",
+                "needles": {k: [float(x) for x in getattr(self, k)]
+                            for k in ("alpha", "mass_ratio", "inertia", "c", "cpu_per_collision")},
+                "provenance": self.provenance}
+
+    def at(self, scene: Scene) -> tuple[float, float]:
+        """c and CPU seconds per collision of the encounter DSMC for the scene's needle.
+
+        Parameters
+        ----------
+        scene : Scene
+            The scene (its density does not enter: the encounter limit's clock only).
+
+        Returns
+        -------
+        tuple of float
+            (c times :data:`SIZING_SAFETY`, and :data:`OUTSIDE_FACTOR` outside the table's
+            range; CPU seconds per collision of the nearest needle).
+        """
+        q = _coords(scene.restitution, scene.mass_ratio, scene.inertia) * np.array([3.0, 1, 1])
+        j = int(np.argmin(np.sum((self._x - q) ** 2, axis=-1)))
+        lo, hi = self._x.min(axis=0), self._x.max(axis=0)
+        outside = bool(np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9))
+        return float(self.c[j] * SIZING_SAFETY * (OUTSIDE_FACTOR if outside else 1.0)), float(self.cpu_per_collision[j])
+
+    def with_atlas(self, atlas) -> "WorkPrecision":
+        """The table with c taken from an atlas' own nodes (their error bars and collisions).
+
+        CPU per collision is not in an atlas file: each node takes the nearest needle's of this
+        table.
+
+        Parameters
+        ----------
+        atlas : needlebath.validation.atlas.Atlas
+            The atlas.
+
+        Returns
+        -------
+        WorkPrecision
+            A table over the atlas' computed nodes (alpha < 1).
+        """
+        a, m, i = np.meshgrid(atlas.alpha, 10 ** atlas.log10_mass_ratio, 10 ** atlas.log10_inertia, indexing="ij")
+        keep = (a < 1.0) & (atlas.collisions > 0)
+        n = atlas.collisions[keep]
+        c = np.maximum(atlas.gamma_T_err[keep] / np.abs(atlas.gamma_T[keep]),
+                       atlas.gamma_R_err[keep] / np.abs(atlas.gamma_R[keep])) * np.sqrt(n)
+        cpu = [self.at(Scene(restitution=float(x), mass_ratio=float(y), inertia=float(z)))[1]
+               for x, y, z in zip(a[keep], m[keep], i[keep])]
+        return WorkPrecision(a[keep], m[keep], i[keep], c, cpu, {"from": "atlas nodes", **self.provenance})
+
+
+def work_precision_from_records(records: list[dict], provenance: dict | None = None) -> WorkPrecision:
+    """The work-precision table of encounter DSMC records (e.g. an atlas' ``points.jsonl``).
+
+    Per needle, c = max over gamma_T, gamma_R of (error / |gamma|) sqrt(collisions) and CPU
+    seconds per collision, each the largest over the needle's records.
+
+    Parameters
+    ----------
+    records : list of dict
+        Records of encounter DSMC points (``scene``, ``gamma_T``, ``gamma_T_err``, ``gamma_R``,
+        ``gamma_R_err``, ``collisions``, ``cpu_seconds``); those not ``ok`` are left out.
+    provenance : dict, optional
+        Stored with the table.
+
+    Returns
+    -------
+    WorkPrecision
+        The table.
+    """
+    by = {}
+    for r in records:
+        if r.get("status", "ok") != "ok" or not r.get("collisions") or not r.get("gamma_T_err"):
+            continue
+        s = r["scene"]
+        key = (float(s["restitution"]), float(s["mass_ratio"]), float(s["inertia"]))
+        n = float(r["collisions"])
+        c = max(r[q + "_err"] / abs(r[q]) for q in _Q) * math.sqrt(n)
+        cpu = float(r.get("cpu_seconds") or 0.0) / n
+        old = by.get(key, (0.0, 0.0))
+        by[key] = (max(old[0], c), max(old[1], cpu))
+    keys = sorted(by)
+    return WorkPrecision([k[0] for k in keys], [k[1] for k in keys], [k[2] for k in keys],
+                         [by[k][0] for k in keys], [by[k][1] for k in keys], provenance or {})
+
+
+# --- plans ---------------------------------------------------------------------------------------
+
+class Plan(NamedTuple):
+    """The choice for one scene at one tolerance, before anything runs."""
+
+    source: str | None
+    """``atlas``, ``encounter``, ``md``, or None when no source can answer."""
+    collisions: int
+    """Collisions of the run (0 for the atlas)."""
+    cpu_estimate: float
+    """CPU seconds the answer is expected to cost."""
+    reasons: tuple
+    """Why each cheaper source was passed over, one line each."""
+    tolerance: float
+    """The relative tolerance tau the plan is for."""
+
+
+def _round_up(n: float) -> int:
+    from needlebath.validation.atlas import _round_up as two_figures
+    return two_figures(n)
+
+
+def _resolve(atlas, density_law, work):
+    """The atlas (None for none), the density law and the work-precision table to use."""
+    from needlebath.validation.atlas import Atlas
+    if atlas is None:
+        atlas = default_atlas()
+    elif atlas is False:
+        atlas = None
+    elif isinstance(atlas, (str, Path)):
+        atlas = Atlas.load(atlas)
+    if density_law is None:
+        density_law = DensityLaw.load()
+    elif isinstance(density_law, (str, Path)):
+        density_law = DensityLaw.load(density_law)
+    if work is None:
+        work = WorkPrecision.load()
+        if atlas is not None:
+            work = work.with_atlas(atlas)
+    return atlas, density_law, work
+
+
+def _interpolation_rel(atlas) -> tuple[float, float] | None:
+    """The atlas' measured interpolation error (relative, per gamma), None when not measured."""
+    s = ((atlas.held_out or {}).get("summary") or {})
+    try:
+        return tuple(float(s[q]["excess_relative"]) for q in _Q)
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
+def default_atlas():
+    """The package's shipped atlas (``validation/atlas.json``), or None when it ships none.
+
+    Returns
+    -------
+    Atlas or None
+        The atlas.
+    """
+    from needlebath.validation.atlas import Atlas
+    path = _HERE / "atlas.json"
+    return Atlas.load(path) if path.is_file() else None
+
+
+def _check_scene(scene):
+    if not isinstance(scene, Scene):
+        raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
+    if scene.temperature != 1.0:
+        raise InputError("predict works in reduced units: the bath temperature must be T = 1")
+
+
+def _density_check(scene, slopes, index, gamma, tau):
+    """(density budget per gamma, reason or None) for the density law at one scene."""
+    n = scene.density
+    if n > MAX_DENSITY:
+        return None, f"n L^2 = {n:g} is beyond {MAX_DENSITY:g}, where the linear density law was measured"
+    if not bool(np.asarray(slopes.known)[index]):
+        return None, "the density law is not known at this needle"
+    a = {q: float(np.asarray(getattr(slopes, q))[index]) for q in _Q}
+    e = {q: float(np.asarray(getattr(slopes, q + "_err"))[index]) for q in _Q}
+    for q in _Q:
+        bound = (abs(a[q]) + 2 * e[q]) * n
+        if bound > tau * abs(gamma[q]):
+            return None, (f"the density correction of {q} might reach {bound / abs(gamma[q]):.2%} "
+                          f"((|a| + 2 err) n), more than the tolerance")
+    return {q: (a[q] * n, e[q] * n) for q in _Q}, None
+
+
+def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=None, theory_values=None):
+    """The plan for one scene, and what the atlas would answer (or None)."""
+    reasons = []
+    if slopes is None:
+        slopes = law.slopes(scene.restitution, scene.mass_ratio, scene.inertia)
+    if theory_values is None:
+        from needlebath import theory
+        th = theory.solve(scene)
+        theory_values = {"gamma_T": th.gamma_T, "gamma_R": th.gamma_R}
+    answer = None
+    if atlas is None:
+        reasons.append("atlas: there is no atlas")
+    else:
+        interp = _interpolation_rel(atlas)
+        if interp is None:
+            reasons.append("atlas: its interpolation error is not measured (no held-out scenes)")
+        else:
+            vals = atlas_values
+            if vals is None:
+                try:
+                    v = atlas.interpolate(scene.restitution, scene.mass_ratio, scene.inertia)
+                    vals = {q: (float(getattr(v, q)), float(getattr(v, q + "_err"))) for q in _Q}
+                except InputError as exc:
+                    reasons.append(f"atlas: {exc}")
+            if vals is not None:
+                limit = {q: vals[q][0] for q in _Q}
+                dens, why = _density_check(scene, slopes, index, limit, tau)
+                if why:
+                    reasons.append(f"atlas: {why}")
+                else:
+                    budget = {"interpolation": {q: interp[k] * abs(limit[q]) for k, q in enumerate(_Q)},
+                              "statistical": {q: vals[q][1] for q in _Q},
+                              "density": {q: dens[q][1] for q in _Q}}
+                    value = {q: limit[q] + dens[q][0] for q in _Q}
+                    total = {q: math.sqrt(sum(budget[p][q] ** 2 for p in budget)) for q in _Q}
+                    worst = max(total[q] / abs(value[q]) for q in _Q)
+                    if worst <= tau:
+                        answer = (value, budget, limit, dens)
+                        return Plan("atlas", 0, ATLAS_CPU_ESTIMATE, tuple(reasons), tau), answer
+                    reasons.append(f"atlas: its total error bar is {worst:.3%}, more than the tolerance")
+    c, cpu_pc = work.at(scene)
+    dens, why = _density_check(scene, slopes, index, theory_values, tau)
+    if why:
+        reasons.append(f"encounter: {why}")
+    else:
+        left = tau ** 2 - max((dens[q][1] / abs(theory_values[q])) ** 2 for q in _Q)
+        if left <= 0:
+            reasons.append("encounter: the density law's error alone exceeds the tolerance")
+        else:
+            n = max(MIN_COLLISIONS, _round_up((c / (RUN_MARGIN * math.sqrt(left))) ** 2))
+            if n <= MAX_COLLISIONS:
+                return Plan("encounter", n, n * cpu_pc, tuple(reasons), tau), None
+            reasons.append(f"encounter: {n:.2g} collisions are beyond the limit {MAX_COLLISIONS:.0e}")
+    cpu_md = cpu_pc * MD_CPU_FACTOR * (MD_SLOW_FACTOR if scene.restitution < MD_SLOW_ALPHA else 1.0) \
+        * (MD_LOW_DENSITY_FACTOR if scene.density < MD_LOW_DENSITY else 1.0)
+    n = max(MIN_COLLISIONS, _round_up((c * MD_ERROR_FACTOR / (RUN_MARGIN * tau)) ** 2))
+    if n > MAX_COLLISIONS:
+        reasons.append(f"md: {n:.2g} collisions are beyond the limit {MAX_COLLISIONS:.0e}")
+        return Plan(None, 0, math.inf, tuple(reasons), tau), None
+    return Plan("md", n, n * cpu_md, tuple(reasons), tau), None
+
+
+def plan(scene: Scene, tolerance=0.01, *, atlas=None, density_law=None, work_precision=None) -> Plan:
+    """The source predict would choose for a scene, and its CPU estimate, without running it.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (reduced units, T = 1).
+    tolerance : float or str
+        Relative tolerance tau on both gammas (``0.01`` or ``"1%"``).
+    atlas : Atlas, path or False, optional
+        The atlas (default: the package's, :func:`default_atlas`; False: no atlas).
+    density_law : DensityLaw or path, optional
+        The density law (default: the package's).
+    work_precision : WorkPrecision, optional
+        The encounter DSMC's work-precision table (default: the package's, with c from the
+        atlas' nodes when there is an atlas).
+
+    Returns
+    -------
+    Plan
+        The choice.
+
+    Raises
+    ------
+    InputError
+        For a bad scene or tolerance.
+    """
+    _check_scene(scene)
+    tau = parse_tolerance(tolerance)
+    atlas, law, work = _resolve(atlas, density_law, work_precision)
+    return _plan_one(scene, tau, atlas, law, work)[0]
+
+
+# --- the answer -----------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Prediction:
+    """gamma_T, gamma_R of a scene at a tolerance, with the error budget and the theory's distance.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    gamma_T, gamma_R : Estimate
+        The answer with its total 1-sigma error bar (the parts of ``error_budget`` in quadrature).
+    source : str
+        ``atlas``, ``encounter`` or ``md`` (or ``plan`` for a plan, which has no values).
+    tolerance : float
+        The relative tolerance tau asked for.
+    error_budget : dict
+        ``{"interpolation", "statistical", "density"}``, each ``{"gamma_T", "gamma_R"}``: the
+        1-sigma parts, absolute (differences of gamma).
+    density_correction : dict
+        ``{"gamma_T", "gamma_R"}``: the a n added to the dilute limit (0 for the MD).
+    theory_gamma_T, theory_gamma_R : float
+        The paper's equation (:func:`needlebath.theory.solve`) at the scene.
+    cpu_seconds : float
+        CPU seconds spent on runs (0 for the atlas: its own cost is in ``wall_seconds``).
+    wall_seconds : float
+        Wall seconds of the whole call.
+    collisions : int
+        Collisions run.
+    cpu_estimate : float
+        What the plan expected to spend (CPU seconds).
+    next_tolerance : float
+        tau / 10.
+    next_source : str or None
+        The source the next tighter tolerance would use.
+    next_cpu_estimate : float
+        What it would cost (CPU seconds; inf when no source can answer it).
+    reasons : tuple of str
+        Why each cheaper source was passed over.
+    warnings : tuple of str
+        E.g. a run whose error bar stayed above the tolerance after its top-up.
+    seed : int
+        The root seed of the runs.
+    version : str
+        The needlebath version.
+    runs : tuple of dict
+        The records of the runs' parts (empty for the atlas).
+    """
+
+    scene: Scene
+    gamma_T: Estimate
+    gamma_R: Estimate
+    source: str
+    tolerance: float
+    error_budget: dict
+    density_correction: dict
+    theory_gamma_T: float
+    theory_gamma_R: float
+    cpu_seconds: float
+    wall_seconds: float
+    collisions: int
+    cpu_estimate: float
+    next_tolerance: float
+    next_source: str | None
+    next_cpu_estimate: float
+    reasons: tuple = ()
+    warnings: tuple = ()
+    seed: int = 0
+    version: str = VERSION
+    runs: tuple = ()
+
+    @property
+    def within_tolerance(self) -> bool:
+        """Whether both total error bars are within tau, relative (False for a plan)."""
+        return all(math.isfinite(e.value) and e.error <= self.tolerance * abs(e.value)
+                   for e in (self.gamma_T, self.gamma_R))
+
+    def theory_distance(self) -> dict:
+        """How far the paper's equation is from the answer, per gamma.
+
+        Returns
+        -------
+        dict
+            ``{"gamma_T": {"percent", "error_bars"}, "gamma_R": {...}}``: (theory / answer - 1)
+            in %, and (theory - answer) / total error bar.
+        """
+        out = {}
+        for q in _Q:
+            e, th = getattr(self, q), getattr(self, "theory_" + q)
+            pct = (th / e.value - 1.0) * 100.0 if math.isfinite(e.value) and e.value else math.nan
+            out[q] = {"percent": pct, "error_bars": (th - e.value) / e.error if e.error > 0 else math.nan}
+        return out
+
+    def to_dict(self) -> dict:
+        """The flat record of the answer, in the project's result protocol.
+
+        Returns
+        -------
+        dict
+            ``method`` (``predict``), ``scene``, ``gamma_T``, ``gamma_T_err``, ``gamma_R``,
+            ``gamma_R_err`` (total error bars), ``source``, ``tolerance``, ``error_budget``,
+            ``density_correction``, ``theory_gamma_T``, ``theory_gamma_R``, the theory's distance
+            (``theory_gamma_T_percent``, ``theory_gamma_T_error_bars``, likewise gamma_R), the cost
+            (``collisions``, ``cpu_seconds``, ``wall_seconds``, ``cpu_estimate``), the next tighter
+            tolerance and its cost, ``reasons``, ``warnings``, ``seed``, ``version``, ``runs``.
+        """
+        d = self.theory_distance()
+        rec = {"method": "predict", "scene": self.scene.to_dict(),
+               "gamma_T": self.gamma_T.value, "gamma_T_err": self.gamma_T.error,
+               "gamma_R": self.gamma_R.value, "gamma_R_err": self.gamma_R.error,
+               "source": self.source, "tolerance": self.tolerance, "within_tolerance": self.within_tolerance,
+               "error_budget": self.error_budget, "density_correction": self.density_correction,
+               "theory_gamma_T": self.theory_gamma_T, "theory_gamma_R": self.theory_gamma_R,
+               "theory_gamma_T_percent": d["gamma_T"]["percent"], "theory_gamma_T_error_bars": d["gamma_T"]["error_bars"],
+               "theory_gamma_R_percent": d["gamma_R"]["percent"], "theory_gamma_R_error_bars": d["gamma_R"]["error_bars"],
+               "collisions": self.collisions, "cpu_seconds": self.cpu_seconds, "wall_seconds": self.wall_seconds,
+               "cpu_estimate": self.cpu_estimate, "next_tolerance": self.next_tolerance,
+               "next_source": self.next_source, "next_cpu_estimate": self.next_cpu_estimate,
+               "reasons": list(self.reasons), "warnings": list(self.warnings), "seed": self.seed,
+               "version": self.version, "parameters": {"tolerance": self.tolerance, "source": self.source},
+               "runs": list(self.runs)}
+        return jsonable(rec)
+
+
+def _run_point(source, scene, collisions, repeat):
+    from needlebath.validation.atlas import DENSITY
+    from needlebath.validation.points import Point
+    if source == "encounter":
+        return Point.make("dsmc", Scene(restitution=scene.restitution, mass_ratio=scene.mass_ratio,
+                                        inertia=scene.inertia, density=DENSITY),
+                          operator="encounter", collisions=int(collisions), replicas=ENCOUNTER_REPLICAS,
+                          repeat=int(repeat))
+    return Point.make("md", scene, collisions=int(collisions), replicas=MD_REPLICAS, repeat=int(repeat))
+
+
+def _parts(source, scene, collisions, first_repeat):
+    parts = max(1, math.ceil(collisions / PART_MAX))
+    each = -(-int(collisions) // parts)
+    return [_run_point(source, scene, each, first_repeat + j) for j in range(parts)]
+
+
+def _runs(source, scene, pl, tau, dens, theory_values, seed, workers, max_cpu, warnings):
+    """Run the plan's points (and one top-up); the pooled estimates and the records."""
+    from needlebath.validation.atlas import pool
+    from needlebath.validation.executors import run_points
+    points = _parts(source, scene, pl.collisions, 0)
+    recs = run_points(points, seed, workers=workers)
+    bad = [r for r in recs if r.get("status", "ok") != "ok"]
+    if bad:
+        raise InputError(f"the {source} run at this scene ended {bad[0].get('status')}: {bad[0].get('message')}")
+    pooled = pool(recs)
+    budget = {q: math.sqrt(max(0.0, (tau * abs(getattr(pooled, q).value)) ** 2 - (dens[q][1] if dens else 0.0) ** 2))
+              for q in _Q}
+    over = max((getattr(pooled, q).error / budget[q]) if budget[q] > 0 else math.inf for q in _Q)
+    if over > 1.0:
+        extra = _round_up(pooled.collisions * ((over / RUN_MARGIN) ** 2 - 1.0))
+        spent = pooled.cpu_seconds
+        est = extra * spent / max(pooled.collisions, 1)
+        if max_cpu is not None and spent + est > max_cpu:
+            warnings.append(f"the run's error bar is {over:.2f} times its budget; a top-up of {extra:.2g} "
+                            f"collisions (about {est:.3g} CPU s) would pass --max-cpu {max_cpu:g}")
+        elif extra + pooled.collisions > MAX_COLLISIONS:
+            warnings.append(f"the run's error bar is {over:.2f} times its budget; its top-up is beyond the limit")
+        else:
+            more = run_points(_parts(source, scene, max(extra, MIN_COLLISIONS), len(points)), seed, workers=workers)
+            recs = recs + more
+            pooled = pool(recs)
+    return pooled, recs
+
+
+def _finish(scene, tau, pl, value, budget, dens, theory_values, cpu, wall, collisions, nxt, seed, runs, warnings):
+    total = {q: math.sqrt(sum(budget[p][q] ** 2 for p in budget)) for q in _Q}
+    if not all(total[q] <= tau * abs(value[q]) for q in _Q):
+        warnings.append("the total error bar is above the tolerance")
+    return Prediction(scene, Estimate(value["gamma_T"], total["gamma_T"]), Estimate(value["gamma_R"], total["gamma_R"]),
+                      pl.source, tau, budget, {q: (dens[q][0] if dens else 0.0) for q in _Q},
+                      theory_values["gamma_T"], theory_values["gamma_R"], float(cpu), float(wall), int(collisions),
+                      float(pl.cpu_estimate), tau / 10.0, nxt.source, float(nxt.cpu_estimate), pl.reasons,
+                      tuple(warnings), seed, VERSION, tuple(runs))
+
+
+def _refuse(scene, pl, max_cpu):
+    if pl.source is None:
+        raise InputError(f"no source can answer at this tolerance: {'; '.join(pl.reasons)}")
+    if max_cpu is not None and pl.source != "atlas" and pl.cpu_estimate > max_cpu:
+        if max_cpu == 0:
+            why = pl.reasons[0].split(": ", 1)[-1] if pl.reasons else "the atlas cannot answer"
+            raise InputError(f"the atlas cannot answer ({why}) and runs are forbidden (max_cpu 0)")
+        raise InputError(f"tolerance {pl.tolerance:g} needs about {pl.cpu_estimate:.3g} CPU s "
+                         f"({pl.source} run of {pl.collisions:.2g} collisions), more than max_cpu {max_cpu:g}")
+
+
+def _check_common(tolerance, max_cpu, seed, workers):
+    tau = parse_tolerance(tolerance)
+    if max_cpu is not None:
+        if isinstance(max_cpu, bool) or not isinstance(max_cpu, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(max_cpu) or max_cpu < 0:
+            raise InputError(f"max_cpu must be a finite number of CPU seconds >= 0, got {max_cpu!r}")
+        max_cpu = float(max_cpu)
+    seed = check_seed(seed)
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InputError(f"workers must be a whole number >= 1, got {workers!r}")
+    return tau, max_cpu, seed
+
+
+def _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan_only, t0, slopes, index,
+            theory_values):
+    nxt = _plan_one(scene, tau / 10.0, atlas, law, work, slopes, index, None, theory_values)[0]
+    nan = {q: math.nan for q in _Q}
+    if plan_only:
+        zero = {p: dict(nan) for p in ("interpolation", "statistical", "density")}
+        return Prediction(scene, Estimate(math.nan, math.nan), Estimate(math.nan, math.nan), pl.source, tau, zero,
+                          dict(nan), theory_values["gamma_T"], theory_values["gamma_R"], 0.0,
+                          time.perf_counter() - t0, 0, float(pl.cpu_estimate), tau / 10.0, nxt.source,
+                          float(nxt.cpu_estimate), pl.reasons, (), seed, VERSION, ())
+    _refuse(scene, pl, max_cpu)
+    warnings = []
+    if pl.source == "atlas":
+        value, budget, _limit, dens = answer
+        return _finish(scene, tau, pl, value, budget, dens, theory_values, 0.0, time.perf_counter() - t0, 0, nxt,
+                       seed, (), warnings)
+    dens = None
+    if pl.source == "encounter":
+        dens, _ = _density_check(scene, slopes, index, theory_values, tau)
+    pooled, recs = _runs(pl.source, scene, pl, tau, dens, theory_values, seed, workers, max_cpu, warnings)
+    value = {q: getattr(pooled, q).value + (dens[q][0] if dens else 0.0) for q in _Q}
+    budget = {"interpolation": {q: 0.0 for q in _Q}, "statistical": {q: getattr(pooled, q).error for q in _Q},
+              "density": {q: (dens[q][1] if dens else 0.0) for q in _Q}}
+    runs = [{k: r.get(k) for k in ("point", "method", "gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err",
+                                    "collisions", "cpu_seconds", "seed")} for r in recs]
+    return _finish(scene, tau, pl, value, budget, dens, theory_values, pooled.cpu_seconds,
+                   time.perf_counter() - t0, pooled.collisions, nxt, seed, runs, warnings)
+
+
+def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan: bool = False, seed: int = 0,
+            workers: int = 1, atlas=None, density_law=None, work_precision=None) -> Prediction:
+    """gamma_T, gamma_R of a scene within a relative tolerance, from the cheapest good-enough source.
+
+    The sources, in order (module docstring): the atlas with the density law a n, an encounter
+    DSMC run sized to tau plus the density law, an MD run at the scene sized to tau. The first
+    whose total error bar (the budget's parts in quadrature) is expected within tau |gamma| for
+    both gammas answers.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene: alpha, m/M, I/(M L^2), n L^2 (reduced units, T = 1).
+    tolerance : float or str
+        Relative tolerance tau on both gammas, 1 sigma (``0.01`` or ``"1%"``; default 1 %).
+    max_cpu : float, optional
+        CPU seconds a run may spend at most (0: no run, the atlas only). A plan over it is refused.
+    plan : bool
+        Only choose: return the source and its CPU estimate (values NaN), run nothing.
+    seed : int
+        Root seed of the runs; each part's seed derives from it and the part.
+    workers : int
+        Local worker processes for a run (the answer does not depend on it).
+    atlas : Atlas, path or False, optional
+        The atlas of the dilute limit (default: the package's, :func:`default_atlas`, which ships
+        none yet; False: no atlas).
+    density_law : DensityLaw or path, optional
+        The density law (default: the package's ``validation/density_law.json``).
+    work_precision : WorkPrecision, optional
+        The encounter DSMC's work-precision table (default: the package's, with c from the
+        atlas' nodes when there is an atlas).
+
+    Returns
+    -------
+    Prediction
+        The frozen answer.
+
+    Raises
+    ------
+    InputError
+        For a bad scene, tolerance, max_cpu, seed or workers; for a scene the atlas cannot answer
+        with max_cpu 0; for a plan whose CPU estimate is over max_cpu (the message gives it).
+    """
+    t0 = time.perf_counter()
+    _check_scene(scene)
+    tau, max_cpu, seed = _check_common(tolerance, max_cpu, seed, workers)
+    atlas, law, work = _resolve(atlas, density_law, work_precision)
+    from needlebath import theory
+    th = theory.solve(scene)
+    tv = {"gamma_T": th.gamma_T, "gamma_R": th.gamma_R}
+    slopes = law.slopes(scene.restitution, scene.mass_ratio, scene.inertia)
+    pl, answer = _plan_one(scene, tau, atlas, law, work, slopes, (), None, tv)
+    return _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, (), tv)
+
+
+def predict_many(scenes, tolerance=0.01, *, max_cpu: float | None = None, plan: bool = False, seed: int = 0,
+                 workers: int = 1, atlas=None, density_law=None, work_precision=None) -> list[Prediction]:
+    """:func:`predict` over many scenes, the atlas part vectorised (one interpolation, one theory
+    solve and one density-law lookup for all of them).
+
+    Parameters
+    ----------
+    scenes : sequence of Scene
+        The scenes.
+    tolerance, max_cpu, plan, seed, workers, atlas, density_law, work_precision
+        As for :func:`predict`; each scene's runs take the same root seed (their points differ).
+
+    Returns
+    -------
+    list of Prediction
+        One per scene, in order.
+
+    Raises
+    ------
+    InputError
+        As :func:`predict`, for the first scene that fails.
+    """
+    t0 = time.perf_counter()
+    scenes = list(scenes)
+    for s in scenes:
+        _check_scene(s)
+    tau, max_cpu, seed = _check_common(tolerance, max_cpu, seed, workers)
+    atlas, law, work = _resolve(atlas, density_law, work_precision)
+    if not scenes:
+        return []
+    from needlebath import theory
+    a = np.array([s.restitution for s in scenes])
+    m = np.array([s.mass_ratio for s in scenes])
+    i = np.array([s.inertia for s in scenes])
+    th = theory.solve_grid(a, m, i)
+    slopes = law.slopes(a, m, i)
+    vals = [None] * len(scenes)
+    if atlas is not None:
+        inside = np.ones(len(scenes), dtype=bool)
+        for n, axis in enumerate((atlas.alpha, atlas.log10_mass_ratio, atlas.log10_inertia)):
+            c = (a, np.log10(m), np.log10(i))[n]
+            inside &= (c >= axis[0] - 1e-12) & (c <= axis[-1] + 1e-12)
+        if np.any(inside):
+            v = atlas.interpolate(a[inside], m[inside], i[inside])
+            for k, j in enumerate(np.flatnonzero(inside)):
+                vals[j] = {q: (float(getattr(v, q)[k]), float(getattr(v, q + "_err")[k])) for q in _Q}
+    out = []
+    for j, s in enumerate(scenes):
+        tv = {q: float(th[q][j]) for q in _Q}
+        pl, answer = _plan_one(s, tau, atlas, law, work, slopes, j, vals[j], tv) if vals[j] is not None or atlas is None \
+            else _plan_one(s, tau, atlas, law, work, slopes, j, None, tv)
+        out.append(_answer(s, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, j, tv))
+    return out
+
+
+# --- the builder of the density law ------------------------------------------------------------
+
+#: The builder's default needles (alpha, m/M, I/(M L^2)): a coarse grid around the four measured ones.
+DENSITY_LAW_NEEDLES = tuple((a, m, 1.0 / 12.0) for a in (0.1, 0.5, 0.9) for m in (0.1, 1.0, 10.0))
+#: Densities n L^2 the builder runs the MD at (the encounter limit enters as n = 0).
+BUILD_DENSITIES = (0.1, 0.3)
+
+
+def density_law_points(needles, md_collisions: int, limit_collisions: int) -> list:
+    """The points that measure the density law at needles: the encounter limit and the MD at
+    :data:`BUILD_DENSITIES`.
+
+    Parameters
+    ----------
+    needles : sequence of (alpha, m/M, I/(M L^2))
+        The needles.
+    md_collisions : int
+        Collisions of each MD point.
+    limit_collisions : int
+        Collisions of each encounter-limit point.
+
+    Returns
+    -------
+    list of Point
+        Per needle: the limit, then one MD point per density.
+    """
+    out = []
+    for al, m, i in needles:
+        s = Scene(restitution=float(al), mass_ratio=float(m), inertia=float(i))
+        out.append(_run_point("encounter", s, limit_collisions, 0))
+        for n in BUILD_DENSITIES:
+            out.append(_run_point("md", Scene(restitution=float(al), mass_ratio=float(m), inertia=float(i),
+                                              density=float(n)), md_collisions, 0))
+    return out
+
+
+def _fit_slope(ns, ys, es):
+    """Weighted least squares of y = y0 + a n: (a, err a)."""
+    w = 1.0 / np.asarray(es, dtype=float) ** 2
+    X = np.stack([np.ones(len(ns)), np.asarray(ns, dtype=float)], axis=-1)
+    cov = np.linalg.inv(X.T @ (X * w[:, None]))
+    beta = cov @ (X.T @ (w * np.asarray(ys, dtype=float)))
+    return float(beta[1]), float(math.sqrt(cov[1, 1]))
+
+
+def density_law_from_records(needles, records: list[dict], half_width: dict, provenance: dict | None = None) -> DensityLaw:
+    """The density law of the builder's records (:func:`density_law_points`' order).
+
+    Parameters
+    ----------
+    needles : sequence of (alpha, m/M, I/(M L^2))
+        The needles, in the order of the points.
+    records : list of dict
+        The points' records, in order (1 + len(BUILD_DENSITIES) per needle).
+    half_width : dict
+        Each entry's cell: ``{"alpha", "log10_mass_ratio", "log10_inertia"}``.
+    provenance : dict, optional
+        Stored with the law.
+
+    Returns
+    -------
+    DensityLaw
+        One entry per needle whose records are all ``ok``.
+    """
+    per = 1 + len(BUILD_DENSITIES)
+    entries = []
+    for k, (al, m, i) in enumerate(needles):
+        recs = records[k * per:(k + 1) * per]
+        if any(r is None or r.get("status", "ok") != "ok" for r in recs):
+            continue
+        e = {"alpha": float(al), "mass_ratio": float(m), "inertia": float(i), "half_width": dict(half_width)}
+        for q in _Q:
+            a, err = _fit_slope((0.0,) + BUILD_DENSITIES, [r[q] for r in recs], [r[q + "_err"] for r in recs])
+            e[q] = {"slope": a, "slope_err": err, "limit": recs[0][q], "limit_err": recs[0][q + "_err"]}
+        entries.append(e)
+    return DensityLaw(tuple(entries), MAX_DENSITY, provenance or {})
+
+
+def build_density_law(out_dir, needles, *, md_collisions: int = 4 * 10**6, limit_collisions: int = 4 * 10**7,
+                      half_width: dict | None = None, seed: int = 0, workers: int = 2, scheduler: str | None = None,
+                      progress=None) -> DensityLaw:
+    """Measure the density law at needles, resumably, into ``out_dir``.
+
+    Runs :func:`density_law_points` through :func:`~needlebath.validation.executors.run_points`
+    into ``out_dir/density_points.jsonl`` (a rerun computes only what is missing) and writes
+    ``out_dir/density_law.json`` (:meth:`DensityLaw.to_dict`), which ``predict`` reads with
+    ``density_law=PATH``.
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        Output directory (created if needed).
+    needles : sequence of (alpha, m/M, I/(M L^2))
+        The needles.
+    md_collisions : int
+        Collisions of each MD point (default 4e6, as the measured law's n L^2 = 0.1 points).
+    limit_collisions : int
+        Collisions of each encounter-limit point (default 4e7).
+    half_width : dict, optional
+        Each entry's cell (default alpha 0.02, 0.05 decades in m/M and I).
+    seed : int
+        Root seed.
+    workers : int
+        Local worker processes.
+    scheduler : str, optional
+        Address of a Dask scheduler.
+    progress : callable, optional
+        Told the fraction of points done.
+
+    Returns
+    -------
+    DensityLaw
+        The law written.
+
+    Raises
+    ------
+    InputError
+        For an output that cannot be written.
+    """
+    from needlebath.validation.executors import run_points
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the output directory {out}: {exc.strerror or exc}") from None
+    needles = [tuple(float(x) for x in n) for n in needles]
+    hw = half_width or {"alpha": 0.02, "log10_mass_ratio": 0.05, "log10_inertia": 0.05}
+    points = density_law_points(needles, md_collisions, limit_collisions)
+    recs = run_points(points, check_seed(seed), workers=workers, scheduler=scheduler,
+                      results=out / "density_points.jsonl", progress=progress)
+    law = density_law_from_records(needles, recs, hw, {
+        "version": VERSION, "seed": seed, "md_collisions": md_collisions, "limit_collisions": limit_collisions,
+        "densities": list(BUILD_DENSITIES), "md_replicas": MD_REPLICAS, "limit_replicas": ENCOUNTER_REPLICAS,
+        "cpu_seconds": float(sum(float(r.get("cpu_seconds") or 0.0) for r in recs if r)),
+        "fit": "weighted least squares of gamma = gamma(0) + a n, the limit as the point n = 0"})
+    path = out / "density_law.json"
+    try:
+        path.write_text(json.dumps(jsonable(law.to_dict()), indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return law
