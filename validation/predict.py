@@ -562,6 +562,15 @@ def _density_check(scene, slopes, index, gamma, tau):
     return {q: (a[q] * n, e[q] * n) for q in _Q}, None
 
 
+def _atlas_values(atlas, scene):
+    """The atlas' values and node errors at one scene, or the line saying why there are none."""
+    try:
+        v = atlas.interpolate(scene.restitution, scene.mass_ratio, scene.inertia)
+    except InputError as exc:
+        return str(exc)
+    return {q: (float(getattr(v, q)), float(getattr(v, q + "_err"))) for q in _Q}
+
+
 def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=None, theory_values=None):
     """The plan for one scene, and what the atlas would answer (or None)."""
     reasons = []
@@ -579,13 +588,10 @@ def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=
         if interp is None:
             reasons.append("atlas: its interpolation error is not measured (no held-out scenes)")
         else:
-            vals = atlas_values
-            if vals is None:
-                try:
-                    v = atlas.interpolate(scene.restitution, scene.mass_ratio, scene.inertia)
-                    vals = {q: (float(getattr(v, q)), float(getattr(v, q + "_err"))) for q in _Q}
-                except InputError as exc:
-                    reasons.append(f"atlas: {exc}")
+            vals = atlas_values if atlas_values is not None else _atlas_values(atlas, scene)
+            if isinstance(vals, str):
+                reasons.append(f"atlas: {vals}")
+                vals = None
             if vals is not None:
                 limit = {q: vals[q][0] for q in _Q}
                 dens, why = _density_check(scene, slopes, index, limit, tau)
@@ -863,8 +869,8 @@ def _check_common(tolerance, max_cpu, seed, workers):
 
 
 def _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan_only, t0, slopes, index,
-            theory_values):
-    nxt = _plan_one(scene, tau / 10.0, atlas, law, work, slopes, index, None, theory_values)[0]
+            theory_values, vals):
+    nxt = _plan_one(scene, tau / 10.0, atlas, law, work, slopes, index, vals, theory_values)[0]
     nan = {q: math.nan for q in _Q}
     if plan_only:
         zero = {p: dict(nan) for p in ("interpolation", "statistical", "density")}
@@ -942,8 +948,9 @@ def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan:
     th = theory.solve(scene)
     tv = {"gamma_T": th.gamma_T, "gamma_R": th.gamma_R}
     slopes = law.slopes(scene.restitution, scene.mass_ratio, scene.inertia)
-    pl, answer = _plan_one(scene, tau, atlas, law, work, slopes, (), None, tv)
-    return _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, (), tv)
+    vals = _atlas_values(atlas, scene) if atlas is not None and _interpolation_rel(atlas) is not None else None
+    pl, answer = _plan_one(scene, tau, atlas, law, work, slopes, (), vals, tv)
+    return _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, (), tv, vals)
 
 
 def predict_many(scenes, tolerance=0.01, *, max_cpu: float | None = None, plan: bool = False, seed: int = 0,
@@ -992,12 +999,14 @@ def predict_many(scenes, tolerance=0.01, *, max_cpu: float | None = None, plan: 
             v = atlas.interpolate(a[inside], m[inside], i[inside])
             for k, j in enumerate(np.flatnonzero(inside)):
                 vals[j] = {q: (float(getattr(v, q)[k]), float(getattr(v, q + "_err")[k])) for q in _Q}
+        for j in np.flatnonzero(~inside):
+            vals[j] = _atlas_values(atlas, scenes[j])  # the line saying which value is out of range
     out = []
     for j, s in enumerate(scenes):
         tv = {q: float(th[q][j]) for q in _Q}
-        pl, answer = _plan_one(s, tau, atlas, law, work, slopes, j, vals[j], tv) if vals[j] is not None or atlas is None \
-            else _plan_one(s, tau, atlas, law, work, slopes, j, None, tv)
-        out.append(_answer(s, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, j, tv))
+        pl, answer = _plan_one(s, tau, atlas, law, work, slopes, j, vals[j], tv)
+        out.append(_answer(s, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, j, tv,
+                           vals[j]))
     return out
 
 

@@ -49,7 +49,7 @@ def add_parser(subparsers):
     p.add_argument("--inertia", type=grid, default=grid("1/12"), help="moment of inertia I/(M L^2) (default 1/12)")
     p.add_argument("--density", type=grid, default=grid("0.1"), help="bath density n L^2 (default 0.1)")
     p.add_argument("--tolerance", type=_tolerance, default=0.01,
-                   help="relative tolerance on both gammas, 1 sigma: 0.01 or 1%% (default 1%%)")
+                   help="relative tolerance on both gammas, 1 sigma, as 0.01 or 1%% (default 0.01)")
     p.add_argument("--max-cpu", type=number, default=None, metavar="S",
                    help="CPU seconds a run may spend at most; 0 forbids runs (default: no cap)")
     p.add_argument("--plan", action="store_true", help="print the choice and its CPU estimate, run nothing")
