@@ -277,7 +277,7 @@ def test_text_output_names_source_budget_cost_and_theory(atlas_file, capsys, sta
 def test_same_seed_same_answer_with_one_and_two_workers(monkeypatch):
     """A tiny real encounter DSMC, split into two parts (PART_MAX lowered) so that two workers
     really run them apart."""
-    monkeypatch.setattr(P, "PART_MAX", 60_000)
+    monkeypatch.setattr(P.choice, "PART_MAX", 60_000)  # where the runs read it
     scene = Scene(density=0.02, **KNOWN)
     one = P.predict(scene, 0.05, seed=7, workers=1, atlas=False)
     two = P.predict(scene, 0.05, seed=7, workers=2, atlas=False)
