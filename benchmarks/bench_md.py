@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     import numpy as np
 
-    from needlebath.explicit_md import _layout as L
+    from needlebath.explicit_md import _layout
     from needlebath.explicit_md import solver as md
     from needlebath.explicit_md.replica import Replica
     from needlebath.result import VERSION
@@ -82,9 +82,9 @@ def main(argv=None) -> int:
         rep.advance(int(args.collisions))
         dt = time.thread_time() - c0
         a = rep.acc
-        c = a[L.A_COLL]
-        per = {k: a[getattr(L, "A_" + k.upper())] / c for k in ("events", "walls", "wakes", "replan", "recentre")
-               if hasattr(L, "A_" + k.upper())}
+        c = a[_layout.A_COLL]
+        per = {k: a[getattr(_layout, "A_" + k.upper())] / c for k in ("events", "walls", "wakes", "replan", "recentre")
+               if hasattr(_layout, "A_" + k.upper())}
         r = {"far_bath": mode, "density": density, "box": box, "points": rep.tracked, "collisions": int(c),
              "cpu_seconds": dt, "collisions_per_cpu_second": c / dt, "ratio_to_yardstick": c / dt / yard,
              "microseconds_per_collision": 1e6 * dt / c, **{k + "_per_collision": v for k, v in per.items()}}
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
             th.start()
         for th in ths:
             th.join()
-        return sum(r.acc[L.A_COLL] for r in reps) / (time.perf_counter() - t)
+        return sum(r.acc[_layout.A_COLL] for r in reps) / (time.perf_counter() - t)
 
     rows, yards, scaling = [], [], []
     window = [float(b) for b in args.window.split(",")] if args.window else []

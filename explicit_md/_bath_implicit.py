@@ -428,14 +428,17 @@ def draw_entry(t, fs, fp, acc, rng):
 
 
 @_jit
-def fresh_entry(t, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs,
-                flights, rng):
+def fresh_entry(t, fs, fp, ip, acc, cnt, points, heap, disk, rng):
     """A fresh point crosses into the needle's disk at time t with the velocity drawn by
     ``draw_entry``, at an impact parameter uniform across the diameter; tracked from here
     (inside the disk, active) unless the backward check says its line touched the needle
     since its emission (the overlap-only MD, I_RETURNS = 0, does not check). The horizon
     S_HORIZON of the ring of flights follows the look-back the check needed. The next entry
-    is drawn."""
+    is drawn. ``points``, ``heap`` and ``disk`` are the groups of ``_layout``, ``rng`` the
+    dynamics' stream."""
+    fpt, ipt, alist, apos = points
+    hkey, hid, hpos = heap
+    freel, epochs, flights = disk
     xn, yn, th = needle_at(fs, t)
     ux = fs[S_EUX]
     uy = fs[S_EUY]
@@ -479,11 +482,13 @@ def forget(i, ip, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
 
 # ---- the start, re-centrings, origins -----------------------------------------------------
 @_inline
-def init_points(fs, fp, acc, fpt, ipt, alist, apos, cnt, freel, epochs, flights, rng):
+def init_points(fs, fp, acc, cnt, points, disk, rng):
     """Equilibrium start of the tracked bath: a Poisson sample of mean n pi (L/2)^2 points
     uniform in the needle's disk with Maxwellian velocities (the rest of the bath is
     implicit and at equilibrium), the needle at the window centre with angle S_TH; the
     first window and flight start, the first fresh entry is drawn (before the points)."""
+    fpt, ipt, alist, apos = points
+    freel, epochs, flights = disk
     n = fpt.shape[0]
     for i in range(n):
         apos[i] = -1
@@ -538,7 +543,7 @@ def poisson(lam, rng):
 
 
 @_inline
-def recentre(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs):
+def recentre(t, fs, fp, acc, cnt, points, heap, disk):
     """Move the window (and the origin of coordinates) onto the needle centre at time t: a
     new window in the ring; tracked points outside it are deleted (the explicit window
     re-emits them into the newly covered strip with fresh velocities: a fresh line, which
@@ -548,6 +553,10 @@ def recentre(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel,
     PT), so nothing is advanced. A point's events relative to the needle stand; it is
     planned anew if its wall time now comes before its planned event, or if it is inactive
     (the wake-up test's square moved; the excess displacement then restarts)."""
+    fpt, ipt, alist, apos = points
+    hkey, hid, hpos = heap
+    freel = disk.slots
+    epochs = disk.epochs
     dt = t - fs[S_TN]
     sx = fs[S_X] + fs[S_VX] * dt
     sy = fs[S_Y] + fs[S_VY] * dt
@@ -587,9 +596,10 @@ def rebase(t0, fs):
 
 # ---- the bath profile ---------------------------------------------------------------------
 @_jit
-def sample_bath(tb, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs, flights, rng_mc):
+def sample_bath(tb, fs, fp, ip, acc, cnt, fpt, disk, samples, rng_mc):
     """One sample at time tb of the bath around the needle over whole annuli r < P_RMAX
-    (``bath[k]``: points and their kinetic energy in annulus k; ``barea[k]`` gains its area).
+    (``samples.radial[k]``: points and their kinetic energy in annulus k; ``samples.area[k]``
+    gains its area).
 
     The tracked points are counted. The rest of the bath is the untracked present lines
     outside the needle's disk (inside it every point is tracked), whose density at (x, u)
@@ -601,6 +611,9 @@ def sample_bath(tb, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs, fligh
     not depend on whether the profile is sampled). In the overlap-only MD every line is
     present (no candidate is checked).
     """
+    freel, epochs, flights = disk
+    bath = samples.radial
+    barea = samples.area
     xn, yn, th = needle_at(fs, tb)
     nr = ip[I_NRB]
     rmax = fp[P_RMAX]

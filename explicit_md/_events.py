@@ -30,8 +30,7 @@ from needlebath._numba import jit
 from needlebath._rng import normal_box_muller as rand_normal
 from needlebath._rng import uniform_open as rand_open
 
-from . import _bath_explicit as EB
-from . import _bath_implicit as IB
+from . import _bath_explicit, _bath_implicit
 from ._heap import heap_reset
 from ._layout import (ACT, A_ANOM, A_COLL, A_CONTACT, A_EVENTS, A_HISTN, A_NOTAPP, A_RECOLL,
                       A_REEMN, A_REG, A_RESCAN, A_WAKES, A_WALLS, CONT, C_NACT, C_NFREE, C_NIN, EVT,
@@ -138,9 +137,9 @@ def hist_sample(ts, fs, fp, ip, acc, hist, hmom):
 def reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit):
     """Every point whose events depend on the needle moved to t and planned anew."""
     if explicit is not None:
-        EB.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos)
+        _bath_explicit.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos)
     if implicit is not None:
-        IB.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel)
+        _bath_implicit.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel)
 
 
 @_jit
@@ -182,29 +181,59 @@ def _next_global(fs, tstop, hist_on, bath_on, implicit):
 
 # ---- the loop -----------------------------------------------------------------------------
 @_jit
-def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, flights, rng,
-        rng_mc, hist, hmom, bath, bathx, barea, reem, target, t_stop, max_events, explicit,
-        implicit):
+def run(fs, fp, ip, acc, cnt, points, heap, disk, samples, streams, target, t_stop, max_events,
+        explicit, implicit):
     """Run the event loop until ``target`` more needle collisions, or time ``t_stop`` (in
     the absolute time of the run).
 
-    Returns 0 (target reached), 1 (t_stop reached), -1 (``max_events`` point events done)
-    or, in the implicit mode, -2 (fewer free slots than I_MARGIN: grow the arrays and call
-    again) or -3 (the next flight pushed would drop one younger than the horizon of the
-    backward check: double the ring of flights and call again). ``bathx`` (the slab profile) is the explicit mode's, ``freel``, ``epochs``,
-    ``flights``, ``barea`` and ``rng_mc`` (the stream of the Monte Carlo part of the bath
-    profile) the implicit mode's; the other mode passes arrays it never reads.
+    Parameters
+    ----------
+    fs, fp, ip, acc, cnt : numpy.ndarray
+        The needle and the global event times, the parameters, the accumulators and the
+        list sizes (``_layout``).
+    points : _layout.Points
+    heap : _layout.Heap
+    disk : _layout.DiskBath
+        The implicit mode's slot lists and rings (the explicit mode passes empty arrays).
+    samples : _layout.Samples
+        ``slabs`` and ``reemitted`` are the explicit mode's, ``area`` the implicit mode's.
+    streams : _layout.Streams
+        ``profile`` is the implicit mode's.
+    target : float
+        Needle collisions to run (hops not counted).
+    t_stop : float
+        Absolute time of the run at which to stop (units of L sqrt(M/T) at T = 1).
+    max_events : int
+        Point events allowed.
+    explicit, implicit : int or None
+        The far-bath flags (module docstring): 1 for the mode that runs, None for the other.
 
+    Returns
+    -------
+    int
+        0 (target reached), 1 (t_stop reached), -1 (``max_events`` point events done) or,
+        in the implicit mode, -2 (fewer free slots than I_MARGIN: grow the arrays and call
+        again) or -3 (the next flight pushed would drop one younger than the horizon of the
+        backward check: double the ring of flights and call again).
+
+    Notes
+    -----
     The point events are handled here, calling the same kernels for the same work whatever
     the mode: a call between compiled functions costs atomic reference-count updates of
-    the arrays it passes, so no handler adds a level of calls to the hot path.
+    the arrays it passes, so no handler adds a level of calls to the hot path, and the
+    kernels of the hot path take the arrays they read, not their groups.
     """
+    fpt, ipt, alist, apos = points
+    hkey, hid, hpos = heap
+    freel = disk.slots
+    flights = disk.flights
+    rng = streams.dynamics
     start = acc[A_COLL]
     events = 0
     if implicit is not None:
         # the ring of flights changes at a push and its horizon at a fresh entry: each is
         # followed by this test, so the next push never drops a flight the checks may need
-        if IB.ring_short(fs, cnt, flights):
+        if _bath_implicit.ring_short(fs, cnt, flights):
             return -3
     hist_on = ip[I_HIST] != 0
     bath_on = ip[I_BATH] != 0
@@ -225,30 +254,29 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
                 break
             fs[S_T] = tg
             if g == G_HIST:
-                hist_sample(tg, fs, fp, ip, acc, hist, hmom)
+                hist_sample(tg, fs, fp, ip, acc, samples.hist, samples.hmom)
                 fs[S_TSAMP] += fp[P_DTS]
             elif g == G_BATH:
                 if explicit is not None:
-                    EB.sample_bath(tg, fs, fp, ip, acc, fpt, bath, bathx)
+                    _bath_explicit.sample_bath(tg, fs, fp, ip, acc, fpt, samples.radial,
+                                               samples.slabs)
                 if implicit is not None:
-                    IB.sample_bath(tg, fs, fp, ip, acc, fpt, bath, barea, cnt, freel, epochs,
-                                   flights, rng_mc)
+                    _bath_implicit.sample_bath(tg, fs, fp, ip, acc, cnt, fpt, disk, samples,
+                                               streams.profile)
                 fs[S_TBATH] += fp[P_DTB]
             elif g == G_ENTRY:
                 if implicit is not None:
-                    IB.fresh_entry(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos,
-                                   cnt, freel, epochs, flights, rng)
-                    if IB.ring_short(fs, cnt, flights):
+                    _bath_implicit.fresh_entry(tg, fs, fp, ip, acc, cnt, points, heap, disk, rng)
+                    if _bath_implicit.ring_short(fs, cnt, flights):
                         status = -3
                         break
             elif g == G_REPLAN:
                 replan(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
             else:
                 if explicit is not None:
-                    EB.recentre(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, rng)
+                    _bath_explicit.recentre(tg, fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, rng)
                 if implicit is not None:
-                    IB.recentre(tg, fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel,
-                                epochs)
+                    _bath_implicit.recentre(tg, fs, fp, acc, cnt, points, heap, disk)
             continue
         events += 1
         if events > max_events:
@@ -262,19 +290,20 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
         again = True  # plan point i's next event after the handler
         if ev == EV_WALL:
             if explicit is not None:
-                vn, vt = EB.reemission(ip, rng, sig)
+                vn, vt = _bath_explicit.reemission(ip, rng, sig)
                 if ip[I_WALLS] == 0:  # the first rows of reem keep the re-emitted speeds
                     k = int(acc[A_REEMN])
+                    reem = samples.reemitted
                     if k < reem.shape[0]:
                         reem[k, 0] = vn
                         reem[k, 1] = vt
                         acc[A_REEMN] += 1.0
-                EB.wall_hit(i, fp, ip, acc, fpt, ipt, vn, vt)
+                _bath_explicit.wall_hit(i, fp, ip, acc, fpt, ipt, vn, vt)
                 set_wall(i, t, fp, fpt, ipt)
             if implicit is not None:
                 # a touched point: the window wall re-emits a fresh line (the implicit bath's)
                 acc[A_WALLS] += 1.0
-                IB.delete(i, ipt, hkey, hid, hpos, alist, apos, cnt, freel)
+                _bath_implicit.delete(i, ipt, hkey, hid, hpos, alist, apos, cnt, freel)
                 again = False
         elif ev == EV_WAKE:
             acc[A_WAKES] += 1.0
@@ -289,7 +318,7 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
         elif ev == EV_EXIT:
             disk_left(i, acc, fpt, ipt, cnt)
             if implicit is not None:
-                if IB.forget(i, ip, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
+                if _bath_implicit.forget(i, ip, acc, ipt, hkey, hid, hpos, alist, apos, cnt, freel):
                     again = False
         elif ev == EV_RESCAN:
             acc[A_RESCAN] += 1.0
@@ -301,8 +330,8 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
             exc_time(fs, fp)
             if implicit is not None:
                 # a new flight: in the ring of the backward check, and a new entry rate
-                IB.push_flight(t, fs, cnt, flights)
-                IB.draw_entry(t, fs, fp, acc, rng)
+                _bath_implicit.push_flight(t, fs, cnt, flights)
+                _bath_implicit.draw_entry(t, fs, fp, acc, rng)
             if ipt[i, ACT] == 0:
                 schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
             # the needle's velocity changed: every active point is re-examined
@@ -311,12 +340,12 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
             if t > fp[P_REBASE]:
                 rebase(t, fs, fpt, hkey)
                 if implicit is not None:
-                    IB.rebase(t, fs)
+                    _bath_implicit.rebase(t, fs)
             if acc[A_COLL] - start >= target:
                 status = 0
                 break
             if implicit is not None:
-                if IB.ring_short(fs, cnt, flights):
+                if _bath_implicit.ring_short(fs, cnt, flights):
                     status = -3
                     break
         else:
@@ -328,12 +357,32 @@ def run(fs, fp, ip, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epo
 
 
 @_jit
-def set_needle(vx, vy, om, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, flights, rng,
-               explicit, implicit):
-    """Give the needle the velocity (vx, vy) (L per time unit) and angular velocity om (rad
-    per time unit) at the current time S_T and plan every point anew (the implicit mode by
-    a re-plan, which also sets the speed cap from the needle's measured speed; a new flight
-    and the next fresh entry for the new velocity)."""
+def set_needle(vx, vy, om, fs, fp, acc, cnt, points, heap, disk, rng, explicit, implicit):
+    """Give the needle a new velocity at the current time S_T and plan every point anew.
+
+    The implicit mode plans by a re-plan, which also sets the speed cap from the needle's
+    measured speed, and starts a new flight and draws the next fresh entry for the new
+    velocity.
+
+    Parameters
+    ----------
+    vx, vy : float
+        Velocity of the needle centre (L per time unit).
+    om : float
+        Angular velocity (rad per time unit).
+    fs, fp, acc, cnt : numpy.ndarray
+        The needle, the parameters, the accumulators, the list sizes (``_layout``).
+    points : _layout.Points
+    heap : _layout.Heap
+    disk : _layout.DiskBath
+    rng : numpy.ndarray
+        The dynamics' generator state (uint64[4]).
+    explicit, implicit : int or None
+        The far-bath flags (module docstring).
+    """
+    fpt, ipt, alist, apos = points
+    hkey, hid, hpos = heap
+    freel = disk.slots
     t = fs[S_T]
     advance_needle(t, fs, fp, acc)
     fs[S_VX] = vx
@@ -342,22 +391,39 @@ def set_needle(vx, vy, om, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, f
     fs[S_EXC] = 0.0
     conf_time(fs, fp)
     if explicit is not None:
-        EB.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos)
+        _bath_explicit.reschedule(t, fs, fp, fpt, ipt, hkey, hid, hpos)
         exc_time(fs, fp)
     if implicit is not None:
-        IB.push_flight(t, fs, cnt, flights)
-        IB.draw_entry(t, fs, fp, acc, rng)
+        _bath_implicit.push_flight(t, fs, cnt, disk.flights)
+        _bath_implicit.draw_entry(t, fs, fp, acc, rng)
         replan(t, fs, fp, acc, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
 
 
 # ---- the start ----------------------------------------------------------------------------
 @_jit
-def init(fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs, flights, rng,
-         explicit, implicit):
+def init(fs, fp, acc, cnt, points, heap, disk, rng, explicit, implicit):
     """Equilibrium start: the needle at the origin with a Maxwellian velocity and angular
     velocity at the bath temperature (V ~ N(0, T/M) per component, theta uniform,
     omega ~ N(0, T/I)), the bath points of the far-bath mode (``init_points``), every
-    event planned."""
+    event planned.
+
+    Parameters
+    ----------
+    fs, fp, acc, cnt : numpy.ndarray
+        The needle (written), the parameters (set by the Replica), the accumulators, the
+        list sizes (``_layout``).
+    points : _layout.Points
+    heap : _layout.Heap
+    disk : _layout.DiskBath
+        The implicit mode's slot lists and rings (empty in the explicit mode).
+    rng : numpy.ndarray
+        The dynamics' generator state (uint64[4]), advanced.
+    explicit, implicit : int or None
+        The far-bath flags (module docstring).
+    """
+    fpt, ipt, alist, apos = points
+    hkey, hid, hpos = heap
+    freel = disk.slots
     T = fp[P_T]
     fs[S_X] = 0.0
     fs[S_Y] = 0.0
@@ -378,9 +444,9 @@ def init(fs, fp, acc, fpt, ipt, hkey, hid, hpos, alist, apos, cnt, freel, epochs
     cnt[C_NACT] = 0
     cnt[C_NIN] = 0
     if explicit is not None:
-        EB.init_points(fs, fp, fpt, ipt, alist, apos, cnt, rng)
+        _bath_explicit.init_points(fs, fp, fpt, ipt, alist, apos, cnt, rng)
     if implicit is not None:
-        IB.init_points(fs, fp, acc, fpt, ipt, alist, apos, cnt, freel, epochs, flights, rng)
+        _bath_implicit.init_points(fs, fp, acc, cnt, points, disk, rng)
     conf_time(fs, fp)
     reschedule(0.0, fs, fp, fpt, ipt, hkey, hid, hpos, cnt, freel, explicit, implicit)
     exc_time(fs, fp)

@@ -29,9 +29,17 @@ Arrays of a replica (N slots of bath points):
   float64, the ring of the last EPOCHS windows (re-centrings), and ``flights`` (F, NFL)
   float64, the ring of the needle's last free flights: F starts at FLIGHTS and doubles
   whenever the ring would otherwise drop a flight younger than S_HORIZON.
+
+The kernels that touch many of them take them in named groups, NamedTuples that numba
+compiles as tuples (:class:`Points`, :class:`Heap`, :class:`DiskBath`, :class:`Samples`,
+:class:`Streams`); the kernels of the hot path take the few arrays they read.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
 
 class _Fields:
     """Consecutive indices of one array, each given with what its field holds."""
@@ -274,3 +282,71 @@ FREE = _KIND("nothing (its event is EV_NONE, keyed +inf)")
 TRACKED = _KIND("a point inside the needle's disk, or one that has touched the needle since its "
                 "emission (until the window wall)")
 NKIND = _KIND.size
+
+
+# ---- the groups of arrays the kernels take ---------------------------------------------------
+class Points(NamedTuple):
+    """The bath points' tables, one row a slot (N slots)."""
+
+    floats: np.ndarray
+    """``fpt``, (N, NPF) float64: positions (L), velocities (L per time unit), times (PX ... PENT)."""
+    ints: np.ndarray
+    """``ipt``, (N, NPI) int64: flags, side, pending event (ACT ... KIND)."""
+    active: np.ndarray
+    """``alist``, (N,) int64: the active points (the first cnt[C_NACT])."""
+    active_pos: np.ndarray
+    """``apos``, (N,) int64: each point's position in ``active`` (-1 if inactive)."""
+
+
+class Heap(NamedTuple):
+    """The event queue (``_heap``): a 4-ary min-heap of the N slots keyed by their next
+    event time (time units, from S_ORIGIN)."""
+
+    key: np.ndarray
+    """``hkey``, (N,) float64: the key at each heap position (the smallest at 0)."""
+    point: np.ndarray
+    """``hid``, (N,) int64: the slot at each heap position."""
+    position: np.ndarray
+    """``hpos``, (N,) int64: each slot's heap position."""
+
+
+class DiskBath(NamedTuple):
+    """The implicit far bath's own arrays (the needle-disk bath, ``_bath_implicit``);
+    arrays of no rows in the explicit mode."""
+
+    slots: np.ndarray
+    """``freel``, (N, NFREEL) int64: the stack of free slots and the list of tracked ones."""
+    epochs: np.ndarray
+    """(EPOCHS, NEP) float64: the ring of the last EPOCHS windows (absolute centre, L;
+    absolute start time)."""
+    flights: np.ndarray
+    """(F, NFL) float64: the ring of the needle's last free flights (F a power of two)."""
+
+
+class Samples(NamedTuple):
+    """What the loop samples besides ``acc``: histograms and bath profiles (sums over samples)."""
+
+    hist: np.ndarray
+    """(3, I_NBIN) float64: counts of v.n, v.u and omega in their bins."""
+    hmom: np.ndarray
+    """(3, 2) float64: sums of x^2 and x^4 of the same three."""
+    radial: np.ndarray
+    """(I_NRB, 2) float64: points and their kinetic energy (M L^2 per time unit squared) in
+    annuli of width P_RMAX / I_NRB around the needle."""
+    slabs: np.ndarray
+    """(I_NX, 2) float64: the same in slabs across the window (explicit far bath)."""
+    area: np.ndarray
+    """(I_NRB,) float64: area of each annulus summed over samples (L^2; implicit far bath)."""
+    reemitted: np.ndarray
+    """(k, 2) float64: the first k (normal, tangential) velocities the thermal walls re-emit
+    (explicit far bath; A_REEMN of them filled)."""
+
+
+class Streams(NamedTuple):
+    """The replica's two generator states (uint64[4], ``needlebath._rng``)."""
+
+    dynamics: np.ndarray
+    """The dynamics' stream."""
+    profile: np.ndarray
+    """The Monte Carlo part of the implicit bath profile (so that the dynamics does not
+    depend on whether the profile is sampled)."""

@@ -81,6 +81,9 @@ class MDResult(SteadyResult):
     """M <v_n^2>_t / T for the velocity component normal to the needle."""
     gamma_axial: Estimate
     """M <v_a^2>_t / T for the component along the needle."""
+    collision_frequency: Estimate
+    """Needle collisions (hops not counted) per unit time L sqrt(M/T), pooled over the
+    replicas as the other ratios (the DSMC's ``collision_frequency``)."""
     arrival_flux: Estimate
     """Entries of bath points into the needle's disk (radius L/2 about its centre) per unit
     time over the equilibrium flux n L E abs(u - V) at the needle's instantaneous velocity V,
@@ -110,7 +113,8 @@ class MDResult(SteadyResult):
     replica_gamma_R: np.ndarray
     error_bars: dict = dataclasses.field(default_factory=dict)
     """Per quantity (``gamma_T``, ``gamma_R``, ``gamma_normal``, ``gamma_axial``,
-    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision`` and the
+    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision``,
+    ``collision_frequency`` and the
     :data:`ARRIVAL_MEASURES`; a ratio of ratios by its linearisation):
     ``method`` ("replicas" or "blocking": which error is reported), ``degrees_of_freedom``,
     ``replica_error``, ``blocking_error``, their ``ratio`` and ``converged`` (a blocking

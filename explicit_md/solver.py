@@ -59,10 +59,10 @@ from needlebath.scene import M, InputError, Scene, check_number
 from needlebath.arrival_measures import arrival_measures, ratio_estimate
 from needlebath.stats import histogram
 
-from . import _layout as K
+from . import _layout
 from .plan import (BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE, MIN_BOX, SNAPSHOTS,
                    _check_far_bath, _check_returns, _profile_range, check_inputs, default_burn_in)
-from .replica import Replica
+from .replica import RelaxRun, Replica, ReplicaRun
 from .results import ARRIVAL_MEASURES, BathProfile, MDResult
 
 __all__ = ["run", "relax"]
@@ -195,8 +195,8 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
         else:
             while rep.time < burn_time:
                 rep.advance(chunk, t_stop=burn_time)
-                tracker.update(i, min(rep.acc[K.A_COLL], burn_expected))
-        burned = (float(rep.acc[K.A_COLL]), rep.time)
+                tracker.update(i, min(rep.acc[_layout.A_COLL], burn_expected))
+        burned_collisions, burned_time = float(rep.acc[_layout.A_COLL]), rep.time
         rep.reset_statistics()
         # production in SNAPSHOTS stretches of (nearly) equal collision counts; the
         # accumulators after each stretch give the series for the blocking error
@@ -211,7 +211,7 @@ def run(scene: Scene, collisions: int, *, replicas: int = 4, seed: int = 0, work
                 left -= step
                 tracker.update(i, burn_expected + bounds[k + 1] - left)
             snaps[k] = rep.acc[_SERIES_COLS]
-        return rep, snaps, burned, time.thread_time() - c0
+        return ReplicaRun(rep, snaps, burned_collisions, burned_time, time.thread_time() - c0)
 
     t0 = time.perf_counter()
     outs = list(replica_map(one, range(replicas), workers, tracker))
@@ -240,16 +240,17 @@ def _warm_up(far_bath):
         rep.advance(5)
         rep._grow()
     else:
-        rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", seq, 0.01, histograms=True, bath=True)
+        rep = Replica(Scene(0.5, density=0.2), MIN_BOX, "thermal", seq, 0.01, histograms=True, bath=True,
+                      far_bath="explicit")
     rep.advance(5)
     rep.set_needle(0.1, 0.2, 0.3)
     _WARM.add(far_bath)
 
 
 #: Accumulator columns kept after each production stretch (for the blocking errors).
-_SERIES_COLS = [K.A_TIME, K.A_V2, K.A_W2, K.A_VN2, K.A_VA2, K.A_COLL, K.A_RECOLL, K.A_CONTACT, K.A_REG,
-                K.A_FLUX, K.A_EFLUX, K.A_ENTER, K.A_ENTER_RET, K.A_EKIN_FRESH, K.A_EKIN_RET, K.A_PASSAGES,
-                K.A_OVERLAPPED]
+_SERIES_COLS = [_layout.A_TIME, _layout.A_V2, _layout.A_W2, _layout.A_VN2, _layout.A_VA2, _layout.A_COLL, _layout.A_RECOLL, _layout.A_CONTACT, _layout.A_REG,
+                _layout.A_FLUX, _layout.A_EFLUX, _layout.A_ENTER, _layout.A_ENTER_RET, _layout.A_EKIN_FRESH, _layout.A_EKIN_RET, _layout.A_PASSAGES,
+                _layout.A_OVERLAPPED]
 
 
 def _estimate(name, A, snaps, num, den, scale, warnings, error_bars):
@@ -264,9 +265,9 @@ def _estimate(name, A, snaps, num, den, scale, warnings, error_bars):
 
 
 #: The accumulator columns of the arrival tallies (needlebath.arrival_measures.TALLIES).
-_ARRIVAL_COLS = {"entries": K.A_ENTER, "returning_entries": K.A_ENTER_RET, "fresh_energy": K.A_EKIN_FRESH,
-                 "returning_energy": K.A_EKIN_RET, "equilibrium_flux": K.A_FLUX,
-                 "equilibrium_energy_flux": K.A_EFLUX}
+_ARRIVAL_COLS = {"entries": _layout.A_ENTER, "returning_entries": _layout.A_ENTER_RET, "fresh_energy": _layout.A_EKIN_FRESH,
+                 "returning_energy": _layout.A_EKIN_RET, "equilibrium_flux": _layout.A_FLUX,
+                 "equilibrium_energy_flux": _layout.A_EFLUX}
 
 
 def _arrivals(A, snaps, density, warnings, error_bars):
@@ -280,94 +281,97 @@ def _arrivals(A, snaps, density, warnings, error_bars):
 
 def _collect(scene, outs, *, seed, box, walls, far_bath, returns, vc, histograms, bath, replicas, collisions,
              cost_wall, compile_seconds, burn_in) -> MDResult:
-    reps = [o[0] for o in outs]
-    snaps = [o[1] for o in outs]
+    reps = [o.replica for o in outs]
+    snaps = [o.stretches for o in outs]
     T = scene.temperature
     I = scene.inertia
     A = np.array([r.acc for r in reps])
-    ttot = A[:, K.A_TIME]
-    coll = A[:, K.A_COLL]
+    ttot = A[:, _layout.A_TIME]
+    coll = A[:, _layout.A_COLL]
     ncoll = int(coll.sum())
-    events = float(A[:, K.A_EVENTS].sum())
+    events = float(A[:, _layout.A_EVENTS].sum())
     est, error_bars, warnings = {}, {}, []
     for name, num, den, scale in (
-            ("gamma_T", K.A_V2, K.A_TIME, 0.5 * M / T), ("gamma_R", K.A_W2, K.A_TIME, I / T),
-            ("gamma_normal", K.A_VN2, K.A_TIME, M / T), ("gamma_axial", K.A_VA2, K.A_TIME, M / T),
-            ("recollision_fraction", K.A_RECOLL, K.A_COLL, 1.0),
-            ("contact_time_fraction", K.A_CONTACT, K.A_TIME, 1.0),
-            ("hops_per_collision", K.A_REG, K.A_COLL, 1.0)):
+            ("gamma_T", _layout.A_V2, _layout.A_TIME, 0.5 * M / T), ("gamma_R", _layout.A_W2, _layout.A_TIME, I / T),
+            ("gamma_normal", _layout.A_VN2, _layout.A_TIME, M / T), ("gamma_axial", _layout.A_VA2, _layout.A_TIME, M / T),
+            ("recollision_fraction", _layout.A_RECOLL, _layout.A_COLL, 1.0),
+            ("contact_time_fraction", _layout.A_CONTACT, _layout.A_TIME, 1.0),
+            ("hops_per_collision", _layout.A_REG, _layout.A_COLL, 1.0)):
         est[name] = _estimate(name, A, snaps, num, den, scale, warnings, error_bars)
     # the arrival measures: what enters the needle's disk against the equilibrium flux at
     # the needle's own velocity
     measured, arrival_corr = _arrivals(A, snaps, scene.density, warnings, error_bars)
     est.update(measured)
-    est["overlap_fraction"] = _estimate("overlap_fraction", A, snaps, K.A_OVERLAPPED, K.A_PASSAGES, 1.0,
+    est["overlap_fraction"] = _estimate("overlap_fraction", A, snaps, _layout.A_OVERLAPPED, _layout.A_PASSAGES, 1.0,
                                         warnings, error_bars)
+    # collisions per unit time L sqrt(M/T), as the DSMC's
+    est["collision_frequency"] = _estimate("collision_frequency", A, snaps, _layout.A_COLL, _layout.A_TIME,
+                                           math.sqrt(M / T), warnings, error_bars)
     diagnostics = {
         "events_per_collision": events / max(ncoll, 1),
-        "wall_events_per_collision": float(A[:, K.A_WALLS].sum()) / max(ncoll, 1),
-        "wakeups_per_collision": float(A[:, K.A_WAKES].sum()) / max(ncoll, 1),
-        "disk_entries_per_collision": float(A[:, K.A_ENTER].sum()) / max(ncoll, 1),
-        "cap_replans": int(A[:, K.A_REPLAN].sum()),
-        "recentrings": int(A[:, K.A_RECENTRE].sum()),
-        "suspended_searches": int(A[:, K.A_RESCAN].sum()),
-        "not_approaching_contacts": int(A[:, K.A_NOTAPP].sum()),
-        "anomalies": int(A[:, K.A_ANOM].sum()),
+        "wall_events_per_collision": float(A[:, _layout.A_WALLS].sum()) / max(ncoll, 1),
+        "wakeups_per_collision": float(A[:, _layout.A_WAKES].sum()) / max(ncoll, 1),
+        "disk_entries_per_collision": float(A[:, _layout.A_ENTER].sum()) / max(ncoll, 1),
+        "cap_replans": int(A[:, _layout.A_REPLAN].sum()),
+        "recentrings": int(A[:, _layout.A_RECENTRE].sum()),
+        "suspended_searches": int(A[:, _layout.A_RESCAN].sum()),
+        "not_approaching_contacts": int(A[:, _layout.A_NOTAPP].sum()),
+        "anomalies": int(A[:, _layout.A_ANOM].sum()),
         "simulated_time": float(ttot.sum()),
         "points_per_replica": reps[0].n_points,
         "far_bath": far_bath,
-        "collisions_per_unit_time": float(coll.sum() / ttot.sum()),
         # the denominators of the arrival measures: the equilibrium entry rate n L E|u - V| and
         # the mean kinetic energy of the equilibrium flux's entering points, time-averaged
         # over the needle's velocity V
-        "equilibrium_entry_rate": float(scene.density * A[:, K.A_FLUX].sum() / ttot.sum()),
-        "equilibrium_entry_energy": float(A[:, K.A_EFLUX].sum() / A[:, K.A_FLUX].sum()),
+        "equilibrium_entry_rate": float(scene.density * A[:, _layout.A_FLUX].sum() / ttot.sum()),
+        "equilibrium_entry_energy": float(A[:, _layout.A_EFLUX].sum() / A[:, _layout.A_FLUX].sum()),
     }
     hists = None
     if histograms:
         edges_v = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T / M)
         edges_w = np.linspace(-HIST_RANGE, HIST_RANGE, HIST_BINS + 1) * math.sqrt(T / I)
-        samples = A[:, K.A_HISTN]
-        hists = {name: histogram(edges_v if k < 2 else edges_w, [r.hist[k] for r in reps], samples,
-                                 [r.hmom[k] for r in reps])
+        samples = A[:, _layout.A_HISTN]
+        hists = {name: histogram(edges_v if k < 2 else edges_w, [r.samples.hist[k] for r in reps], samples,
+                                 [r.samples.hmom[k] for r in reps])
                  for k, name in enumerate(("v_normal", "v_axial", "omega"))}
     if far_bath == "implicit":
         tt = float(ttot.sum())
         diagnostics.update({
             "tracked_points_at_end": [r.tracked for r in reps],
-            "fresh_entries_per_unit_time": float(A[:, K.A_FRESH].sum()) / tt,
-            "fresh_entries_rejected_fraction": float(A[:, K.A_FRESHREJ].sum())
-            / max(float(A[:, K.A_FRESH].sum()), 1),
-            "flights_examined_per_fresh_entry": float(A[:, K.A_TRACE].sum())
-            / max(float(A[:, K.A_FRESH].sum()), 1),
-            "lookback_overflows": int(A[:, K.A_LOOKBACK].sum()),
-            "lookback_overflow_fraction": float(A[:, K.A_LOOKBACK].sum())
-            / max(float(A[:, K.A_FRESH].sum()), 1),
+            "fresh_entries_per_unit_time": float(A[:, _layout.A_FRESH].sum()) / tt,
+            "fresh_entries_rejected_fraction": float(A[:, _layout.A_FRESHREJ].sum())
+            / max(float(A[:, _layout.A_FRESH].sum()), 1),
+            "flights_examined_per_fresh_entry": float(A[:, _layout.A_TRACE].sum())
+            / max(float(A[:, _layout.A_FRESH].sum()), 1),
+            "lookback_overflows": int(A[:, _layout.A_LOOKBACK].sum()),
+            "lookback_overflow_fraction": float(A[:, _layout.A_LOOKBACK].sum())
+            / max(float(A[:, _layout.A_FRESH].sum()), 1),
             # the ring of flights covers the backward checks' horizon (it grows to do so)
-            "flight_ring_sizes": [int(r.flights.shape[0]) for r in reps],
-            "lookback_horizon": max(float(r.fs[K.S_HORIZON]) for r in reps) / math.sqrt(M / T),
+            "flight_ring_sizes": [int(r.disk.flights.shape[0]) for r in reps],
+            "lookback_horizon": max(float(r.fs[_layout.S_HORIZON]) for r in reps) / math.sqrt(M / T),
         })
     profile = _bath_profile(scene, reps, A, box, far_bath) if bath else None
     reem = None
     if walls == "thermal":
-        reem = np.concatenate([r.reem[: int(r.acc[K.A_REEMN])] for r in reps])
-    cost = Cost(collisions=ncoll, encounters=int(A[:, K.A_ENCOUNTERS].sum()), hops=int(A[:, K.A_REG].sum()),
+        reem = np.concatenate([r.samples.reemitted[: int(r.acc[_layout.A_REEMN])] for r in reps])
+    cost = Cost(collisions=ncoll, encounters=int(A[:, _layout.A_ENCOUNTERS].sum()), hops=int(A[:, _layout.A_REG].sum()),
                 events=int(events), wall_seconds=cost_wall,
-                compile_seconds=compile_seconds, cpu_seconds=float(sum(o[3] for o in outs)))
+                compile_seconds=compile_seconds, cpu_seconds=float(sum(o.cpu_seconds for o in outs)))
     prov = Provenance.of("md", seed, box=box, walls=walls, far_bath=far_bath, returns=returns, replicas=replicas,
                          collisions=collisions, collapse_speed=vc, **burn_in)
-    burned = np.array([o[2] for o in outs])
+    burned_time = np.array([o.burn_in_time for o in outs])
+    burned_collisions = np.array([o.burn_in_collisions for o in outs])
     return MDResult(scene=scene, gamma_T=est["gamma_T"], gamma_R=est["gamma_R"], cost=cost, provenance=prov,
                     box=box, walls=walls, far_bath=far_bath, returns=returns, collapse_speed=vc,
-                    burn_in_time=float(burned[:, 1].mean() / math.sqrt(M / T)),
-                    burn_in_collisions=float(burned[:, 0].mean()),
+                    burn_in_time=float(burned_time.mean() / math.sqrt(M / T)),
+                    burn_in_collisions=float(burned_collisions.mean()),
                     recollision_fraction=est["recollision_fraction"],
                     contact_time_fraction=est["contact_time_fraction"],
                     hops_per_collision=est["hops_per_collision"], gamma_normal=est["gamma_normal"],
-                    gamma_axial=est["gamma_axial"],
+                    gamma_axial=est["gamma_axial"], collision_frequency=est["collision_frequency"],
                     **{q: est[q] for q in ARRIVAL_MEASURES},
                     bath=profile, histograms=hists, reemitted=reem, diagnostics=diagnostics,
-                    replica_gamma_T=0.5 * M * A[:, K.A_V2] / ttot / T, replica_gamma_R=I * A[:, K.A_W2] / ttot / T,
+                    replica_gamma_T=0.5 * M * A[:, _layout.A_V2] / ttot / T, replica_gamma_R=I * A[:, _layout.A_W2] / ttot / T,
                     error_bars=error_bars, warnings=tuple(warnings), arrival_correlation=arrival_corr)
 
 
@@ -378,20 +382,20 @@ def _bath_profile(scene, reps, A, box, far_bath) -> BathProfile:
     n, T = scene.density, scene.temperature
     rmax = _profile_range(box, far_bath == "implicit")
     redges = np.linspace(0, rmax, BATH_BINS + 1)
-    samples = np.maximum(A[:, K.A_BATHN], 1.0)
+    samples = np.maximum(A[:, _layout.A_BATHN], 1.0)
     if far_bath == "implicit":
         # tracked points plus the Monte Carlo integral of the untracked bath, over the
         # time-integrated area of each annulus (see _bath_implicit.sample_bath)
-        dens = np.array([r.bathr[:, 0] / np.maximum(r.barea, 1e-300) / n for r in reps])
+        dens = np.array([r.samples.radial[:, 0] / np.maximum(r.samples.area, 1e-300) / n for r in reps])
     else:
         area = np.pi * np.diff(redges ** 2)
-        dens = np.array([r.bathr[:, 0] / s / area / n for r, s in zip(reps, samples)])
+        dens = np.array([r.samples.radial[:, 0] / s / area / n for r, s in zip(reps, samples)])
     with np.errstate(invalid="ignore", divide="ignore"):
-        temp = np.array([r.bathr[:, 1] / r.bathr[:, 0] / T for r in reps])
+        temp = np.array([r.samples.radial[:, 1] / r.samples.radial[:, 0] / T for r in reps])
         xedges = np.linspace(-0.5 * box, 0.5 * box, BOX_BINS + 1)
         slab = box * np.diff(xedges)
-        bd = np.array([r.bathx[:, 0] / s / slab / n for r, s in zip(reps, samples)])
-        bt = np.array([r.bathx[:, 1] / r.bathx[:, 0] / T for r in reps])
+        bd = np.array([r.samples.slabs[:, 0] / s / slab / n for r, s in zip(reps, samples)])
+        bt = np.array([r.samples.slabs[:, 1] / r.samples.slabs[:, 0] / T for r in reps])
     if far_bath == "implicit":  # no slab profile: the window is not simulated
         bd = np.full_like(bd, np.nan)
         bt = np.full_like(bt, np.nan)
@@ -444,23 +448,23 @@ def relax(scene: Scene, gamma_T0: float, gamma_R0: float, times, *, replicas: in
 
     def one(i):
         rep = Replica(scene, box, walls, streams[i], vc, bath=False, far_bath=far_bath, returns=returns)
-        vx, vy, om, _ = maxwellian_start(rep.rng, T, M, scene.inertia, *g0)
+        vx, vy, om, _ = maxwellian_start(rep.streams.dynamics, T, M, scene.inertia, *g0)
         rep.set_needle(vx, vy, om)
         e = np.empty((2, t.size))
         for k, tk in enumerate(t):
             tracker.check()
             rep.advance(10**12, t_stop=tk * tu)
             fs = rep.fs
-            e[0, k] = 0.5 * M * (fs[K.S_VX] ** 2 + fs[K.S_VY] ** 2) / T
-            e[1, k] = scene.inertia * fs[K.S_OM] ** 2 / T
+            e[0, k] = 0.5 * M * (fs[_layout.S_VX] ** 2 + fs[_layout.S_VY] ** 2) / T
+            e[1, k] = scene.inertia * fs[_layout.S_OM] ** 2 / T
         tracker.update(i, 1)
-        return e, rep.acc[K.A_COLL], rep.acc[K.A_REG], rep.acc[K.A_EVENTS]
+        return RelaxRun(e, rep.acc[_layout.A_COLL], rep.acc[_layout.A_REG], rep.acc[_layout.A_EVENTS])
 
     outs = list(replica_map(one, range(replicas), workers, tracker))
-    e = np.array([o[0] for o in outs])  # (replicas, 2, times)
+    e = np.array([o.energies for o in outs])  # (replicas, 2, times)
     sq = math.sqrt(replicas)
-    cost = Cost(collisions=int(sum(o[1] for o in outs)), hops=int(sum(o[2] for o in outs)),
-                events=int(sum(o[3] for o in outs)), wall_seconds=time.perf_counter() - t0,
+    cost = Cost(collisions=int(sum(o.collisions for o in outs)), hops=int(sum(o.hops for o in outs)),
+                events=int(sum(o.events for o in outs)), wall_seconds=time.perf_counter() - t0,
                 compile_seconds=compile_seconds, cpu_seconds=time.process_time() - c0)
     prov = Provenance.of("md", seed, task="relax", replicas=replicas, gamma_T0=g0[0], gamma_R0=g0[1],
                          box=box, walls=walls, collapse_speed=vc, far_bath=far_bath, returns=returns)

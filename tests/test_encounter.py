@@ -70,19 +70,19 @@ def test_one_implementation_of_the_contact_and_the_generator():
     rule and contact rule, and draw fresh entries into the needle's disk from the same arrival
     process; the DSMC and the MD draw from the same generator."""
     from needlebath import _contact, _rng
-    from needlebath.explicit_md import _bath_implicit as IB
-    from needlebath.explicit_md import _events as EV
-    from needlebath.explicit_md import _schedule as S
+    from needlebath.explicit_md import _bath_implicit
+    from needlebath.explicit_md import _events
+    from needlebath.explicit_md import _schedule
 
-    for KM, name in ((S, "first_contact"), (S, "entry_side"), (S, "chord_exit"),
-                     (EV, "contact_impulse"), (EV, "contact_lever")):
+    for KM, name in ((_schedule, "first_contact"), (_schedule, "entry_side"), (_schedule, "chord_exit"),
+                     (_events, "contact_impulse"), (_events, "contact_lever")):
         assert getattr(KM, name) is getattr(_contact, name)
         assert getattr(E, name) is getattr(_contact, name)
-    assert EV.rand_open is _rng.uniform_open
-    assert EV.rand_normal is _rng.normal_box_muller is IB.rand_normal
+    assert _events.rand_open is _rng.uniform_open
+    assert _events.rand_normal is _rng.normal_box_muller is _bath_implicit.rand_normal
     from needlebath import _arrivals
 
-    assert E.next_entry is _arrivals.next_entry and IB.next_entry is _arrivals.next_entry
+    assert E.next_entry is _arrivals.next_entry and _bath_implicit.next_entry is _arrivals.next_entry
     assert _rng.normal is _arrivals.normal and K.uniform is _rng.uniform
 
 

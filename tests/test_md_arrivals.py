@@ -11,7 +11,7 @@ import pytest
 from needlebath import Scene, explicit_md
 from needlebath._flux import flux_integrals, flux_moments
 from needlebath.explicit_md import Replica
-from needlebath.explicit_md import _layout as L
+from needlebath.explicit_md import _layout
 from needlebath.explicit_md import solver
 from needlebath.explicit_md.results import ARRIVAL_MEASURES
 
@@ -30,18 +30,18 @@ def test_flux_integrals_are_the_sum_over_the_needles_flights():
     rep = Replica(s, 20.0, "thermal", np.random.SeedSequence(11), 0.01, far_bath="implicit")
     rep.advance(500)
     rep.reset_statistics()
-    n0 = int(rep.cnt[L.C_NFLIGHT])
+    n0 = int(rep.cnt[_layout.C_NFLIGHT])
     rep.advance(3000)
-    n1 = int(rep.cnt[L.C_NFLIGHT])
-    assert n1 - n0 < rep.flights.shape[0]
-    fl = rep.flights[np.arange(n0 - 1, n1) % rep.flights.shape[0]]
-    t_end = rep.fs[L.S_TN] + rep.fs[L.S_ORIGIN]
-    dur = np.diff(np.append(fl[:, L.FL_T0], t_end))
+    n1 = int(rep.cnt[_layout.C_NFLIGHT])
+    assert n1 - n0 < rep.disk.flights.shape[0]
+    fl = rep.disk.flights[np.arange(n0 - 1, n1) % rep.disk.flights.shape[0]]
+    t_end = rep.fs[_layout.S_TN] + rep.fs[_layout.S_ORIGIN]
+    dur = np.diff(np.append(fl[:, _layout.FL_T0], t_end))
     sd = math.sqrt(s.temperature / s.mass_ratio)
-    f1, f2 = flux_integrals(np.hypot(fl[:, L.FL_VX], fl[:, L.FL_VY]) / sd)
-    assert rep.acc[L.A_TIME] == pytest.approx(dur.sum(), rel=1e-10)
-    assert rep.acc[L.A_FLUX] == pytest.approx(np.sum(sd * f1 * dur), rel=1e-5)
-    assert rep.acc[L.A_EFLUX] == pytest.approx(np.sum(0.5 * s.mass_ratio * sd ** 3 * f2 * dur), rel=1e-5)
+    f1, f2 = flux_integrals(np.hypot(fl[:, _layout.FL_VX], fl[:, _layout.FL_VY]) / sd)
+    assert rep.acc[_layout.A_TIME] == pytest.approx(dur.sum(), rel=1e-10)
+    assert rep.acc[_layout.A_FLUX] == pytest.approx(np.sum(sd * f1 * dur), rel=1e-5)
+    assert rep.acc[_layout.A_EFLUX] == pytest.approx(np.sum(0.5 * s.mass_ratio * sd ** 3 * f2 * dur), rel=1e-5)
 
 
 def _synthetic(rng, replicas, stretches, true):
@@ -50,7 +50,7 @@ def _synthetic(rng, replicas, stretches, true):
     F1_k ~ 50 (1 + 0.1 x), F2_k ~ F1_k true[1] (1 + 0.05 y), so that (KE/N) / (F2/F1) tends
     to true[0] / true[1]."""
     cols = solver._SERIES_COLS
-    A = np.zeros((replicas, L.NACC))
+    A = np.zeros((replicas, _layout.NACC))
     snaps = []
     for r in range(replicas):
         n = rng.poisson(50.0, stretches).astype(float)
@@ -58,7 +58,7 @@ def _synthetic(rng, replicas, stretches, true):
         f1 = 50.0 * (1 + 0.1 * rng.standard_normal(stretches))
         f2 = f1 * true[1] * (1 + 0.05 * rng.standard_normal(stretches))
         inc = np.zeros((stretches, len(cols)))
-        for c, x in ((L.A_ENTER, n), (L.A_EKIN_FRESH, ke), (L.A_FLUX, f1), (L.A_EFLUX, f2)):
+        for c, x in ((_layout.A_ENTER, n), (_layout.A_EKIN_FRESH, ke), (_layout.A_FLUX, f1), (_layout.A_EFLUX, f2)):
             inc[:, cols.index(c)] = x
             A[r, c] = x.sum()
         snaps.append(np.cumsum(inc, axis=0))
@@ -68,11 +68,11 @@ def _synthetic(rng, replicas, stretches, true):
 def _tallies(A, snaps):
     """The synthetic accumulators as the tallies of needlebath.arrival_measures (no returning
     entries)."""
-    cols = {"entries": L.A_ENTER, "fresh_energy": L.A_EKIN_FRESH, "equilibrium_flux": L.A_FLUX,
-            "equilibrium_energy_flux": L.A_EFLUX}
+    cols = {"entries": _layout.A_ENTER, "fresh_energy": _layout.A_EKIN_FRESH, "equilibrium_flux": _layout.A_FLUX,
+            "equilibrium_energy_flux": _layout.A_EFLUX}
     series = [np.diff(sn, axis=0, prepend=0.0) for sn in snaps]
     tallies = {k: A[:, c] for k, c in cols.items()}
-    tallies["returning_entries"] = tallies["returning_energy"] = 0.0 * A[:, L.A_ENTER]
+    tallies["returning_entries"] = tallies["returning_energy"] = 0.0 * A[:, _layout.A_ENTER]
     stretches = []
     for inc in series:
         d = {k: inc[:, solver._SERIES_COLS.index(c)] for k, c in cols.items()}

@@ -7,9 +7,9 @@ import numpy as np
 import pymunk
 import pytest
 
-from needlebath.explicit_md import _events as EV
-from needlebath.explicit_md import _layout as L
-from needlebath.explicit_md import _schedule as S
+from needlebath.explicit_md import _events
+from needlebath.explicit_md import _layout
+from needlebath.explicit_md import _schedule
 from needlebath.reference.contact import collide, disk_window, first_contact_scan, signed_distance
 
 HALF = 0.5
@@ -17,7 +17,7 @@ EPS = 1e-12
 
 
 def kernel(p, dv, theta, omega, side, t0, t1):
-    return S.first_contact(p[0], p[1], dv[0], dv[1], theta, omega, float(side), t0, t1, HALF, EPS)
+    return _schedule.first_contact(p[0], p[1], dv[0], dv[1], theta, omega, float(side), t0, t1, HALF, EPS)
 
 
 def pymunk_distance(p, dv, theta, omega, t):
@@ -197,18 +197,18 @@ def _encounter_replica(alpha, m, inertia, vc, theta, omega, x2, v2=(0.0, 0.0)):
     rep = Replica(Scene(alpha, mass_ratio=m, inertia=inertia, density=1 / 400), 20.0, "specular",
                   np.random.SeedSequence(0), vc, bath=False, n_points=1, far_bath="explicit")
     fs = rep.fs
-    fs[L.S_X] = fs[L.S_Y] = 0.0
-    fs[L.S_TH] = theta
-    fs[L.S_TN] = fs[L.S_T]
-    rep.ipt[0, :] = 0
-    rep.apos[:] = -1
-    rep.cnt[L.C_NACT] = S.activate(0, rep.alist, rep.apos, 0)
-    rep.ipt[0, L.ACT] = 1
-    rep.ipt[0, L.IND] = 1
-    rep.ipt[0, L.SIDE] = 1 if x2[1] * math.cos(theta) - x2[0] * math.sin(theta) > 0 else -1
-    rep.fpt[0, L.PX], rep.fpt[0, L.PY] = x2
-    rep.fpt[0, L.PVX], rep.fpt[0, L.PVY] = v2
-    rep.fpt[0, L.PT] = fs[L.S_T]
+    fs[_layout.S_X] = fs[_layout.S_Y] = 0.0
+    fs[_layout.S_TH] = theta
+    fs[_layout.S_TN] = fs[_layout.S_T]
+    rep.point_tables.ints[0, :] = 0
+    rep.point_tables.active_pos[:] = -1
+    rep.cnt[_layout.C_NACT] = _schedule.activate(0, rep.point_tables.active, rep.point_tables.active_pos, 0)
+    rep.point_tables.ints[0, _layout.ACT] = 1
+    rep.point_tables.ints[0, _layout.IND] = 1
+    rep.point_tables.ints[0, _layout.SIDE] = 1 if x2[1] * math.cos(theta) - x2[0] * math.sin(theta) > 0 else -1
+    rep.point_tables.floats[0, _layout.PX], rep.point_tables.floats[0, _layout.PY] = x2
+    rep.point_tables.floats[0, _layout.PVX], rep.point_tables.floats[0, _layout.PVY] = v2
+    rep.point_tables.floats[0, _layout.PT] = fs[_layout.S_T]
     rep.acc[:] = 0.0
     rep.set_needle(0.0, 0.0, omega)
     return rep
@@ -238,13 +238,13 @@ def test_counters_on_a_swept_point(alpha, m, vc, sequence):
     n_coll, n_hop = kinds.count("collision"), kinds.count("hop")
     assert (n_coll, n_hop) == sequence  # the constructed sequence (reference)
     a = rep.acc
-    assert a[L.A_COLL] == n_coll
-    assert a[L.A_RECOLL] == n_coll - 1
-    assert a[L.A_REG] == n_hop
-    assert a[L.A_ANOM] == 0 and a[L.A_NOTAPP] == 0
+    assert a[_layout.A_COLL] == n_coll
+    assert a[_layout.A_RECOLL] == n_coll - 1
+    assert a[_layout.A_REG] == n_hop
+    assert a[_layout.A_ANOM] == 0 and a[_layout.A_NOTAPP] == 0
     # contact time: the intervals that follow a contact leaving slower than v_c
     ref_contact = sum(t1[0] - t0[0] for t0, t1 in zip(contacts, contacts[1:]) if t0[3] <= vc)
-    assert a[L.A_CONTACT] == pytest.approx(ref_contact, rel=1e-6, abs=1e-9)
+    assert a[_layout.A_CONTACT] == pytest.approx(ref_contact, rel=1e-6, abs=1e-9)
     nd = rep.needle_state()
     np.testing.assert_allclose([nd["vx"], nd["vy"], nd["omega"]], [*final["v"], final["omega"]],
                                rtol=1e-7, atol=1e-9)
@@ -261,19 +261,19 @@ def test_a_recollision_needs_a_previous_hit_since_the_wall():
     rep = Replica(Scene(1.0, mass_ratio=1e-3, inertia=1.0, density=1 / 36), 6.0, "specular",
                   np.random.SeedSequence(0), 0.0, bath=False, n_points=1, far_bath="explicit")
     fs = rep.fs
-    fs[L.S_X] = fs[L.S_Y] = 0.0
-    fs[L.S_TH] = 0.0
-    fs[L.S_TN] = fs[L.S_T]
-    rep.ipt[0, :] = 0
-    rep.apos[:] = -1
-    rep.fpt[0, L.PX], rep.fpt[0, L.PY] = 0.05, 2.5
-    rep.fpt[0, L.PVX], rep.fpt[0, L.PVY] = 0.0, -1.0  # straight down onto the needle's face
-    rep.fpt[0, L.PT] = fs[L.S_T]
+    fs[_layout.S_X] = fs[_layout.S_Y] = 0.0
+    fs[_layout.S_TH] = 0.0
+    fs[_layout.S_TN] = fs[_layout.S_T]
+    rep.point_tables.ints[0, :] = 0
+    rep.point_tables.active_pos[:] = -1
+    rep.point_tables.floats[0, _layout.PX], rep.point_tables.floats[0, _layout.PY] = 0.05, 2.5
+    rep.point_tables.floats[0, _layout.PVX], rep.point_tables.floats[0, _layout.PVY] = 0.0, -1.0  # straight down onto the needle's face
+    rep.point_tables.floats[0, _layout.PT] = fs[_layout.S_T]
     rep.acc[:] = 0.0
     rep.set_needle(0.0, 0.0, 0.0)
     rep.advance(2)
-    assert rep.acc[L.A_COLL] == 2 and rep.acc[L.A_WALLS] >= 1
-    assert rep.acc[L.A_RECOLL] == 0
+    assert rep.acc[_layout.A_COLL] == 2 and rep.acc[_layout.A_WALLS] >= 1
+    assert rep.acc[_layout.A_RECOLL] == 0
 
 
 def test_contact_rule_v_c_branch():
@@ -292,29 +292,29 @@ def test_contact_rule_v_c_branch():
 
     for alpha, gin, gout, hop in cases:
         rep = Replica(Scene(alpha, mass_ratio=0.7, inertia=0.1, density=0.2), 5.0, "thermal",
-                      np.random.SeedSequence(1), vc, bath=False)
+                      np.random.SeedSequence(1), vc, bath=False, far_bath="explicit")
         lam, theta, side = 0.3, 0.4, -1
         n = np.array([-math.sin(theta), math.cos(theta)])
         u = np.array([math.cos(theta), math.sin(theta)])
         fs = rep.fs
-        fs[L.S_X:L.S_Y + 1] = 0.0
+        fs[_layout.S_X:_layout.S_Y + 1] = 0.0
         om = 0.2
         v1 = np.array([0.1, -0.05])
         # point velocity along n chosen so that side * g = gin * v_c
         g = side * gin * vc
         v2 = v1 + n * (lam * om - g) + 0.3 * u  # (v1 - v2).n + lam om = g
-        fs[L.S_VX], fs[L.S_VY], fs[L.S_TH], fs[L.S_OM], fs[L.S_TN] = v1[0], v1[1], theta, om, 0.0
-        rep.fpt[0, L.PX:L.PY + 1] = lam * u
-        rep.fpt[0, L.PVX:L.PVY + 1] = v2
-        rep.fpt[0, L.PT] = 0.0
-        rep.ipt[0, L.SIDE] = side
-        rep.ipt[0, L.HIT] = 0
-        rep.ipt[0, L.CONT] = 0
+        fs[_layout.S_VX], fs[_layout.S_VY], fs[_layout.S_TH], fs[_layout.S_OM], fs[_layout.S_TN] = v1[0], v1[1], theta, om, 0.0
+        rep.point_tables.floats[0, _layout.PX:_layout.PY + 1] = lam * u
+        rep.point_tables.floats[0, _layout.PVX:_layout.PVY + 1] = v2
+        rep.point_tables.floats[0, _layout.PT] = 0.0
+        rep.point_tables.ints[0, _layout.SIDE] = side
+        rep.point_tables.ints[0, _layout.HIT] = 0
+        rep.point_tables.ints[0, _layout.CONT] = 0
         rep.acc[:] = 0.0
         g0 = (v1 - v2) @ n + lam * om
         assert side * g0 == pytest.approx(gin * vc, rel=1e-12)
-        EV.collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
-        g1 = (np.array([fs[L.S_VX], fs[L.S_VY]]) - rep.fpt[0, L.PVX:L.PVY + 1]) @ n + lam * fs[L.S_OM]
+        _events.collide(0, 0.0, fs, rep.fp, rep.acc, rep.point_tables.floats, rep.point_tables.ints)
+        g1 = (np.array([fs[_layout.S_VX], fs[_layout.S_VY]]) - rep.point_tables.floats[0, _layout.PVX:_layout.PVY + 1]) @ n + lam * fs[_layout.S_OM]
         assert -side * g1 == pytest.approx(gout * vc, rel=1e-9), (alpha, gin)
-        assert rep.acc[L.A_REG] == (1 if hop else 0) and rep.acc[L.A_COLL] == (0 if hop else 1), (alpha, gin)
-        assert rep.ipt[0, L.CONT] == (1 if gout <= 1.0 else 0)  # sustained contact starts
+        assert rep.acc[_layout.A_REG] == (1 if hop else 0) and rep.acc[_layout.A_COLL] == (0 if hop else 1), (alpha, gin)
+        assert rep.point_tables.ints[0, _layout.CONT] == (1 if gout <= 1.0 else 0)  # sustained contact starts

@@ -8,16 +8,19 @@ import pytest
 from scipy import stats
 
 from needlebath import explicit_md
-from needlebath.explicit_md import _events as EV
-from needlebath.explicit_md import _layout as L
+from needlebath.explicit_md import _events
+from needlebath.explicit_md import _layout
 from needlebath.explicit_md import Replica
 from needlebath.scene import Scene
 
 from helpers import rings
 
 
-def replica(alpha=1.0, density=1.0, box=8.0, walls="thermal", seed=0, vc=0.01, **kw):
-    return Replica(Scene(alpha, density=density), box, walls, np.random.SeedSequence(seed), vc, **kw)
+def replica(alpha=1.0, density=1.0, box=8.0, walls="thermal", seed=0, vc=0.01, far_bath="explicit", **kw):
+    """A replica of the explicit window (every point simulated, the reference of the
+    needle-disk bath)."""
+    return Replica(Scene(alpha, density=density), box, walls, np.random.SeedSequence(seed), vc,
+                   far_bath=far_bath, **kw)
 
 
 def test_specular_elastic_conserves_energy_and_momentum_balance():
@@ -31,13 +34,13 @@ def test_specular_elastic_conserves_energy_and_momentum_balance():
         rep.advance(10_000)
     e1 = rep.total_energy()
     p1 = rep.total_momentum()
-    impulse = np.array([rep.acc[L.A_PXW], rep.acc[L.A_PYW]])
-    assert rep.acc[L.A_COLL] >= 50_000
-    assert rep.acc[L.A_RECENTRE] > 10  # the window followed the needle, velocities kept
+    impulse = np.array([rep.acc[_layout.A_PXW], rep.acc[_layout.A_PYW]])
+    assert rep.acc[_layout.A_COLL] >= 50_000
+    assert rep.acc[_layout.A_RECENTRE] > 10  # the window followed the needle, velocities kept
     assert abs(e1 - e0) / e0 < 1e-12
     scale = math.sqrt(2 * e0)  # momentum scale
-    assert np.all(np.abs(p1 - p0 - impulse) < 1e-11 * scale * math.sqrt(rep.acc[L.A_WALLS]))
-    assert rep.acc[L.A_ANOM] == 0
+    assert np.all(np.abs(p1 - p0 - impulse) < 1e-11 * scale * math.sqrt(rep.acc[_layout.A_WALLS]))
+    assert rep.acc[_layout.A_ANOM] == 0
 
 
 def test_collision_rule_matches_reference_and_conserves():
@@ -54,7 +57,8 @@ def test_collision_rule_matches_reference_and_conserves():
         m = 10 ** rng.uniform(-2, 1)
         inertia = rng.uniform(0.05, 0.2)
         rep = Replica(Scene(alpha, mass_ratio=m, inertia=inertia, density=0.2), 5.0, "thermal",
-                      np.random.SeedSequence(int(rng.integers(1 << 30))), 1e-9, bath=False)
+                      np.random.SeedSequence(int(rng.integers(1 << 30))), 1e-9, bath=False,
+                      far_bath="explicit")
         theta = rng.uniform(0, 2 * np.pi)
         lam = rng.uniform(-0.5, 0.5)
         v1 = rng.normal(size=2)
@@ -65,17 +69,17 @@ def test_collision_rule_matches_reference_and_conserves():
         g = (v1 - v2) @ n + lam * om
         side = 1 if g > 0 else -1  # approaching from that side
         fs = rep.fs
-        fs[L.S_X:L.S_Y + 1] = 0.0
-        fs[L.S_VX], fs[L.S_VY], fs[L.S_TH], fs[L.S_OM], fs[L.S_TN] = v1[0], v1[1], theta, om, 0.0
-        rep.fpt[0, L.PX:L.PY + 1] = lam * u
-        rep.fpt[0, L.PVX:L.PVY + 1] = v2
-        rep.fpt[0, L.PT] = 0.0
-        rep.ipt[0, L.SIDE] = side
-        EV.collide(0, 0.0, fs, rep.fp, rep.acc, rep.fpt, rep.ipt)
+        fs[_layout.S_X:_layout.S_Y + 1] = 0.0
+        fs[_layout.S_VX], fs[_layout.S_VY], fs[_layout.S_TH], fs[_layout.S_OM], fs[_layout.S_TN] = v1[0], v1[1], theta, om, 0.0
+        rep.point_tables.floats[0, _layout.PX:_layout.PY + 1] = lam * u
+        rep.point_tables.floats[0, _layout.PVX:_layout.PVY + 1] = v2
+        rep.point_tables.floats[0, _layout.PT] = 0.0
+        rep.point_tables.ints[0, _layout.SIDE] = side
+        _events.collide(0, 0.0, fs, rep.fp, rep.acc, rep.point_tables.floats, rep.point_tables.ints)
         r1, rom, r2 = collide(v1, om, v2, theta, lam, alpha, m, 1.0, inertia)
-        w1 = np.array([fs[L.S_VX], fs[L.S_VY]])
-        w2 = rep.fpt[0, L.PVX:L.PVY + 1].copy()
-        wom = fs[L.S_OM]
+        w1 = np.array([fs[_layout.S_VX], fs[_layout.S_VY]])
+        w2 = rep.point_tables.floats[0, _layout.PVX:_layout.PVY + 1].copy()
+        wom = fs[_layout.S_OM]
         np.testing.assert_allclose([*w1, wom], [*r1, rom], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(w2, r2, rtol=1e-12, atol=1e-12)
         # conservation laws of the kernel's own output (M = 1, needle centre at the origin)
@@ -175,7 +179,7 @@ def test_no_point_crosses_the_needle_pymunk():
     prev = None
     checked = 0
     on_segment = 0
-    c0 = rep.acc[L.A_COLL] + rep.acc[L.A_REG]
+    c0 = rep.acc[_layout.A_COLL] + rep.acc[_layout.A_REG]
     for _ in range(4000):
         t += 2e-3
         rep.advance(10**9, t_stop=t)
@@ -198,7 +202,7 @@ def test_no_point_crosses_the_needle_pymunk():
                     checked += 1
                     assert np.sign(y) == np.sign(prev[i]), f"point {i} crossed the needle at t={t}"
         prev = local
-    assert rep.acc[L.A_COLL] + rep.acc[L.A_REG] - c0 > 50
+    assert rep.acc[_layout.A_COLL] + rep.acc[_layout.A_REG] - c0 > 50
     assert checked > 1000 and on_segment > 0
 
 
@@ -352,14 +356,15 @@ def test_progress_is_reported_up_to_one():
 
 
 def test_temperature_only_sets_the_velocity_scale():
-    """gamma_T, gamma_R do not depend on the bath temperature (every MD length and speed
-    parameter, v_c included, scales with sqrt(T))."""
+    """gamma_T, gamma_R and the collision frequency per L sqrt(M/T) do not depend on the
+    bath temperature (every MD length and speed parameter, v_c included, scales with
+    sqrt(T))."""
     a = explicit_md.run(Scene(0.7, density=0.5, temperature=1.0), 60_000, replicas=6, seed=12)
     b = explicit_md.run(Scene(0.7, density=0.5, temperature=4.0), 60_000, replicas=6, seed=13)
     assert abs(a.gamma_T.deviation(b.gamma_T)) <= 4  # k = 4
     assert abs(a.gamma_R.deviation(b.gamma_R)) <= 4  # k = 4
-    assert abs(a.diagnostics["collisions_per_unit_time"] * 2 - b.diagnostics["collisions_per_unit_time"]) \
-        < 0.05 * b.diagnostics["collisions_per_unit_time"]  # rate ~ sqrt(T): 5 %
+    # per unit time L sqrt(M/T), the collision frequency does not depend on T either
+    assert abs(a.collision_frequency.deviation(b.collision_frequency)) <= 4  # k = 4
 
 
 def test_relax_records_its_cost_and_provenance():

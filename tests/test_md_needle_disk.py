@@ -12,8 +12,8 @@ from scipy import stats
 
 from needlebath import explicit_md
 from needlebath._arrivals import entry_point, mean_speed, next_entry
-from needlebath.explicit_md import _bath_implicit as IB
-from needlebath.explicit_md import _layout as L
+from needlebath.explicit_md import _bath_implicit
+from needlebath.explicit_md import _layout
 from needlebath.explicit_md import plan as md
 from needlebath.explicit_md import Replica
 from needlebath.scene import InputError, Scene
@@ -97,22 +97,22 @@ def plain_check(x, y, ux, uy, t, flights, windows, hb, dt):
 
 
 def _kernel_arrays(flights, windows, t, origin, shift):
-    fs = np.zeros(L.NFS)
-    fs[L.S_ORIGIN] = origin
-    fs[L.S_SHIFTX], fs[L.S_SHIFTY] = shift
-    fp = np.zeros(L.NFP)
-    fp[L.P_HALF] = 0.5
-    fp[L.P_EPS] = 1e-12
-    cnt = np.zeros(L.NCNT, dtype=np.int64)
-    ep = np.zeros((L.EPOCHS, L.NEP))
-    fl = np.zeros((L.FLIGHTS, L.NFL))
+    fs = np.zeros(_layout.NFS)
+    fs[_layout.S_ORIGIN] = origin
+    fs[_layout.S_SHIFTX], fs[_layout.S_SHIFTY] = shift
+    fp = np.zeros(_layout.NFP)
+    fp[_layout.P_HALF] = 0.5
+    fp[_layout.P_EPS] = 1e-12
+    cnt = np.zeros(_layout.NCNT, dtype=np.int64)
+    ep = np.zeros((_layout.EPOCHS, _layout.NEP))
+    fl = np.zeros((_layout.FLIGHTS, _layout.NFL))
     for k, (cx, cy, T0) in enumerate(windows):
-        ep[k, [L.EP_X, L.EP_Y, L.EP_T0]] = cx, cy, T0
-    cnt[L.C_NEPOCH] = len(windows)
-    g = np.zeros(L.NFS)  # the needle's state at each flight's start, pushed as the loop does
+        ep[k, [_layout.EP_X, _layout.EP_Y, _layout.EP_T0]] = cx, cy, T0
+    cnt[_layout.C_NEPOCH] = len(windows)
+    g = np.zeros(_layout.NFS)  # the needle's state at each flight's start, pushed as the loop does
     for T0, x, y, vx, vy, th, om in flights:
-        g[[L.S_X, L.S_Y, L.S_VX, L.S_VY, L.S_TH, L.S_OM]] = x, y, vx, vy, th, om
-        IB.push_flight(T0, g, cnt, fl)
+        g[[_layout.S_X, _layout.S_Y, _layout.S_VX, _layout.S_VY, _layout.S_TH, _layout.S_OM]] = x, y, vx, vy, th, om
+        _bath_implicit.push_flight(T0, g, cnt, fl)
     return fs, fp, cnt, ep, fl
 
 
@@ -144,13 +144,13 @@ def test_backward_check_matches_plain_replay(current, seed):
         origin = float(rng.uniform(0, 1e3))
         shift = windows[-1][:2]
         fs, fp, cnt, ep, fl = _kernel_arrays(flights, windows, t, origin, shift)
-        fp[L.P_HALFBOX] = hb
+        fp[_layout.P_HALFBOX] = hb
         # the rings hold absolute times: the history's plus the origin
-        ep[: len(windows), L.EP_T0] += origin
-        fl[: len(flights), L.FL_T0] += origin
-        got, examined, lookback, reach = IB.line_touched(x - shift[0], y - shift[1], ux, uy, t, current,
-                                                  fs, fp, np.zeros(L.NACC), cnt, ep, fl)
-        te, lb = IB.emission_time(x, y, ux, uy, t + origin, cnt, ep, hb)
+        ep[: len(windows), _layout.EP_T0] += origin
+        fl[: len(flights), _layout.FL_T0] += origin
+        got, examined, lookback, reach = _bath_implicit.line_touched(x - shift[0], y - shift[1], ux, uy, t, current,
+                                                  fs, fp, np.zeros(_layout.NACC), cnt, ep, fl)
+        te, lb = _bath_implicit.emission_time(x, y, ux, uy, t + origin, cnt, ep, hb)
         te_ref, ref = plain_check(x, y, ux, uy, t, flights, windows, hb, 2e-3)
         assert not lookback and not lb
         assert abs(te - origin - te_ref) <= 2.5e-3, (te - origin, te_ref)
@@ -164,16 +164,16 @@ def test_backward_check_matches_plain_replay(current, seed):
 
 def test_lookback_is_flagged_when_the_ring_is_too_short():
     """A line whose emission lies before the oldest flight kept is accepted and flagged."""
-    flights = [(float(k), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) for k in range(L.FLIGHTS + 5)]
+    flights = [(float(k), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) for k in range(_layout.FLIGHTS + 5)]
     windows = [(0.0, 0.0, 0.0)]
-    t = L.FLIGHTS + 5.5
+    t = _layout.FLIGHTS + 5.5
     fs, fp, cnt, ep, fl = _kernel_arrays(flights, windows, t, 0.0, (0.0, 0.0))
-    fp[L.P_HALFBOX] = 10.0
+    fp[_layout.P_HALFBOX] = 10.0
     # a point at rest next to the (resting) needle: emitted at t = 0
-    got, examined, lookback, reach = IB.line_touched(0.0, 0.7, 0.0, 0.0, t, True, fs, fp, np.zeros(L.NACC),
+    got, examined, lookback, reach = _bath_implicit.line_touched(0.0, 0.7, 0.0, 0.0, t, True, fs, fp, np.zeros(_layout.NACC),
                                               cnt, ep, fl)
     assert lookback and not got
-    assert examined < 2 * L.FLIGHTS // L.FBLOCK  # the blocks far from the line are skipped whole
+    assert examined < 2 * _layout.FLIGHTS // _layout.FBLOCK  # the blocks far from the line are skipped whole
 
 
 def _hop_scene_run():
@@ -190,8 +190,8 @@ def test_the_ring_of_flights_covers_every_backward_check(monkeypatch):
     the dynamics when no check overflows)."""
     big = _hop_scene_run()
     assert big.diagnostics["lookback_overflows"] == 0
-    assert max(big.diagnostics["flight_ring_sizes"]) > L.FLIGHTS
-    monkeypatch.setattr(L, "FLIGHTS", 64)
+    assert max(big.diagnostics["flight_ring_sizes"]) > _layout.FLIGHTS
+    monkeypatch.setattr(_layout, "FLIGHTS", 64)
     small = _hop_scene_run()
     assert small.diagnostics["lookback_overflows"] == 0
     assert min(small.diagnostics["flight_ring_sizes"]) > 64
@@ -252,23 +252,23 @@ def test_every_untouched_tracked_point_is_present(seed):
     rep = Replica(Scene(0.7, density=1.0), 10.0, "thermal", np.random.SeedSequence(seed), 0.01,
                   far_bath="implicit")
     checked = 0
-    while rep.cnt[L.C_NFLIGHT] < L.FLIGHTS - 10 and checked < 2000:
+    while rep.cnt[_layout.C_NFLIGHT] < _layout.FLIGHTS - 10 and checked < 2000:
         rep.advance(3)
-        t = rep.fs[L.S_T]
-        for i in np.flatnonzero(rep.ipt[:, L.KIND] != L.FREE):
-            if rep.ipt[i, L.HIT]:
+        t = rep.fs[_layout.S_T]
+        for i in np.flatnonzero(rep.point_tables.ints[:, _layout.KIND] != _layout.FREE):
+            if rep.point_tables.ints[i, _layout.HIT]:
                 continue
-            assert rep.ipt[i, L.IND] == 1  # untouched points are tracked only inside the disk
-            dt = t - rep.fpt[i, L.PT]
-            x = rep.fpt[i, L.PX] + rep.fpt[i, L.PVX] * dt
-            y = rep.fpt[i, L.PY] + rep.fpt[i, L.PVY] * dt
-            got, examined, lookback, reach = IB.line_touched(x, y, rep.fpt[i, L.PVX], rep.fpt[i, L.PVY], t, True,
-                                                      rep.fs, rep.fp, rep.acc, rep.cnt, rep.epochs,
-                                                      rep.flights)
+            assert rep.point_tables.ints[i, _layout.IND] == 1  # untouched points are tracked only inside the disk
+            dt = t - rep.point_tables.floats[i, _layout.PT]
+            x = rep.point_tables.floats[i, _layout.PX] + rep.point_tables.floats[i, _layout.PVX] * dt
+            y = rep.point_tables.floats[i, _layout.PY] + rep.point_tables.floats[i, _layout.PVY] * dt
+            got, examined, lookback, reach = _bath_implicit.line_touched(x, y, rep.point_tables.floats[i, _layout.PVX], rep.point_tables.floats[i, _layout.PVY], t, True,
+                                                      rep.fs, rep.fp, rep.acc, rep.cnt, rep.disk.epochs,
+                                                      rep.disk.flights)
             assert not got, i
             checked += 1
     assert checked > 300
-    assert rep.acc[L.A_ANOM] == 0 and rep.acc[L.A_LOOKBACK] == 0
+    assert rep.acc[_layout.A_ANOM] == 0 and rep.acc[_layout.A_LOOKBACK] == 0
 
 
 def test_counters_of_every_mode_agree_between_the_modes():
@@ -291,12 +291,12 @@ def test_counters_of_every_mode_agree_between_the_modes():
             rep.reset_statistics()
             rep.advance(12000)
             a = rep.acc
-            T = a[L.A_TIME]
-            fresh = a[L.A_ENTER] - a[L.A_ENTER_RET]
-            assert a[L.A_ENCOUNTERS] <= a[L.A_PASSAGES] <= a[L.A_ENTER] + 10
-            assert abs(a[L.A_PASSAGES] - a[L.A_ENTER]) <= 10
-            vals.append([fresh / T, a[L.A_ENTER_RET] / T, a[L.A_ENCOUNTERS] / T,
-                         a[L.A_OVERLAPPED] / T, a[L.A_EKIN_FRESH] / fresh, a[L.A_INSIDE] / a[L.A_ENTER]])
+            T = a[_layout.A_TIME]
+            fresh = a[_layout.A_ENTER] - a[_layout.A_ENTER_RET]
+            assert a[_layout.A_ENCOUNTERS] <= a[_layout.A_PASSAGES] <= a[_layout.A_ENTER] + 10
+            assert abs(a[_layout.A_PASSAGES] - a[_layout.A_ENTER]) <= 10
+            vals.append([fresh / T, a[_layout.A_ENTER_RET] / T, a[_layout.A_ENCOUNTERS] / T,
+                         a[_layout.A_OVERLAPPED] / T, a[_layout.A_EKIN_FRESH] / fresh, a[_layout.A_INSIDE] / a[_layout.A_ENTER]])
         v = np.array(vals)
         out[mode] = v.mean(0), v.std(0, ddof=1) / math.sqrt(len(v))
     (me, ee), (mi, ei) = out["explicit"], out["implicit"]
@@ -315,7 +315,7 @@ def test_growing_the_slots_leaves_the_trajectory_unchanged():
     b._grow()
     a.advance(2000)
     b.advance(2000)
-    assert b.fpt.shape[0] == 4 * a.fpt.shape[0]
+    assert b.point_tables.floats.shape[0] == 4 * a.point_tables.floats.shape[0]
     assert np.array_equal(a.acc, b.acc)
     assert a.needle_state() == b.needle_state()
 
@@ -330,14 +330,14 @@ def test_live_list_holds_exactly_the_tracked_slots():
         rep.advance(500)
         if k == 2:
             rep._grow()
-        nl = rep.cnt[L.C_NLIVE]
-        live = rep.freel[:nl, L.F_LIVE]
-        assert sorted(live) == sorted(np.flatnonzero(rep.ipt[:, L.KIND] != L.FREE))
-        assert np.array_equal(rep.freel[live, L.F_LPOS], np.arange(nl))
-        free = np.flatnonzero(rep.ipt[:, L.KIND] == L.FREE)
-        assert np.all(rep.freel[free, L.F_LPOS] == -1)
-        assert rep.cnt[L.C_NFREE] + nl == rep.fpt.shape[0]
-        assert rep.cnt[L.C_NIN] == int(rep.ipt[live, L.IND].sum())
+        nl = rep.cnt[_layout.C_NLIVE]
+        live = rep.disk.slots[:nl, _layout.F_LIVE]
+        assert sorted(live) == sorted(np.flatnonzero(rep.point_tables.ints[:, _layout.KIND] != _layout.FREE))
+        assert np.array_equal(rep.disk.slots[live, _layout.F_LPOS], np.arange(nl))
+        free = np.flatnonzero(rep.point_tables.ints[:, _layout.KIND] == _layout.FREE)
+        assert np.all(rep.disk.slots[free, _layout.F_LPOS] == -1)
+        assert rep.cnt[_layout.C_NFREE] + nl == rep.point_tables.floats.shape[0]
+        assert rep.cnt[_layout.C_NIN] == int(rep.point_tables.ints[live, _layout.IND].sum())
 
 
 def test_cost_per_collision_does_not_grow_with_the_box():
@@ -354,8 +354,8 @@ def test_cost_per_collision_does_not_grow_with_the_box():
         rep = Replica(s, box, "thermal", np.random.SeedSequence(2), 0.01, far_bath="implicit")
         rep.advance(3000)
         a = rep.acc
-        ev[box] = (a[L.A_EVENTS] - a[L.A_WAKES]) / a[L.A_COLL]
-        tr[box] = a[L.A_TRACE] / a[L.A_FRESH]
+        ev[box] = (a[_layout.A_EVENTS] - a[_layout.A_WAKES]) / a[_layout.A_COLL]
+        tr[box] = a[_layout.A_TRACE] / a[_layout.A_FRESH]
     assert abs(ev[60.0] / ev[10.0] - 1) < 0.05
     assert tr[60.0] < 3 * tr[10.0]
 

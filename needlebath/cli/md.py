@@ -132,6 +132,7 @@ def run(args) -> int:
         f"  gamma_R = {r.gamma_R.value:.5f} +- {r.gamma_R.error:.5f}",
         f"  normal / axial: {r.gamma_normal.value:.5f} +- {r.gamma_normal.error:.5f} / "
         f"{r.gamma_axial.value:.5f} +- {r.gamma_axial.error:.5f}",
+        f"  collision frequency {_pm(r.collision_frequency)} per L sqrt(M/T)",
         f"  recollisions {100 * r.recollision_fraction.value:.2f}% +- {100 * r.recollision_fraction.error:.2f}%   "
         f"sustained contact {100 * r.contact_time_fraction.value:.3f}% of the time  "
         f"(v_c = {r.collapse_speed:g}, {r.hops_per_collision.value:.3g} hops per collision)",
