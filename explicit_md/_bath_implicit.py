@@ -428,17 +428,14 @@ def draw_entry(t, fs, fp, acc, rng):
 
 
 @_jit
-def fresh_entry(t, fs, fp, ip, acc, cnt, points, heap, disk, rng):
+def fresh_entry(t, fs, fp, ip, acc, cnt, epochs, flights, rng):
     """A fresh point crosses into the needle's disk at time t with the velocity drawn by
-    ``draw_entry``, at an impact parameter uniform across the diameter; tracked from here
-    (inside the disk, active) unless the backward check says its line touched the needle
-    since its emission (the overlap-only MD, I_RETURNS = 0, does not check). The horizon
-    S_HORIZON of the ring of flights follows the look-back the check needed. The next entry
-    is drawn. ``points``, ``heap`` and ``disk`` are the groups of ``_layout``, ``rng`` the
-    dynamics' stream."""
-    fpt, ipt, alist, apos = points
-    hkey, hid, hpos = heap
-    freel, epochs, flights = disk
+    ``draw_entry``, at an impact parameter uniform across the diameter (from ``rng``, the
+    dynamics' stream); it is to be tracked from here (``track_entry``) unless the backward
+    check says its line touched the needle since its emission (the overlap-only MD,
+    I_RETURNS = 0, does not check). The horizon S_HORIZON of the ring of flights follows
+    the look-back the check needed. Returns the entry point (x, y) (window coordinates),
+    its velocity (ux, uy) and whether the line had touched the needle (rejected)."""
     xn, yn, th = needle_at(fs, t)
     ux = fs[S_EUX]
     uy = fs[S_EUY]
@@ -458,14 +455,22 @@ def fresh_entry(t, fs, fp, ip, acc, cnt, points, heap, disk, rng):
             acc[A_LOOKBACK] += 1.0
     if touched:
         acc[A_FRESHREJ] += 1.0
-    else:
-        i = new_point(x, y, ux, uy, t, fp, acc, fpt, ipt, cnt, freel)
-        if i >= 0:
-            ipt[i, ACT] = 1
-            cnt[C_NACT] = activate(i, alist, apos, cnt[C_NACT])
-            disk_entered(i, t, fs, fp, acc, fpt, ipt, cnt)
-            schedule(i, t, fs, fp, fpt, ipt, hkey, hid, hpos)
-    draw_entry(t, fs, fp, acc, rng)
+    return x, y, ux, uy, touched
+
+
+@_jit
+def track_entry(x, y, ux, uy, t, fs, fp, acc, cnt, points, heap, slots):
+    """The fresh point at (x, y) with velocity (ux, uy) that crosses into the disk at time
+    t tracked from here, inside the disk and active, its next event planned (nothing if no
+    slot is free, an anomaly). ``points`` and ``heap`` are the groups of ``_layout``,
+    ``slots`` the slot lists (``DiskBath.slots``)."""
+    fpt, ipt, alist, apos = points
+    i = new_point(x, y, ux, uy, t, fp, acc, fpt, ipt, cnt, slots)
+    if i >= 0:
+        ipt[i, ACT] = 1
+        cnt[C_NACT] = activate(i, alist, apos, cnt[C_NACT])
+        disk_entered(i, t, fs, fp, acc, fpt, ipt, cnt)
+        schedule(i, t, fs, fp, fpt, ipt, heap.key, heap.point, heap.position)
 
 
 @_inline

@@ -266,7 +266,12 @@ def run(fs, fp, ip, acc, cnt, points, heap, disk, samples, streams, target, t_st
                 fs[S_TBATH] += fp[P_DTB]
             elif g == G_ENTRY:
                 if implicit is not None:
-                    _bath_implicit.fresh_entry(tg, fs, fp, ip, acc, cnt, points, heap, disk, rng)
+                    x, y, ux, uy, touched = _bath_implicit.fresh_entry(tg, fs, fp, ip, acc, cnt,
+                                                                       disk.epochs, flights, rng)
+                    if not touched:
+                        _bath_implicit.track_entry(x, y, ux, uy, tg, fs, fp, acc, cnt, points,
+                                                   heap, freel)
+                    _bath_implicit.draw_entry(tg, fs, fp, acc, rng)
                     if _bath_implicit.ring_short(fs, cnt, flights):
                         status = -3
                         break

@@ -61,8 +61,38 @@ PROFILE_RANGE = 2.5
 
 
 def check_inputs(scene, replicas, workers, box, walls, collapse_speed, min_replicas=1):
-    """(replicas, workers, box, v_c) of a run, checked; InputError otherwise. ``collapse_speed``
-    None: :func:`needlebath._contact.default_collapse_speed` of the scene."""
+    """The inputs of a run or a relaxation, checked.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (its density n L^2 and the window give the number of bath points).
+    replicas : int
+        Independent replicas, at least ``min_replicas``.
+    workers : int or None
+        Threads (None: every core this process may use).
+    box : float or None
+        Window side in units of L, at least :data:`MIN_BOX` (None: :data:`DEFAULT_BOX`).
+    walls : {"thermal", "specular"}
+        The window's walls.
+    collapse_speed : float or None
+        v_c in units of sqrt(T/M); None: :func:`needlebath._contact.default_collapse_speed`
+        of the scene's alpha and m/M.
+    min_replicas : int
+        The fewest replicas accepted (an ensemble relaxation needs 2).
+
+    Returns
+    -------
+    tuple
+        (replicas, workers, box, v_c): the replicas and workers as ints, the window side in
+        L, the collapse speed in sqrt(T/M).
+
+    Raises
+    ------
+    InputError
+        An input out of its range, or a window holding fewer than 0.5 or more than
+        :data:`MAX_POINTS` bath points on average.
+    """
     if not isinstance(scene, Scene):
         raise InputError(f"scene must be a needlebath.Scene, got {type(scene).__name__}")
     replicas = check_count("replicas", replicas, min_replicas, MAX_REPLICAS)
@@ -91,6 +121,18 @@ def default_burn_in(scene: Scene, box: float) -> int:
     e-fold (ten e-folds), and (b) the bath in the window to be renewed by the walls
     (three crossings of the box at the thermal speed, converted to collisions with the
     Boltzmann rate n L sqrt(2T/pi) sqrt(1/m + 1/M)).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene: m/M, density n L^2, temperature T.
+    box : float
+        Window side in units of L.
+
+    Returns
+    -------
+    int
+        Collisions, at least 500.
     """
     m = scene.mass_ratio
     relax = 10.0 * (1.0 + m) ** 2 / (2.0 * m)

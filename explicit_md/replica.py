@@ -29,9 +29,12 @@ class Replica:
     Parameters
     ----------
     scene : Scene
+        Restitution alpha, mass ratio m/M, inertia I/(M L^2), density n L^2, temperature T.
     box : float
-        Window side in units of _layout.
+        Window side B in units of L.
     walls : {"thermal", "specular"}
+        Thermal walls re-emit points with the flux-weighted Maxwellian at T; specular walls
+        reflect them (explicit far bath only).
     seed : numpy.random.SeedSequence or numpy.ndarray
         The replica's own streams: generator states of shape (2, 4) (dynamics, bath-profile
         Monte Carlo; :func:`needlebath._rng.replica_streams`), or a SeedSequence to draw them
@@ -40,10 +43,29 @@ class Replica:
         Regularisation speed v_c (units of sqrt(T/M)).
     histograms, bath : bool
         Whether to sample the needle velocity histograms / the bath profiles.
-    far_bath : {"explicit", "implicit"}
-        Every point of the window simulated, or only those inside the needle's disk and
-        those that have touched the needle (the needle-disk bath, ``_bath_implicit``;
-        default here ``explicit``, the low-level tests' reference).
+    sample_dt : float
+        Time between needle histogram samples, units of L sqrt(M/T).
+    bath_dt : float, optional
+        Time between bath profile samples (absolute time units); default: about 20 point
+        evaluations per unit time (explicit), or every 4 time units at least (implicit).
+    n_points : int, optional
+        Slots for bath points; default: n B^2 (explicit), 64 or more (implicit; the slots
+        double when they run short).
+    r_active : float, optional
+        Radius of the active zone around the needle centre, units of L (default
+        :data:`explicit_md.plan.R_ACTIVE`; implicit below
+        :data:`explicit_md.plan.ALL_ACTIVE_BELOW`: inf, every tracked point active).
+    r_wake : float, optional
+        Wake-up radius, units of L (default :data:`explicit_md.plan.R_WAKE`).
+    cap : float, optional
+        Needle speed cap of the wake-up times in units of the needle's measured rms speed
+        per component (default from :mod:`explicit_md.plan`).
+    far_bath : {"implicit", "explicit"}, optional
+        Every point of the window simulated (``explicit``), or only those inside the
+        needle's disk and those that have touched the needle (``implicit``, the
+        needle-disk bath, ``_bath_implicit``). Default, as :func:`explicit_md.run`:
+        :data:`explicit_md.plan.DEFAULT_FAR_BATH` with thermal walls, ``explicit`` with
+        specular ones.
     returns : bool
         True (default): the MD, in which a point that touched the needle is followed until
         the window's wall and may come back. False (implicit far bath only): the
@@ -217,8 +239,24 @@ class Replica:
     def advance(self, collisions: int, *, t_stop: float = np.inf, max_events: int | None = None) -> int:
         """Run until ``collisions`` more needle collisions (or absolute time ``t_stop``).
 
-        Raises RuntimeError if the event budget (default 10^4 events per collision plus
-        10^7) is exhausted: a stalled run is an error, never an endless loop.
+        Parameters
+        ----------
+        collisions : int
+            Needle collisions to run (hops not counted).
+        t_stop : float
+            Absolute time of the run at which to stop, units of L sqrt(M/T) at T = 1.
+        max_events : int, optional
+            Point events allowed (default 10^4 per collision plus 10^7 plus 10^3 per slot).
+
+        Returns
+        -------
+        int
+            0 if the collisions were reached, 1 if ``t_stop`` was.
+
+        Raises
+        ------
+        RuntimeError
+            The event budget is exhausted: a stalled run is an error, never an endless loop.
         """
         if max_events is None:
             max_events = int(min(10_000 * collisions + 10_000_000 + 1000 * self.n_points, 2**62))
@@ -244,7 +282,15 @@ class Replica:
         return status
 
     def set_needle(self, vx: float, vy: float, omega: float) -> None:
-        """Give the needle a new velocity and angular velocity now (re-plans every point)."""
+        """Give the needle a new velocity and angular velocity now (re-plans every point).
+
+        Parameters
+        ----------
+        vx, vy : float
+            Velocity of the needle centre, units of L per time unit (sqrt(T/M) at M = 1).
+        omega : float
+            Angular velocity, rad per time unit.
+        """
         while self.implicit and _bath_implicit.ring_short(self.fs, self.cnt, self.disk.flights):
             self._grow_flights()
         _events.set_needle(float(vx), float(vy), float(omega), self.fs, self.fp, self.acc, self.cnt,
@@ -262,7 +308,20 @@ class Replica:
 
     # --- snapshots (tests) ---------------------------------------------------------------
     def needle_state(self, t: float | None = None) -> dict:
-        """Needle centre, velocity, angle and angular velocity at absolute time t (default now)."""
+        """Needle centre, velocity, angle and angular velocity at absolute time t.
+
+        Parameters
+        ----------
+        t : float, optional
+            Absolute time of the run, no earlier than the needle's last velocity change
+            (default now).
+
+        Returns
+        -------
+        dict
+            ``x``, ``y`` (window coordinates, L), ``vx``, ``vy`` (L per time unit),
+            ``theta`` (rad), ``omega`` (rad per time unit).
+        """
         fs = self.fs
         tr = (self.time if t is None else t) - fs[_layout.S_ORIGIN]
         dt = tr - fs[_layout.S_TN]
@@ -271,8 +330,21 @@ class Replica:
                 "omega": fs[_layout.S_OM]}
 
     def points(self, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (N, 2) and velocities (N, 2) of the simulated points at absolute time t
-        (default now; the implicit mode: the tracked points)."""
+        """Positions and velocities of the simulated points at absolute time t.
+
+        Parameters
+        ----------
+        t : float, optional
+            Absolute time of the run (default now).
+
+        Returns
+        -------
+        positions : numpy.ndarray
+            Shape (N, 2), window coordinates (L); N every point (explicit) or the tracked
+            points (implicit).
+        velocities : numpy.ndarray
+            Shape (N, 2), L per time unit.
+        """
         tr = (self.time if t is None else t) - self.fs[_layout.S_ORIGIN]
         fpt, ipt = self.point_tables.floats, self.point_tables.ints
         fpt = fpt[ipt[:, _layout.KIND] != _layout.FREE] if self.implicit else fpt
@@ -281,6 +353,14 @@ class Replica:
         return pos, fpt[:, [_layout.PVX, _layout.PVY]].copy()
 
     def total_energy(self) -> float:
+        """Kinetic energy of the needle and of the simulated points.
+
+        Returns
+        -------
+        float
+            M abs(V)^2/2 + I omega^2/2 + sum m abs(u)^2/2 over every slot, units of M L^2
+            per time unit squared.
+        """
         fs = self.fs
         m = self.scene.mass_ratio
         fpt = self.point_tables.floats
@@ -288,6 +368,13 @@ class Replica:
                 + 0.5 * m * float(np.sum(fpt[:, _layout.PVX] ** 2 + fpt[:, _layout.PVY] ** 2)))
 
     def total_momentum(self) -> np.ndarray:
+        """Momentum of the needle and of the simulated points.
+
+        Returns
+        -------
+        numpy.ndarray
+            M V + sum m u over every slot, shape (2,), units of M L per time unit.
+        """
         fs = self.fs
         m = self.scene.mass_ratio
         fpt = self.point_tables.floats

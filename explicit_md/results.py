@@ -48,12 +48,15 @@ class MDResult(SteadyResult):
     """Result of :func:`run` (time averages over all replicas after burn-in)."""
 
     scene: Scene
+    """The scene simulated."""
     gamma_T: Estimate
     """Translational temperature ratio M <v^2>/(2T) (2 degrees of freedom)."""
     gamma_R: Estimate
     """Rotational temperature ratio I <omega^2>/T."""
     cost: Cost
+    """Collisions, encounters, hops, events and seconds (wall, CPU, compilation)."""
     provenance: Provenance
+    """Seed, version and the run's parameters."""
     box: float
     """Window side in units of L."""
     walls: str
@@ -103,6 +106,7 @@ class MDResult(SteadyResult):
     """Share of the encounters (passages of a point through the disk, entry to exit) during
     which another point was inside the disk."""
     bath: BathProfile | None
+    """The bath around the needle and across the window, or None (``bath=False``)."""
     histograms: dict | None
     """``v_normal``, ``v_axial``, ``omega`` -> :class:`needlebath.result.Histogram`, or None."""
     reemitted: np.ndarray | None
@@ -110,7 +114,9 @@ class MDResult(SteadyResult):
     diagnostics: dict
     """Event counts per collision, re-plans, re-centrings, anomalies (all should be 0)."""
     replica_gamma_T: np.ndarray
+    """gamma_T of each replica, shape (replicas,)."""
     replica_gamma_R: np.ndarray
+    """gamma_R of each replica, shape (replicas,)."""
     error_bars: dict = dataclasses.field(default_factory=dict)
     """Per quantity (``gamma_T``, ``gamma_R``, ``gamma_normal``, ``gamma_axial``,
     ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision``,

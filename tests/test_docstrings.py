@@ -34,18 +34,7 @@ SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Receives", "
 
 #: Public objects still without a complete numpydoc docstring. It only shrinks: an entry
 #: that has become complete fails ``test_allowlist_only_shrinks``.
-ALLOWLIST: set[str] = {
-    "needlebath.explicit_md.plan.check_inputs",
-    "needlebath.explicit_md.plan.default_burn_in",
-    "needlebath.explicit_md.replica.Replica",
-    "needlebath.explicit_md.replica.Replica.advance",
-    "needlebath.explicit_md.replica.Replica.needle_state",
-    "needlebath.explicit_md.replica.Replica.points",
-    "needlebath.explicit_md.replica.Replica.set_needle",
-    "needlebath.explicit_md.replica.Replica.total_energy",
-    "needlebath.explicit_md.replica.Replica.total_momentum",
-    "needlebath.explicit_md.results.MDResult",
-}
+ALLOWLIST: set[str] = set()
 
 
 def public_modules() -> list[str]:
