@@ -459,18 +459,16 @@ def fresh_entry(t, fs, fp, ip, acc, cnt, epochs, flights, rng):
 
 
 @_jit
-def track_entry(x, y, ux, uy, t, fs, fp, acc, cnt, points, heap, slots):
+def track_entry(x, y, ux, uy, t, fs, fp, acc, cnt, fpt, ipt, alist, apos, freel):
     """The fresh point at (x, y) with velocity (ux, uy) that crosses into the disk at time
-    t tracked from here, inside the disk and active, its next event planned (nothing if no
-    slot is free, an anomaly). ``points`` and ``heap`` are the groups of ``_layout``,
-    ``slots`` the slot lists (``DiskBath.slots``)."""
-    fpt, ipt, alist, apos = points
-    i = new_point(x, y, ux, uy, t, fp, acc, fpt, ipt, cnt, slots)
+    t tracked from here, inside the disk and active; returns its slot (-1 if none is free,
+    an anomaly). The caller plans its next event."""
+    i = new_point(x, y, ux, uy, t, fp, acc, fpt, ipt, cnt, freel)
     if i >= 0:
         ipt[i, ACT] = 1
         cnt[C_NACT] = activate(i, alist, apos, cnt[C_NACT])
         disk_entered(i, t, fs, fp, acc, fpt, ipt, cnt)
-        schedule(i, t, fs, fp, fpt, ipt, heap.key, heap.point, heap.position)
+    return i
 
 
 @_inline

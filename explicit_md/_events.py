@@ -269,8 +269,10 @@ def run(fs, fp, ip, acc, cnt, points, heap, disk, samples, streams, target, t_st
                     x, y, ux, uy, touched = _bath_implicit.fresh_entry(tg, fs, fp, ip, acc, cnt,
                                                                        disk.epochs, flights, rng)
                     if not touched:
-                        _bath_implicit.track_entry(x, y, ux, uy, tg, fs, fp, acc, cnt, points,
-                                                   heap, freel)
+                        i = _bath_implicit.track_entry(x, y, ux, uy, tg, fs, fp, acc, cnt, fpt,
+                                                       ipt, alist, apos, freel)
+                        if i >= 0:
+                            schedule(i, tg, fs, fp, fpt, ipt, hkey, hid, hpos)
                     _bath_implicit.draw_entry(tg, fs, fp, acc, rng)
                     if _bath_implicit.ring_short(fs, cnt, flights):
                         status = -3
