@@ -74,8 +74,8 @@ from needlebath._rng import uniform, uniform_open as rand_open
 from ._heap import heap_update
 from ._layout import (ACT, A_ANOM, A_BATHN, A_FORGET, A_FRESH, A_FRESHREJ, A_LOOKBACK, A_RECDEL,
                       A_RECENTRE, A_TRACE, C_NACT, C_NEPOCH, C_NFLIGHT, C_NFREE, C_NLIVE, EPOCHS,
-                      EP_T0, EP_X, EP_Y, EVT, EV_NONE, EV_WALL, FBLOCK, C_FLOLD, FL_BX0, FL_BX1,
-                      FL_BY0, FL_BY1, FL_OM, FL_T0, FL_TH, FL_VX, FL_VY, FL_X, FL_Y, FREE, F_FREE,
+                      EP_T0, EP_X, EP_Y, EVT, EV_NONE, EV_WALL, FBLOCK, FSUPER, C_FLOLD, FL_BX0,
+                      FL_SX0, FL_OM, FL_T0, FL_TH, FL_VX, FL_VY, FL_X, FL_Y, FREE, F_FREE,
                       F_LIVE, F_LPOS, HIT, IND, I_NRB, I_RETURNS, KIND, NPI, PT, PTC, PTW, PVX, PVY, PX, PY, P_DENS, P_EPS, P_HALF, P_HALFBOX, P_M,
                       P_NMC, P_RMAX, P_T, S_EUX, S_EUY, S_EXC, S_OM, S_ORIGIN, S_SHIFTX, S_SHIFTY,
                       S_HORIZON, S_T, S_TENTRY, S_TH, S_TN, S_VX, S_VY, S_X, S_Y, TRACKED)
@@ -166,12 +166,30 @@ def push_epoch(t, fs, cnt, epochs):
 
 
 @_inline
-def _box_add(flights, r, x, y):
-    """Widen the bounding box of the block whose first flight is row r to hold (x, y)."""
-    flights[r, FL_BX0] = min(flights[r, FL_BX0], x)
-    flights[r, FL_BX1] = max(flights[r, FL_BX1], x)
-    flights[r, FL_BY0] = min(flights[r, FL_BY0], y)
-    flights[r, FL_BY1] = max(flights[r, FL_BY1], y)
+def _box_add(flights, r, c, x, y):
+    """Widen the bounding box in columns c .. c + 3 (x0, x1, y0, y1: FL_BX0 of a block,
+    FL_SX0 of a superblock) of row r to hold (x, y)."""
+    flights[r, c] = min(flights[r, c], x)
+    flights[r, c + 1] = max(flights[r, c + 1], x)
+    flights[r, c + 2] = min(flights[r, c + 2], y)
+    flights[r, c + 3] = max(flights[r, c + 3], y)
+
+
+@_inline
+def _box_push(flights, j, mask, size, c, x, y):
+    """Flight j starts at (x, y): the box (columns c .. c + 3) of its group of ``size``
+    flights (a block or a superblock, held in the group's first flight) holds it, and so
+    does the previous group's if j starts a group (it ends that group's last flight)."""
+    if j % size == 0:
+        k = j & mask
+        flights[k, c] = x
+        flights[k, c + 1] = x
+        flights[k, c + 2] = y
+        flights[k, c + 3] = y
+        if j > 0:
+            _box_add(flights, (j - size) & mask, c, x, y)
+    else:
+        _box_add(flights, (j - j % size) & mask, c, x, y)
 
 
 @_jit
@@ -179,7 +197,8 @@ def push_flight(t, fs, cnt, flights):
     """A new needle flight from time t (the needle state in fs holds at t): absolute start
     time and centre, velocity, angle and angular velocity. The needle centre is straight
     within a flight, so the bounding box of its flights' end points holds its whole path:
-    the start of flight j ends flight j - 1, and both blocks' boxes hold it. The ring's
+    the start of flight j ends flight j - 1, and both blocks' boxes hold it (and both
+    superblocks' boxes, FSUPER blocks each). The ring's
     size F = flights.shape[0] (a power of two): flight j is row j % F, and the oldest it
     holds (C_FLOLD) moves on when the push overwrites it."""
     j = cnt[C_NFLIGHT]
@@ -194,15 +213,8 @@ def push_flight(t, fs, cnt, flights):
     flights[k, FL_VY] = fs[S_VY]
     flights[k, FL_TH] = fs[S_TH]
     flights[k, FL_OM] = fs[S_OM]
-    if j % FBLOCK == 0:
-        flights[k, FL_BX0] = x
-        flights[k, FL_BX1] = x
-        flights[k, FL_BY0] = y
-        flights[k, FL_BY1] = y
-        if j > 0:
-            _box_add(flights, (j - FBLOCK) & mask, x, y)
-    else:
-        _box_add(flights, (j - j % FBLOCK) & mask, x, y)
+    _box_push(flights, j, mask, FBLOCK, FL_BX0, x, y)
+    _box_push(flights, j, mask, FBLOCK * FSUPER, FL_SX0, x, y)
     cnt[C_NFLIGHT] = j + 1
     cnt[C_FLOLD] = max(cnt[C_FLOLD], j - mask)
 
@@ -286,14 +298,15 @@ def _relative(xa, ya, ux, uy, ta, flights, r):
 
 
 @_inline
-def _box_missed(xa, ya, ux, uy, ta, lo, hi, flights, r, half):
-    """Whether the line stays outside the bounding box of the block whose first flight is
-    row r, widened by half, over the absolute times [lo, hi] (slab test)."""
+def _box_missed(xa, ya, ux, uy, ta, lo, hi, flights, r, c, half):
+    """Whether the line stays outside the bounding box in columns c .. c + 3 of row r (a
+    block's, FL_BX0, or a superblock's, FL_SX0), widened by half, over the absolute times
+    [lo, hi] (slab test)."""
     for k in range(2):
         q = xa if k == 0 else ya
         v = ux if k == 0 else uy
-        b0 = (flights[r, FL_BX0] if k == 0 else flights[r, FL_BY0]) - half
-        b1 = (flights[r, FL_BX1] if k == 0 else flights[r, FL_BY1]) + half
+        b0 = flights[r, c + 2 * k] - half
+        b1 = flights[r, c + 2 * k + 1] + half
         # q(tau) = q + v (tau - ta) in (b0, b1)
         if v == 0.0:
             if q <= b0 or q >= b1:
@@ -376,14 +389,21 @@ def line_touched(x, y, ux, uy, t, current, fs, fp, acc, cnt, epochs, flights):
             lookback = True
             break
         if jlast < 0 and j % FBLOCK == FBLOCK - 1 and j < nf - 1:
-            # a whole block of ended flights: skipped if the line never comes near it
-            j0 = j - FBLOCK + 1
-            r0 = j0 & mask
-            if j0 >= oldest and _box_missed(xa, ya, ux, uy, ta, max(flights[r0, FL_T0], te), tend,
-                                            flights, r0, half):
-                examined += 1
-                tend = flights[r0, FL_T0]
-                j = j0 - 1
+            # a whole superblock, or block, of ended flights: skipped if the line never comes
+            # near it
+            skipped = False
+            for size, c in ((FBLOCK * FSUPER, FL_SX0), (FBLOCK, FL_BX0)):
+                if j % size == size - 1:
+                    j0 = j - size + 1
+                    r0 = j0 & mask
+                    if j0 >= oldest and _box_missed(xa, ya, ux, uy, ta, max(flights[r0, FL_T0], te),
+                                                    tend, flights, r0, c, half):
+                        examined += 1
+                        tend = flights[r0, FL_T0]
+                        j = j0 - 1
+                        skipped = True
+                        break
+            if skipped:
                 continue
         r = j & mask
         T0, px, py, wx, wy, s1, s2 = _relative(xa, ya, ux, uy, ta, flights, r)

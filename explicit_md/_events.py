@@ -223,11 +223,13 @@ def run(fs, fp, ip, acc, cnt, points, heap, disk, samples, streams, target, t_st
     the arrays it passes, so no handler adds a level of calls to the hot path, and the
     kernels of the hot path take the arrays they read, not their groups.
     """
+    # every array taken out of its group once: reading a group's field makes a new
+    # reference (an atomic count update), too dear inside the loop
     fpt, ipt, alist, apos = points
     hkey, hid, hpos = heap
-    freel = disk.slots
-    flights = disk.flights
-    rng = streams.dynamics
+    freel, epochs, flights = disk
+    hist, hmom, radial, slabs, area, reem = samples
+    rng, rng_mc = streams
     start = acc[A_COLL]
     events = 0
     if implicit is not None:
@@ -254,20 +256,19 @@ def run(fs, fp, ip, acc, cnt, points, heap, disk, samples, streams, target, t_st
                 break
             fs[S_T] = tg
             if g == G_HIST:
-                hist_sample(tg, fs, fp, ip, acc, samples.hist, samples.hmom)
+                hist_sample(tg, fs, fp, ip, acc, hist, hmom)
                 fs[S_TSAMP] += fp[P_DTS]
             elif g == G_BATH:
                 if explicit is not None:
-                    _bath_explicit.sample_bath(tg, fs, fp, ip, acc, fpt, samples.radial,
-                                               samples.slabs)
+                    _bath_explicit.sample_bath(tg, fs, fp, ip, acc, fpt, radial, slabs)
                 if implicit is not None:
                     _bath_implicit.sample_bath(tg, fs, fp, ip, acc, cnt, fpt, disk, samples,
-                                               streams.profile)
+                                               rng_mc)
                 fs[S_TBATH] += fp[P_DTB]
             elif g == G_ENTRY:
                 if implicit is not None:
                     x, y, ux, uy, touched = _bath_implicit.fresh_entry(tg, fs, fp, ip, acc, cnt,
-                                                                       disk.epochs, flights, rng)
+                                                                       epochs, flights, rng)
                     if not touched:
                         i = _bath_implicit.track_entry(x, y, ux, uy, tg, fs, fp, acc, cnt, fpt,
                                                        ipt, alist, apos, freel)
@@ -300,7 +301,6 @@ def run(fs, fp, ip, acc, cnt, points, heap, disk, samples, streams, target, t_st
                 vn, vt = _bath_explicit.reemission(ip, rng, sig)
                 if ip[I_WALLS] == 0:  # the first rows of reem keep the re-emitted speeds
                     k = int(acc[A_REEMN])
-                    reem = samples.reemitted
                     if k < reem.shape[0]:
                         reem[k, 0] = vn
                         reem[k, 1] = vt

@@ -248,13 +248,20 @@ FL_BX0 = _FL("in the first flight of a block of FBLOCK: smallest absolute x of t
 FL_BX1 = _FL("in the first flight of a block: largest x over the block's flights")
 FL_BY0 = _FL("in the first flight of a block: smallest y over the block's flights")
 FL_BY1 = _FL("in the first flight of a block: largest y over the block's flights")
+FL_SX0 = _FL("in the first flight of a superblock of FSUPER blocks: smallest absolute x of the "
+             "needle centre over its flights (L)")
+FL_SX1 = _FL("in the first flight of a superblock: largest x over its flights")
+FL_SY0 = _FL("in the first flight of a superblock: smallest y over its flights")
+FL_SY1 = _FL("in the first flight of a superblock: largest y over its flights")
 NFL = _FL.size
 #: Flights the ring starts with (a power of two; it doubles when it covers less than
-#: S_HORIZON), and flights per block of its index (the backward check skips whole blocks
-#: whose needle positions the line never came near).
+#: S_HORIZON), flights per block of its index and blocks per superblock (the backward
+#: check skips whole superblocks, then whole blocks, whose needle positions the line never
+#: came near).
 FLIGHTS = 16384
 FBLOCK = 16
-#: The largest ring of flights (88 bytes a flight: 740 MB).
+FSUPER = 16
+#: The largest ring of flights (120 bytes a flight: 1 GB).
 MAX_FLIGHTS = 2 ** 23
 
 _EV = _Fields("ipt[i, EVT]: a point's pending event")
