@@ -48,12 +48,15 @@ class MDResult(SteadyResult):
     """Result of :func:`run` (time averages over all replicas after burn-in)."""
 
     scene: Scene
+    """The scene simulated."""
     gamma_T: Estimate
     """Translational temperature ratio M <v^2>/(2T) (2 degrees of freedom)."""
     gamma_R: Estimate
     """Rotational temperature ratio I <omega^2>/T."""
     cost: Cost
+    """Collisions, encounters, hops, events and seconds (wall, CPU, compilation)."""
     provenance: Provenance
+    """Seed, version and the run's parameters."""
     box: float
     """Window side in units of L."""
     walls: str
@@ -81,6 +84,9 @@ class MDResult(SteadyResult):
     """M <v_n^2>_t / T for the velocity component normal to the needle."""
     gamma_axial: Estimate
     """M <v_a^2>_t / T for the component along the needle."""
+    collision_frequency: Estimate
+    """Needle collisions (hops not counted) per unit time L sqrt(M/T), pooled over the
+    replicas as the other ratios (the DSMC's ``collision_frequency``)."""
     arrival_flux: Estimate
     """Entries of bath points into the needle's disk (radius L/2 about its centre) per unit
     time over the equilibrium flux n L E abs(u - V) at the needle's instantaneous velocity V,
@@ -100,6 +106,7 @@ class MDResult(SteadyResult):
     """Share of the encounters (passages of a point through the disk, entry to exit) during
     which another point was inside the disk."""
     bath: BathProfile | None
+    """The bath around the needle and across the window, or None (``bath=False``)."""
     histograms: dict | None
     """``v_normal``, ``v_axial``, ``omega`` -> :class:`needlebath.result.Histogram`, or None."""
     reemitted: np.ndarray | None
@@ -107,10 +114,13 @@ class MDResult(SteadyResult):
     diagnostics: dict
     """Event counts per collision, re-plans, re-centrings, anomalies (all should be 0)."""
     replica_gamma_T: np.ndarray
+    """gamma_T of each replica, shape (replicas,)."""
     replica_gamma_R: np.ndarray
+    """gamma_R of each replica, shape (replicas,)."""
     error_bars: dict = dataclasses.field(default_factory=dict)
     """Per quantity (``gamma_T``, ``gamma_R``, ``gamma_normal``, ``gamma_axial``,
-    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision`` and the
+    ``recollision_fraction``, ``contact_time_fraction``, ``hops_per_collision``,
+    ``collision_frequency`` and the
     :data:`ARRIVAL_MEASURES`; a ratio of ratios by its linearisation):
     ``method`` ("replicas" or "blocking": which error is reported), ``degrees_of_freedom``,
     ``replica_error``, ``blocking_error``, their ``ratio`` and ``converged`` (a blocking
