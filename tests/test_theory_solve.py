@@ -168,7 +168,7 @@ def random_scenes(n, seed=2004):
 
 
 def test_grid_equals_scalar_solve():
-    """Vectorised Illinois (solve_grid) against scalar Brent (solve) to 1e-12."""
+    """solve_grid (the compiled kernels looped over a grid) against solve, scene by scene, to 1e-12."""
     alpha, m, inertia = random_scenes(300)
     alpha[:5] = [0.0, 1.0, 1.0, 0.0, 0.5]
     g = solve_grid(alpha, m, inertia)
@@ -273,3 +273,99 @@ def test_eq15_root_is_unique():
     h = a * v.I3 / v.I4
     assert np.all(np.diff(h, axis=0) > 0)
     np.testing.assert_allclose(h[-1], 1.0, rtol=1e-14)
+
+
+# The compiled scalar path (theory._kernels) against the plain route it replaces: the
+# integral arrays of theory.integrals and scipy's brentq (gaussian._solve_reference).
+
+#: alpha in [0, 1] with 1 and 1 - 1e-9 (a near 1), m/M in [1e-3, 1e3], I in [1e-3, 10];
+#: k runs from 2.5e-5 to 250 across K_SMALL = 0.05, the Gauss-closed-form switch.
+FAST_ALPHAS = (0.0, 0.1, 0.5, 0.9, 0.999, 1.0 - 1e-9, 1.0)
+FAST_MASSES = (1e-3, 0.03, 1.0, 30.0, 1e3)
+FAST_INERTIAS = (1e-3, 1e-2, 1 / 12, 1.0, 10.0)
+#: k at and around the branch switch K_SMALL (0.05), the disk limit (k -> 0) and large k
+#: (I -> 0 at m/M = 1e3 gives k up to the validated K_MAX = 1e7).
+FAST_K = (0.0, 1e-12, 1e-6, 0.05 * (1 - 1e-12), 0.05, 0.05 * (1 + 1e-12), 1e3, 1e5, 1e7)
+
+
+def _inertia_of_k(k, m):
+    return 1.0 / (4.0 * k * (1.0 / m + 1.0))
+
+
+def _fast_scenes():
+    for alpha in FAST_ALPHAS:
+        for m in FAST_MASSES:
+            for inertia in FAST_INERTIAS:
+                yield alpha, m, inertia
+        for k in FAST_K[1:]:
+            yield alpha, 1.0, _inertia_of_k(k, 1.0)
+            yield alpha, 1e3, _inertia_of_k(k, 1e3)
+
+
+def test_fast_solve_matches_reference_route():
+    """solve (compiled kernels) against _solve_reference (integral arrays + brentq): 1e-12
+    relative in gamma_T, gamma_R, a, b over the grid, branch points included."""
+    from needlebath.theory.gaussian import _solve_reference
+
+    for alpha, m, inertia in _fast_scenes():
+        r = solve(Scene(alpha, m, inertia))
+        a, b, gamma_T, gamma_R, k = _solve_reference(alpha, m, inertia)
+        assert r.k == k
+        for got, want in zip((r.gamma_T, r.gamma_R, r.a, r.b), (gamma_T, gamma_R, a, b)):
+            assert got == pytest.approx(want, rel=1e-12, abs=0), (alpha, m, inertia)
+
+
+def test_fast_grid_matches_reference_route():
+    """solve_grid on the same grid, in one call, against the reference route: 1e-12."""
+    from needlebath.theory.gaussian import _solve_reference
+
+    scenes = np.array(list(_fast_scenes()))
+    g = solve_grid(scenes[:, 0], scenes[:, 1], scenes[:, 2], density=2.0)
+    for i, (alpha, m, inertia) in enumerate(scenes):
+        want = _solve_reference(alpha, m, inertia)
+        got = [g[key][i] for key in ("a", "b", "gamma_T", "gamma_R")]
+        np.testing.assert_allclose(got, want[:4], rtol=1e-12, atol=0)
+        nu = theory.collision_frequency(Scene(alpha, m, inertia, density=2.0), want[2], want[3])
+        assert g["collision_frequency"][i] == pytest.approx(nu, rel=1e-12)
+
+
+def test_fast_integrals_match_arrays():
+    """The scalar integrals kernel against theory.integrals over every branch (k = 0,
+    Gauss in x, Gauss in theta for a > 1, closed forms, a near 1, large k): 1e-13."""
+    from needlebath.theory import _kernels
+    from needlebath.theory.integrals import integrals
+
+    for a in (0.0, 1e-3, 0.3, 1.0 - 1e-9, 1.0, 1.0 + 1e-9, 2.0, 1e3):
+        for k in FAST_K + (0.1, 1.0, 1e4 / a if a else 1e4, 1e11 / max(a, 1.0)):
+            want = integrals(a, k)
+            got = _kernels.integrals(a, k)
+            np.testing.assert_allclose(got, [float(v) for v in want], rtol=1e-13, atol=0,
+                                       err_msg=f"a = {a}, k = {k}")
+
+
+def test_fast_solve_exact_limits():
+    """alpha = 1: gamma_T = gamma_R = 1; m/M -> 0: (1 + alpha)/2; k = 0 (exactly, by an
+    infinite inertia): the disk tracer gamma_T = (1 + alpha) M/(2 M + (1 - alpha) m)."""
+    from needlebath.theory import _kernels
+
+    for m, inertia in [(1e-3, 1e-3), (1.0, 1 / 12), (1e3, 10.0)]:
+        r = solve(Scene(1.0, m, inertia))
+        assert (r.gamma_T, r.gamma_R) == (1.0, 1.0)
+    for alpha in (0.0, 0.5, 0.9):
+        beta = (1 + alpha) / 2
+        r = solve(Scene(alpha, 1e-12, 1 / 12))
+        assert r.gamma_T == pytest.approx(beta, rel=1e-10)
+        assert r.gamma_R == pytest.approx(beta, rel=1e-10)
+        for m in (1e-3, 1.0, 1e3):
+            a, b, gamma_T, gamma_R, _, ok = _kernels.solve_scene(alpha, m, 0.0)
+            assert ok
+            assert gamma_T == pytest.approx((1 + alpha) / (2 + (1 - alpha) * m), rel=1e-14)
+            assert a == pytest.approx(beta, rel=1e-14) and b == pytest.approx(beta, rel=1e-14)
+            g = solve_grid(alpha, m, 1e300)  # k ~ 1e-300
+            assert g["gamma_T"] == pytest.approx((1 + alpha) / (2 + (1 - alpha) * m), rel=1e-14)
+
+
+def test_fast_solve_provenance():
+    r = solve(Scene(0.5, 1.0, 1 / 12))
+    assert dict(r.provenance.parameters) == {"root_finder": "brent"}
+    assert r.cost.cpu_seconds >= 0 and r.cost.wall_seconds >= 0

@@ -8,9 +8,10 @@ Public API: ``solve(scene)``, ``solve_grid(restitution, mass_ratio, inertia)``,
 ``relax(scene, gamma_T0, gamma_R0, times)``, ``collision_frequency(scene, gamma_T,
 gamma_R)``, ``relaxation_times(scene, ...)``, ``energy_balance(scene, gamma_T, gamma_R)``
 (the gain and loss rates of the energy balance), ``k_of(mass_ratio, inertia)``, and
-``theory.integrals.integrals(a, k)`` (J1, I1..I4). The solver modules pull in
-scipy.optimize / scipy.integrate (~0.4 s), so they are imported on first use (PEP 562)
-and ``import needlebath.theory`` (hence ``needlebath --help``) stays fast. The scene and
+``theory.integrals.integrals(a, k)`` (J1, I1..I4). The solver modules pull in numba
+(the compiled scalar kernels of ``solve`` and ``solve_grid``) and scipy.integrate (~0.4 s),
+so they are imported on first use (PEP 562) and ``import needlebath.theory`` (hence
+``needlebath --help``) stays fast. The scene and
 result types live at the package root (``from needlebath import Scene``).
 """
 

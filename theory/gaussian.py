@@ -11,10 +11,16 @@ Its root is always bracketed by [0, 1]: with g(a) = a I3 - (1 + alpha)/2 I4,
 
 The root is unique: h(a) = a I3/I4 rises strictly from 0 to 1 on [0, 1] (checked
 numerically for k in [1e-10, 1e7] in ``tests/test_theory_solve.py``), and eq (15) reads
-h(a) = (1 + alpha)/2 in [1/2, 1]; this h is the function both root finders work on.
+h(a) = (1 + alpha)/2 in [1/2, 1]; this h is the function Brent's method works on.
 
 Then b = (1 + alpha)/2 I2/I1 (eq 14), and inverting eqs (16)-(17),
 gamma_T = b M / (M + m (1 - b)), gamma_R = a (M + m gamma_T) / (M + m).
+
+One scene is solved by the compiled scalar kernels of :mod:`needlebath.theory._kernels`
+(the integrals at one (a, k), Brent's root of h, then b and the gammas), a grid by the
+same kernels in a loop; :func:`_solve_reference`, the integral arrays of
+:mod:`needlebath.theory.integrals` with ``scipy.optimize.brentq``, is the plain route the
+tests hold them against.
 """
 
 from __future__ import annotations
@@ -24,8 +30,8 @@ import math
 import time
 
 import numpy as np
-from scipy.optimize import brentq
 
+from needlebath.theory import _kernels
 from needlebath.theory.integrals import integrals
 from needlebath.result import Cost, Provenance, SteadyResult
 from needlebath.scene import L, M, InputError, Scene, check_number, k_of
@@ -136,7 +142,7 @@ class TheoryResult(SteadyResult):
 
 
 def solve(scene: Scene) -> TheoryResult:
-    """Solve eqs (14)-(17) for one scene (scalar Brent root of eq 15 on [0, 1]).
+    """Solve eqs (14)-(17) for one scene (compiled scalar Brent root of eq 15 on [0, 1]).
 
     Parameters
     ----------
@@ -147,27 +153,45 @@ def solve(scene: Scene) -> TheoryResult:
     Returns
     -------
     TheoryResult
-        gamma_T, gamma_R, a, b, k; relative accuracy ~1e-13 (tested to 1e-10 against an
-        independent quadrature + brentq solution of eqs 14-15).
+        gamma_T, gamma_R, a, b, k; relative accuracy ~1e-13 (tested to 1e-12 against the
+        quadrature + brentq route and to 1e-10 against an independent adaptive-quadrature
+        solution of eqs 14-15).
     """
     if not isinstance(scene, Scene):
         raise InputError(f"solve needs a Scene, got {type(scene).__name__}")
     t0, c0 = time.perf_counter(), time.process_time()
-    alpha = scene.restitution
+    m = scene.mass_ratio
+    k = L * L * m * M / (4.0 * scene.inertia * (m + M))  # k_of, on floats
+    if not k <= K_MAX:
+        check_k(m, scene.inertia)
+    a, b, gamma_T, gamma_R, J1, ok = _kernels.solve_scene(scene.restitution, m, k)
+    if not ok:  # pragma: no cover - Brent's bisection safeguard converges on the bracket [0, 1]
+        raise RuntimeError("eq (15) root finder did not converge")
+    nu = float(_nu(scene.density, scene.temperature, m, k, a, gamma_T, J1))
+    cost = Cost(wall_seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
+    return TheoryResult(scene, gamma_T, gamma_R, a, b, k, cost, _PROVENANCE, nu)
+
+
+#: Provenance of every :func:`solve` and :func:`solve_grid` result.
+_PROVENANCE = Provenance.of("theory", None, root_finder="brent")
+
+
+def _solve_reference(alpha, mass_ratio, inertia):
+    """(a, b, gamma_T, gamma_R, k) of one scene by the plain route: the integral arrays of
+    :func:`needlebath.theory.integrals.integrals` and ``scipy.optimize.brentq``."""
+    from scipy.optimize import brentq
+
     beta = 0.5 * (1.0 + alpha)
-    k = float(check_k(scene.mass_ratio, scene.inertia))
+    k = float(check_k(mass_ratio, inertia))
     if alpha == 1.0:
         a = 1.0  # g(1) = 0 exactly: equipartition
     else:
-        # g(0) < 0 < g(1) (module docstring): the bracket is always valid
         a = brentq(lambda x: float(_eq15(x, beta, k)), 0.0, 1.0,
-                   xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+                   xtol=_kernels.XTOL, rtol=_kernels.RTOL, maxiter=_kernels.MAXITER)
     ints = integrals(a, k)
     b = 1.0 if alpha == 1.0 else beta * float(ints.I2 / ints.I1)
-    gamma_T, gamma_R = gammas_from_ab(a, b, scene.mass_ratio)
-    cost = Cost(wall_seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
-    return TheoryResult(scene, float(gamma_T), float(gamma_R), float(a), float(b), k, cost,
-                        Provenance.of("theory", None, root_finder="brentq"))
+    gamma_T, gamma_R = gammas_from_ab(a, b, mass_ratio)
+    return float(a), float(b), float(gamma_T), float(gamma_R), k
 
 
 def _check_array(name, x, low, high=None, low_open=True):
@@ -180,47 +204,6 @@ def _check_array(name, x, low, high=None, low_open=True):
     if np.any(bad):
         first = x[bad].ravel()[0]
         check_number(name, first, low=low, high=high, low_open=low_open, high_open=False)
-    return x
-
-
-def _illinois(beta, k, tol=4e-16, maxiter=200):
-    """Vectorised Illinois (modified regula falsi) root of eq (15) on the bracket [0, 1].
-
-    Every iterate stays inside the current bracket, so convergence is guaranteed
-    (superlinear, order ~1.44); points that have converged are dropped from the
-    evaluation, and any non-finite or out-of-bracket secant step falls back to bisection.
-    """
-    n = beta.size
-    lo = np.zeros(n)
-    hi = np.ones(n)
-    glo = _eq15(lo, beta, k)
-    ghi = _eq15(hi, beta, k)
-    x = hi.copy()
-    side = np.zeros(n, dtype=np.int8)
-    active = np.flatnonzero(ghi > 0.0)  # ghi == 0 only for alpha = 1: the root is a = 1
-    for _ in range(maxiter):
-        if active.size == 0:
-            break
-        l, h, gl, gh = lo[active], hi[active], glo[active], ghi[active]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            xa = (l * gh - h * gl) / (gh - gl)
-        bad = ~np.isfinite(xa) | (xa <= l) | (xa >= h)
-        xa = np.where(bad, 0.5 * (l + h), xa)
-        gx = _eq15(xa, beta[active], k[active])
-        x[active] = xa
-        upper = gx > 0.0
-        # replace the end with the same sign; halve the other end's value if the same
-        # end was replaced last time too (the Illinois step that avoids one-sided stalls)
-        s = side[active]
-        hi[active] = np.where(upper, xa, h)
-        ghi[active] = np.where(upper, gx, np.where(~upper & (s == -1), 0.5 * gh, gh))
-        lo[active] = np.where(upper, l, xa)
-        glo[active] = np.where(upper, np.where(s == 1, 0.5 * gl, gl), gx)
-        side[active] = np.where(upper, 1, -1)
-        done = (gx == 0.0) | (hi[active] - lo[active] <= tol * hi[active])
-        active = active[~done]
-    else:  # pragma: no cover - the bracket halves at least every other step
-        raise RuntimeError("eq (15) root finder did not converge")
     return x
 
 
@@ -250,8 +233,8 @@ def solve_grid(restitution, mass_ratio=1.0, inertia=1.0 / 12.0, density=None, te
 
     Notes
     -----
-    Same equations as :func:`solve`, with a vectorised Illinois root finder instead of
-    scalar Brent; the two agree to ~1e-14 (tests).
+    Same equations and the same compiled kernels as :func:`solve`, looped over the
+    scenes, so each point equals ``solve`` at that scene.
     """
     alpha = _check_array("restitution alpha", restitution, 0.0, 1.0, low_open=False)
     m = _check_array("mass ratio m/M", mass_ratio, 0.0)
@@ -263,18 +246,16 @@ def solve_grid(restitution, mass_ratio=1.0, inertia=1.0 / 12.0, density=None, te
     if alpha.size > 10**8:
         raise InputError(f"grid of {alpha.size} scenes is too large (max 1e8)")
     alpha, m, inertia, n = (np.ascontiguousarray(v).ravel() for v in (alpha, m, inertia, n))
-    beta = 0.5 * (1.0 + alpha)
-    k = check_k(m, inertia)
-    a = _illinois(beta, k)
-    ints = integrals(a, k)
-    b = np.where(alpha == 1.0, 1.0, beta * ints.I2 / ints.I1)
-    a = np.where(alpha == 1.0, 1.0, a)
-    gamma_T, gamma_R = gammas_from_ab(a, b, m)
+    k = np.ascontiguousarray(check_k(m, inertia), dtype=float)
+    res = np.empty((5, alpha.size))
+    if _kernels.solve_scenes(alpha, m, k, res):  # pragma: no cover - see solve
+        raise RuntimeError("eq (15) root finder did not converge")
+    a, b, gamma_T, gamma_R, J1 = res
     out = dict(gamma_T=gamma_T, gamma_R=gamma_R, a=a, b=b, k=k, restitution=alpha,
                mass_ratio=m, inertia=inertia)
     if density is not None:
         out["density"] = n
-        out["collision_frequency"] = _nu(n, T, m, k, a, gamma_T, integrals(a, k).J1)
+        out["collision_frequency"] = _nu(n, T, m, k, a, gamma_T, J1)
     return {key: v.reshape(shape) for key, v in out.items()}
 
 

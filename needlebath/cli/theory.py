@@ -65,7 +65,7 @@ def _results(scenes):
     g = solve_grid(np.array([s.restitution for s in scenes]), np.array([s.mass_ratio for s in scenes]),
                    np.array([s.inertia for s in scenes]), density=np.array([s.density for s in scenes]))
     cost = Cost(wall_seconds=(time.perf_counter() - t0) / len(scenes))
-    prov = Provenance.of("theory", None, root_finder="illinois")
+    prov = Provenance.of("theory", None, root_finder="brent")
     return [TheoryResult(s, float(g["gamma_T"][i]), float(g["gamma_R"][i]), float(g["a"][i]),
                          float(g["b"][i]), float(g["k"][i]), cost, prov,
                          float(g["collision_frequency"][i])) for i, s in enumerate(scenes)]
