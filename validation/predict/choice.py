@@ -6,6 +6,7 @@ budget is within the tolerance (atlas, encounter DSMC, MD), :func:`predict` and
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from pathlib import Path
@@ -86,14 +87,37 @@ def _resolve(atlas, density_law, work):
     elif isinstance(atlas, (str, Path)):
         atlas = Atlas.load(atlas)
     if density_law is None:
-        density_law = DensityLaw.load()
+        density_law = _shipped_density_law()
     elif isinstance(density_law, (str, Path)):
         density_law = DensityLaw.load(density_law)
     if work is None:
-        work = WorkPrecision.load()
-        if atlas is not None:
-            work = work.with_atlas(atlas)
+        work = _shipped_work_precision() if atlas is None else _work_of_atlas(atlas)
     return atlas, density_law, work
+
+
+# The shipped tables, and the work-precision table of the last atlases used, read once: a
+# call of predict must not re-read them (an atlas answer is to cost well under 1 ms).
+@functools.lru_cache(maxsize=1)
+def _shipped_density_law():
+    return DensityLaw.load()
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_work_precision():
+    return WorkPrecision.load()
+
+
+_ATLAS_WORK: dict = {}
+
+
+def _work_of_atlas(atlas):
+    """The shipped work-precision table with c from ``atlas``' nodes, built once per atlas."""
+    hit = _ATLAS_WORK.get(id(atlas))
+    if hit is None or hit[0] is not atlas:
+        if len(_ATLAS_WORK) >= 4:
+            _ATLAS_WORK.clear()
+        hit = _ATLAS_WORK[id(atlas)] = (atlas, _shipped_work_precision().with_atlas(atlas))
+    return hit[1]
 
 
 def _interpolation_rel(atlas) -> tuple[float, float] | None:
@@ -113,6 +137,11 @@ def default_atlas():
     Atlas or None
         The atlas.
     """
+    return _load_shipped_atlas()
+
+
+@functools.lru_cache(maxsize=1)
+def _load_shipped_atlas():
     from needlebath.validation.atlas import Atlas
     path = _HERE / "atlas.json"
     return Atlas.load(path) if path.is_file() else None
