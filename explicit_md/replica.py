@@ -22,6 +22,36 @@ from .plan import (ALL_ACTIVE_BELOW, BATH_BINS, BOX_BINS, HIST_BINS, HIST_RANGE,
 __all__ = ["Replica", "ReplicaRun", "RelaxRun"]
 
 
+def compiled_entry(dispatcher, args):
+    """The compiled entry point of a numba ``dispatcher`` for the types of ``args``, or None.
+
+    numba's dispatch resolves the type of every argument at each call; for the named groups of
+    arrays of the event loop that costs about 5 us a call (6.3 us against 1.4 us through the
+    entry point, measured), over the ~2000 calls a replica makes 2-3 % of the MD's time at
+    alpha = 0.9. The entry point runs the same compiled code, so the numbers are the same;
+    it is only valid while the arguments keep their types (they do: the same arrays, or
+    grown ones of the same dtype and layout, and the same scalar kinds).
+
+    Parameters
+    ----------
+    dispatcher : numba dispatcher
+        A compiled kernel (already called with ``args``).
+    args : tuple
+        The arguments of that call.
+
+    Returns
+    -------
+    callable or None
+        The entry point, or None when no compiled overload matches (then call the dispatcher).
+    """
+    try:
+        sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+        cres = dispatcher.overloads.get(sig)
+    except Exception:  # a dispatcher without these internals: dispatch as usual
+        return None
+    return None if cres is None else cres.entry_point
+
+
 class Replica:
     """The state of one MD replica: the arrays of the numba kernels (``_layout``), advanced
     by the event loop ``_events.run`` in the far-bath mode chosen here.
@@ -163,6 +193,7 @@ class Replica:
         # None for the other (a compile-time choice, see _events); the slot lists and the
         # rings are the implicit mode's (no rows in the explicit one)
         self._modes = (None, 1) if self.implicit else (1, None)
+        self._run_entry = None  # the event loop's compiled entry point, once resolved
         if self.implicit:
             # free slots kept before an event (a fresh entry adds one point); the start fills
             # the needle's disk with a Poisson number of mean n pi/4 (+ 8 standard deviations)
@@ -265,9 +296,13 @@ class Replica:
         while True:
             left = collisions - (self.acc[_layout.A_COLL] - start)
             budget = max_events - int(self.acc[_layout.A_EVENTS] - ev0)
-            status = _events.run(self.fs, self.fp, self.ip, self.acc, self.cnt, self.point_tables, self.heap,
-                                 self.disk, self.samples, self.streams, float(left), float(t_stop),
-                                 int(max(budget, 0)), *self._modes)
+            args = (self.fs, self.fp, self.ip, self.acc, self.cnt, self.point_tables, self.heap, self.disk,
+                    self.samples, self.streams, float(left), float(t_stop), int(max(budget, 0)), *self._modes)
+            if self._run_entry is None:
+                status = _events.run(*args)
+                self._run_entry = compiled_entry(_events.run, args)
+            else:
+                status = self._run_entry(*args)
             if status == -2:  # the implicit mode needs more slots
                 self._grow()
             elif status == -3:  # or a longer ring of flights
