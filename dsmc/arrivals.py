@@ -15,18 +15,18 @@ equilibrium entry flux of a Maxwellian bath (isotropic, ``needlebath._arrivals``
 * returning points (touched it before) at T_r = T x tau_r, density n_r.
 
 A flux-Maxwellian at T_c enters the disk of a needle moving at V at the rate
-n_c L sd_c f1(|V|/sd_c) and brings kinetic energy at the rate n_c L (m sd_c^3/2)
-f2(|V|/sd_c) (sd_c = sqrt(T_c/m), ``needlebath._flux``). The targets (:class:`Arrivals`) are
+n_c L sd_c f1(abs(V)/sd_c) and brings kinetic energy at the rate n_c L (m sd_c^3/2)
+f2(abs(V)/sd_c) (sd_c = sqrt(T_c/m), ``needlebath._flux``). The targets (:class:`Arrivals`) are
 what the MD measured with the estimators of :mod:`needlebath.arrival_measures`, over the
 needle's actual motion; the fed rung tallies its own entries with the same estimators
 (``EncounterResult.arrival_*``) and must reproduce them. Into a moving disk a cold flux's
-entry rate grows faster with |V| than a warm one's, so the processes that reproduce the
-targets depend on the needle's speed distribution P(|V|): over P the expected measures are
+entry rate grows faster with abs(V) than a warm one's, so the processes that reproduce the
+targets depend on the needle's speed distribution P(abs(V)): over P the expected measures are
 
     T_fresh = [K(tau_f) / F(tau_f)] / [K(1) / F(1)],   likewise T_returning with tau_r,
     f = n_r F(tau_r) / (n_f F(tau_f) + n_r F(tau_r)),  flux = (n_f F(tau_f) + n_r F(tau_r)) / (n F(1)),
 
-with F(tau) = <sd_c f1(|V|/sd_c)>_P and K(tau) = <(m sd_c^3/2) f2(|V|/sd_c)>_P. :func:`solve`
+with F(tau) = <sd_c f1(abs(V)/sd_c)>_P and K(tau) = <(m sd_c^3/2) f2(abs(V)/sd_c)>_P. :func:`solve`
 inverts them for (tau_f, n_f, tau_r, n_r) given P; :func:`needlebath.dsmc.run` measures P in a
 pilot run (its replicas' second streams) at the processes of a needle at rest
 (:func:`at_rest`: tau_c = the target temperatures, shares f and 1 − f), solves, and runs
@@ -247,7 +247,7 @@ def expected_measures(processes: ArrivalProcesses, speeds, weights, scene) -> di
     processes : ArrivalProcesses
         The two fluxes drawn.
     speeds, weights : ndarray
-        Needle speeds |V| / sqrt(T/M) and the time spent at each (any normalisation).
+        Needle speeds abs(V) / sqrt(T/M) and the time spent at each (any normalisation).
     scene : Scene
         Mass ratio and temperature of the bath.
 
@@ -287,7 +287,7 @@ def _temperature_for(target, speeds, weights, scene, e0):
 
 def solve(arrivals: Arrivals, speeds, weights, scene) -> ArrivalProcesses:
     """The processes whose expected measures over the speed distribution (``weights`` over
-    ``speeds`` = |V| / sqrt(T/M)) equal ``arrivals`` (module docstring): tau_c by a root of
+    ``speeds`` = abs(V) / sqrt(T/M)) equal ``arrivals`` (module docstring): tau_c by a root of
     the mean entry energy, then the densities by the shares and the flux.
 
     Parameters

@@ -14,7 +14,7 @@ errors), six sums, the columns :data:`TALLIES`:
 ``equilibrium_flux``          int E|u - V| dt: n L times it is the number of entries an
                               equilibrium bath at T would make into the disk moving at the
                               needle's velocity V(t) (``needlebath._flux``)
-``equilibrium_energy_flux``   int E[|u - V| m u^2/2] dt, the kinetic energy they would bring
+``equilibrium_energy_flux``   int E[abs(u - V) m u^2/2] dt, the kinetic energy they would bring
 ============================  ===============================================================
 
 The measures (:func:`arrival_measures`), each a ratio of sums pooled over replicas:

@@ -220,7 +220,7 @@ def pool(records: list[dict]) -> Pooled | None:
 
 
 def relative_error(pooled: Pooled) -> float:
-    """The larger relative error bar of the two gammas, error / |value|.
+    """The larger relative error bar of the two gammas, error / abs(value).
 
     Parameters
     ----------
@@ -230,7 +230,7 @@ def relative_error(pooled: Pooled) -> float:
     Returns
     -------
     float
-        max(gamma_T.error / |gamma_T|, gamma_R.error / |gamma_R|), dimensionless.
+        max(gamma_T.error / abs(gamma_T), gamma_R.error / abs(gamma_R)), dimensionless.
     """
     return max(e.error / abs(e.value) for e in (pooled.gamma_T, pooled.gamma_R))
 
@@ -469,8 +469,8 @@ def held_out_error(atlas: "Atlas", held_out: list) -> dict:
 
     For each scene and gamma: z = (atlas - measured) / sqrt(node_err^2 + measured_err^2) (the
     atlas' interpolated node error, :class:`AtlasValues`) and rel = atlas / measured - 1. The
-    summary per gamma gives the rms and largest |z|, the fractions within 2 and 3, the rms and
-    largest |rel|, and ``excess_relative`` = sqrt(max(0, mean(rel^2) - mean(s^2))) with
+    summary per gamma gives the rms and largest abs(z), the fractions within 2 and 3, the rms and
+    largest abs(rel), and ``excess_relative`` = sqrt(max(0, mean(rel^2) - mean(s^2))) with
     s = the combined error bar relative to the measured value: the part of the relative
     difference that the error bars do not explain, the estimate of the interpolation error.
 

@@ -10,7 +10,7 @@ relative) is within tau:
    error budget is the atlas' measured interpolation error (``excess_relative`` of its
    held-out scenes), the nodes' statistical error and n times the error of a. Needs
    n L^2 <= :data:`MAX_DENSITY` (where the linear law was measured to hold), a known slope,
-   and (|a| + 2 err a) n <= tau |gamma| (a correction that might exceed the tolerance is one
+   and (abs(a) + 2 err a) n <= tau abs(gamma) (a correction that might exceed the tolerance is one
    whose next order is not known to be negligible).
 2. ``encounter``: an encounter DSMC run at the scene's needle, sized to tau by its
    work-precision law error = c N^-1/2 (:class:`WorkPrecision`), plus the density law as in 1.

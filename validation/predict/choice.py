@@ -167,7 +167,7 @@ def _density_check(scene, slopes, index, gamma, tau):
         bound = (abs(a[q]) + 2 * e[q]) * n
         if bound > tau * abs(gamma[q]):
             return None, (f"the density correction of {q} might reach {bound / abs(gamma[q]):.2%} "
-                          f"((|a| + 2 err) n), more than the tolerance")
+                          f"((abs(a) + 2 err) n), more than the tolerance")
     return {q: (a[q] * n, e[q] * n) for q in _Q}, None
 
 
@@ -512,7 +512,7 @@ def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan:
 
     The sources, in order (module docstring): the atlas with the density law a n, an encounter
     DSMC run sized to tau plus the density law, an MD run at the scene sized to tau. The first
-    whose total error bar (the budget's parts in quadrature) is expected within tau |gamma| for
+    whose total error bar (the budget's parts in quadrature) is expected within tau abs(gamma) for
     both gammas answers.
 
     Parameters

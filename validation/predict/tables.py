@@ -111,8 +111,8 @@ class DensityLaw:
     """Slopes a of the leading density correction gamma(n) = gamma(0) + a n, MD against the
     encounter limit, at measured needles, each valid in a cell around it.
 
-    A needle is known when it lies in an entry's cell: |alpha - alpha_j| <= h_alpha,
-    |log10 m/M - log10 m_j| <= h_m and |log10 I - log10 I_j| <= h_I (the entry's half-widths);
+    A needle is known when it lies in an entry's cell: abs(alpha - alpha_j) <= h_alpha,
+    abs(log10 m/M - log10 m_j) <= h_m and abs(log10 I - log10 I_j) <= h_I (the entry's half-widths);
     it takes that entry's slopes (the nearest, if cells overlap). Elsewhere the law is not
     known and predict runs the MD.
 
@@ -255,7 +255,7 @@ class WorkPrecision:
     alpha, mass_ratio, inertia : numpy.ndarray
         The tabulated needles, shape (n,).
     c : numpy.ndarray
-        max over the two gammas of (error / |gamma|) sqrt(N), shape (n,), dimensionless.
+        max over the two gammas of (error / abs(gamma)) sqrt(N), shape (n,), dimensionless.
     cpu_per_collision : numpy.ndarray
         CPU seconds per collision, shape (n,).
     provenance : dict
@@ -390,7 +390,7 @@ class WorkPrecision:
 def work_precision_from_records(records: list[dict], provenance: dict | None = None) -> WorkPrecision:
     """The work-precision table of encounter DSMC records (e.g. an atlas' ``points.jsonl``).
 
-    Per needle, c = max over gamma_T, gamma_R of (error / |gamma|) sqrt(collisions) and CPU
+    Per needle, c = max over gamma_T, gamma_R of (error / abs(gamma)) sqrt(collisions) and CPU
     seconds per collision, each the largest over the needle's records.
 
     Parameters
