@@ -115,7 +115,7 @@ P_VC = contact.PARAM_SIZE          # collapse speed v_c (velocity units), the ho
 P_BUDGET = contact.PARAM_SIZE + 1  # contact budget of one encounter
 P_COLLAPSE = contact.PARAM_SIZE + 2  # collapse model: COLLAPSE_HOPS or COLLAPSE_SLIDE
 P_VS = contact.PARAM_SIZE + 3      # snap speed v_s (velocity units) of COLLAPSE_SLIDE
-#: The arrival processes (dsmc.arrivals.Arrivals.kernel_rates): fresh and returning points,
+#: The arrival processes (dsmc.arrivals.ArrivalProcesses.kernel_rates): fresh and returning points,
 #: each a density over n and a thermal-speed factor over sqrt(T/m); the plain encounter
 #: limit is (1, 1, 0, 1): the returning process is then never drawn.
 P_FRESH_N = contact.PARAM_SIZE + 4

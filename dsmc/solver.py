@@ -488,6 +488,8 @@ def _encounter_fields(scene, outs, t_run, time_unit, budget, warnings, collapse=
     warning when encounters were capped), and the arrival measures by the MD's estimators
     (:func:`needlebath.arrival_measures.arrival_measures`, replica errors)."""
     tal = np.array([o.arrays.tally for o in outs])  # (R, TALLY_SIZE)
+    # replica errors only (no stretches): the rule's warnings, which compare them with blocking
+    # errors, have nothing to say here and are not kept
     measures, _ = arrival_measures({k: tal[:, c] for k, c in _ARRIVAL_TALLIES.items()}, None, scene.density,
                                    [], {} if error_bars is None else error_bars)
     hit = tal[:, encounter.X_HIT]
