@@ -893,6 +893,9 @@ def build(out_dir, seed: int = 0, workers: int = 2, scheduler: str | None = None
     t0 = time.time()
 
     def run(kind, points):
+        # Cheapest first (a stable sort: pass 0's order is kept): an interrupted pass then leaves
+        # the most nodes finished. The order changes no key and no seed.
+        points = sorted(points, key=lambda p: p.opts["collisions"])
         runs.append((kind, points))
         recs = run_points(points, seed, workers=workers, scheduler=scheduler, results=results, progress=reporter)
         ended[len(runs) - 1] = recs
@@ -963,7 +966,9 @@ def _write(out: Path, seed: int, command: str, runs: list, records: list, pooled
             by_scene = {}
             for p, r in zip(points, recs):
                 by_scene.setdefault(p.scene, []).append(r)
-            held = [(s, pool([r for r in rs if r is not None])) for s, rs in by_scene.items()]
+            rank = {s: j for j, s in enumerate(HELD_OUT)}  # the draw's order, whatever the run's
+            held = [(s, pool([r for r in rs if r is not None]))
+                    for s, rs in sorted(by_scene.items(), key=lambda kv: rank.get(kv[0], len(rank)))]
     flat = [r for recs in records for r in recs if r is not None]
     budgets = [_pass_budget(n, kind, points, recs) for n, ((kind, points), recs) in enumerate(zip(runs, records))]
     models = sorted({str((r.get("parameters") or {}).get("collapse")) for r in flat
