@@ -95,10 +95,11 @@ def test_atlas_answers_when_within_tolerance_and_its_budget_adds_up_in_quadratur
     th = theory.solve(scene)
     for q, a, e in (("gamma_T", law.gamma_T, law.gamma_T_err), ("gamma_R", law.gamma_R, law.gamma_R_err)):
         est = getattr(pr, q)
-        assert est.value == pytest.approx(getattr(th, q) + float(a) * 0.02, rel=1e-12)  # the limit + a n
+        # the limit (the stand-in atlas: the theory) times 1 + r n, r the law's relative slope
+        assert est.value == pytest.approx(getattr(th, q) * (1 + float(a) * 0.02), rel=1e-12)
         parts = [pr.error_budget[p][q] for p in ("interpolation", "statistical", "density")]
         assert parts[0] == pytest.approx(1e-3 * getattr(th, q), rel=1e-9)
-        assert parts[2] == pytest.approx(float(e) * 0.02, rel=1e-12)
+        assert parts[2] == pytest.approx(float(e) * 0.02 * getattr(th, q), rel=1e-12)
         assert est.error == pytest.approx(math.sqrt(sum(x * x for x in parts)), rel=1e-12)
         assert est.error <= 0.01 * est.value
     assert pr.within_tolerance and pr.next_tolerance == pytest.approx(0.001)
@@ -114,12 +115,14 @@ def test_encounter_run_when_the_atlas_is_too_coarse_or_absent(stand_in):
         assert any(why in r for r in pr.reasons), pr.reasons
         assert pr.error_budget["interpolation"] == {"gamma_T": 0.0, "gamma_R": 0.0}
         assert pr.within_tolerance and pr.collisions == sum(c[2] for c in stand_in)
-        assert pr.density_correction["gamma_R"] == pytest.approx(-0.0378 * 0.02, rel=0.01)
+        # the law's relative slope at this needle, -0.0378 / 0.4445 (density_law.json), times the run's limit
+        run = sum(r["gamma_R"] / r["gamma_R_err"] ** 2 for r in pr.runs) / sum(r["gamma_R_err"] ** -2 for r in pr.runs)
+        assert pr.density_correction["gamma_R"] == pytest.approx(-0.0378 / 0.4445 * 0.02 * run, rel=0.01)
 
 
 @pytest.mark.parametrize("scene, why", [
     (Scene(density=0.5, **KNOWN), "beyond 0.3"),
-    (Scene(0.3, density=0.02), "not known"),
+    (Scene(0.05, density=0.02), "not known"),  # outside the law's grid (alpha 0.1-0.9)
     (Scene(0.5, mass_ratio=10.0, inertia=1 / 12, density=0.1), "might reach"),  # a n = +2.2 % of gamma_T
 ])
 def test_md_when_the_density_law_cannot_answer(atlas, stand_in, scene, why):
@@ -182,10 +185,12 @@ def test_many_scenes_match_one_by_one(atlas, stand_in):
 
 def test_the_shipped_density_law_holds_the_measured_needles():
     law = P.DensityLaw.load()
-    s = law.slopes([0.5, 0.5, 0.9, 0.5, 0.5, 0.3], [1.0, 1.03, 1.0, 10.0, 0.1, 1.0], 1 / 12)
+    s = law.slopes([0.5, 0.5, 0.9, 0.5, 0.5, 0.05], [1.0, 1.03, 1.0, 10.0, 0.1, 1.0], 1 / 12)
     assert s.known.tolist() == [True, True, True, True, True, False]
-    assert s.gamma_R[0] == pytest.approx(-0.0378, abs=5e-5) and s.gamma_R_err[0] == pytest.approx(0.0018, abs=5e-5)
-    assert s.gamma_T[3] == pytest.approx(0.0359, abs=5e-5) and math.isnan(s.gamma_T[5])
+    # relative slopes: README's -0.0378(18) and +0.0359 per unit n L^2 over the limits 0.4445 and 0.161
+    assert s.gamma_R[0] == pytest.approx(-0.0378 / 0.4445, abs=2e-4)
+    assert s.gamma_R_err[0] == pytest.approx(0.0018 / 0.4445, abs=2e-4)
+    assert s.gamma_T[3] == pytest.approx(0.223, abs=1e-3) and math.isnan(s.gamma_T[5])
     assert law.max_density == P.MAX_DENSITY == 0.3
 
 
@@ -208,7 +213,7 @@ def test_the_density_law_builder_recovers_a_known_slope(tmp_path, stand_in):
     th = theory.solve(Scene(**KNOWN))
     s = again.slopes(0.5, 1.0, 1 / 12)
     assert len(law.entries) == 1 and bool(s.known)
-    assert abs(float(s.gamma_R) - MD_SLOPE * th.gamma_R) <= 4 * float(s.gamma_R_err)
+    assert abs(float(s.gamma_R) - MD_SLOPE) <= 4 * float(s.gamma_R_err)  # relative, as the stand-in's
     n = len(stand_in)
     P.build_density_law(tmp_path, [(0.5, 1.0, 1 / 12)], md_collisions=10**7, limit_collisions=10**7, workers=1)
     assert len(stand_in) == n  # resumed: nothing recomputed
@@ -285,3 +290,49 @@ def test_same_seed_same_answer_with_one_and_two_workers(monkeypatch):
     assert (one.gamma_T, one.gamma_R, one.collisions) == (two.gamma_T, two.gamma_R, two.collisions)
     other = P.predict(scene, 0.05, seed=8, workers=1, atlas=False)
     assert other.gamma_T != one.gamma_T
+
+
+def _law_entry(alpha, m, r_T, r_R, err=0.01, inertia=1 / 12, limit=0.5):
+    """A density-law entry with relative slopes r_T, r_R (absolute = r limit)."""
+    return {"alpha": alpha, "mass_ratio": m, "inertia": inertia,
+            "half_width": {"alpha": 0.02, "log10_mass_ratio": 0.05, "log10_inertia": 0.05},
+            "gamma_T": {"slope": r_T * limit, "slope_err": err * limit, "limit": limit},
+            "gamma_R": {"slope": r_R * limit, "slope_err": err * limit, "limit": limit}}
+
+
+def test_the_density_law_interpolates_inside_its_grid_with_the_spread_as_error():
+    corners = [(0.1, 1.0, 0.10, -0.20), (0.9, 1.0, 0.02, 0.00), (0.1, 10.0, 0.30, -0.10), (0.9, 10.0, 0.06, 0.04)]
+    law = P.DensityLaw(tuple(_law_entry(*c) for c in corners))
+    # the cell's centre (alpha 0.5, m/M = sqrt 10): the mean of the corners; error: 0.01 (+) the spread
+    s = law.slopes([0.5, 0.3, 0.5, 0.5, 0.05], [10 ** 0.5, 10 ** 0.75, 10 ** 0.5, 20.0, 3.0],
+                   [1 / 12, 1 / 12, 1 / 12 * 10 ** 0.09, 1 / 12, 1 / 12])
+    assert s.known.tolist() == [True, True, True, False, False]  # the last two outside the grid
+    assert s.gamma_T[0] == pytest.approx(0.12) and s.gamma_R[0] == pytest.approx(-0.065)
+    assert s.gamma_T_err[0] == pytest.approx(math.hypot(0.01, 0.28))
+    assert s.gamma_R_err[0] == pytest.approx(math.hypot(0.01, 0.24))
+    # bilinear: alpha 1/4 of the way, log m/M 3/4 of the way
+    want = 0.75 * 0.25 * 0.10 + 0.25 * 0.25 * 0.02 + 0.75 * 0.75 * 0.30 + 0.25 * 0.75 * 0.06
+    assert s.gamma_T[1] == pytest.approx(want)
+    assert s.gamma_T[2] == s.gamma_T[0]  # within GRID_INERTIA_BAND of the grid's inertia
+    far = law.slopes(0.5, 10 ** 0.5, 1 / 12 * 10 ** (P.GRID_INERTIA_BAND + 0.01))
+    assert not bool(far.known) and math.isnan(float(far.gamma_T))
+    # at a measured needle its own cell answers, not the grid
+    at = law.slopes(0.1, 1.0, 1 / 12)
+    assert float(at.gamma_T) == pytest.approx(0.10) and float(at.gamma_T_err) == pytest.approx(0.01)
+
+
+def test_the_density_law_leave_one_out_drops_the_row_of_an_interior_entry():
+    rows = [(a, m, r, 0.0) for a, r in ((0.1, 0.0), (0.5, 0.5), (0.9, 0.2)) for m in (1.0, 10.0)]
+    law = P.DensityLaw(tuple(_law_entry(*x) for x in rows))
+    loo = law.leave_one_out()
+    assert [(x["alpha"], x["mass_ratio"]) for x in loo] == [(0.5, 1.0), (0.5, 10.0)]
+    t = loo[0]["gamma_T"]
+    # from alpha 0.1 and 0.9 (slopes 0 and 0.2): 0.1, error 0.01 (+) 0.2; measured 0.5 +- 0.01
+    assert t["predicted"] == pytest.approx(0.1) and t["predicted_err"] == pytest.approx(math.hypot(0.01, 0.2))
+    assert t["z"] == pytest.approx((0.1 - 0.5) / math.hypot(math.hypot(0.01, 0.2), 0.01))
+
+
+def test_the_shipped_density_law_passes_its_own_leave_one_out():
+    loo = P.DensityLaw.load().leave_one_out()
+    assert len(loo) == 5
+    assert all(abs(x[q]["z"]) <= 2 for x in loo for q in ("gamma_T", "gamma_R")), loo

@@ -27,7 +27,7 @@ density law, the work-precision law), :mod:`~needlebath.validation.predict.choic
 answer) and :mod:`~needlebath.validation.predict.density_law` (the builder of the density law).
 """
 
-from needlebath.validation.predict.tables import (ENCOUNTER_REPLICAS, MAX_DENSITY, OUTSIDE_FACTOR, SIZING_SAFETY,
+from needlebath.validation.predict.tables import (ENCOUNTER_REPLICAS, GRID_INERTIA_BAND, MAX_DENSITY, OUTSIDE_FACTOR, SIZING_SAFETY,
                                                   DensityLaw, DensitySlopes, WorkPrecision, parse_tolerance,
                                                   work_precision_from_records)
 from needlebath.validation.predict.choice import (ATLAS_CPU_ESTIMATE, MD_CPU_FACTOR, MD_ERROR_FACTOR,
@@ -39,7 +39,7 @@ from needlebath.validation.predict.density_law import (BUILD_DENSITIES, DENSITY_
                                                        build_density_law, density_law_from_records,
                                                        density_law_points)
 
-__all__ = ["MAX_DENSITY", "SOURCES", "ENCOUNTER_REPLICAS", "MD_REPLICAS", "MIN_COLLISIONS", "PART_MAX",
+__all__ = ["MAX_DENSITY", "GRID_INERTIA_BAND", "SOURCES", "ENCOUNTER_REPLICAS", "MD_REPLICAS", "MIN_COLLISIONS", "PART_MAX",
            "RUN_MARGIN", "SIZING_SAFETY", "MD_ERROR_FACTOR", "MD_CPU_FACTOR", "MD_SLOW_ALPHA", "MD_SLOW_FACTOR",
            "MD_LOW_DENSITY", "MD_LOW_DENSITY_FACTOR", "OUTSIDE_FACTOR", "ATLAS_CPU_ESTIMATE", "DensitySlopes",
            "DensityLaw", "WorkPrecision", "Plan", "Prediction", "parse_tolerance", "plan", "predict",

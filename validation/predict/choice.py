@@ -154,6 +154,13 @@ def _check_scene(scene):
         raise InputError("predict works in reduced units: the bath temperature must be T = 1")
 
 
+def _density_terms(scene, slopes, index, gamma):
+    """The density correction r n gamma and its error, per gamma, at one scene (r relative)."""
+    n = scene.density
+    return {q: (float(np.asarray(getattr(slopes, q))[index]) * n * gamma[q],
+                float(np.asarray(getattr(slopes, q + "_err"))[index]) * n * abs(gamma[q])) for q in _Q}
+
+
 def _density_check(scene, slopes, index, gamma, tau):
     """(density budget per gamma, reason or None) for the density law at one scene."""
     n = scene.density
@@ -161,14 +168,13 @@ def _density_check(scene, slopes, index, gamma, tau):
         return None, f"n L^2 = {n:g} is beyond {MAX_DENSITY:g}, where the linear density law was measured"
     if not bool(np.asarray(slopes.known)[index]):
         return None, "the density law is not known at this needle"
-    a = {q: float(np.asarray(getattr(slopes, q))[index]) for q in _Q}
-    e = {q: float(np.asarray(getattr(slopes, q + "_err"))[index]) for q in _Q}
     for q in _Q:
-        bound = (abs(a[q]) + 2 * e[q]) * n
-        if bound > tau * abs(gamma[q]):
-            return None, (f"the density correction of {q} might reach {bound / abs(gamma[q]):.2%} "
-                          f"((abs(a) + 2 err) n), more than the tolerance")
-    return {q: (a[q] * n, e[q] * n) for q in _Q}, None
+        r, e = float(np.asarray(getattr(slopes, q))[index]), float(np.asarray(getattr(slopes, q + "_err"))[index])
+        bound = (abs(r) + 2 * e) * n
+        if bound > tau:
+            return None, (f"the density correction of {q} might reach {bound:.2%} ((abs(r) + 2 err) n), "
+                          f"more than the tolerance")
+    return _density_terms(scene, slopes, index, gamma), None
 
 
 def _atlas_values(atlas, scene):
@@ -497,6 +503,8 @@ def _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, pl
     if pl.source == "encounter":
         dens, _ = _density_check(scene, slopes, index, theory_values, tau)
     pooled, recs = _runs(pl.source, scene, pl, tau, dens, theory_values, seed, workers, max_cpu, warnings)
+    if dens:  # the relative law applied to the run's own limit (it was sized with the theory's)
+        dens = _density_terms(scene, slopes, index, {q: getattr(pooled, q).value for q in _Q})
     value = {q: getattr(pooled, q).value + (dens[q][0] if dens else 0.0) for q in _Q}
     budget = {"interpolation": {q: 0.0 for q in _Q}, "statistical": {q: getattr(pooled, q).error for q in _Q},
               "density": {q: (dens[q][1] if dens else 0.0) for q in _Q}}

@@ -18,7 +18,7 @@ import numpy as np
 
 from needlebath.scene import InputError, Scene
 
-__all__ = ["MAX_DENSITY", "ENCOUNTER_REPLICAS", "SIZING_SAFETY", "OUTSIDE_FACTOR", "DensitySlopes", "DensityLaw",
+__all__ = ["MAX_DENSITY", "GRID_INERTIA_BAND", "ENCOUNTER_REPLICAS", "SIZING_SAFETY", "OUTSIDE_FACTOR", "DensitySlopes", "DensityLaw",
            "WorkPrecision", "parse_tolerance", "work_precision_from_records"]
 
 #: Largest n L^2 at which the linear density law a n was measured to hold (README, "Known limitations").
@@ -80,15 +80,15 @@ class DensitySlopes(NamedTuple):
     """The density law at queried needles, arrays of the query shape (NaN where not known)."""
 
     gamma_T: np.ndarray
-    """Slope a of gamma_T, d gamma_T / d(n L^2) at n -> 0 (per unit n L^2)."""
+    """Relative slope r of gamma_T, (1 / gamma_T(0)) d gamma_T / d(n L^2) at n -> 0 (per unit n L^2)."""
     gamma_T_err: np.ndarray
     """Its 1-sigma error bar."""
     gamma_R: np.ndarray
-    """Slope a of gamma_R (per unit n L^2)."""
+    """Relative slope r of gamma_R (per unit n L^2)."""
     gamma_R_err: np.ndarray
     """Its 1-sigma error bar."""
     known: np.ndarray
-    """Whether the needle lies in the cell of a measured needle."""
+    """Whether the needle lies in the cell of a measured needle or inside a grid of them."""
 
 
 def _read_record(path, what: str) -> dict:
@@ -106,15 +106,81 @@ def _coords(alpha, mass_ratio, inertia) -> np.ndarray:
     return np.stack([a, np.log10(m), np.log10(i)], axis=-1)
 
 
+#: A needle within this many decades of a grid's inertia reads the grid's interpolated slopes
+#: (an assumption: the law's needles share one inertia; the MD checks at held-out scenes test it).
+GRID_INERTIA_BAND = 0.1
+
+
+class _SlopeGrid(NamedTuple):
+    """The entries at one inertia that form a rectangular grid in (alpha, log10 m/M)."""
+
+    log_inertia: float
+    alphas: np.ndarray
+    log_masses: np.ndarray
+    values: np.ndarray
+    """Relative slopes and errors, shape (alphas, masses, 4), NaN where an entry is missing."""
+
+    def interpolate(self, alpha, log_mass):
+        """(rows of 4: bilinear slopes and their errors, inside) at arrays of queries."""
+        ia = np.clip(np.searchsorted(self.alphas, alpha, side="right") - 1, 0, len(self.alphas) - 2)
+        im = np.clip(np.searchsorted(self.log_masses, log_mass, side="right") - 1, 0, len(self.log_masses) - 2)
+        inside = (alpha >= self.alphas[0] - 1e-12) & (alpha <= self.alphas[-1] + 1e-12) \
+            & (log_mass >= self.log_masses[0] - 1e-12) & (log_mass <= self.log_masses[-1] + 1e-12)
+        ta = np.clip((alpha - self.alphas[ia]) / (self.alphas[ia + 1] - self.alphas[ia]), 0.0, 1.0)
+        tm = np.clip((log_mass - self.log_masses[im]) / (self.log_masses[im + 1] - self.log_masses[im]), 0.0, 1.0)
+        corners = np.stack([self.values[ia, im], self.values[ia + 1, im], self.values[ia, im + 1],
+                            self.values[ia + 1, im + 1]], axis=1)  # (queries, 4 corners, 4)
+        w = np.stack([(1 - ta) * (1 - tm), ta * (1 - tm), (1 - ta) * tm, ta * tm], axis=1)
+        inside &= np.all(np.isfinite(corners[:, :, 0]), axis=1)
+        out = np.full((len(alpha), 4), np.nan)
+        for k in (0, 2):  # gamma_T, gamma_R: value, then error
+            r = corners[:, :, k]
+            spread = np.max(r, axis=1) - np.min(r, axis=1)
+            out[:, k] = np.sum(w * r, axis=1)
+            out[:, k + 1] = np.hypot(np.max(corners[:, :, k + 1], axis=1), spread)
+        return out, inside
+
+
+def _slope_grids(entries) -> tuple:
+    """The rectangular grids the entries form, one per inertia with at least 2 x 2 needles."""
+    by_inertia: dict = {}
+    for x in entries:
+        by_inertia.setdefault(round(math.log10(x["inertia"]), 9), []).append(x)
+    grids = []
+    for li, xs in sorted(by_inertia.items()):
+        alphas = np.array(sorted({float(x["alpha"]) for x in xs}))
+        masses = np.array(sorted({round(math.log10(x["mass_ratio"]), 9) for x in xs}))
+        if len(alphas) < 2 or len(masses) < 2:
+            continue
+        values = np.full((len(alphas), len(masses), 4), np.nan)
+        for x in xs:
+            i = int(np.searchsorted(alphas, float(x["alpha"])))
+            j = int(np.searchsorted(masses, round(math.log10(x["mass_ratio"]), 9)))
+            values[i, j] = [x[q][k] / abs(x[q]["limit"]) for q in _Q for k in ("slope", "slope_err")]
+        grids.append(_SlopeGrid(float(li), alphas, masses, values))
+    return tuple(grids)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class DensityLaw:
-    """Slopes a of the leading density correction gamma(n) = gamma(0) + a n, MD against the
-    encounter limit, at measured needles, each valid in a cell around it.
+    """Slopes a of the leading density correction gamma(n) = gamma(0) (1 + r n), MD against the
+    encounter limit, at measured needles; read as relative slopes r = a / gamma(0) (per unit n L^2).
 
-    A needle is known when it lies in an entry's cell: abs(alpha - alpha_j) <= h_alpha,
-    abs(log10 m/M - log10 m_j) <= h_m and abs(log10 I - log10 I_j) <= h_I (the entry's half-widths);
-    it takes that entry's slopes (the nearest, if cells overlap). Elsewhere the law is not
-    known and predict runs the MD.
+    A needle is known in two ways.
+
+    - In an entry's cell: abs(alpha - alpha_j) <= h_alpha, abs(log10 m/M - log10 m_j) <= h_m and
+      abs(log10 I - log10 I_j) <= h_I (the entry's half-widths); it takes that entry's slopes (the
+      nearest, if cells overlap).
+    - Between entries: where the entries at one inertia I_g form a rectangular grid in
+      (alpha, log10 m/M), a needle inside one of its cells (all four corners measured) and within
+      :data:`GRID_INERTIA_BAND` decades of I_g takes the bilinear interpolation of the corners'
+      relative slopes. Its error bar adds, in quadrature, the largest corner error and the spread
+      (max - min) of the corner slopes over the cell: the law is taken to be known only to within
+      that spread. (Half the spread was tried and failed: :meth:`leave_one_out` on the shipped grid
+      put gamma_R at alpha = 0.1, M = m, 3.4 of those error bars from its measurement, the slope
+      having a minimum in m/M there; with the whole spread every entry it tests is within 2.)
+
+    Elsewhere the law is not known and predict runs the MD.
 
     Parameters
     ----------
@@ -142,10 +208,13 @@ class DensityLaw:
             c = _coords([x["alpha"] for x in e], [x["mass_ratio"] for x in e], [x["inertia"] for x in e])
             h = np.array([[x["half_width"][k] for k in ("alpha", "log10_mass_ratio", "log10_inertia")] for x in e],
                          dtype=float)
-            s = np.array([[x[q][k] for q in _Q for k in ("slope", "slope_err")] for x in e], dtype=float)
+            # relative slopes r = a / gamma(0) and their errors
+            s = np.array([[x[q][k] / abs(x[q]["limit"]) for q in _Q for k in ("slope", "slope_err")] for x in e],
+                         dtype=float)
         object.__setattr__(self, "_c", c)
         object.__setattr__(self, "_h", h)
         object.__setattr__(self, "_s", s)
+        object.__setattr__(self, "_grids", _slope_grids(e))
 
     @classmethod
     def from_dict(cls, record: dict) -> "DensityLaw":
@@ -228,14 +297,64 @@ class DensityLaw:
         out = np.full((len(flat), 4), np.nan)
         known = np.zeros(len(flat), dtype=bool)
         if len(self._c):
-            d = (flat[:, None, :] - self._c[None, :, :]) / np.maximum(self._h[None, :, :], 1e-300)
-            inside = np.all(np.abs(d) <= 1.0 + 1e-12, axis=-1)
+            diff = flat[:, None, :] - self._c[None, :, :]
+            h = self._h[None, :, :]
+            inside = np.all(np.abs(diff) <= h * (1.0 + 1e-12) + 1e-12, axis=-1)
+            d = diff / np.where(h > 0, h, 1.0)
             dist = np.where(inside, np.sum(d ** 2, axis=-1), np.inf)
             j = np.argmin(dist, axis=1)
             known = np.isfinite(dist[np.arange(len(flat)), j])
             out[known] = self._s[j[known]]
+        for grid in self._grids:
+            todo = ~known & (np.abs(flat[:, 2] - grid.log_inertia) <= GRID_INERTIA_BAND + 1e-12)
+            if todo.any():
+                got, inside = grid.interpolate(flat[todo, 0], flat[todo, 1])
+                idx = np.flatnonzero(todo)[inside]
+                out[idx] = got[inside]
+                known[idx] = True
         r = lambda k: out[:, k].reshape(shape)
         return DensitySlopes(r(0), r(1), r(2), r(3), known.reshape(shape))
+
+    def leave_one_out(self) -> list[dict]:
+        """The grid rule measured on the grid: each entry inside its grid (not at a corner of it)
+        predicted from the coarser grid that remains without its row and column.
+
+        For an entry whose alpha is interior to its grid, every entry at that alpha is dropped; for
+        one whose m/M is interior, every entry at that m/M; the entry is then read from the grid left
+        (cells switched off, so that only the interpolation answers) and compared with its own
+        measurement: z = (predicted - measured) / (predicted error (+) measured error), per gamma.
+
+        Returns
+        -------
+        list of dict
+            ``{"alpha", "mass_ratio", "inertia", q: {"measured", "predicted", "predicted_err", "z"}}``
+            per entry tested (relative slopes, per unit n L^2).
+        """
+        out = []
+        for j, x in enumerate(self.entries):
+            li, lm = round(math.log10(x["inertia"]), 9), round(math.log10(x["mass_ratio"]), 9)
+            grid = next((g for g in self._grids if round(g.log_inertia, 9) == li), None)
+            if grid is None:
+                continue
+            drop_a = grid.alphas[0] < x["alpha"] < grid.alphas[-1]
+            drop_m = grid.log_masses[0] < lm < grid.log_masses[-1]
+            if not (drop_a or drop_m):
+                continue
+            rest = tuple(dict(y, half_width={"alpha": 0.0, "log10_mass_ratio": 0.0, "log10_inertia": 0.0})
+                         for y in self.entries
+                         if not ((drop_a and y["alpha"] == x["alpha"])
+                                 or (drop_m and round(math.log10(y["mass_ratio"]), 9) == lm)))
+            got = DensityLaw(rest, self.max_density).slopes(x["alpha"], x["mass_ratio"], x["inertia"])
+            if not bool(got.known):
+                continue
+            row = {"alpha": x["alpha"], "mass_ratio": x["mass_ratio"], "inertia": x["inertia"]}
+            for k, q in enumerate(_Q):
+                meas, meas_err = self._s[j, 2 * k], self._s[j, 2 * k + 1]
+                pred, pred_err = float(getattr(got, q)), float(getattr(got, q + "_err"))
+                row[q] = {"measured": float(meas), "predicted": pred, "predicted_err": pred_err,
+                          "z": float((pred - meas) / math.hypot(pred_err, meas_err))}
+            out.append(row)
+        return out
 
 
 # --- the work-precision law ---------------------------------------------------------------------
