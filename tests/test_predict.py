@@ -336,3 +336,26 @@ def test_the_shipped_density_law_passes_its_own_leave_one_out():
     loo = P.DensityLaw.load().leave_one_out()
     assert len(loo) == 5
     assert all(abs(x[q]["z"]) <= 2 for x in loo for q in ("gamma_T", "gamma_R")), loo
+
+
+def test_the_dilute_limit_has_no_density_correction_and_no_md(atlas, stand_in):
+    far = Scene(0.3, mass_ratio=3.0, inertia=0.2, density=1.0)  # n beyond 0.3 and no law here: unused
+    pr = P.predict(far, 0.01, atlas=atlas, dilute=True)
+    th = theory.solve(far)
+    assert pr.source == "atlas" and pr.dilute and not stand_in
+    assert pr.gamma_T.value == pytest.approx(th.gamma_T, rel=1e-12)  # the stand-in atlas is the theory
+    assert pr.error_budget["density"] == {"gamma_T": 0.0, "gamma_R": 0.0}
+    rec = pr.to_dict()
+    assert rec["dilute"] is True and rec["scene"]["density"] == 0.0
+    # without an atlas an encounter run answers; the MD never does
+    pr = P.predict(far, 0.01, atlas=False, dilute=True, seed=2)
+    assert pr.source == "encounter" and {c[0] for c in stand_in} == {"encounter"}
+    assert pr.density_correction == {"gamma_T": 0.0, "gamma_R": 0.0}
+    tight = P.plan(far, 1e-6, atlas=False, dilute=True)  # 4.5e13 collisions: beyond the encounter run's collision limit
+    assert tight.source is None and any("dilute limit" in r for r in tight.reasons), tight.reasons
+
+
+def test_cli_dilute_refuses_a_density_too(capsys):
+    assert main(["predict", "--dilute", "--density", "0.1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not both" in err[0]

@@ -47,7 +47,10 @@ def add_parser(subparsers):
     p.add_argument("--alpha", type=grid, default=grid("0.5"), help="normal restitution in [0, 1] (default 0.5)")
     p.add_argument("--mass-ratio", type=grid, default=grid("1"), help="bath point mass over needle mass m/M (default 1)")
     p.add_argument("--inertia", type=grid, default=grid("1/12"), help="moment of inertia I/(M L^2) (default 1/12)")
-    p.add_argument("--density", type=grid, default=grid("0.1"), help="bath density n L^2 (default 0.1)")
+    p.add_argument("--density", type=grid, default=None, help="bath density n L^2 (default 0.1)")
+    p.add_argument("--dilute", action="store_true",
+                   help="answer the dilute limit n -> 0 (the atlas or an encounter DSMC; no density correction, "
+                        "no MD); not with --density")
     p.add_argument("--tolerance", type=_tolerance, default=0.01,
                    help="relative tolerance on both gammas, 1 sigma, as 0.01 or 1%% (default 0.01)")
     p.add_argument("--max-cpu", type=number, default=None, metavar="S",
@@ -68,6 +71,10 @@ def add_parser(subparsers):
 
 def _scenes(args):
     from needlebath.cli.args import scene_grid
+    if args.density is None:
+        args.density = grid("0.1")
+    elif args.dilute:
+        raise InputError("give --density or --dilute (the limit n -> 0), not both")
     axes = (args.alpha, args.mass_ratio, args.inertia, args.density)
     return scene_grid(args), any(len(v) > 1 for v in axes)
 
@@ -82,7 +89,10 @@ def _print_one(pr):
     if pr.source is None:
         print("no source can answer")
         return
-    print(f"predict at tolerance {pr.tolerance:.3g}: {scene_text(pr.scene)}")
+    where = scene_text(pr.scene)
+    if pr.dilute:
+        where = where.rsplit(", n L^2", 1)[0] + ", n L^2 -> 0 (the dilute limit)"
+    print(f"predict at tolerance {pr.tolerance:.3g}: {where}")
     if not math.isfinite(pr.gamma_T.value):
         print(f"  plan: {pr.source}, about {pr.cpu_estimate:.3g} CPU s")
     else:
@@ -130,7 +140,8 @@ def run(args) -> int:
                 raise InputError("the package ships no atlas yet and runs are forbidden (--max-cpu 0): "
                                  "give --atlas PATH or allow runs")
     results = predict_many(scenes, args.tolerance, max_cpu=args.max_cpu, plan=args.plan, seed=args.seed,
-                           workers=args.workers, atlas=False if atlas is None else atlas, density_law=args.density_law)
+                           workers=args.workers, atlas=False if atlas is None else atlas, density_law=args.density_law,
+                           dilute=args.dilute)
     if atlas is None and not args.quiet:
         print("needlebath predict: the package ships no atlas yet; answered from runs (encounter DSMC or MD)",
               file=sys.stderr)
@@ -147,6 +158,7 @@ def run(args) -> int:
         s = r.scene
         vt = value_error(r.gamma_T) if math.isfinite(r.gamma_T.value) else f"plan {r.cpu_estimate:.3g} s"
         vr = value_error(r.gamma_R) if math.isfinite(r.gamma_R.value) else ""
-        print(f"{s.restitution:7.4g} {s.mass_ratio:9.4g} {s.inertia:9.4g} {s.density:7.4g} {str(r.source):>9} "
+        n = "0" if r.dilute else f"{s.density:.4g}"
+        print(f"{s.restitution:7.4g} {s.mass_ratio:9.4g} {s.inertia:9.4g} {n:>7} {str(r.source):>9} "
               f"{vt:>22} {vr:>22} {r.cpu_seconds:8.3g}")
     return 0

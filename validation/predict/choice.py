@@ -161,8 +161,11 @@ def _density_terms(scene, slopes, index, gamma):
                 float(np.asarray(getattr(slopes, q + "_err"))[index]) * n * abs(gamma[q])) for q in _Q}
 
 
-def _density_check(scene, slopes, index, gamma, tau):
-    """(density budget per gamma, reason or None) for the density law at one scene."""
+def _density_check(scene, slopes, index, gamma, tau, dilute=False):
+    """(density budget per gamma, reason or None) for the density law at one scene (none in the
+    dilute limit, n -> 0)."""
+    if dilute:
+        return {q: (0.0, 0.0) for q in _Q}, None
     n = scene.density
     if n > MAX_DENSITY:
         return None, f"n L^2 = {n:g} is beyond {MAX_DENSITY:g}, where the linear density law was measured"
@@ -186,7 +189,8 @@ def _atlas_values(atlas, scene):
     return {q: (float(getattr(v, q)), float(getattr(v, q + "_err"))) for q in _Q}
 
 
-def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=None, theory_values=None):
+def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=None, theory_values=None,
+              dilute=False):
     """The plan for one scene, and what the atlas would answer (or None)."""
     reasons = []
     if slopes is None:
@@ -209,7 +213,7 @@ def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=
                 vals = None
             if vals is not None:
                 limit = {q: vals[q][0] for q in _Q}
-                dens, why = _density_check(scene, slopes, index, limit, tau)
+                dens, why = _density_check(scene, slopes, index, limit, tau, dilute)
                 if why:
                     reasons.append(f"atlas: {why}")
                 else:
@@ -224,7 +228,7 @@ def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=
                         return Plan("atlas", 0, ATLAS_CPU_ESTIMATE, tuple(reasons), tau), answer
                     reasons.append(f"atlas: its total error bar is {worst:.3%}, more than the tolerance")
     c, cpu_pc = work.at(scene)
-    dens, why = _density_check(scene, slopes, index, theory_values, tau)
+    dens, why = _density_check(scene, slopes, index, theory_values, tau, dilute)
     if why:
         reasons.append(f"encounter: {why}")
     else:
@@ -236,6 +240,9 @@ def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=
             if n <= MAX_COLLISIONS:
                 return Plan("encounter", n, n * cpu_pc, tuple(reasons), tau), None
             reasons.append(f"encounter: {n:.2g} collisions are beyond the limit {MAX_COLLISIONS:.0e}")
+    if dilute:
+        reasons.append("md: the dilute limit (n -> 0) is not a run at finite density")
+        return Plan(None, 0, math.inf, tuple(reasons), tau), None
     cpu_md = cpu_pc * MD_CPU_FACTOR * (MD_SLOW_FACTOR if scene.restitution < MD_SLOW_ALPHA else 1.0) \
         * (MD_LOW_DENSITY_FACTOR if scene.density < MD_LOW_DENSITY else 1.0)
     n = max(MIN_COLLISIONS, _round_up((c * MD_ERROR_FACTOR / (RUN_MARGIN * tau)) ** 2))
@@ -245,7 +252,8 @@ def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=
     return Plan("md", n, n * cpu_md, tuple(reasons), tau), None
 
 
-def plan(scene: Scene, tolerance=0.01, *, atlas=None, density_law=None, work_precision=None) -> Plan:
+def plan(scene: Scene, tolerance=0.01, *, atlas=None, density_law=None, work_precision=None,
+         dilute: bool = False) -> Plan:
     """The source predict would choose for a scene, and its CPU estimate, without running it.
 
     Parameters
@@ -261,6 +269,8 @@ def plan(scene: Scene, tolerance=0.01, *, atlas=None, density_law=None, work_pre
     work_precision : WorkPrecision, optional
         The encounter DSMC's work-precision table (default: the package's, with c from the
         atlas' nodes when there is an atlas).
+    dilute : bool
+        Plan for the dilute limit n -> 0 (as :func:`predict`).
 
     Returns
     -------
@@ -275,7 +285,7 @@ def plan(scene: Scene, tolerance=0.01, *, atlas=None, density_law=None, work_pre
     _check_scene(scene)
     tau = parse_tolerance(tolerance)
     atlas, law, work = _resolve(atlas, density_law, work_precision)
-    return _plan_one(scene, tau, atlas, law, work)[0]
+    return _plan_one(scene, tau, atlas, law, work, dilute=bool(dilute))[0]
 
 
 # --- the answer -----------------------------------------------------------------------------------
@@ -325,6 +335,8 @@ class Prediction:
         The needlebath version.
     runs : tuple of dict
         The records of the runs' parts (empty for the atlas).
+    dilute : bool
+        Whether this is the dilute limit n -> 0 (no density correction; ``scene.density`` unused).
     """
 
     scene: Scene
@@ -348,6 +360,7 @@ class Prediction:
     seed: int = 0
     version: str = VERSION
     runs: tuple = ()
+    dilute: bool = False
 
     @property
     def within_tolerance(self) -> bool:
@@ -385,7 +398,10 @@ class Prediction:
             tolerance and its cost, ``reasons``, ``warnings``, ``seed``, ``version``, ``runs``.
         """
         d = self.theory_distance()
-        rec = {"method": "predict", "scene": self.scene.to_dict(),
+        scene = self.scene.to_dict()
+        if self.dilute:
+            scene["density"] = 0.0  # the limit n -> 0
+        rec = {"method": "predict", "scene": scene, "dilute": self.dilute,
                "gamma_T": self.gamma_T.value, "gamma_T_err": self.gamma_T.error,
                "gamma_R": self.gamma_R.value, "gamma_R_err": self.gamma_R.error,
                "source": self.source, "tolerance": self.tolerance, "within_tolerance": self.within_tolerance,
@@ -448,7 +464,8 @@ def _runs(source, scene, pl, tau, dens, theory_values, seed, workers, max_cpu, w
     return pooled, recs
 
 
-def _finish(scene, tau, pl, value, budget, dens, theory_values, cpu, wall, collisions, nxt, seed, runs, warnings):
+def _finish(scene, tau, pl, value, budget, dens, theory_values, cpu, wall, collisions, nxt, seed, runs, warnings,
+            dilute=False):
     total = {q: math.sqrt(sum(budget[p][q] ** 2 for p in budget)) for q in _Q}
     if not all(total[q] <= tau * abs(value[q]) for q in _Q):
         warnings.append("the total error bar is above the tolerance")
@@ -456,7 +473,7 @@ def _finish(scene, tau, pl, value, budget, dens, theory_values, cpu, wall, colli
                       pl.source, tau, budget, {q: (dens[q][0] if dens else 0.0) for q in _Q},
                       theory_values["gamma_T"], theory_values["gamma_R"], float(cpu), float(wall), int(collisions),
                       float(pl.cpu_estimate), tau / 10.0, nxt.source, float(nxt.cpu_estimate), pl.reasons,
-                      tuple(warnings), seed, VERSION, tuple(runs))
+                      tuple(warnings), seed, VERSION, tuple(runs), dilute)
 
 
 def _refuse(scene, pl, max_cpu):
@@ -484,26 +501,26 @@ def _check_common(tolerance, max_cpu, seed, workers):
 
 
 def _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan_only, t0, slopes, index,
-            theory_values, vals):
-    nxt = _plan_one(scene, tau / 10.0, atlas, law, work, slopes, index, vals, theory_values)[0]
+            theory_values, vals, dilute=False):
+    nxt = _plan_one(scene, tau / 10.0, atlas, law, work, slopes, index, vals, theory_values, dilute)[0]
     nan = {q: math.nan for q in _Q}
     if plan_only:
         zero = {p: dict(nan) for p in ("interpolation", "statistical", "density")}
         return Prediction(scene, Estimate(math.nan, math.nan), Estimate(math.nan, math.nan), pl.source, tau, zero,
                           dict(nan), theory_values["gamma_T"], theory_values["gamma_R"], 0.0,
                           time.perf_counter() - t0, 0, float(pl.cpu_estimate), tau / 10.0, nxt.source,
-                          float(nxt.cpu_estimate), pl.reasons, (), seed, VERSION, ())
+                          float(nxt.cpu_estimate), pl.reasons, (), seed, VERSION, (), dilute)
     _refuse(scene, pl, max_cpu)
     warnings = []
     if pl.source == "atlas":
         value, budget, _limit, dens = answer
         return _finish(scene, tau, pl, value, budget, dens, theory_values, 0.0, time.perf_counter() - t0, 0, nxt,
-                       seed, (), warnings)
+                       seed, (), warnings, dilute)
     dens = None
     if pl.source == "encounter":
-        dens, _ = _density_check(scene, slopes, index, theory_values, tau)
+        dens, _ = _density_check(scene, slopes, index, theory_values, tau, dilute)
     pooled, recs = _runs(pl.source, scene, pl, tau, dens, theory_values, seed, workers, max_cpu, warnings)
-    if dens:  # the relative law applied to the run's own limit (it was sized with the theory's)
+    if dens and not dilute:  # the relative law applied to the run's own limit (it was sized with the theory's)
         dens = _density_terms(scene, slopes, index, {q: getattr(pooled, q).value for q in _Q})
     value = {q: getattr(pooled, q).value + (dens[q][0] if dens else 0.0) for q in _Q}
     budget = {"interpolation": {q: 0.0 for q in _Q}, "statistical": {q: getattr(pooled, q).error for q in _Q},
@@ -511,11 +528,11 @@ def _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, pl
     runs = [{k: r.get(k) for k in ("point", "method", "gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err",
                                     "collisions", "cpu_seconds", "seed")} for r in recs]
     return _finish(scene, tau, pl, value, budget, dens, theory_values, pooled.cpu_seconds,
-                   time.perf_counter() - t0, pooled.collisions, nxt, seed, runs, warnings)
+                   time.perf_counter() - t0, pooled.collisions, nxt, seed, runs, warnings, dilute)
 
 
 def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan: bool = False, seed: int = 0,
-            workers: int = 1, atlas=None, density_law=None, work_precision=None) -> Prediction:
+            workers: int = 1, atlas=None, density_law=None, work_precision=None, dilute: bool = False) -> Prediction:
     """gamma_T, gamma_R of a scene within a relative tolerance, from the cheapest good-enough source.
 
     The sources, in order (module docstring): the atlas with the density law a n, an encounter
@@ -545,6 +562,9 @@ def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan:
     work_precision : WorkPrecision, optional
         The encounter DSMC's work-precision table (default: the package's, with c from the
         atlas' nodes when there is an atlas).
+    dilute : bool
+        Answer the dilute limit n -> 0 (the encounter limit itself: the atlas or an encounter
+        DSMC, no density correction, no MD); the scene's density is not used.
 
     Returns
     -------
@@ -566,12 +586,14 @@ def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan:
     tv = {"gamma_T": th.gamma_T, "gamma_R": th.gamma_R}
     slopes = law.slopes(scene.restitution, scene.mass_ratio, scene.inertia)
     vals = _atlas_values(atlas, scene) if atlas is not None and _interpolation_rel(atlas) is not None else None
-    pl, answer = _plan_one(scene, tau, atlas, law, work, slopes, (), vals, tv)
-    return _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, (), tv, vals)
+    pl, answer = _plan_one(scene, tau, atlas, law, work, slopes, (), vals, tv, dilute)
+    return _answer(scene, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, (), tv, vals,
+                   dilute)
 
 
 def predict_many(scenes, tolerance=0.01, *, max_cpu: float | None = None, plan: bool = False, seed: int = 0,
-                 workers: int = 1, atlas=None, density_law=None, work_precision=None) -> list[Prediction]:
+                 workers: int = 1, atlas=None, density_law=None, work_precision=None,
+                 dilute: bool = False) -> list[Prediction]:
     """:func:`predict` over many scenes, the atlas part vectorised (one interpolation, one theory
     solve and one density-law lookup for all of them).
 
@@ -579,7 +601,7 @@ def predict_many(scenes, tolerance=0.01, *, max_cpu: float | None = None, plan: 
     ----------
     scenes : sequence of Scene
         The scenes.
-    tolerance, max_cpu, plan, seed, workers, atlas, density_law, work_precision
+    tolerance, max_cpu, plan, seed, workers, atlas, density_law, work_precision, dilute
         As for :func:`predict`; each scene's runs take the same root seed (their points differ).
 
     Returns
@@ -621,8 +643,8 @@ def predict_many(scenes, tolerance=0.01, *, max_cpu: float | None = None, plan: 
     out = []
     for j, s in enumerate(scenes):
         tv = {q: float(th[q][j]) for q in _Q}
-        pl, answer = _plan_one(s, tau, atlas, law, work, slopes, j, vals[j], tv)
+        pl, answer = _plan_one(s, tau, atlas, law, work, slopes, j, vals[j], tv, dilute)
         out.append(_answer(s, tau, pl, answer, atlas, law, work, max_cpu, seed, workers, plan, t0, slopes, j, tv,
-                           vals[j]))
+                           vals[j], dilute))
     return out
 
