@@ -21,7 +21,7 @@ from needlebath.validation.studies import all_studies, registry
 REPORT_ORDER = ["fig2", "fig3", "fig4", "fig56", "density", "relax", "frozen", "work_precision",
                 "work_precision_dilute", "validity_mass_ratio", "validity_inertia", "map_theory_mass_ratio",
                 "map_theory_density", "map_dsmc_mass_ratio", "map_dsmc_density", "map_md_mass_ratio",
-                "map_md_density", "map_encounter_mass_ratio"]
+                "map_md_density", "map_encounter_mass_ratio", "atlas_check"]
 DIGESTS = {"quick": (300, "982127408061dd5cebc41018731a0985877ee16a695069b3c8fe18e095f8aa80"),
            # full: its four simulated relaxation points changed on purpose (1e5 replicas, not 2e5: the limit of one call)
            "full": (958, "1dc24a5dc0666efb89d0ff0266af8ec97e2c6f453ba3376be7daf718cbf9baec")}

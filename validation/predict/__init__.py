@@ -30,11 +30,11 @@ answer) and :mod:`~needlebath.validation.predict.density_law` (the builder of th
 from needlebath.validation.predict.tables import (ENCOUNTER_REPLICAS, GRID_INERTIA_BAND, MAX_DENSITY, OUTSIDE_FACTOR, SIZING_SAFETY,
                                                   DensityLaw, DensitySlopes, WorkPrecision, parse_tolerance,
                                                   work_precision_from_records)
-from needlebath.validation.predict.choice import (ATLAS_CPU_ESTIMATE, MD_CPU_FACTOR, MD_ERROR_FACTOR,
+from needlebath.validation.predict.choice import (ATLAS_CPU_ESTIMATE, ATLAS_FILE, MD_CPU_FACTOR, MD_ERROR_FACTOR,
                                                   MD_LOW_DENSITY, MD_LOW_DENSITY_FACTOR, MD_REPLICAS,
                                                   MD_SLOW_ALPHA, MD_SLOW_FACTOR, MIN_COLLISIONS, PART_MAX,
-                                                  RUN_MARGIN, SOURCES, Plan, Prediction, default_atlas, plan,
-                                                  predict, predict_many)
+                                                  RUN_MARGIN, SOURCES, AtlasAnswer, Plan, Prediction, atlas_answer,
+                                                  default_atlas, plan, predict, predict_many)
 from needlebath.validation.predict.density_law import (BUILD_DENSITIES, DENSITY_LAW_NEEDLES,
                                                        build_density_law, density_law_from_records,
                                                        density_law_points)
@@ -42,6 +42,6 @@ from needlebath.validation.predict.density_law import (BUILD_DENSITIES, DENSITY_
 __all__ = ["MAX_DENSITY", "GRID_INERTIA_BAND", "SOURCES", "ENCOUNTER_REPLICAS", "MD_REPLICAS", "MIN_COLLISIONS", "PART_MAX",
            "RUN_MARGIN", "SIZING_SAFETY", "MD_ERROR_FACTOR", "MD_CPU_FACTOR", "MD_SLOW_ALPHA", "MD_SLOW_FACTOR",
            "MD_LOW_DENSITY", "MD_LOW_DENSITY_FACTOR", "OUTSIDE_FACTOR", "ATLAS_CPU_ESTIMATE", "DensitySlopes",
-           "DensityLaw", "WorkPrecision", "Plan", "Prediction", "parse_tolerance", "plan", "predict",
-           "predict_many", "default_atlas", "DENSITY_LAW_NEEDLES", "work_precision_from_records", "density_law_points", "density_law_from_records",
+           "DensityLaw", "WorkPrecision", "Plan", "Prediction", "AtlasAnswer", "parse_tolerance", "plan", "predict",
+           "predict_many", "atlas_answer", "default_atlas", "ATLAS_FILE", "DENSITY_LAW_NEEDLES", "work_precision_from_records", "density_law_points", "density_law_from_records",
            "build_density_law", "BUILD_DENSITIES"]

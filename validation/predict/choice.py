@@ -1,6 +1,7 @@
 """The choice of source and the answer: :func:`plan` picks the cheapest source whose error
 budget is within the tolerance (atlas, encounter DSMC, MD), :func:`predict` and
-:func:`predict_many` run it and return a :class:`Prediction`.
+:func:`predict_many` run it and return a :class:`Prediction`; :func:`atlas_answer` is the atlas
+source's answer whatever the tolerance (what the validation report's atlas check compares).
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from needlebath.validation.predict.tables import (_HERE, _Q, ENCOUNTER_REPLICAS,
 
 __all__ = ["SOURCES", "MD_REPLICAS", "MIN_COLLISIONS", "PART_MAX", "RUN_MARGIN", "MD_ERROR_FACTOR", "MD_CPU_FACTOR",
            "MD_SLOW_ALPHA", "MD_SLOW_FACTOR", "MD_LOW_DENSITY", "MD_LOW_DENSITY_FACTOR", "ATLAS_CPU_ESTIMATE",
-           "Plan", "Prediction", "plan", "predict", "predict_many", "default_atlas"]
+           "ATLAS_FILE", "Plan", "Prediction", "AtlasAnswer", "plan", "predict", "predict_many", "atlas_answer",
+           "default_atlas"]
 
 #: The sources, cheapest first.
 SOURCES = ("atlas", "encounter", "md")
@@ -53,6 +55,8 @@ MD_LOW_DENSITY = 0.03
 MD_LOW_DENSITY_FACTOR = 2.0
 #: CPU seconds an atlas answer is counted as costing in a plan (measured: README, "predict").
 ATLAS_CPU_ESTIMATE = 0.003
+#: The package's own atlas (package data of ``needlebath.validation``), when it ships one.
+ATLAS_FILE = _HERE / "atlas.json"
 
 
 # --- plans ---------------------------------------------------------------------------------------
@@ -143,8 +147,7 @@ def default_atlas():
 @functools.lru_cache(maxsize=1)
 def _load_shipped_atlas():
     from needlebath.validation.atlas import Atlas
-    path = _HERE / "atlas.json"
-    return Atlas.load(path) if path.is_file() else None
+    return Atlas.load(ATLAS_FILE) if ATLAS_FILE.is_file() else None
 
 
 def _check_scene(scene):
@@ -175,6 +178,19 @@ def _density_check(scene, slopes, index, gamma, tau):
             return None, (f"the density correction of {q} might reach {bound:.2%} ((abs(r) + 2 err) n), "
                           f"more than the tolerance")
     return _density_terms(scene, slopes, index, gamma), None
+
+
+def _atlas_budget(interp, vals, dens):
+    """The atlas source's answer per gamma, its error budget (interpolation, statistical, density)
+    and its total error bar, from the interpolated values ``vals`` and the density terms ``dens``
+    (None: no correction)."""
+    limit = {q: vals[q][0] for q in _Q}
+    budget = {"interpolation": {q: interp[k] * abs(limit[q]) for k, q in enumerate(_Q)},
+              "statistical": {q: vals[q][1] for q in _Q},
+              "density": {q: (dens[q][1] if dens else 0.0) for q in _Q}}
+    value = {q: limit[q] + (dens[q][0] if dens else 0.0) for q in _Q}
+    total = {q: math.sqrt(sum(budget[p][q] ** 2 for p in budget)) for q in _Q}
+    return value, budget, total
 
 
 def _atlas_values(atlas, scene):
@@ -213,11 +229,7 @@ def _plan_one(scene, tau, atlas, law, work, slopes=None, index=(), atlas_values=
                 if why:
                     reasons.append(f"atlas: {why}")
                 else:
-                    budget = {"interpolation": {q: interp[k] * abs(limit[q]) for k, q in enumerate(_Q)},
-                              "statistical": {q: vals[q][1] for q in _Q},
-                              "density": {q: dens[q][1] for q in _Q}}
-                    value = {q: limit[q] + dens[q][0] for q in _Q}
-                    total = {q: math.sqrt(sum(budget[p][q] ** 2 for p in budget)) for q in _Q}
+                    value, budget, total = _atlas_budget(interp, vals, dens)
                     worst = max(total[q] / abs(value[q]) for q in _Q)
                     if worst <= tau:
                         answer = (value, budget, limit, dens)
@@ -276,6 +288,78 @@ def plan(scene: Scene, tolerance=0.01, *, atlas=None, density_law=None, work_pre
     tau = parse_tolerance(tolerance)
     atlas, law, work = _resolve(atlas, density_law, work_precision)
     return _plan_one(scene, tau, atlas, law, work)[0]
+
+
+class AtlasAnswer(NamedTuple):
+    """What the atlas source answers at one scene, whatever the tolerance (:func:`atlas_answer`)."""
+
+    gamma_T: Estimate
+    """gamma_T with its total 1-sigma error bar (the parts of ``error_budget`` in quadrature)."""
+    gamma_R: Estimate
+    """gamma_R likewise."""
+    error_budget: dict
+    """``{"interpolation", "statistical", "density"}``, each ``{"gamma_T", "gamma_R"}``, absolute."""
+    density_correction: dict
+    """``{"gamma_T", "gamma_R"}``: the correction added to the dilute limit (0 in the dilute limit)."""
+    min_tolerance: float
+    """The smallest tolerance at which :func:`predict` gives this answer (its total error bar and,
+    with the density law, (abs(r) + 2 err r) n, relative, the larger over both gammas)."""
+
+
+def atlas_answer(scene: Scene, *, atlas=None, density_law=None, dilute: bool = False) -> AtlasAnswer:
+    """The atlas source's answer at a scene, as :func:`predict` gives it at any tolerance it answers at.
+
+    :func:`predict` answers from the atlas when this answer's total error bar and, with the density
+    law, its bound (abs(r) + 2 err r) n are within the tolerance (``min_tolerance``); the value and the
+    error bar do not depend on the tolerance. With ``dilute`` the answer is the atlas' own n -> 0
+    limit (the encounter limit, no density correction), at any needle in the atlas range.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (reduced units, T = 1); its density is not read with ``dilute``.
+    atlas : Atlas, path or False, optional
+        The atlas (default: the package's, :func:`default_atlas`; False: no atlas).
+    density_law : DensityLaw or path, optional
+        The density law (default: the package's); not read with ``dilute``.
+    dilute : bool
+        The dilute limit n -> 0 instead of the scene's density.
+
+    Returns
+    -------
+    AtlasAnswer
+        The values with their total error bars, the budget and the least tolerance.
+
+    Raises
+    ------
+    InputError
+        When the atlas cannot answer, with the reason: there is no atlas, its interpolation error is
+        not measured, the needle is outside its range, or (without ``dilute``) the density law does
+        not apply at the scene.
+    """
+    _check_scene(scene)
+    atlas, law, _ = _resolve(atlas, density_law, False)  # False: no work-precision table, nothing runs
+    if atlas is None:
+        raise InputError("there is no atlas")
+    interp = _interpolation_rel(atlas)
+    if interp is None:
+        raise InputError("the atlas' interpolation error is not measured (no held-out scenes)")
+    vals = _atlas_values(atlas, scene)
+    if isinstance(vals, str):
+        raise InputError(vals)
+    limit = {q: vals[q][0] for q in _Q}
+    dens = None
+    if not dilute:  # the law's applicability, whatever the tolerance (its bound is min_tolerance's)
+        slopes = law.slopes(scene.restitution, scene.mass_ratio, scene.inertia)
+        dens, why = _density_check(scene, slopes, (), limit, math.inf)
+        if why:
+            raise InputError(why)
+    value, budget, total = _atlas_budget(interp, vals, dens)
+    least = max(total[q] / abs(value[q]) for q in _Q)
+    if dens:  # (abs(r) + 2 err r) n, as the density check bounds it
+        least = max(least, *((abs(dens[q][0]) + 2 * dens[q][1]) / abs(limit[q]) for q in _Q))
+    return AtlasAnswer(Estimate(value["gamma_T"], total["gamma_T"]), Estimate(value["gamma_R"], total["gamma_R"]),
+                       budget, {q: (dens[q][0] if dens else 0.0) for q in _Q}, float(least))
 
 
 # --- the answer -----------------------------------------------------------------------------------

@@ -36,7 +36,7 @@ class Study:
 
     ``kind`` names the chart in ``results.json`` (``alpha``, ``mass``, ``histograms``,
     ``density``, ``relax``, ``frozen``, ``work_precision``, ``work_precision_dilute``,
-    ``validity``, ``map``, ``encounter_map``); ``meta`` holds what its analysis needs to know
+    ``validity``, ``map``, ``encounter_map``, ``atlas_check``); ``meta`` holds what its analysis needs to know
     beyond the points (axes, grids, the reference's collisions).
 
     Parameters
