@@ -15,7 +15,9 @@
 Run (from a checkout, with the package installed)::
 
     python benchmarks/predict_checks.py --out checks.json [--atlas PATH] [--density 0.1]
-        [--tolerance 0.05] [--md-collisions 4e6] [--seed 2027] [--workers 2]
+        [--tolerance 0.05] [--md-collisions 4e6] [--seed 2027] [--workers 2] [--md-only | --no-md]
+
+The MD runs are kept in ``checks.json.points.jsonl`` as they finish (a rerun reuses them).
 
 Writes one JSON object (parameters, version, the coverage table, the MD checks with the
 predict records, the MD records and their CPU) and prints the two tables.
@@ -67,19 +69,25 @@ def coverage(atlas) -> dict:
     return {"rows": rows, "summary": summary}
 
 
-def md_checks(atlas, density, tolerance, md_collisions, seed, workers) -> list:
-    """predict at held-out scenes at density n against an independent MD run there."""
+def md_runs(density, md_collisions, seed, workers, results) -> list:
+    """The independent MD runs at the held-out scenes of the MD checks (resumable in ``results``)."""
     from needlebath.validation.executors import run_points
     from needlebath.validation.points import Point
+    points = [Point.make("md", Scene(A.HELD_OUT[j].restitution, mass_ratio=A.HELD_OUT[j].mass_ratio,
+                                     inertia=A.HELD_OUT[j].inertia, density=density),
+                         collisions=int(md_collisions), replicas=16, repeat=0) for j in MD_SCENES]
+    return run_points(points, seed + 1, workers=workers, results=results)
+
+
+def md_checks(atlas, density, tolerance, md_collisions, seed, workers, results) -> list:
+    """predict at held-out scenes at density n against an independent MD run there."""
     out = []
-    for j in MD_SCENES:
+    for j, md in zip(MD_SCENES, md_runs(density, md_collisions, seed, workers, results)):
         h = A.HELD_OUT[j]
         scene = Scene(h.restitution, mass_ratio=h.mass_ratio, inertia=h.inertia, density=density)
         t0 = time.process_time()
         pr = P.predict(scene, tolerance, seed=seed, workers=workers, atlas=atlas)
         cpu_predict = time.process_time() - t0
-        point = Point.make("md", scene, collisions=int(md_collisions), replicas=16, repeat=0)
-        md = run_points([point], seed + 1, workers=workers)[0]
         row = {"held_out": j, "scene": scene.to_dict(), "source": pr.source, "predict": pr.to_dict(),
                "predict_cpu_seconds": pr.cpu_seconds, "predict_process_seconds": cpu_predict,
                "md": {k: md.get(k) for k in ("gamma_T", "gamma_T_err", "gamma_R", "gamma_R_err", "collisions",
@@ -101,7 +109,12 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=2027, help="root seed (default 2027)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--no-md", action="store_true", help="the coverage table only")
+    ap.add_argument("--md-only", action="store_true", help="only run (or resume) the independent MD runs")
     a = ap.parse_args(argv)
+    results = a.out + ".points.jsonl"  # the MD runs, resumable
+    if a.md_only:
+        md_runs(a.density, a.md_collisions, a.seed, a.workers, results)
+        return
     atlas = A.Atlas.load(a.atlas) if a.atlas else P.default_atlas()
     if atlas is None or not atlas.held_out:
         raise SystemExit("predict_checks: no atlas with held-out scenes (give --atlas PATH)")
@@ -115,7 +128,7 @@ def main(argv=None):
     print(f"  stated relative error, alpha >= 0.05 and m/M in [0.03, 30] ({cov['summary']['core_count']} scenes): "
           f"at most {cov['summary']['core_max_relative_err']:.3%}")
     if not a.no_md:
-        res["md_checks"] = md_checks(atlas, a.density, a.tolerance, a.md_collisions, a.seed, a.workers)
+        res["md_checks"] = md_checks(atlas, a.density, a.tolerance, a.md_collisions, a.seed, a.workers, results)
         for r in res["md_checks"]:
             p = r["predict"]
             print(f"  held-out {r['held_out']} at n L^2 = {a.density:g}: predict ({r['source']}) gamma_T "

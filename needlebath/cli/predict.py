@@ -137,13 +137,13 @@ def run(args) -> int:
         atlas = default_atlas()
         if atlas is None:
             if args.max_cpu == 0:
-                raise InputError("the package ships no atlas yet and runs are forbidden (--max-cpu 0): "
-                                 "give --atlas PATH or allow runs")
+                raise InputError("the package ships no atlas (validation/atlas.json) and runs are forbidden "
+                                 "(--max-cpu 0): give --atlas PATH or allow runs")
     results = predict_many(scenes, args.tolerance, max_cpu=args.max_cpu, plan=args.plan, seed=args.seed,
                            workers=args.workers, atlas=False if atlas is None else atlas, density_law=args.density_law,
                            dilute=args.dilute)
     if atlas is None and not args.quiet:
-        print("needlebath predict: the package ships no atlas yet; answered from runs (encounter DSMC or MD)",
+        print("needlebath predict: the package ships no atlas; answered from runs (encounter DSMC or MD)",
               file=sys.stderr)
     if args.json:
         recs = [r.to_dict() for r in results]

@@ -639,8 +639,8 @@ def predict(scene: Scene, tolerance=0.01, *, max_cpu: float | None = None, plan:
     workers : int
         Local worker processes for a run (the answer does not depend on it).
     atlas : Atlas, path or False, optional
-        The atlas of the dilute limit (default: the package's, :func:`default_atlas`, which ships
-        none yet; False: no atlas).
+        The atlas of the dilute limit (default: the package's, :func:`default_atlas`,
+        ``validation/atlas.json``; False: no atlas).
     density_law : DensityLaw or path, optional
         The density law (default: the package's ``validation/density_law.json``).
     work_precision : WorkPrecision, optional
