@@ -230,7 +230,7 @@ def atlas_file(tmp_path, atlas):
 
 @pytest.mark.parametrize("argv", [
     ["--tolerance", "0"], ["--tolerance", "abc"], ["--tolerance", "-1%"], ["--tolerance", "nan"],
-    ["--max-cpu", "0"],
+    ["--max-cpu", "0", "--inertia", "0.5"],  # the density law is not known at I = 0.5: a run is needed
     ["--max-cpu", "0", "--mass-ratio", "1000", "ATLAS"],
     ["--max-cpu", "1e-3", "--tolerance", "0.1%"],
     ["--max-cpu", "-1"], ["--alpha", "2"], ["--mass-ratio", "-1"], ["--atlas", "/nonexistent/atlas.json"],
