@@ -31,7 +31,7 @@ def test_methods_under_needlebath_and_data_model_at_root(tmp_path):
             "assert Scene is S2 and Estimate is E2\n"
             "assert not hasattr(needlebath.theory, 'Scene')  # the theory holds the theory alone\n"
             "import needlebath.validation.studies as studies\n"
-            "assert len(studies.registry()) == 10  # every study module is installed and found\n"
+            "assert len(studies.registry()) == 11  # every study module is installed and found\n"
             "print(needlebath.theory.solve(Scene(0.5)).gamma_T)")
     out = _python(code, tmp_path)
     assert out.returncode == 0, out.stderr
