@@ -141,6 +141,11 @@ class _SlopeGrid(NamedTuple):
         return out, inside
 
 
+def _relative_slopes(entry) -> list:
+    """An entry's relative slopes r = a / gamma(0) and their errors: r_T, err, r_R, err."""
+    return [entry[q][k] / abs(entry[q]["limit"]) for q in _Q for k in ("slope", "slope_err")]
+
+
 def _slope_grids(entries) -> tuple:
     """The rectangular grids the entries form, one per inertia with at least 2 x 2 needles."""
     by_inertia: dict = {}
@@ -156,7 +161,7 @@ def _slope_grids(entries) -> tuple:
         for x in xs:
             i = int(np.searchsorted(alphas, float(x["alpha"])))
             j = int(np.searchsorted(masses, round(math.log10(x["mass_ratio"]), 9)))
-            values[i, j] = [x[q][k] / abs(x[q]["limit"]) for q in _Q for k in ("slope", "slope_err")]
+            values[i, j] = _relative_slopes(x)
         grids.append(_SlopeGrid(float(li), alphas, masses, values))
     return tuple(grids)
 
@@ -209,8 +214,7 @@ class DensityLaw:
             h = np.array([[x["half_width"][k] for k in ("alpha", "log10_mass_ratio", "log10_inertia")] for x in e],
                          dtype=float)
             # relative slopes r = a / gamma(0) and their errors
-            s = np.array([[x[q][k] / abs(x[q]["limit"]) for q in _Q for k in ("slope", "slope_err")] for x in e],
-                         dtype=float)
+            s = np.array([_relative_slopes(x) for x in e], dtype=float)
         object.__setattr__(self, "_c", c)
         object.__setattr__(self, "_h", h)
         object.__setattr__(self, "_s", s)
