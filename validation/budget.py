@@ -144,6 +144,20 @@ class Budget:
     enc_map_collisions: int = 200_000   # encounter stability-map cells
 
 
+# The full budget's log-spaced grids, written out: they enter the point keys, hence the seeds, and
+# numpy.geomspace is not the same to the last bit on every CPU (its SIMD power on AVX-512 machines
+# gives 0.037275937203149395 and 26.826957952797244, 1 ulp off). These are the bits it gave on the
+# machines that computed the stored results (tests/test_budget_grids.py holds them to the exact grids
+# to 1e-14; the key digests of tests/test_validation_studies.py pin them).
+MASS_RATIOS_9 = (0.01, 0.03162277660168379, 0.1, 0.31622776601683794, 1.0, 3.1622776601683795, 10.0,
+                 31.622776601683793, 100.0)
+MASS_RATIOS_8 = (0.01, 0.0372759372031494, 0.13894954943731375, 0.517947467923121, 1.9306977288832496,
+                 7.196856730011514, 26.826957952797247, 100.0)
+DENSITIES_7 = (0.01, 0.03162277660168379, 0.1, 0.31622776601683794, 1.0, 3.1622776601683795, 10.0)
+DENSITIES_8 = (0.01, 0.02682695795279726, 0.07196856730011521, 0.19306977288832497, 0.517947467923121,
+               1.3894954943731375, 3.727593720314938, 10.0)
+
+
 QUICK = Budget(
     name="quick", dsmc_collisions=2_000_000, dsmc_replicas=8, md_collisions=100_000, md_replicas=16,
     md_density=0.1, alphas=(0.1, 0.3, 0.5, 0.7, 0.9, 1.0), mass_ratios=(0.01, 0.1, 1.0, 10.0, 100.0),
@@ -159,18 +173,18 @@ QUICK = Budget(
 FULL = Budget(
     name="full", dsmc_collisions=10_000_000, dsmc_replicas=8, md_collisions=1_000_000, md_replicas=8,
     md_density=0.1, alphas=tuple(np.round(np.linspace(0.0, 1.0, 11), 3)),
-    mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
-    densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 7)), breakdown_alphas=(0.5, 0.9),
+    mass_ratios=MASS_RATIOS_9,
+    densities=DENSITIES_7, breakdown_alphas=(0.5, 0.9),
     relax_replicas=100_000, relax_times=41,  # limits.MAX_REPLICAS: the largest ensemble of one call
     wp_dsmc=(10_000, 100_000, 1_000_000, 10_000_000), wp_md=(10_000, 100_000, 1_000_000),
     wp_reference=1_000_000_000, map_collisions=1_000_000, map_md_collisions=100_000,
     map_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)),
-    map_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 8)),
-    map_densities=tuple(float(x) for x in np.geomspace(0.01, 10.0, 8)),
+    map_mass_ratios=MASS_RATIOS_8,
+    map_densities=DENSITIES_8,
     # fit_max_density: the M = m grid (10^(k/2)) has 0.316, within 5 % of the 0.3 the law was measured to
     enc_collisions=5_000_000, needle_densities=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), fit_max_density=0.32,
     validity_alphas=tuple(np.round(np.linspace(0.0, 0.95, 8), 3)) + (0.97, 0.99),
-    validity_mass_ratios=tuple(float(x) for x in np.geomspace(0.01, 100.0, 9)),
+    validity_mass_ratios=MASS_RATIOS_9,
     validity_inertias=(1 / 48, 1 / 24, 1 / 16, 1 / 12, 1 / 8, 0.25, 0.5, 1.0), validity_collisions=2_000_000,
     wp_enc=(10_000, 100_000, 1_000_000, 10_000_000), wp_dilute_dsmc=(10_000, 100_000, 1_000_000, 10_000_000),
     wp_dilute_md=(10_000, 100_000, 1_000_000), wp_enc_reference=300_000_000, enc_map_collisions=1_000_000,

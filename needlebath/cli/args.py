@@ -76,9 +76,36 @@ def grid(text: str) -> np.ndarray:
         if spacing == "log":
             if start <= 0 or stop <= 0:
                 raise argparse.ArgumentTypeError("a log grid needs positive ends")
-            return np.geomspace(start, stop, n)
+            return geometric_grid(start, stop, n)
         return np.linspace(start, stop, n)
     return np.array([number(p) for p in t.split(",") if p.strip()] or [number(t)])
+
+
+def geometric_grid(start: float, stop: float, n: int) -> np.ndarray:
+    """``numpy.geomspace(start, stop, n)`` with the same bits on every CPU.
+
+    A grid's values enter its points' keys, hence their seeds; numpy's SIMD power differs by
+    1 ulp on some CPUs (AVX-512), so the powers are taken one by one (libm), as numpy's plain
+    loop takes them, and the ends are the given numbers.
+
+    Parameters
+    ----------
+    start, stop : float
+        Positive ends.
+    n : int
+        Number of values (>= 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,).
+    """
+    exponents = np.linspace(math.log10(start), math.log10(stop), n)
+    out = np.array([10.0 ** float(y) for y in exponents])
+    out[0] = start
+    if n > 1:
+        out[-1] = stop
+    return out
 
 
 def count(name: str, low: int = 1, high: int = MAX_COLLISIONS):
