@@ -27,7 +27,7 @@ def _geomspace_50_digits(start: str, stop: str, n: int) -> tuple:
 @pytest.mark.parametrize("values, start, stop", [
     (budget.MASS_RATIOS_9, "0.01", "100"), (budget.MASS_RATIOS_8, "0.01", "100"),
     (budget.DENSITIES_7, "0.01", "10"), (budget.DENSITIES_8, "0.01", "10"),
-    (atlas.MASS_RATIOS, "0.01", "100"), (atlas.INERTIAS, "0.0625", "1"),
+    (atlas.MASS_RATIOS, "0.01", "100"), (atlas.INERTIAS, "0.0625", "1"), (atlas.REFINED_INERTIAS, "0.0625", "1"),
 ])
 def test_grid_literals_are_the_geometric_grids(values, start, stop):
     exact = _geomspace_50_digits(start, stop, len(values))
@@ -40,6 +40,7 @@ def test_the_budgets_use_them():
     assert budget.FULL.mass_ratios == budget.MASS_RATIOS_9 == budget.FULL.validity_mass_ratios
     assert budget.FULL.map_mass_ratios == budget.MASS_RATIOS_8
     assert budget.FULL.densities == budget.DENSITIES_7 and budget.FULL.map_densities == budget.DENSITIES_8
+    assert atlas.REFINED_INERTIAS[::2] == atlas.INERTIAS
 
 
 def test_the_command_line_log_grid_gives_the_same_bits_on_every_cpu():

@@ -181,6 +181,21 @@ def test_grid_equals_scalar_solve():
             assert err <= 1e-12, (key, alpha[i], m[i], inertia[i])
 
 
+def test_a_few_scenes_take_the_scalar_kernel_and_agree_with_the_grid_kernel():
+    """solve_grid on up to _FEW_SCENES scenes (solve's scalar kernel, one by one) against the
+    vectorised kernel on the same scenes inside a larger grid, to 1e-12."""
+    from needlebath.theory import gaussian
+    alpha, m, inertia = random_scenes(64, seed=5)
+    whole = solve_grid(alpha, m, inertia)
+    n = gaussian._FEW_SCENES
+    for j in range(0, 64, n):
+        part = solve_grid(alpha[j:j + n], m[j:j + n], inertia[j:j + n])
+        for key in ("gamma_T", "gamma_R", "a", "b"):
+            assert np.allclose(part[key], whole[key][j:j + n], rtol=1e-12, atol=0), key
+    one = solve_grid(0.5, 2.0, 0.1)
+    assert one["gamma_T"].shape == () and float(one["gamma_T"]) == solve(Scene(0.5, 2.0, 0.1)).gamma_T
+
+
 def test_physical_invariants_random_scenes():
     """0 < gamma <= 1; gamma_T > gamma_R for alpha < 1; monotone increasing in alpha;
     the gap gamma_T - gamma_R shrinks as the inertia grows."""

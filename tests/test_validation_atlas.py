@@ -29,6 +29,8 @@ from needlebath.validation import points as runner
 from needlebath.validation.points import point_key
 
 PASS0_DIGEST = (468, "fa2523e62d3ec4b13945afa7d10b87d820bda0ea0e879ccf7e7928f60514b866")
+# the refinement grid's new nodes (its I midpoints at m/M >= 10^-1/2), added 2026-12-24
+REFINED_DIGEST = (234, "a8cfd111f3eb08356eae229a514cbf34f5bc9cc5ea84ec25128e3c2f35abfbe5")
 HELD_OUT_DIGEST = "10a87f98822d618d9daf05f3dd6d2a0f458518a82ecff2e670cde74c7fed694c"
 
 
@@ -113,10 +115,13 @@ def test_the_grid_is_the_one_fixed_and_its_keys_are_stable():
     assert A.ALPHA_AXIS[-1] == 1.0 and len(A.ALPHA_AXIS) == 14
     assert np.array_equal(A.MASS_RATIOS, np.geomspace(0.01, 100, 9))
     assert np.array_equal(A.INERTIAS, np.geomspace(1 / 16, 1, 4))
+    assert A.REFINED_MASS_RATIOS == A.MASS_RATIOS[3:] and A.REFINED_INERTIAS[::2] == A.INERTIAS
     pts = A.pass0_points()
     assert all(p.method == "dsmc" and p.opts == {"collisions": 10**6, "replicas": 16, "repeat": 0,
                                                   "operator": "encounter"} and p.scene.density == 1.0 for p in pts)
-    assert _digest(point_key(p) for p in pts) == PASS0_DIGEST
+    base = len(A.ALPHAS) * len(A.MASS_RATIOS) * len(A.INERTIAS)
+    assert _digest(point_key(p) for p in pts[:base]) == PASS0_DIGEST  # the base grid's keys are those computed
+    assert _digest(point_key(p) for p in pts[base:]) == REFINED_DIGEST
     held = [json.dumps(s.to_dict(), sort_keys=True) for s in A.HELD_OUT]
     assert len(A.HELD_OUT) == A.HELD_OUT_COUNT >= 30 and len(set(held)) == len(held)
     assert hashlib.sha256("\n".join(held).encode()).hexdigest() == HELD_OUT_DIGEST
@@ -196,6 +201,55 @@ def test_interpolation_returns_the_node_values_at_the_nodes():
     assert one.gamma_T.shape == () and float(one.gamma_T) == atlas.gamma_T[7, 4, 1]
 
 
+def test_the_refinement_is_exact_at_its_nodes_and_continuous_at_its_seams():
+    atlas = A.Atlas.from_dict(A.assemble(exact_pooled()))
+    r = atlas.refinement
+    assert r is not None and r.gamma_T.shape == (14, len(A.REFINED_MASS_RATIOS), len(A.REFINED_INERTIAS))
+    a, m, i = np.meshgrid(A.ALPHA_AXIS, A.REFINED_MASS_RATIOS, A.REFINED_INERTIAS, indexing="ij")
+    got = atlas.interpolate(a, m, i)
+    assert np.array_equal(got.gamma_T, r.gamma_T) and np.array_equal(got.gamma_R, r.gamma_R)
+    assert np.array_equal(got.gamma_R_err, r.gamma_R_err)
+    # the base grid's nodes inside the refinement are the refinement's nodes, the same values
+    assert np.array_equal(r.gamma_R[:, :, ::2], atlas.gamma_R[:, 3:, :])
+    # continuous where the refinement takes over (x0) and where its taper ends (x0 - TAPER)
+    rng = np.random.default_rng(3)
+    alpha, y = rng.random(200), math.log10(1 / 16) * rng.random(200)
+    x0 = r.log10_mass_ratio[0]
+    for x in (x0, x0 - A.TAPER):
+        lo, hi = atlas.interpolate(alpha, 10 ** (x - 1e-9), 10 ** y), atlas.interpolate(alpha, 10 ** (x + 1e-9), 10 ** y)
+        assert np.allclose(lo.gamma_R, hi.gamma_R, rtol=1e-7, atol=0) and np.allclose(lo.gamma_T, hi.gamma_T, rtol=1e-7)
+    # below the taper the refinement plays no part: the base atlas alone
+    base = A.Atlas(*(getattr(atlas, f) for f in ("alpha", "log10_mass_ratio", "log10_inertia", "gamma_T", "gamma_R",
+                                                 "gamma_T_err", "gamma_R_err", "collisions", "theory_gamma_T",
+                                                 "theory_gamma_R")))
+    x = x0 - A.TAPER - 0.01 - rng.random(200) * (x0 - A.TAPER + 2 - 0.01)
+    assert np.array_equal(atlas.interpolate(alpha, 10 ** x, 10 ** y).gamma_R, base.interpolate(alpha, 10 ** x, 10 ** y).gamma_R)
+
+
+def test_the_refinement_resolves_what_the_base_grid_misses_along_inertia():
+    # a factor that bends along log I at the light needles only (as the encounter limit does)
+    def bent(alpha, x, y):
+        f_T, f_R = factor(alpha, x, y)
+        light = 1 / (1 + np.exp(-4 * (np.asarray(x) - 0.5)))
+        return f_T, f_R * (1 + 0.04 * (1 - np.asarray(alpha)) * light * np.sin(6 * np.asarray(y)))
+    pooled = {}
+    for s in A.node_scenes():
+        f_T, f_R = bent(s.restitution, math.log10(s.mass_ratio), math.log10(s.inertia))
+        th_T, th_R = _theory(s.restitution, s.mass_ratio, s.inertia)
+        pooled[s] = A.Pooled(Estimate(th_T * float(f_T), 1e-4), Estimate(th_R * float(f_R), 1e-4), 10**7, 1, 1.0)
+    atlas = A.Atlas.from_dict(A.assemble(pooled))
+    base = A.Atlas(*(getattr(atlas, f) for f in ("alpha", "log10_mass_ratio", "log10_inertia", "gamma_T", "gamma_R",
+                                                 "gamma_T_err", "gamma_R_err", "collisions", "theory_gamma_T",
+                                                 "theory_gamma_R")))
+    rng = np.random.default_rng(11)
+    alpha, x, y = 0.95 * rng.random(1000), 2 * rng.random(1000), math.log10(1 / 16) * rng.random(1000)
+    th = theory.solve_grid(alpha, 10 ** x, 10 ** y)
+    want = th["gamma_R"] * bent(alpha, x, y)[1]
+    err_fine = np.abs(atlas.interpolate(alpha, 10 ** x, 10 ** y).gamma_R / want - 1).max()
+    err_base = np.abs(base.interpolate(alpha, 10 ** x, 10 ** y).gamma_R / want - 1).max()
+    assert err_fine < err_base / 3, (err_fine, err_base)
+
+
 #: The ratio interpolation's largest error on the stand-in's factor, over these 2000 random
 #: scenes, as measured (relative): 6.6e-6 (gamma_T), 1.7e-5 (gamma_R), both at alpha = 0.027, in
 #: the first alpha cell (rms 1.2e-6, 2.6e-6); the bound leaves a factor 3.
@@ -218,7 +272,8 @@ def test_ratio_interpolation_recovers_a_smooth_factor_between_the_nodes():
     lin = A.Atlas(*(getattr(atlas, f) for f in ("alpha", "log10_mass_ratio", "log10_inertia", "gamma_T", "gamma_R",
                                                 "gamma_T_err", "gamma_R_err", "collisions", "theory_gamma_T",
                                                 "theory_gamma_R")))
-    object.__setattr__(lin, "_ratio", type(lin._ratio)(lin._ratio.grid, lin._ratio.values, method="linear"))
+    ratios = np.stack([lin.gamma_T / lin.theory_gamma_T, lin.gamma_R / lin.theory_gamma_R], axis=-1)
+    object.__setattr__(lin, "_ratio", type(lin._ratio)(lin._ratio.axes, ratios, degree=1))
     lin_R = np.abs(lin.interpolate(alpha, 10 ** x, 10 ** y).gamma_R / (th["gamma_R"] * f_R) - 1)
     assert lin_R.max() > 2 * err_R.max()
     # the node error bars are interpolated relative to the value: 1e-4 inside, 0 only at alpha = 1
@@ -292,7 +347,8 @@ def test_a_resumed_build_computes_nothing_twice(stand_in, tmp_path):
     held = rec["held_out"]
     assert held["summary"]["count"] == len(A.HELD_OUT) == len(held["scenes"])
     nodes = {s: (int(round(atlas.collisions[A.ALPHAS.index(s.restitution), A.MASS_RATIOS.index(s.mass_ratio),
-                                            A.INERTIAS.index(s.inertia)]))) for s in A.node_scenes()}
+                                            A.INERTIAS.index(s.inertia)]))) for s in A.node_scenes()
+             if s.inertia in A.INERTIAS}  # the held-out scenes are sized from the base grid's nodes
     for s, row in zip(A.HELD_OUT, held["scenes"]):
         assert row["collisions"] == 4 * nodes[A.nearest_node(s)]
     for q in ("gamma_T", "gamma_R"):
@@ -312,11 +368,11 @@ def test_the_command_builds_and_resumes(stand_in, tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["atlas", "--out", str(out), "--passes", "1", "--no-held-out", "--workers", "1", "--quiet"]) == 0
     line = capsys.readouterr().out
-    assert f"wrote {out}/atlas.json (468 nodes" in line
+    assert f"wrote {out}/atlas.json (702 nodes" in line  # 468 of the base grid, 234 more of the refinement
     n = len(CALLS)
     assert main(["atlas", "--out", str(out), "--passes", "1", "--no-held-out", "--workers", "1", "--quiet"]) == 0
-    assert len(CALLS) == n == 468
-    assert A.Atlas.load(out / "atlas.json").provenance["passes"][0]["points"] == 468
+    assert len(CALLS) == n == 702
+    assert A.Atlas.load(out / "atlas.json").provenance["passes"][0]["points"] == 702
 
 
 # --- bad input ---------------------------------------------------------------------------------

@@ -207,6 +207,10 @@ def _check_array(name, x, low, high=None, low_open=True):
     return x
 
 
+#: Up to this many scenes :func:`solve_grid` calls :func:`solve`'s scalar kernel per scene.
+_FEW_SCENES = 8
+
+
 def solve_grid(restitution, mass_ratio=1.0, inertia=1.0 / 12.0, density=None, temperature=1.0) -> dict:
     """Solve eqs (14)-(17) on a broadcast grid of scenes, vectorised.
 
@@ -248,7 +252,14 @@ def solve_grid(restitution, mass_ratio=1.0, inertia=1.0 / 12.0, density=None, te
     alpha, m, inertia, n = (np.ascontiguousarray(v).ravel() for v in (alpha, m, inertia, n))
     k = np.ascontiguousarray(check_k(m, inertia), dtype=float)
     res = np.empty((5, alpha.size))
-    if _kernels.solve_scenes(alpha, m, k, res):  # pragma: no cover - see solve
+    if alpha.size <= _FEW_SCENES:
+        # a few scenes go through solve's own kernel, one by one: a process that asks for one
+        # scene (predict, theory) then loads one compiled kernel from numba's cache, not two
+        for j in range(alpha.size):
+            *res[:, j], ok = _kernels.solve_scene(float(alpha[j]), float(m[j]), float(k[j]))
+            if not ok:  # pragma: no cover - see solve
+                raise RuntimeError("eq (15) root finder did not converge")
+    elif _kernels.solve_scenes(alpha, m, k, res):  # pragma: no cover - see solve
         raise RuntimeError("eq (15) root finder did not converge")
     a, b, gamma_T, gamma_R, J1 = res
     out = dict(gamma_T=gamma_T, gamma_R=gamma_R, a=a, b=b, k=k, restitution=alpha,

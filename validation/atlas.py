@@ -55,7 +55,7 @@ from needlebath.limits import check_seed
 from needlebath.result import VERSION, Estimate, jsonable
 from needlebath.scene import InputError, Scene
 
-__all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "DENSITY", "REPLICAS", "PASS0_COLLISIONS",
+__all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "REFINED_MASS_RATIOS", "REFINED_INERTIAS", "DENSITY", "REPLICAS", "PASS0_COLLISIONS",
            "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX", "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT",
            "HELD_OUT", "HELD_OUT_FACTOR", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
            "pass0_points", "pool", "relative_error", "topup_collisions", "topup_points", "held_out_scenes",
@@ -65,10 +65,21 @@ __all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "DENSITY", "REPLIC
 ALPHAS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 #: The alpha axis of the atlas: the computed nodes and alpha = 1 (equipartition, exact).
 ALPHA_AXIS = ALPHAS + (1.0,)
-#: The mass ratio nodes m/M.
-MASS_RATIOS = tuple(float(x) for x in np.geomspace(0.01, 100.0, 9))
-#: The inertia nodes I/(M L^2).
-INERTIAS = tuple(float(x) for x in np.geomspace(1.0 / 16.0, 1.0, 4))
+# The m/M and I axes are written out (they enter the point keys, hence the seeds, and
+# numpy.geomspace is not the same to the last bit on every CPU): the bits of the stored points
+# (benchmarks/atlas/points.jsonl); tests/test_budget_grids.py holds them to the exact grids.
+#: The mass ratio nodes m/M, ``numpy.geomspace(0.01, 100, 9)``.
+MASS_RATIOS = (0.01, 0.03162277660168379, 0.1, 0.31622776601683794, 1.0, 3.1622776601683795, 10.0,
+               31.622776601683793, 100.0)
+#: The inertia nodes I/(M L^2), ``numpy.geomspace(1/16, 1, 4)``.
+INERTIAS = (0.0625, 0.15749013123685912, 0.39685026299204984, 1.0)
+#: The refinement grid's m/M nodes: the light needles, m/M >= 10^-1/2 (there the limit's ratio to the
+#: theory bends most along I; measured: 0.68 % off midway between two I nodes at m/M = 10).
+REFINED_MASS_RATIOS = MASS_RATIOS[3:]
+#: The refinement grid's I nodes: :data:`INERTIAS` and the geometric midpoints between them,
+#: ``numpy.geomspace(1/16, 1, 7)``.
+REFINED_INERTIAS = (0.0625, 0.09921256574801246, 0.15749013123685912, 0.25, 0.39685026299204984,
+                    0.6299605249474366, 1.0)
 #: Bath density n L^2 of every atlas point (in the encounter limit it only sets the clock).
 DENSITY = 1.0
 #: Independent replicas per point (error bars from replicas, raised to blocking when larger).
@@ -92,8 +103,13 @@ HELD_OUT_SEED = 2004
 HELD_OUT_COUNT = 32
 #: A held-out scene runs this many times the pooled collisions of its nearest node.
 HELD_OUT_FACTOR = 4
-#: The atlas file's format name and version.
-FORMAT = ("needlebath-atlas", 1)
+#: Decades of m/M below the refinement grid over which its correction is tapered to zero (one
+#: base-grid step).
+TAPER = 0.5
+#: The atlas file's format name and version (2: an optional ``refinement`` grid).
+FORMAT = ("needlebath-atlas", 2)
+#: The format versions :meth:`Atlas.from_dict` reads.
+_READ_VERSIONS = (1, 2)
 
 _AXIS_NAMES = ("alpha", "log10_mass_ratio", "log10_inertia")
 #: Closeness in the atlas coordinates under which a query is taken to be on a node (round-off).
@@ -132,15 +148,20 @@ class AtlasValues(NamedTuple):
 # --- the grid and its points ------------------------------------------------------------------
 
 def node_scenes() -> list[Scene]:
-    """The computed nodes' scenes, alpha slowest, then m/M, then I (alpha = 1 excluded).
+    """The computed nodes' scenes: the base grid's, alpha slowest, then m/M, then I (alpha = 1
+    excluded), then the refinement grid's new ones (its I midpoints) in the same order.
 
     Returns
     -------
     list of Scene
-        ``len(ALPHAS) * len(MASS_RATIOS) * len(INERTIAS)`` scenes at density :data:`DENSITY`.
+        ``len(ALPHAS) * len(MASS_RATIOS) * len(INERTIAS)`` base scenes, then
+        ``len(ALPHAS) * len(REFINED_MASS_RATIOS) * (len(REFINED_INERTIAS) - len(INERTIAS))``
+        refinement scenes, at density :data:`DENSITY`.
     """
-    return [Scene(restitution=a, mass_ratio=m, inertia=i, density=DENSITY)
+    base = [Scene(restitution=a, mass_ratio=m, inertia=i, density=DENSITY)
             for a in ALPHAS for m in MASS_RATIOS for i in INERTIAS]
+    return base + [Scene(restitution=a, mass_ratio=m, inertia=i, density=DENSITY)
+                   for a in ALPHAS for m in REFINED_MASS_RATIOS for i in REFINED_INERTIAS if i not in INERTIAS]
 
 
 def node_point(scene: Scene, collisions: int, repeat: int):
@@ -389,16 +410,29 @@ def held_out_points(scene: Scene, node_collisions: int) -> list:
 
 # --- the atlas file -----------------------------------------------------------------------------
 
-def _grid_array(pooled: dict, field: Callable, fill_alpha_1: float) -> np.ndarray:
-    """An array over the atlas axes of ``field(Pooled)`` (NaN where missing), alpha = 1 filled."""
-    shape = (len(ALPHA_AXIS), len(MASS_RATIOS), len(INERTIAS))
-    out = np.full(shape, np.nan)
+def _grid_array(pooled: dict, field: Callable, fill_alpha_1: float, masses=MASS_RATIOS,
+                inertias=INERTIAS) -> np.ndarray:
+    """An array over the grid (ALPHA_AXIS, masses, inertias) of ``field(Pooled)`` (NaN where
+    missing), alpha = 1 filled."""
+    out = np.full((len(ALPHA_AXIS), len(masses), len(inertias)), np.nan)
     out[-1] = fill_alpha_1
     for scene, p in pooled.items():
-        idx = _node_index(scene)
-        if idx is not None and p is not None:
-            out[idx] = field(p)
+        if p is not None and scene.restitution in ALPHAS and scene.mass_ratio in masses and scene.inertia in inertias:
+            out[ALPHAS.index(scene.restitution), masses.index(scene.mass_ratio), inertias.index(scene.inertia)] = field(p)
     return out
+
+
+def _grid_nodes(pooled: dict, masses=MASS_RATIOS, inertias=INERTIAS) -> dict:
+    """The node arrays of one grid (:func:`_grid_array` of each field)."""
+    fields = {"gamma_T": (lambda p: p.gamma_T.value, 1.0), "gamma_T_err": (lambda p: p.gamma_T.error, 0.0),
+              "gamma_R": (lambda p: p.gamma_R.value, 1.0), "gamma_R_err": (lambda p: p.gamma_R.error, 0.0),
+              "collisions": (lambda p: p.collisions, 0.0), "points": (lambda p: p.points, 0.0)}
+    return {k: _grid_array(pooled, f, fill, masses, inertias) for k, (f, fill) in fields.items()}
+
+
+def _grid_record(record: dict) -> dict:
+    """The part of an atlas record that describes one grid (a refinement's record)."""
+    return {k: record[k] for k in ("axes", "shape", "nodes", "theory", "complete")}
 
 
 def _nested(a: np.ndarray):
@@ -447,18 +481,16 @@ def assemble(pooled: dict, held_out: list | None = None, provenance: dict | None
         :func:`held_out_error`'s record) and ``provenance``.
     """
     from needlebath import theory
-    nodes = {
-        "gamma_T": _grid_array(pooled, lambda p: p.gamma_T.value, 1.0),
-        "gamma_T_err": _grid_array(pooled, lambda p: p.gamma_T.error, 0.0),
-        "gamma_R": _grid_array(pooled, lambda p: p.gamma_R.value, 1.0),
-        "gamma_R_err": _grid_array(pooled, lambda p: p.gamma_R.error, 0.0),
-        "collisions": _grid_array(pooled, lambda p: p.collisions, 0.0),
-        "points": _grid_array(pooled, lambda p: p.points, 0.0),
-    }
-    a, m, i = np.meshgrid(ALPHA_AXIS, MASS_RATIOS, INERTIAS, indexing="ij")
-    th = theory.solve_grid(a, m, i)
-    axes = (ALPHA_AXIS, np.log10(MASS_RATIOS), np.log10(INERTIAS))
-    rec = _record(axes, nodes, th["gamma_T"], th["gamma_R"], None, provenance or {})
+    grids = []
+    for masses, inertias in ((MASS_RATIOS, INERTIAS), (REFINED_MASS_RATIOS, REFINED_INERTIAS)):
+        a, m, i = np.meshgrid(ALPHA_AXIS, masses, inertias, indexing="ij")
+        th = theory.solve_grid(a, m, i)
+        axes = (ALPHA_AXIS, np.log10(masses), np.log10(inertias))
+        grids.append(_record(axes, _grid_nodes(pooled, masses, inertias), th["gamma_T"], th["gamma_R"], None,
+                             provenance or {}))
+    rec = grids[0]
+    rec["refinement"] = _grid_record(grids[1])
+    rec["complete"] = bool(grids[0]["complete"] and grids[1]["complete"])
     if held_out and rec["complete"]:
         rec["held_out"] = held_out_error(Atlas.from_dict(rec), held_out)
     return rec
@@ -530,11 +562,19 @@ class Atlas:
     """The tabulated encounter limit and its interpolation over (alpha, log10 m/M, log10 I).
 
     The interpolated quantity is the ratio limit / theory of each gamma, a tensor-product cubic
-    spline (``scipy.interpolate.RegularGridInterpolator``, ``method="cubic"``, with a direct
-    sparse solver: its default iterative solver leaves errors of 1e-5 at the nodes) when every
-    axis has at least 4 nodes, else linear; the value is that ratio times
-    :func:`needlebath.theory.solve_grid` at the query. A query on a node returns the node's
-    stored value exactly. The nodes' error bars are interpolated linearly, relative to the value.
+    spline with not-a-knot ends (:class:`needlebath.validation.spline.TensorSpline`, the spline
+    of ``scipy.interpolate.RegularGridInterpolator(..., method="cubic")``) when every axis has at
+    least 4 nodes, else linear; the value is that ratio times :func:`needlebath.theory.solve_grid`
+    at the query. A query on a node returns the node's stored value exactly. The nodes' error
+    bars are interpolated linearly, relative to the value.
+
+    A ``refinement`` is a second, finer grid over part of the range (the light needles,
+    :data:`REFINED_MASS_RATIOS`, with the I midpoints :data:`REFINED_INERTIAS`), its nodes
+    including the base grid's there. At log10 m/M >= its first m/M node x0 the refinement's
+    spline answers; below, over one base step in m/M (down to x0 - :data:`TAPER`), the base
+    spline answers plus the refinement's correction at x0, R_fine - R_base at (alpha, x0, I),
+    times a smoothstep weight from 1 at x0 to 0 at x0 - TAPER: the interpolant is continuous and
+    still exact at every node of both grids.
 
     Parameters
     ----------
@@ -556,6 +596,9 @@ class Atlas:
         The measured interpolation error (:func:`held_out_error`), if any.
     provenance : dict
         How the atlas was made (version, seed, command, CPU seconds, collapse model, ...).
+    refinement : Atlas or None
+        The finer grid over the light needles (an atlas without held-out scenes, provenance
+        or refinement of its own), or None.
 
     Attributes
     ----------
@@ -575,10 +618,10 @@ class Atlas:
     theory_gamma_R: np.ndarray
     held_out: dict | None = None
     provenance: dict = dataclasses.field(default_factory=dict)
+    refinement: "Atlas | None" = None
 
     def __post_init__(self):
-        from scipy.interpolate import RegularGridInterpolator
-        from scipy.sparse.linalg import spsolve
+        from needlebath.validation.spline import TensorSpline
         axes = (self.alpha, self.log10_mass_ratio, self.log10_inertia)
         shape = tuple(len(a) for a in axes)
         for name in ("alpha", "log10_mass_ratio", "log10_inertia", "gamma_T", "gamma_R", "gamma_T_err",
@@ -598,10 +641,19 @@ class Atlas:
         ratio = np.stack([self.gamma_T / self.theory_gamma_T, self.gamma_R / self.theory_gamma_R], axis=-1)
         rel = np.stack([self.gamma_T_err / self.gamma_T, self.gamma_R_err / self.gamma_R], axis=-1)
         method = "cubic" if min(shape) >= 4 else "linear"
-        kw = {"solver": spsolve} if method == "cubic" else {}
         object.__setattr__(self, "method", method)
-        object.__setattr__(self, "_ratio", RegularGridInterpolator(axes, ratio, method=method, **kw))
-        object.__setattr__(self, "_rel", RegularGridInterpolator(axes, rel, method="linear"))
+        object.__setattr__(self, "_ratio", TensorSpline(axes, ratio, degree=3 if method == "cubic" else 1))
+        object.__setattr__(self, "_rel", TensorSpline(axes, rel, degree=1))
+        r = self.refinement
+        if r is not None:
+            if not isinstance(r, Atlas) or r.refinement is not None:
+                raise InputError("an atlas refinement must be an atlas without a refinement of its own")
+            if (r.log10_mass_ratio[0] < self.log10_mass_ratio[0] or r.log10_mass_ratio[-1] > self.log10_mass_ratio[-1]
+                    or r.log10_mass_ratio[0] - TAPER < self.log10_mass_ratio[0] - _ON_NODE
+                    or not np.array_equal(r.alpha, self.alpha)
+                    or not np.array_equal(r.log10_inertia[[0, -1]], self.log10_inertia[[0, -1]])):
+                raise InputError("the atlas refinement must span the base atlas' alpha and I range and lie "
+                                 f"inside its m/M range, {TAPER} decades above its lowest m/M")
 
     @classmethod
     def from_dict(cls, record: dict) -> "Atlas":
@@ -624,15 +676,20 @@ class Atlas:
         """
         if not isinstance(record, dict) or record.get("format") != FORMAT[0]:
             raise InputError(f"not a needlebath atlas (format {FORMAT[0]!r} expected)")
-        if record.get("format_version") != FORMAT[1]:
-            raise InputError(f"atlas format version {record.get('format_version')!r} is not {FORMAT[1]}")
+        if record.get("format_version") not in _READ_VERSIONS:
+            raise InputError(f"atlas format version {record.get('format_version')!r} is not one of "
+                             f"{', '.join(map(str, _READ_VERSIONS))}")
         arr = lambda x: np.array([[[np.nan if v is None else v for v in row] for row in plane] for plane in x],
                                  dtype=float)
-        nodes, th = record["nodes"], record["theory"]
-        return cls(*(np.array(record["axes"][k], dtype=float) for k in _AXIS_NAMES),
-                   arr(nodes["gamma_T"]), arr(nodes["gamma_R"]), arr(nodes["gamma_T_err"]), arr(nodes["gamma_R_err"]),
-                   arr(nodes["collisions"]), arr(th["gamma_T"]), arr(th["gamma_R"]), record.get("held_out"),
-                   dict(record.get("provenance") or {}))
+        def grid(rec, **extra):
+            nodes, th = rec["nodes"], rec["theory"]
+            return cls(*(np.array(rec["axes"][k], dtype=float) for k in _AXIS_NAMES),
+                       arr(nodes["gamma_T"]), arr(nodes["gamma_R"]), arr(nodes["gamma_T_err"]),
+                       arr(nodes["gamma_R_err"]), arr(nodes["collisions"]), arr(th["gamma_T"]), arr(th["gamma_R"]),
+                       **extra)
+        refined = record.get("refinement")
+        return grid(record, held_out=record.get("held_out"), provenance=dict(record.get("provenance") or {}),
+                    refinement=grid(refined) if refined else None)
 
     @classmethod
     def load(cls, path) -> "Atlas":
@@ -734,10 +791,36 @@ class Atlas:
         coords = self.coordinates(restitution, mass_ratio, inertia)
         shape = coords.shape[:-1]
         flat = coords.reshape(-1, 3)
-        ratio = self._ratio(flat)
-        rel = self._rel(flat)
+        ratio, rel = self._ratios(flat)
         th = theory.solve_grid(flat[:, 0], 10 ** flat[:, 1], 10 ** flat[:, 2])
-        out = {"gamma_T": ratio[:, 0] * th["gamma_T"], "gamma_R": ratio[:, 1] * th["gamma_R"]}
+        g_T, g_R = ratio[:, 0] * th["gamma_T"], ratio[:, 1] * th["gamma_R"]
+        for grid in (self, self.refinement):  # a node's own value, on either grid
+            if grid is not None:
+                grid._on_nodes(flat, g_T, g_R, rel)
+        err_T, err_R = rel[:, 0] * np.abs(g_T), rel[:, 1] * np.abs(g_R)
+        return AtlasValues(g_T.reshape(shape), g_R.reshape(shape), err_T.reshape(shape), err_R.reshape(shape))
+
+    def _ratios(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The interpolated ratios limit / theory and the relative node errors at coordinates (m, 3)."""
+        ratio, rel = self._ratio(flat), self._rel(flat)
+        r = self.refinement
+        if r is None:
+            return ratio, rel
+        x0 = r.log10_mass_ratio[0]
+        fine = flat[:, 1] >= x0
+        if np.any(fine):
+            ratio[fine], rel[fine] = r._ratio(flat[fine]), r._rel(flat[fine])
+        taper = ~fine & (flat[:, 1] > x0 - TAPER)
+        if np.any(taper):
+            edge = flat[taper].copy()
+            edge[:, 1] = x0
+            u = (flat[taper, 1] - (x0 - TAPER)) / TAPER
+            weight = u * u * (3.0 - 2.0 * u)  # smoothstep: 0 at x0 - TAPER, 1 at x0
+            ratio[taper] += weight[:, None] * (r._ratio(edge) - self._ratio(edge))
+        return ratio, rel
+
+    def _on_nodes(self, flat: np.ndarray, g_T: np.ndarray, g_R: np.ndarray, rel: np.ndarray) -> None:
+        """Put this grid's stored values (and relative errors) at the queries that are its nodes."""
         index, on = [], np.ones(len(flat), dtype=bool)
         for n, axis in enumerate((self.alpha, self.log10_mass_ratio, self.log10_inertia)):
             j = np.clip(np.searchsorted(axis, flat[:, n]), 1, len(axis) - 1)
@@ -746,12 +829,8 @@ class Atlas:
             index.append(j)
         if np.any(on):
             at = tuple(ix[on] for ix in index)
-            out["gamma_T"][on] = self.gamma_T[at]
-            out["gamma_R"][on] = self.gamma_R[at]
+            g_T[on], g_R[on] = self.gamma_T[at], self.gamma_R[at]
             rel[on] = np.stack([self.gamma_T_err[at] / self.gamma_T[at], self.gamma_R_err[at] / self.gamma_R[at]], -1)
-        err_T, err_R = rel[:, 0] * np.abs(out["gamma_T"]), rel[:, 1] * np.abs(out["gamma_R"])
-        return AtlasValues(out["gamma_T"].reshape(shape), out["gamma_R"].reshape(shape), err_T.reshape(shape),
-                           err_R.reshape(shape))
 
     def to_dict(self) -> dict:
         """The atlas record (the format of ``atlas.json``, :func:`assemble`).
@@ -763,8 +842,11 @@ class Atlas:
         """
         nodes = {"gamma_T": self.gamma_T, "gamma_T_err": self.gamma_T_err, "gamma_R": self.gamma_R,
                  "gamma_R_err": self.gamma_R_err, "collisions": self.collisions}
-        return _record((self.alpha, self.log10_mass_ratio, self.log10_inertia), nodes, self.theory_gamma_T,
-                       self.theory_gamma_R, self.held_out, self.provenance)
+        rec = _record((self.alpha, self.log10_mass_ratio, self.log10_inertia), nodes, self.theory_gamma_T,
+                      self.theory_gamma_R, self.held_out, self.provenance)
+        if self.refinement is not None:
+            rec["refinement"] = _grid_record(self.refinement.to_dict())
+        return rec
 
 
 def interpolation_cost(atlas: Atlas, scenes: int = 10**4, seed: int = 0, repeats: int = 20) -> dict:

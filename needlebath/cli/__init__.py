@@ -94,8 +94,15 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``needlebath`` parser with every subcommand.
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``needlebath`` parser with every subcommand, or with the one named.
+
+    Parameters
+    ----------
+    command : str, optional
+        A subcommand: only its module is imported and only its parser built (a run of one
+        command does not import the solvers of the others, about 0.8 s). None, or a name that is
+        not a subcommand, builds them all (the top-level help, the one-line error).
 
     Returns
     -------
@@ -111,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     from needlebath.result import VERSION
     parser.add_argument("--version", action="version", version=f"needlebath {VERSION}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
-    for name in SUBCOMMANDS:
+    for name in (command,) if command in SUBCOMMANDS else SUBCOMMANDS:
         module = importlib.import_module(f"needlebath.cli.{name}")
         module.add_parser(sub)
     return parser
@@ -133,7 +140,10 @@ def main(argv=None) -> int:
     int
         The exit status.
     """
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # the top-level parser has no option that takes a value: its first other word is the command
+    command = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(command)
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help(sys.stderr)

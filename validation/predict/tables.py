@@ -485,7 +485,8 @@ class WorkPrecision:
         return float(self.c[j] * SIZING_SAFETY * (OUTSIDE_FACTOR if outside else 1.0)), float(self.cpu_per_collision[j])
 
     def with_atlas(self, atlas) -> "WorkPrecision":
-        """The table with c taken from an atlas' own nodes (their error bars and collisions).
+        """The table with c taken from an atlas' own nodes (their error bars and collisions), the
+        nodes of its refinement grid included.
 
         CPU per collision is not in an atlas file: each node takes the nearest needle's of this
         table.
@@ -500,14 +501,21 @@ class WorkPrecision:
         WorkPrecision
             A table over the atlas' computed nodes (alpha < 1).
         """
-        a, m, i = np.meshgrid(atlas.alpha, 10 ** atlas.log10_mass_ratio, 10 ** atlas.log10_inertia, indexing="ij")
-        keep = (a < 1.0) & (atlas.collisions > 0)
-        n = atlas.collisions[keep]
-        c = np.maximum(atlas.gamma_T_err[keep] / np.abs(atlas.gamma_T[keep]),
-                       atlas.gamma_R_err[keep] / np.abs(atlas.gamma_R[keep])) * np.sqrt(n)
-        cpu = [self.at(Scene(restitution=float(x), mass_ratio=float(y), inertia=float(z)))[1]
-               for x, y, z in zip(a[keep], m[keep], i[keep])]
-        return WorkPrecision(a[keep], m[keep], i[keep], c, cpu, {"from": "atlas nodes", **self.provenance})
+        cols = {k: [] for k in ("alpha", "mass_ratio", "inertia", "c")}
+        for grid in (atlas, getattr(atlas, "refinement", None)):
+            if grid is None:
+                continue
+            a, m, i = np.meshgrid(grid.alpha, 10 ** grid.log10_mass_ratio, 10 ** grid.log10_inertia, indexing="ij")
+            keep = (a < 1.0) & (grid.collisions > 0)
+            c = np.maximum(grid.gamma_T_err[keep] / np.abs(grid.gamma_T[keep]),
+                           grid.gamma_R_err[keep] / np.abs(grid.gamma_R[keep])) * np.sqrt(grid.collisions[keep])
+            for k, v in zip(cols, (a[keep], m[keep], i[keep], c)):
+                cols[k].append(v)
+        a, m, i, c = (np.concatenate(v) for v in cols.values())
+        # the nearest needle of this table for each node, as :meth:`at` finds it, all at once
+        q = _coords(a, m, i) * np.array([3.0, 1, 1])
+        j = np.argmin(np.sum((q[:, None, :] - self._x[None, :, :]) ** 2, axis=-1), axis=1)
+        return WorkPrecision(a, m, i, c, self.cpu_per_collision[j], {"from": "atlas nodes", **self.provenance})
 
 
 def work_precision_from_records(records: list[dict], provenance: dict | None = None) -> WorkPrecision:
