@@ -355,6 +355,21 @@ def test_a_resumed_build_computes_nothing_twice(stand_in, tmp_path):
         assert held["summary"][q]["within_3"] >= 0.9 and held["summary"][q]["max_abs_relative"] < 0.005
 
 
+def test_a_later_top_up_pass_leaves_the_held_out_scenes_as_they_are(stand_in, tmp_path, monkeypatch):
+    first = A.build(tmp_path, seed=2, workers=1, passes=2, held_out=True)
+    calls = len(CALLS)
+    # pass 2 gets work (the stand-in's N^-1/2 law is exact, so it has none of its own); the
+    # held-out scenes stay sized from pass 1
+    own = A.topup_points
+    monkeypatch.setattr(A, "topup_points", lambda pooled, repeat: own(pooled, repeat) if repeat < 2 else
+                        [A.node_point(s, 10**7, repeat) for s in list(pooled)[:40]])
+    again = A.build(tmp_path, seed=2, workers=1, passes=3, held_out=True)
+    passes = again["provenance"]["passes"]
+    assert len(passes) == 3 and passes[2]["points"] > 0 and len(CALLS) == calls + passes[2]["points"]
+    assert [r["collisions"] for r in again["held_out"]["scenes"]] == [r["collisions"] for r in first["held_out"]["scenes"]]
+    assert again["nodes"] != first["nodes"]
+
+
 def test_the_same_seed_gives_the_same_atlas_whatever_the_run(stand_in, tmp_path):
     a = A.build(tmp_path / "a", seed=1, workers=1, passes=1, held_out=False)
     b = A.build(tmp_path / "b", seed=1, workers=2, passes=1, held_out=False)  # a process pool

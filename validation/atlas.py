@@ -26,9 +26,10 @@ nothing twice.
 
 Held-out scenes (:data:`HELD_OUT`): scenes that are not nodes, drawn at random with
 :data:`HELD_OUT_SEED`, each run at :data:`HELD_OUT_FACTOR` = 4 times the pooled collisions of
-its nearest computed node ("4x the node precision" is read as 4x the collisions, so that,
-with error ~ N^-1/2, its error bars are about half the node's), split into points of at most
-:data:`POINT_MAX`. They measure the interpolation error (:func:`held_out_error`).
+its nearest computed node of the base grid after pass :data:`HELD_OUT_SIZING_PASS` (so that
+a later top-up pass does not change them; "4x the node precision" is read as 4x the
+collisions, so that, with error ~ N^-1/2, its error bars are about half the node's), split
+into points of at most :data:`POINT_MAX`. They measure the interpolation error (:func:`held_out_error`).
 
 The atlas file (:func:`build` writes ``OUT/atlas.json``; :meth:`Atlas.to_dict`) holds the axes,
 the pooled node values with their errors and collisions, the theory at the nodes, the held-out
@@ -57,7 +58,7 @@ from needlebath.scene import InputError, Scene
 
 __all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "REFINED_MASS_RATIOS", "REFINED_INERTIAS", "DENSITY", "REPLICAS", "PASS0_COLLISIONS",
            "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX", "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT",
-           "HELD_OUT", "HELD_OUT_FACTOR", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
+           "HELD_OUT", "HELD_OUT_FACTOR", "HELD_OUT_SIZING_PASS", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
            "pass0_points", "pool", "relative_error", "topup_collisions", "topup_points", "held_out_scenes",
            "nearest_node", "held_out_points", "held_out_error", "assemble", "build", "interpolation_cost"]
 
@@ -103,6 +104,8 @@ HELD_OUT_SEED = 2004
 HELD_OUT_COUNT = 32
 #: A held-out scene runs this many times the pooled collisions of its nearest node.
 HELD_OUT_FACTOR = 4
+#: ... pooled over the passes up to this one (later top-ups leave the held-out scenes as they are).
+HELD_OUT_SIZING_PASS = 1
 #: Decades of m/M below the refinement grid over which its correction is tapered to zero (one
 #: base-grid step).
 TAPER = 0.5
@@ -1021,7 +1024,9 @@ def build(out_dir, seed: int = 0, workers: int = 2, scheduler: str | None = None
                 say(f"pass {k}: {len(points)} nodes topped up, {sum(p.opts['collisions'] for p in points):.3g} "
                     f"collisions")
             if held_out:
-                nodes = pooled_nodes(len(runs))
+                # sized from the nodes after pass HELD_OUT_SIZING_PASS at most, so that later
+                # top-ups of the nodes do not change (and recompute) the held-out scenes
+                nodes = pooled_nodes(min(len(runs), HELD_OUT_SIZING_PASS + 1))
                 points = []
                 for s in HELD_OUT:
                     near = nodes.get(nearest_node(s))
