@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from needlebath import VERSION, Scene
+from needlebath import VERSION, InputError, Scene
 from needlebath.validation import atlas as A
 from needlebath.validation import predict as P
 
@@ -67,6 +67,31 @@ def coverage(atlas) -> dict:
     summary["core_max_relative_err"] = max((max(r["gamma_T"]["relative_err"], r["gamma_R"]["relative_err"])
                                             for r in inside), default=math.nan)
     return {"rows": rows, "summary": summary}
+
+
+def speed(atlas, calls: int = 200, seed: int = 0) -> dict:
+    """CPU of one atlas answer of predict once imported and loaded: the median over ``calls``
+    calls at random needles of the atlas range, each called alone (dilute, and at n L^2 = 0.05
+    with the density law where it answers; tolerance 5 %)."""
+    rng = np.random.default_rng(seed)
+    scene = lambda: Scene(round(float(rng.uniform(0.1, 0.9)), 4), mass_ratio=float(10 ** rng.uniform(-1, 1)),
+                          inertia=1 / 12, density=0.05)
+    P.predict(scene(), 0.05, max_cpu=0, atlas=atlas)  # the first call reads the tables and loads the kernels
+    out = {}
+    for name, dilute in (("dilute", True), ("density_law", False)):
+        cpu, sources = [], set()
+        for _ in range(calls):
+            s = scene()
+            t0 = time.process_time()
+            try:
+                pr = P.predict(s, 0.05, max_cpu=0, atlas=atlas, dilute=dilute)
+            except InputError:  # outside the density law: the atlas alone cannot answer
+                continue
+            cpu.append(time.process_time() - t0)
+            sources.add(pr.source)
+        out[name] = {"calls": len(cpu), "median_cpu_seconds": float(np.median(cpu)),
+                     "max_cpu_seconds": float(np.max(cpu)), "sources": sorted(sources)}
+    return out
 
 
 def md_runs(density, md_collisions, seed, workers, results) -> list:
@@ -127,6 +152,9 @@ def main(argv=None):
         f"max |z| {cov['summary'][q]['max_abs_z']:.2f}" for q in ("gamma_T", "gamma_R")))
     print(f"  stated relative error, alpha >= 0.05 and m/M in [0.03, 30] ({cov['summary']['core_count']} scenes): "
           f"at most {cov['summary']['core_max_relative_err']:.3%}")
+    res["speed"] = speed(atlas)
+    print("  an atlas answer of predict, median CPU over its calls: " + "; ".join(
+        f"{k} {v['median_cpu_seconds'] * 1e3:.2f} ms ({v['calls']} calls)" for k, v in res["speed"].items()))
     if not a.no_md:
         res["md_checks"] = md_checks(atlas, a.density, a.tolerance, a.md_collisions, a.seed, a.workers, results)
         for r in res["md_checks"]:

@@ -429,3 +429,18 @@ def test_bad_inputs_are_one_line_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["atlas", "--out", str(tmp_path), "--passes", "0"])
     assert exit_.value.code == 2 and "passes must be in [1" in capsys.readouterr().err
+
+
+def test_the_excess_relative_error_brings_the_reduced_chi_square_to_one():
+    rel = np.array([0.003, -0.001, 0.0005, 0.002])
+    s = np.array([0.001, 0.001, 0.002, 0.0005])
+    e = A.excess_relative(rel, s)
+    # by hand: the root of mean(rel^2 / (s^2 + e^2)) = 1
+    assert np.mean(rel ** 2 / (s ** 2 + e ** 2)) == pytest.approx(1.0, rel=1e-12)
+    assert 0 < e < np.abs(rel).max()
+    # the precise scene's difference is not hidden by the imprecise ones
+    loud = np.array([0.0, 0.0, 0.0, 0.003])
+    wide = np.array([0.01, 0.01, 0.01, 0.0003])
+    assert A.excess_relative(loud, wide) > 0.001 and np.mean(loud ** 2) - np.mean(wide ** 2) < 0
+    assert A.excess_relative(rel / 10, s) == 0.0  # explained by the error bars: none
+    assert A.excess_relative([], []) == 0.0

@@ -60,7 +60,7 @@ __all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "REFINED_MASS_RATI
            "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX", "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT",
            "HELD_OUT", "HELD_OUT_FACTOR", "HELD_OUT_SIZING_PASS", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
            "pass0_points", "pool", "relative_error", "topup_collisions", "topup_points", "held_out_scenes",
-           "nearest_node", "held_out_points", "held_out_error", "assemble", "build", "interpolation_cost"]
+           "nearest_node", "held_out_points", "excess_relative", "held_out_error", "assemble", "build", "interpolation_cost"]
 
 #: The computed alpha nodes (normal restitution); dense near 0, where the slide sets in.
 ALPHAS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
@@ -499,15 +499,47 @@ def assemble(pooled: dict, held_out: list | None = None, provenance: dict | None
     return rec
 
 
+def excess_relative(rel, s) -> float:
+    """The extra relative error e that the differences need beyond their error bars.
+
+    The root e >= 0 of mean(rel^2 / (s^2 + e^2)) = 1: with e added in quadrature to each error
+    bar the differences have reduced chi-square one (the "extra variance" of a meta-analysis;
+    a mean of rel^2 - s^2 instead lets the scenes with the largest error bars hide a systematic
+    error at the precise ones). 0 when the error bars already explain the differences
+    (mean(rel^2 / s^2) <= 1). The left side falls with e, so bisection finds the root.
+
+    Parameters
+    ----------
+    rel : array_like
+        Relative differences (atlas / run - 1).
+    s : array_like
+        Their combined relative error bars (1 sigma), positive.
+
+    Returns
+    -------
+    float
+        e, relative (dimensionless).
+    """
+    rel2, s2 = np.asarray(rel, dtype=float) ** 2, np.asarray(s, dtype=float) ** 2
+    if len(rel2) == 0 or np.mean(rel2 / s2) <= 1.0:
+        return 0.0
+    lo, hi = 0.0, float(np.sqrt(np.max(rel2)))  # at e = max abs(rel) every term is below one
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if np.mean(rel2 / (s2 + mid * mid)) > 1.0 else (lo, mid)
+    return float(0.5 * (lo + hi))
+
+
 def held_out_error(atlas: "Atlas", held_out: list) -> dict:
     """The interpolation error at held-out scenes, in combined error bars and relative.
 
     For each scene and gamma: z = (atlas - measured) / sqrt(node_err^2 + measured_err^2) (the
     atlas' interpolated node error, :class:`AtlasValues`) and rel = atlas / measured - 1. The
     summary per gamma gives the rms and largest abs(z), the fractions within 2 and 3, the rms and
-    largest abs(rel), and ``excess_relative`` = sqrt(max(0, mean(rel^2) - mean(s^2))) with
-    s = the combined error bar relative to the measured value: the part of the relative
-    difference that the error bars do not explain, the estimate of the interpolation error.
+    largest abs(rel), and ``excess_relative`` (:func:`excess_relative`): the relative error e
+    that, added in quadrature to every scene's combined relative error bar s, makes the mean
+    of rel^2 / (s^2 + e^2) one, the part of the differences that the error bars do not
+    explain, the estimate of the interpolation error.
 
     Parameters
     ----------
@@ -542,7 +574,7 @@ def held_out_error(atlas: "Atlas", held_out: list) -> dict:
         summary[q] = {"rms_z": float(np.sqrt(np.mean(z ** 2))), "max_abs_z": float(np.max(np.abs(z))),
                       "within_2": float(np.mean(np.abs(z) <= 2)), "within_3": float(np.mean(np.abs(z) <= 3)),
                       "rms_relative": float(np.sqrt(np.mean(rel ** 2))), "max_abs_relative": float(np.max(np.abs(rel))),
-                      "excess_relative": float(math.sqrt(max(0.0, np.mean(rel ** 2) - np.mean(stats[q]["s"] ** 2))))}
+                      "excess_relative": excess_relative(rel, stats[q]["s"])}
     for n, (s, p) in enumerate(pairs):
         row = {"scene": {"alpha": s.restitution, "mass_ratio": s.mass_ratio, "inertia": s.inertia},
                "collisions": p.collisions, "points": p.points}
