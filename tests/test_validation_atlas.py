@@ -289,6 +289,10 @@ def test_atlas_round_trips_through_its_file(tmp_path):
     assert atlas.provenance == {"seed": 3} and rec["complete"] and rec["shape"] == [14, 9, 4]
     again = A.Atlas.from_dict(json.loads(json.dumps(atlas.to_dict())))
     assert np.array_equal(again.gamma_R, atlas.gamma_R) and np.array_equal(again.theory_gamma_T, atlas.theory_gamma_T)
+    assert rec["format_version"] == 2 and np.array_equal(again.refinement.gamma_R, atlas.refinement.gamma_R)
+    # a format-1 file (no refinement) is still read
+    old = {k: v for k, v in rec.items() if k != "refinement"}
+    assert A.Atlas.from_dict(dict(old, format_version=1)).refinement is None
     th = theory.solve_grid(*np.meshgrid(A.ALPHA_AXIS, A.MASS_RATIOS, A.INERTIAS, indexing="ij"))
     assert np.array_equal(atlas.theory_gamma_T, th["gamma_T"])
     cost = A.interpolation_cost(atlas, scenes=1000, repeats=3)
