@@ -32,6 +32,10 @@ def test_the_shipped_atlas_has_its_provenance_and_its_held_out_scenes():
         == [(s.restitution, s.mass_ratio, s.inertia) for s in A.HELD_OUT][:len(ATLAS.held_out["scenes"])]
     for q in ("gamma_T", "gamma_R"):
         assert math.isfinite(ATLAS.held_out["summary"][q]["excess_relative"])
+    # the refinement over the light needles ships with it, on the grid the build computes
+    r = ATLAS.refinement
+    assert r is not None and np.allclose(10 ** r.log10_mass_ratio, A.REFINED_MASS_RATIOS, rtol=1e-14, atol=0)
+    assert np.allclose(10 ** r.log10_inertia, A.REFINED_INERTIAS, rtol=1e-14, atol=0)
 
 
 def test_predict_reads_the_shipped_nodes_at_the_nodes():

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -362,8 +363,18 @@ def held_out_scenes(count: int = HELD_OUT_COUNT, seed: int = HELD_OUT_SEED) -> t
     return tuple(out)
 
 
-#: The held-out scenes of the atlas.
-HELD_OUT = held_out_scenes()
+@functools.lru_cache(maxsize=1)
+def _held_out() -> tuple[Scene, ...]:
+    """:data:`HELD_OUT`, drawn once, when first asked for (the draw imports numpy.random, which
+    an answer of predict does not need)."""
+    return held_out_scenes()
+
+
+def __getattr__(name):
+    # HELD_OUT: the held-out scenes of the atlas, held_out_scenes() with the stated seed and count
+    if name == "HELD_OUT":
+        return _held_out()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def nearest_node(scene: Scene) -> Scene:
@@ -1060,11 +1071,11 @@ def build(out_dir, seed: int = 0, workers: int = 2, scheduler: str | None = None
                 # top-ups of the nodes do not change (and recompute) the held-out scenes
                 nodes = pooled_nodes(min(len(runs), HELD_OUT_SIZING_PASS + 1))
                 points = []
-                for s in HELD_OUT:
+                for s in _held_out():
                     near = nodes.get(nearest_node(s))
                     points += held_out_points(s, near.collisions if near else PASS0_COLLISIONS)
                 run("held-out", points)
-                say(f"held-out: {len(HELD_OUT)} scenes, {len(points)} points")
+                say(f"held-out: {len(_held_out())} scenes, {len(points)} points")
         finally:
             record = _write(out, seed, command, runs, finished_records(), pooled_nodes, time.time() - t0)
     return record
@@ -1085,7 +1096,7 @@ def _write(out: Path, seed: int, command: str, runs: list, records: list, pooled
             by_scene = {}
             for p, r in zip(points, recs):
                 by_scene.setdefault(p.scene, []).append(r)
-            rank = {s: j for j, s in enumerate(HELD_OUT)}  # the draw's order, whatever the run's
+            rank = {s: j for j, s in enumerate(_held_out())}  # the draw's order, whatever the run's
             held = [(s, pool([r for r in rs if r is not None]))
                     for s, rs in sorted(by_scene.items(), key=lambda kv: rank.get(kv[0], len(rank)))]
     flat = [r for recs in records for r in recs if r is not None]

@@ -512,9 +512,13 @@ class WorkPrecision:
             for k, v in zip(cols, (a[keep], m[keep], i[keep], c)):
                 cols[k].append(v)
         a, m, i, c = (np.concatenate(v) for v in cols.values())
-        # the nearest needle of this table for each node, as :meth:`at` finds it, all at once
+        # the nearest needle of this table for each node (the metric of :meth:`at`), all at once:
+        # |q - x|^2 = |q|^2 - 2 q.x + |x|^2, a matrix product rather than an (nodes, needles, 3) array
+        # the first of the nearest needles (within 1e-9: a tie, which the product's rounding must
+        # not break, as it may differently with another BLAS)
         q = _coords(a, m, i) * np.array([3.0, 1, 1])
-        j = np.argmin(np.sum((q[:, None, :] - self._x[None, :, :]) ** 2, axis=-1), axis=1)
+        d2 = np.sum(q ** 2, axis=1)[:, None] - 2.0 * q @ self._x.T + np.sum(self._x ** 2, axis=1)[None, :]
+        j = np.argmax(d2 <= d2.min(axis=1, keepdims=True) + 1e-9, axis=1)
         return WorkPrecision(a, m, i, c, self.cpu_per_collision[j], {"from": "atlas nodes", **self.provenance})
 
 
