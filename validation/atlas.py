@@ -56,6 +56,7 @@ import numpy as np
 from needlebath.limits import check_seed
 from needlebath.result import VERSION, Estimate, jsonable
 from needlebath.scene import InputError, Scene
+from needlebath.validation.spline import TensorSpline
 
 __all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "REFINED_MASS_RATIOS", "REFINED_INERTIAS", "DENSITY", "REPLICAS", "PASS0_COLLISIONS",
            "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX", "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT",
@@ -667,7 +668,6 @@ class Atlas:
     refinement: "Atlas | None" = None
 
     def __post_init__(self):
-        from needlebath.validation.spline import TensorSpline
         axes = (self.alpha, self.log10_mass_ratio, self.log10_inertia)
         shape = tuple(len(a) for a in axes)
         for name in ("alpha", "log10_mass_ratio", "log10_inertia", "gamma_T", "gamma_R", "gamma_T_err",
