@@ -58,11 +58,13 @@ from needlebath.result import VERSION, Estimate, jsonable
 from needlebath.scene import InputError, Scene
 from needlebath.validation.spline import TensorSpline
 
-__all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "REFINED_MASS_RATIOS", "REFINED_INERTIAS", "DENSITY", "REPLICAS", "PASS0_COLLISIONS",
-           "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX", "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT",
-           "HELD_OUT", "HELD_OUT_FACTOR", "HELD_OUT_SIZING_PASS", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
+__all__ = ["ALPHAS", "ALPHA_AXIS", "MASS_RATIOS", "INERTIAS", "REFINED_MASS_RATIOS", "REFINED_INERTIAS",
+           "DENSITY", "REPLICAS", "PASS0_COLLISIONS", "TARGET", "REACH", "MIN_TOPUP", "POINT_MAX",
+           "DEFAULT_PASSES", "HELD_OUT_SEED", "HELD_OUT_COUNT", "HELD_OUT", "HELD_OUT_FACTOR",
+           "HELD_OUT_SIZING_PASS", "FORMAT", "Pooled", "AtlasValues", "Atlas", "node_scenes", "node_point",
            "pass0_points", "pool", "relative_error", "topup_collisions", "topup_points", "held_out_scenes",
-           "nearest_node", "held_out_points", "excess_relative", "held_out_error", "assemble", "build", "interpolation_cost"]
+           "nearest_node", "held_out_points", "excess_relative", "held_out_error", "assemble", "build",
+           "interpolation_cost"]
 
 #: The computed alpha nodes (normal restitution); dense near 0, where the slide sets in.
 ALPHAS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
@@ -848,14 +850,15 @@ class Atlas:
 
     def _ratios(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The interpolated ratios limit / theory and the relative node errors at coordinates (m, 3)."""
-        ratio, rel = self._ratio(flat), self._rel(flat)
         r = self.refinement
         if r is None:
-            return ratio, rel
+            return self._ratio(flat), self._rel(flat)
         x0 = r.log10_mass_ratio[0]
         fine = flat[:, 1] >= x0
-        if np.any(fine):
-            ratio[fine], rel[fine] = r._ratio(flat[fine]), r._rel(flat[fine])
+        ratio, rel = np.empty((len(flat), 2)), np.empty((len(flat), 2))
+        for grid, where in ((r, fine), (self, ~fine)):  # each query on one grid's splines only
+            if np.any(where):
+                ratio[where], rel[where] = grid._ratio(flat[where]), grid._rel(flat[where])
         taper = ~fine & (flat[:, 1] > x0 - TAPER)
         if np.any(taper):
             edge = flat[taper].copy()

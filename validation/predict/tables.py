@@ -507,18 +507,18 @@ class WorkPrecision:
                 continue
             a, m, i = np.meshgrid(grid.alpha, 10 ** grid.log10_mass_ratio, 10 ** grid.log10_inertia, indexing="ij")
             keep = (a < 1.0) & (grid.collisions > 0)
+            if grid is not atlas:  # the refinement's own nodes only: the others are the base grid's
+                keep &= ~np.isin(grid.log10_inertia, atlas.log10_inertia)[None, None, :]
             c = np.maximum(grid.gamma_T_err[keep] / np.abs(grid.gamma_T[keep]),
                            grid.gamma_R_err[keep] / np.abs(grid.gamma_R[keep])) * np.sqrt(grid.collisions[keep])
             for k, v in zip(cols, (a[keep], m[keep], i[keep], c)):
                 cols[k].append(v)
         a, m, i, c = (np.concatenate(v) for v in cols.values())
-        # the nearest needle of this table for each node (the metric of :meth:`at`), all at once:
-        # |q - x|^2 = |q|^2 - 2 q.x + |x|^2, a matrix product rather than an (nodes, needles, 3) array
-        # the first of the nearest needles (within 1e-9: a tie, which the product's rounding must
-        # not break, as it may differently with another BLAS)
+        # the nearest needle of this table for each node, as :meth:`at` finds it (the same
+        # squared differences, summed in the same order), for all nodes at once
         q = _coords(a, m, i) * np.array([3.0, 1, 1])
-        d2 = np.sum(q ** 2, axis=1)[:, None] - 2.0 * q @ self._x.T + np.sum(self._x ** 2, axis=1)[None, :]
-        j = np.argmax(d2 <= d2.min(axis=1, keepdims=True) + 1e-9, axis=1)
+        d2 = sum((q[:, k, None] - self._x[None, :, k]) ** 2 for k in range(3))
+        j = np.argmin(d2, axis=1)
         return WorkPrecision(a, m, i, c, self.cpu_per_collision[j], {"from": "atlas nodes", **self.provenance})
 
 
