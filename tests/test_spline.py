@@ -22,7 +22,9 @@ def test_cubic_is_scipys_not_a_knot_tensor_spline(shape):
     assert np.abs(ours(q) - ref(q)).max() < 1e-12
     nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
     assert np.abs(ours(nodes) - values.reshape(-1, 2)).max() < 1e-13  # through the nodes
-    assert np.array_equal(ours(q[:3]), ours(q)[:3])  # one query or many: the same bits
+    # one query or many: the same interpolant (the scalar basis path against the numpy one; not
+    # held to the bit, which would hold this CPU's summation order in einsum to every other's)
+    assert np.allclose(ours(q[:3]), ours(q)[:3], rtol=1e-14, atol=1e-15)
 
 
 @pytest.mark.parametrize("shape", [(3, 2, 5), (2, 2, 2), (14, 9, 4)])
